@@ -1,0 +1,39 @@
+//! `aerofit`: build aircraft models from test flights and estimate air data without a pitot.
+//!
+//! A thin layer over the library crates: clap parses, each subcommand validates its inputs,
+//! calls the libraries, and writes its outputs atomically. Exit status: 0 success, 2 bad usage
+//! or bad input, 1 any other failure (cli-v1).
+
+mod demo;
+mod exit;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+
+/// Aircraft system identification and synthetic air data from test flights.
+#[derive(Parser, Debug)]
+#[command(name = "aerofit", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Simulate a flight with the 6-DoF simulator and write it as a flight-log-v1 file.
+    Simulate(simulate::Args),
+    /// Run the whole job on the flights bundled in `flights/` and print a summary.
+    Demo(demo::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let outcome = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Demo(args) => demo::run(&args),
+    };
+    if let Err(failure) = outcome {
+        eprintln!("aerofit: {failure}");
+        std::process::exit(failure.exit_code());
+    }
+}

@@ -1,0 +1,546 @@
+//! One linear model about one trim: `aerofit-linear-model`, schema version 1.
+
+use crate::{ModelError, Trim};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+/// The `format` value of a linear model file.
+pub const FORMAT_LINEAR_MODEL: &str = "aerofit-linear-model";
+
+/// The schema version this build writes and reads.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// The two decoupled axes of model-file-v1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    /// States `u w q theta`, inputs elevator and rpm (or thrust).
+    Longitudinal,
+    /// States `v p r phi`, inputs aileron and rudder.
+    Lateral,
+}
+
+impl Axis {
+    /// The key of the axis in the model file.
+    pub fn key(self) -> &'static str {
+        match self {
+            Axis::Longitudinal => "longitudinal",
+            Axis::Lateral => "lateral",
+        }
+    }
+
+    /// The state names model-file-v1 fixes for the axis, in order.
+    pub fn states(self) -> [&'static str; 4] {
+        match self {
+            Axis::Longitudinal => ["u_mps", "w_mps", "q_radps", "theta_rad"],
+            Axis::Lateral => ["v_mps", "p_radps", "r_radps", "phi_rad"],
+        }
+    }
+
+    /// The inputs the axis may have: every one of `required`, and any of `optional`.
+    fn allowed_inputs(self) -> (&'static [&'static str], &'static [&'static str]) {
+        match self {
+            Axis::Longitudinal => (&["elevator_rad"], &["rpm", "thrust_n"]),
+            Axis::Lateral => (&["aileron_rad", "rudder_rad"], &[]),
+        }
+    }
+}
+
+/// `x_dot = A x + B u + bias` for one axis, in perturbations from the trim.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisModel {
+    /// State names, in order (model-file-v1 fixes them per axis).
+    pub states: Vec<String>,
+    /// Input names (flight-log-v1 columns), in order.
+    pub inputs: Vec<String>,
+    /// State matrix A, row-major rows [1/s, mixed units].
+    pub a: Vec<Vec<f64>>,
+    /// Input matrix B, row-major rows.
+    pub b: Vec<Vec<f64>>,
+    /// Constant bias of x_dot (state units per second).
+    pub bias: Vec<f64>,
+    /// Cramer-Rao standard errors of `a` (0 for fixed entries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_std: Option<Vec<Vec<f64>>>,
+    /// Cramer-Rao standard errors of `b`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub b_std: Option<Vec<Vec<f64>>>,
+    /// Cramer-Rao standard errors of `bias`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_std: Option<Vec<f64>>,
+    /// Keys this version does not know, kept for round trips.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl AxisModel {
+    /// A as a matrix.
+    pub fn a_matrix(&self) -> DMatrix<f64> {
+        rows_to_matrix(&self.a, self.states.len())
+    }
+
+    /// B as a matrix.
+    pub fn b_matrix(&self) -> DMatrix<f64> {
+        rows_to_matrix(&self.b, self.inputs.len())
+    }
+
+    /// The bias as a vector.
+    pub fn bias_vector(&self) -> DVector<f64> {
+        DVector::from_column_slice(&self.bias)
+    }
+
+    /// An axis model from matrices (no standard errors).
+    pub fn from_matrices(
+        states: &[&str],
+        inputs: &[&str],
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        bias: &DVector<f64>,
+    ) -> Self {
+        Self {
+            states: states.iter().map(|s| (*s).to_owned()).collect(),
+            inputs: inputs.iter().map(|s| (*s).to_owned()).collect(),
+            a: matrix_to_rows(a),
+            b: matrix_to_rows(b),
+            bias: bias.iter().copied().collect(),
+            a_std: None,
+            b_std: None,
+            bias_std: None,
+            extra: Map::new(),
+        }
+    }
+
+    fn check(&self, axis: Axis, source_name: &str) -> Result<(), ModelError> {
+        let key = axis.key();
+        let names_err = |what: &'static str, message: String| ModelError::Names {
+            source_name: source_name.to_owned(),
+            axis: key,
+            what,
+            message,
+        };
+        let expected_states = axis.states();
+        if self.states.iter().map(String::as_str).ne(expected_states) {
+            return Err(names_err(
+                "states",
+                format!("must be {expected_states:?}, found {:?}", self.states),
+            ));
+        }
+        let (required, optional) = axis.allowed_inputs();
+        for name in required {
+            if !self.inputs.iter().any(|i| i == name) {
+                return Err(names_err("inputs", format!("`{name}` is missing")));
+            }
+        }
+        for (k, name) in self.inputs.iter().enumerate() {
+            if !required.contains(&name.as_str()) && !optional.contains(&name.as_str()) {
+                return Err(names_err(
+                    "inputs",
+                    format!("`{name}` is not an input of this axis"),
+                ));
+            }
+            if self.inputs[..k].contains(name) {
+                return Err(names_err("inputs", format!("`{name}` is listed twice")));
+            }
+        }
+        let (n, m) = (self.states.len(), self.inputs.len());
+        check_rows(&self.a, n, n, key, "a", source_name)?;
+        check_rows(&self.b, n, m, key, "b", source_name)?;
+        check_vec(&self.bias, n, key, "bias", source_name)?;
+        if let Some(a_std) = &self.a_std {
+            check_rows(a_std, n, n, key, "a_std", source_name)?;
+        }
+        if let Some(b_std) = &self.b_std {
+            check_rows(b_std, n, m, key, "b_std", source_name)?;
+        }
+        if let Some(bias_std) = &self.bias_std {
+            check_vec(bias_std, n, key, "bias_std", source_name)?;
+        }
+        Ok(())
+    }
+}
+
+fn rows_to_matrix(rows: &[Vec<f64>], ncols: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j])
+}
+
+fn matrix_to_rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+fn check_rows(
+    rows: &[Vec<f64>],
+    nrows: usize,
+    ncols: usize,
+    axis: &'static str,
+    field: &'static str,
+    source_name: &str,
+) -> Result<(), ModelError> {
+    let shape_ok = rows.len() == nrows && rows.iter().all(|r| r.len() == ncols);
+    if !shape_ok {
+        let found = match rows.iter().map(Vec::len).collect::<Vec<_>>().as_slice() {
+            [] => "empty".to_owned(),
+            lens if lens.iter().all(|&l| l == lens[0]) => format!("{}x{}", rows.len(), lens[0]),
+            lens => format!("{} rows of lengths {lens:?}", rows.len()),
+        };
+        return Err(ModelError::Shape {
+            source_name: source_name.to_owned(),
+            axis,
+            field,
+            expected: format!("{nrows}x{ncols}"),
+            found,
+        });
+    }
+    for (i, row) in rows.iter().enumerate() {
+        for (j, &value) in row.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(ModelError::NonFinite {
+                    source_name: source_name.to_owned(),
+                    location: format!("{axis}.{field}[{i}][{j}]"),
+                    value,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_vec(
+    values: &[f64],
+    n: usize,
+    axis: &'static str,
+    field: &'static str,
+    source_name: &str,
+) -> Result<(), ModelError> {
+    if values.len() != n {
+        return Err(ModelError::Shape {
+            source_name: source_name.to_owned(),
+            axis,
+            field,
+            expected: format!("{n}"),
+            found: format!("{}", values.len()),
+        });
+    }
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(ModelError::NonFinite {
+            source_name: source_name.to_owned(),
+            location: format!("{axis}.{field}[{i}]"),
+            value: values[i],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The airspeed range the model was identified over.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Envelope {
+    /// [low, high] true airspeed [m/s].
+    pub airspeed_mps: [f64; 2],
+    /// Keys this version does not know.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+/// Where a model came from.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// Tool and version, e.g. `aerofit 0.1.0`.
+    #[serde(default)]
+    pub tool: String,
+    /// Input flights.
+    #[serde(default)]
+    pub flights: Vec<String>,
+    /// Creation time, ISO 8601 UTC.
+    #[serde(default)]
+    pub created_utc: String,
+    /// Settings, hashes and anything else the writer added.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+/// A linear model about one trim (model-file-v1 `aerofit-linear-model`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LinearModel {
+    /// Always [`FORMAT_LINEAR_MODEL`].
+    pub format: String,
+    /// Always [`SCHEMA_VERSION`] when written by this build.
+    pub schema_version: u64,
+    /// Aircraft name, e.g. `ultrastick120`.
+    pub aircraft: String,
+    /// Trim values of every state and input used.
+    pub trim: Trim,
+    /// Longitudinal axis, if identified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub longitudinal: Option<AxisModel>,
+    /// Lateral-directional axis, if identified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateral: Option<AxisModel>,
+    /// Airspeed envelope seen in the identification data.
+    pub envelope: Envelope,
+    /// Fit metrics on the identification data.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit: Option<Value>,
+    /// Tool, inputs, settings.
+    #[serde(default)]
+    pub provenance: Provenance,
+    /// Keys this version does not know, kept for round trips.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl LinearModel {
+    /// A model with no axes yet.
+    pub fn new(aircraft: &str, trim: Trim, envelope_airspeed_mps: [f64; 2]) -> Self {
+        Self {
+            format: FORMAT_LINEAR_MODEL.to_owned(),
+            schema_version: u64::from(SCHEMA_VERSION),
+            aircraft: aircraft.to_owned(),
+            trim,
+            longitudinal: None,
+            lateral: None,
+            envelope: Envelope {
+                airspeed_mps: envelope_airspeed_mps,
+                extra: Map::new(),
+            },
+            fit: None,
+            provenance: Provenance::default(),
+            extra: Map::new(),
+        }
+    }
+
+    /// Parses and checks a model file's text; `source_name` names it in errors.
+    ///
+    /// # Errors
+    /// Every way the text can differ from model-file-v1: see [`ModelError`].
+    pub fn from_json_str(text: &str, source_name: &str) -> Result<Self, ModelError> {
+        let value: Value = serde_json::from_str(text).map_err(|e| parse_err(&e, source_name))?;
+        check_header(&value, FORMAT_LINEAR_MODEL, source_name)?;
+        let model: Self = serde_json::from_value(value).map_err(|e| ModelError::Parse {
+            source_name: source_name.to_owned(),
+            line: 0,
+            column: 0,
+            message: e.to_string(),
+        })?;
+        model.check(source_name)?;
+        Ok(model)
+    }
+
+    /// Pretty JSON text of the model (checked first).
+    ///
+    /// # Errors
+    /// The model breaks model-file-v1 (for example a NaN entry), so writing it would make a file
+    /// no reader accepts.
+    pub fn to_json_string(&self) -> Result<String, ModelError> {
+        self.check("model to be written")?;
+        Ok(serde_json::to_string_pretty(self).expect("invariant: a checked model serialises"))
+    }
+
+    /// The axis model, if present.
+    pub fn axis(&self, axis: Axis) -> Option<&AxisModel> {
+        match axis {
+            Axis::Longitudinal => self.longitudinal.as_ref(),
+            Axis::Lateral => self.lateral.as_ref(),
+        }
+    }
+
+    /// The axis model, or an error naming the file and the axis.
+    ///
+    /// # Errors
+    /// [`ModelError::AxisAbsent`].
+    pub fn require_axis(&self, axis: Axis, source_name: &str) -> Result<&AxisModel, ModelError> {
+        self.axis(axis).ok_or_else(|| ModelError::AxisAbsent {
+            source_name: source_name.to_owned(),
+            axis: axis.key(),
+        })
+    }
+
+    /// Checks everything model-file-v1 asks of a model.
+    ///
+    /// # Errors
+    /// The first problem found, see [`ModelError`].
+    pub fn check(&self, source_name: &str) -> Result<(), ModelError> {
+        if self.longitudinal.is_none() && self.lateral.is_none() {
+            return Err(ModelError::NoAxis {
+                source_name: source_name.to_owned(),
+            });
+        }
+        for (name, value) in self.trim.iter() {
+            if !value.is_finite() {
+                return Err(ModelError::NonFinite {
+                    source_name: source_name.to_owned(),
+                    location: format!("trim.{name}"),
+                    value,
+                });
+            }
+        }
+        let mut missing = Vec::new();
+        if self.trim.get("airspeed_mps").is_none() {
+            missing.push("airspeed_mps".to_owned());
+        }
+        for axis in [Axis::Longitudinal, Axis::Lateral] {
+            if let Some(m) = self.axis(axis) {
+                m.check(axis, source_name)?;
+                for name in m.states.iter().chain(&m.inputs) {
+                    // Body rates trim at zero by definition of a steady trim; a file may omit them.
+                    let rate = matches!(name.as_str(), "p_radps" | "q_radps" | "r_radps");
+                    if !rate && self.trim.get(name).is_none() {
+                        missing.push(name.clone());
+                    }
+                }
+            }
+        }
+        if !missing.is_empty() {
+            return Err(ModelError::MissingTrim {
+                source_name: source_name.to_owned(),
+                names: missing,
+            });
+        }
+        let [low, high] = self.envelope.airspeed_mps;
+        if !(low.is_finite() && high.is_finite() && low > 0.0 && low <= high) {
+            return Err(ModelError::Envelope {
+                source_name: source_name.to_owned(),
+                found: self.envelope.airspeed_mps,
+            });
+        }
+        Ok(())
+    }
+
+    /// Trim value of a state or input; body rates default to zero.
+    pub fn trim_value(&self, name: &str) -> Option<f64> {
+        self.trim.get(name).or(match name {
+            "p_radps" | "q_radps" | "r_radps" => Some(0.0),
+            _ => None,
+        })
+    }
+}
+
+fn parse_err(e: &serde_json::Error, source_name: &str) -> ModelError {
+    ModelError::Parse {
+        source_name: source_name.to_owned(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    }
+}
+
+/// Checks `format` and `schema_version` before anything else, so that a newer file is refused
+/// by naming both versions rather than by whatever field it changed.
+pub(crate) fn check_header(
+    value: &Value,
+    expected: &'static str,
+    source_name: &str,
+) -> Result<(), ModelError> {
+    let format = value.get("format").and_then(Value::as_str).unwrap_or("");
+    if format != expected {
+        return Err(ModelError::WrongFormat {
+            source_name: source_name.to_owned(),
+            found: format.to_owned(),
+            expected,
+        });
+    }
+    let version = value.get("schema_version").and_then(Value::as_u64);
+    if version != Some(u64::from(SCHEMA_VERSION)) {
+        return Err(ModelError::UnsupportedSchema {
+            source_name: source_name.to_owned(),
+            found: version.unwrap_or(0),
+            supported: SCHEMA_VERSION,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn example() -> LinearModel {
+        let mut trim = Trim::new();
+        for (k, v) in [
+            ("airspeed_mps", 19.2),
+            ("u_mps", 19.14),
+            ("w_mps", 1.49),
+            ("theta_rad", 0.095),
+            ("elevator_rad", -0.076),
+            ("rpm", 1974.0),
+        ] {
+            trim.set(k, v);
+        }
+        let mut model = LinearModel::new("ultrastick120", trim, [17.5, 21.0]);
+        model.longitudinal = Some(AxisModel::from_matrices(
+            &Axis::Longitudinal.states(),
+            &["elevator_rad", "rpm"],
+            &DMatrix::from_fn(4, 4, |i, j| (i * 4 + j) as f64 * 0.1),
+            &DMatrix::from_fn(4, 2, |i, j| (i + j) as f64),
+            &DVector::zeros(4),
+        ));
+        model
+    }
+
+    #[test]
+    fn json_round_trip_is_identical() {
+        let model = example();
+        let text = model.to_json_string().expect("valid");
+        let back = LinearModel::from_json_str(&text, "t").expect("parses");
+        assert_eq!(back, model);
+        assert_eq!(back.to_json_string().expect("valid"), text);
+    }
+
+    #[test]
+    fn newer_schema_is_refused_naming_both_versions() {
+        let text = example()
+            .to_json_string()
+            .expect("valid")
+            .replace("\"schema_version\": 1", "\"schema_version\": 2");
+        let err = LinearModel::from_json_str(&text, "m.json").expect_err("refused");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("schema_version 2") && msg.contains("schema_version 1"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn wrong_shape_names_axis_and_field() {
+        let mut model = example();
+        model.longitudinal.as_mut().expect("lon").b[2].pop();
+        let err = model.check("m.json").expect_err("refused");
+        assert!(matches!(err, ModelError::Shape { field: "b", .. }), "{err}");
+    }
+
+    #[test]
+    fn nan_entry_is_refused_with_location() {
+        let mut model = example();
+        model.longitudinal.as_mut().expect("lon").a[1][3] = f64::NAN;
+        let err = model.to_json_string().expect_err("refused");
+        assert!(err.to_string().contains("longitudinal.a[1][3]"), "{err}");
+    }
+
+    #[test]
+    fn missing_trim_values_are_all_named() {
+        let mut model = example();
+        model.trim = Trim::new();
+        model.trim.set("airspeed_mps", 19.0);
+        let err = model.check("m.json").expect_err("refused");
+        match err {
+            ModelError::MissingTrim { names, .. } => {
+                assert_eq!(
+                    names,
+                    ["u_mps", "w_mps", "theta_rad", "elevator_rad", "rpm"]
+                );
+            }
+            other => panic!("unexpected {other}"),
+        }
+    }
+
+    #[test]
+    fn truncated_file_reports_position() {
+        let text = example().to_json_string().expect("valid");
+        let err =
+            LinearModel::from_json_str(&text[..text.len() / 2], "m.json").expect_err("refused");
+        assert!(
+            matches!(err, ModelError::Parse { line, .. } if line > 0),
+            "{err}"
+        );
+    }
+}
