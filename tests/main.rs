@@ -1,1 +1,3 @@
+//! Cross-crate scenarios: one test binary, one module per scenario.
 
+mod bundled_flights;

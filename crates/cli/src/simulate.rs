@@ -27,7 +27,7 @@ pub struct Args {
     #[arg(
         long = "wind-ned",
         value_delimiter = ',',
-        num_args = 3,
+        num_args = 1,
         allow_hyphen_values = true
     )]
     wind_ned: Option<Vec<f64>>,
@@ -81,6 +81,12 @@ pub fn scenario(args: &Args) -> Result<Scenario, Failure> {
         ))
     })?;
     let wind = args.wind_ned.as_deref().unwrap_or(&[0.0, 0.0, 0.0]);
+    if wind.len() != 3 {
+        return Err(bad_input(anyhow!(
+            "--wind-ned takes three numbers N,E,D in m/s, got {}",
+            wind.len()
+        )));
+    }
     Ok(Scenario {
         aircraft: args.aircraft.clone(),
         maneuver,

@@ -205,11 +205,9 @@ pub struct Airframe {
 impl ForceModel for Airframe {
     /// Force and moment [thesis (3.9)-(3.14)].
     ///
-    /// $$ \begin{bmatrix}X\\Y\\Z\end{bmatrix} = \bar q S
-    /// \begin{bmatrix}-C_D\cos\alpha + C_L\sin\alpha\\ C_Y\\ -C_D\sin\alpha - C_L\cos\alpha\end{bmatrix}
-    /// + \begin{bmatrix}T\\0\\0\end{bmatrix},\qquad
-    /// \begin{bmatrix}L\\M\\N\end{bmatrix} = \bar q S\begin{bmatrix}b C_l\\ \bar c C_m\\ b C_n\end{bmatrix}
-    /// + r_T \times \begin{bmatrix}T\\0\\0\end{bmatrix} + \begin{bmatrix}-Q\\0\\0\end{bmatrix} $$
+    /// $$ \begin{bmatrix}X\\Y\\Z\end{bmatrix} = \bar q S \begin{bmatrix}-C_D\cos\alpha + C_L\sin\alpha\\ C_Y\\ -C_D\sin\alpha - C_L\cos\alpha\end{bmatrix} + \begin{bmatrix}T\\0\\0\end{bmatrix} $$
+    ///
+    /// $$ \begin{bmatrix}L\\M\\N\end{bmatrix} = \bar q S\begin{bmatrix}b C_l\\ \bar c C_m\\ b C_n\end{bmatrix} + r_T \times \begin{bmatrix}T\\0\\0\end{bmatrix} + \begin{bmatrix}-Q\\0\\0\end{bmatrix} $$
     ///
     /// Deviation from (3.13): the thesis writes X = -qbar S CD, Z = -qbar S CL, its small-angle
     /// form; the simulator rotates drag and lift from stability to body axes exactly, since it

@@ -70,11 +70,11 @@ pub fn aero_state(
 
 /// The equations of motion [thesis (3.9), (3.10)] with quaternion kinematics.
 ///
-/// $$ \dot{\mathbf v}_B = \frac{\mathbf F_B}{m} + C_{body,ned}\begin{bmatrix}0\\0\\g\end{bmatrix}
-///    - \boldsymbol\omega_B\times\mathbf v_B,\qquad
-///    I\dot{\boldsymbol\omega}_B = \mathbf M_B - \boldsymbol\omega_B\times I\boldsymbol\omega_B $$
-/// $$ \dot{\mathbf q}_{ned,body} = \tfrac12\,\mathbf q_{ned,body}\otimes(0,\boldsymbol\omega_B),\qquad
-///    \dot{\mathbf p}_{ned} = C_{ned,body}\mathbf v_B $$
+/// $$ \dot{\mathbf v}_B = \frac{\mathbf F_B}{m} + C_{body,ned}\begin{bmatrix}0\\0\\g\end{bmatrix} - \boldsymbol\omega_B\times\mathbf v_B $$
+///
+/// $$ I\dot{\boldsymbol\omega}_B = \mathbf M_B - \boldsymbol\omega_B\times I\boldsymbol\omega_B $$
+///
+/// $$ \dot{\mathbf q}_{ned,body} = \tfrac12\,\mathbf q_{ned,body}\otimes(0,\boldsymbol\omega_B),\qquad \dot{\mathbf p}_{ned} = C_{ned,body}\mathbf v_B $$
 ///
 /// Component-wise these are exactly (3.9) and (3.10) (for example
 /// `T + X - m g sin(theta) = m (u_dot + q w - r v)`); the vector form also carries the product

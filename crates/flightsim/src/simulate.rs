@@ -5,7 +5,7 @@ use crate::SimError;
 use crate::airframe::{Airframe, Controls};
 use crate::airframes;
 use crate::autopilot::{Autopilot, Command};
-use crate::eom::{RigidBodyState, aero_state, rk4_step};
+use crate::eom::{RigidBodyState, aero_state, derivatives, rk4_step};
 use crate::maneuvers::{FlightPlan, InputAxis, InputSet, ManeuverKind, PhaseMode, flight_plan};
 use crate::sensors::{
     AirDataConfig, AirDataSensors, Gps, GpsConfig, Imu, ImuGrade, InsAttitude, InsAttitudeConfig,
@@ -364,7 +364,7 @@ fn fly(
             let air = aero_state(&state, &wind_ned, &actual);
             let v_air = state.v_air_body_mps(&wind_ned);
             let euler = state.euler();
-            let (_, f_body) = rk4_step(airframe, &state, &actual, &wind_ned, 0.0);
+            let f_body = derivatives(airframe, &state, &actual, &wind_ned).f_body_mps2;
             let v_ned = state.v_ned_mps();
             let truth = TruthSample {
                 time_s: t,

@@ -254,7 +254,7 @@ pub fn trim(airframe: &Airframe, spec: &TrimSpec) -> Result<TrimPoint, SimError>
         None => Err("the trim equations have no solution".to_owned()),
     };
     outcome.map_err(|why| {
-        let lowest = lowest_trim_airspeed(airframe, spec);
+        let lowest = lowest_trim_airspeed(airframe, spec, 4.0 * spec.airspeed_mps);
         let hint = match lowest {
             Some(v) if v > spec.airspeed_mps => format!(
                 "; the airspeed is below what the {} can hold: the lowest it trims at in this condition is about {v:.1} m/s",
@@ -276,13 +276,13 @@ fn trims_within_limits(airframe: &Airframe, spec: &TrimSpec) -> bool {
 }
 
 /// Lowest airspeed that trims within limits, by bisection between the requested speed and
-/// four times it; `None` when even that does not trim.
-fn lowest_trim_airspeed(airframe: &Airframe, spec: &TrimSpec) -> Option<f64> {
+/// `v_high_mps`; `None` when even that does not trim.
+fn lowest_trim_airspeed(airframe: &Airframe, spec: &TrimSpec, v_high_mps: f64) -> Option<f64> {
     let at = |v: f64| TrimSpec {
         airspeed_mps: v,
         ..*spec
     };
-    let (mut lo, mut hi) = (spec.airspeed_mps, 4.0 * spec.airspeed_mps);
+    let (mut lo, mut hi) = (spec.airspeed_mps, v_high_mps);
     if !trims_within_limits(airframe, &at(hi)) {
         return None;
     }
@@ -301,15 +301,22 @@ fn lowest_trim_airspeed(airframe: &Airframe, spec: &TrimSpec) -> Option<f64> {
 }
 
 /// The 1-g stall speed [m/s]: the lowest airspeed at which straight and level flight trims
-/// within the airframe's limits at `altitude_m`; `None` if it does not trim even at 200 m/s.
+/// within the airframe's limits at `altitude_m` (to 0.05 m/s), found by stepping up from
+/// 2 m/s in 2 m/s steps to the first speed that trims, then bisecting; `None` if nothing up
+/// to 150 m/s trims.
 pub fn stall_speed_mps(airframe: &Airframe, altitude_m: f64) -> Option<f64> {
-    lowest_trim_airspeed(
-        airframe,
-        &TrimSpec {
-            airspeed_mps: 5.0,
-            bank_rad: 0.0,
-            gamma_rad: 0.0,
-            altitude_m,
-        },
-    )
+    let spec = |v: f64| TrimSpec {
+        airspeed_mps: v,
+        bank_rad: 0.0,
+        gamma_rad: 0.0,
+        altitude_m,
+    };
+    let mut v = 2.0;
+    while v <= 150.0 {
+        if trims_within_limits(airframe, &spec(v + 2.0)) {
+            return lowest_trim_airspeed(airframe, &spec(v), v + 2.0);
+        }
+        v += 2.0;
+    }
+    None
 }

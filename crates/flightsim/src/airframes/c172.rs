@@ -36,6 +36,8 @@ pub struct C172Aero {
 
 impl C172Aero {
     /// Table A.1 as printed.
+    // CY_beta = -0.3926 is Table A.1's value, not an approximation of pi/8.
+    #[allow(clippy::approx_constant)]
     pub fn table_a1() -> Self {
         Self {
             cd: [0.0356, 0.1700, 0.2543, 1.7283, 0.0000],

@@ -1,0 +1,270 @@
+//! The `aerofit` binary end to end: what a user types, what lands on disk, exit statuses.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn aerofit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_aerofit"))
+        .args(args)
+        .output()
+        .expect("the aerofit binary runs")
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("aerofit-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn simulate_writes_a_flight_log_that_reads_back() {
+    let dir = temp_dir("simulate");
+    let path = dir.join("f.csv");
+    let out = aerofit(&[
+        "simulate",
+        "--aircraft",
+        "ultrastick120",
+        "--maneuver",
+        "doublets",
+        "--airspeed-mps",
+        "19",
+        "--duration-s",
+        "20",
+        "--wind-ned",
+        "3,-1,0",
+        "--turbulence",
+        "light",
+        "-o",
+        path.to_str().expect("utf-8 path"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let log = aerofit_flightlog::read(&path).expect("reads back");
+    assert_eq!(log.len(), 1001, "20 s at 50 Hz plus the first row");
+    log.require(&[
+        "gyro_x_radps",
+        "accel_z_mps2",
+        "elevator_rad",
+        "rpm",
+        "gps_lat_deg",
+        "airspeed_mps",
+        "truth_alpha_rad",
+    ])
+    .expect("has the columns identify and estimate need");
+    let wind_n = log.column("truth_wind_n_mps").expect("truth wind");
+    let mean = wind_n.iter().sum::<f64>() / wind_n.len() as f64;
+    assert!(
+        (mean - 3.0).abs() < 1.0,
+        "mean north wind {mean} for --wind-ned 3,-1,0"
+    );
+    assert!(log.meta().and_then(|m| m.aircraft.as_deref()) == Some("ultrastick120"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_usage_exits_2_and_leaves_no_file() {
+    let dir = temp_dir("bad");
+    let path = dir.join("never.csv");
+    let p = path.to_str().expect("utf-8 path");
+    for (args, needle) in [
+        (
+            vec![
+                "simulate",
+                "--aircraft",
+                "glider",
+                "--maneuver",
+                "doublets",
+                "--airspeed-mps",
+                "19",
+                "--duration-s",
+                "5",
+                "-o",
+                p,
+            ],
+            "unknown aircraft",
+        ),
+        (
+            vec![
+                "simulate",
+                "--aircraft",
+                "c172",
+                "--maneuver",
+                "loops",
+                "--airspeed-mps",
+                "50",
+                "--duration-s",
+                "5",
+                "-o",
+                p,
+            ],
+            "--maneuver",
+        ),
+        (
+            vec![
+                "simulate",
+                "--aircraft",
+                "c172",
+                "--maneuver",
+                "doublets",
+                "--airspeed-mps",
+                "12",
+                "--duration-s",
+                "5",
+                "-o",
+                p,
+            ],
+            "lowest it trims at",
+        ),
+        (
+            vec![
+                "simulate",
+                "--aircraft",
+                "c172",
+                "--maneuver",
+                "doublets",
+                "--airspeed-mps",
+                "50",
+                "--duration-s",
+                "-5",
+                "-o",
+                p,
+            ],
+            "duration",
+        ),
+        (
+            vec![
+                "simulate",
+                "--aircraft",
+                "c172",
+                "--maneuver",
+                "doublets",
+                "--airspeed-mps",
+                "50",
+                "--duration-s",
+                "5",
+                "--wind-ned",
+                "1,2",
+                "-o",
+                p,
+            ],
+            "three numbers",
+        ),
+        (
+            vec![
+                "simulate",
+                "--aircraft",
+                "c172",
+                "--maneuver",
+                "doublets",
+                "--airspeed-mps",
+                "50",
+                "--duration-s",
+                "5",
+                "-o",
+                "x.txt",
+            ],
+            ".csv or .parquet",
+        ),
+    ] {
+        let out = aerofit(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(
+            stderr(&out).contains(needle),
+            "{args:?}: message `{}` lacks `{needle}`",
+            stderr(&out)
+        );
+        assert!(!path.exists(), "{args:?} left a file behind");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_failed_simulation_leaves_an_existing_file_intact() {
+    let dir = temp_dir("intact");
+    let path = dir.join("keep.csv");
+    std::fs::write(&path, "time_s\n0\n").expect("seed file");
+    let out = aerofit(&[
+        "simulate",
+        "--aircraft",
+        "c172",
+        "--maneuver",
+        "doublets",
+        "--airspeed-mps",
+        "10",
+        "--duration-s",
+        "5",
+        "-o",
+        path.to_str().expect("utf-8 path"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        std::fs::read_to_string(&path).expect("still there"),
+        "time_s\n0\n"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Every `sim ...` line of flights/generate.sh, as argument lists.
+fn generate_script_invocations() -> Vec<Vec<String>> {
+    let script = std::fs::read_to_string(workspace_root().join("flights/generate.sh"))
+        .expect("flights/generate.sh");
+    script
+        .lines()
+        .filter_map(|l| l.strip_prefix("sim "))
+        .map(|l| l.split_whitespace().map(str::to_owned).collect())
+        .collect()
+}
+
+#[test]
+fn bundled_flights_regenerate_bit_for_bit() {
+    let dir = temp_dir("regen");
+    let invocations = generate_script_invocations();
+    assert!(
+        invocations.len() >= 12,
+        "generate.sh lists the bundled flights"
+    );
+    for mut args in invocations {
+        let o = args
+            .iter()
+            .position(|a| a == "-o")
+            .expect("-o in every line");
+        let bundled = workspace_root().join(&args[o + 1]);
+        let fresh = dir.join(bundled.file_name().expect("file name"));
+        args[o + 1] = fresh.to_string_lossy().into_owned();
+        let mut full = vec!["simulate".to_owned()];
+        full.extend(args);
+        let refs: Vec<&str> = full.iter().map(String::as_str).collect();
+        let out = aerofit(&refs);
+        assert!(out.status.success(), "{full:?}: {}", stderr(&out));
+        let same = std::fs::read(&bundled).expect("bundled flight")
+            == std::fs::read(&fresh).expect("fresh flight");
+        assert!(
+            same,
+            "{} differs from a fresh `aerofit {}`",
+            bundled.display(),
+            full.join(" ")
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn demo_runs_and_prints_the_summary_table() {
+    let dir = temp_dir("demo");
+    let out = aerofit(&["demo", "--out", dir.to_str().expect("utf-8 path")]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("ultrastick120") && table.contains("c172"),
+        "{table}"
+    );
+    assert!(dir.join("ultrastick120_demo.csv").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
