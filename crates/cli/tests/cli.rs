@@ -68,112 +68,47 @@ fn simulate_writes_a_flight_log_that_reads_back() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `aerofit simulate` arguments: a valid C172 flight to `out`, with `changes` (flag, value)
+/// replacing or adding flags.
+fn simulate_args(out: &str, changes: &[(&str, &str)]) -> Vec<String> {
+    let mut flags: Vec<(String, String)> = [
+        ("--aircraft", "c172"),
+        ("--maneuver", "doublets"),
+        ("--airspeed-mps", "50"),
+        ("--duration-s", "5"),
+        ("-o", out),
+    ]
+    .iter()
+    .map(|(f, v)| ((*f).to_owned(), (*v).to_owned()))
+    .collect();
+    for (flag, value) in changes {
+        match flags.iter_mut().find(|(f, _)| f == flag) {
+            Some(entry) => entry.1 = (*value).to_owned(),
+            None => flags.push(((*flag).to_owned(), (*value).to_owned())),
+        }
+    }
+    let mut args = vec!["simulate".to_owned()];
+    args.extend(flags.into_iter().flat_map(|(f, v)| [f, v]));
+    args
+}
+
 #[test]
 fn bad_usage_exits_2_and_leaves_no_file() {
     let dir = temp_dir("bad");
     let path = dir.join("never.csv");
     let p = path.to_str().expect("utf-8 path");
-    for (args, needle) in [
-        (
-            vec![
-                "simulate",
-                "--aircraft",
-                "glider",
-                "--maneuver",
-                "doublets",
-                "--airspeed-mps",
-                "19",
-                "--duration-s",
-                "5",
-                "-o",
-                p,
-            ],
-            "unknown aircraft",
-        ),
-        (
-            vec![
-                "simulate",
-                "--aircraft",
-                "c172",
-                "--maneuver",
-                "loops",
-                "--airspeed-mps",
-                "50",
-                "--duration-s",
-                "5",
-                "-o",
-                p,
-            ],
-            "--maneuver",
-        ),
-        (
-            vec![
-                "simulate",
-                "--aircraft",
-                "c172",
-                "--maneuver",
-                "doublets",
-                "--airspeed-mps",
-                "12",
-                "--duration-s",
-                "5",
-                "-o",
-                p,
-            ],
-            "lowest it trims at",
-        ),
-        (
-            vec![
-                "simulate",
-                "--aircraft",
-                "c172",
-                "--maneuver",
-                "doublets",
-                "--airspeed-mps",
-                "50",
-                "--duration-s",
-                "-5",
-                "-o",
-                p,
-            ],
-            "duration",
-        ),
-        (
-            vec![
-                "simulate",
-                "--aircraft",
-                "c172",
-                "--maneuver",
-                "doublets",
-                "--airspeed-mps",
-                "50",
-                "--duration-s",
-                "5",
-                "--wind-ned",
-                "1,2",
-                "-o",
-                p,
-            ],
-            "three numbers",
-        ),
-        (
-            vec![
-                "simulate",
-                "--aircraft",
-                "c172",
-                "--maneuver",
-                "doublets",
-                "--airspeed-mps",
-                "50",
-                "--duration-s",
-                "5",
-                "-o",
-                "x.txt",
-            ],
-            ".csv or .parquet",
-        ),
-    ] {
-        let out = aerofit(&args);
+    let cases: [(&[(&str, &str)], &str); 6] = [
+        (&[("--aircraft", "glider")], "unknown aircraft"),
+        (&[("--maneuver", "loops")], "--maneuver"),
+        (&[("--airspeed-mps", "12")], "lowest it trims at"),
+        (&[("--duration-s", "-5")], "duration"),
+        (&[("--wind-ned", "1,2")], "three numbers"),
+        (&[("-o", "x.txt")], ".csv or .parquet"),
+    ];
+    for (changes, needle) in cases {
+        let args = simulate_args(p, changes);
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = aerofit(&refs);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
         assert!(
             stderr(&out).contains(needle),
@@ -190,19 +125,11 @@ fn a_failed_simulation_leaves_an_existing_file_intact() {
     let dir = temp_dir("intact");
     let path = dir.join("keep.csv");
     std::fs::write(&path, "time_s\n0\n").expect("seed file");
-    let out = aerofit(&[
-        "simulate",
-        "--aircraft",
-        "c172",
-        "--maneuver",
-        "doublets",
-        "--airspeed-mps",
-        "10",
-        "--duration-s",
-        "5",
-        "-o",
+    let args = simulate_args(
         path.to_str().expect("utf-8 path"),
-    ]);
+        &[("--airspeed-mps", "10")],
+    );
+    let out = aerofit(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(
         std::fs::read_to_string(&path).expect("still there"),
