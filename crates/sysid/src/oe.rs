@@ -1,0 +1,579 @@
+//! The output-error Gauss-Newton iteration with analytic sensitivities.
+#![allow(non_snake_case)]
+
+use crate::discretise::{Discrete, discretise};
+use crate::{OeError, Parameters, Structure};
+use nalgebra::{DMatrix, DVector};
+
+/// One maneuver: inputs and measured outputs (the states) at a fixed sample interval.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Maneuver {
+    /// Sample interval [s].
+    pub dt_s: f64,
+    /// Inputs, N x m (perturbations from trim), held over each interval.
+    pub u: DMatrix<f64>,
+    /// Measured outputs z, N x n (perturbations from trim).
+    pub z: DMatrix<f64>,
+}
+
+/// Iteration settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OeConfig {
+    /// Iteration limit.
+    pub max_iterations: usize,
+    /// Converged when the relative cost change is below this...
+    pub cost_rel_tol: f64,
+    /// ... and every parameter moved by less than this fraction of its standard error ...
+    pub step_over_std_tol: f64,
+    /// ... and R changed by less than this relative amount.
+    pub r_rel_tol: f64,
+    /// Singular values of M below this fraction of the largest are cut (SVD pseudo-inverse).
+    pub svd_cutoff: f64,
+}
+
+impl Default for OeConfig {
+    fn default() -> Self {
+        Self {
+            max_iterations: 30,
+            cost_rel_tol: 1e-6,
+            step_over_std_tol: 0.01,
+            r_rel_tol: 1e-3,
+            svd_cutoff: 1e-10,
+        }
+    }
+}
+
+/// Why the iteration stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// Cost, parameters and R all converged.
+    Converged,
+}
+
+/// The identified model and its statistics.
+#[derive(Clone, Debug)]
+pub struct OeResult {
+    /// Identified parameters.
+    pub params: Parameters,
+    /// theta.
+    pub theta: DVector<f64>,
+    /// Cramer-Rao standard errors of theta.
+    pub theta_std: DVector<f64>,
+    /// Names of theta's entries.
+    pub theta_names: Vec<String>,
+    /// Measurement noise covariance R (diagonal) estimated from the residuals (3.42).
+    pub r_hat: DVector<f64>,
+    /// Cost J after each iteration (3.38).
+    pub cost_history: Vec<f64>,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Why it stopped.
+    pub stop_reason: StopReason,
+    /// Fisher information matrix M (3.40).
+    pub information: DMatrix<f64>,
+}
+
+/// Model outputs y (N x n) of maneuver `k` under `p`.
+pub fn simulate(p: &Parameters, k: usize, maneuver: &Maneuver) -> DMatrix<f64> {
+    let d = discretise(&p.a, &p.b, &p.bias[k], maneuver.dt_s);
+    run(&d, &p.x0[k], maneuver)
+}
+
+fn run(d: &Discrete, x0: &DVector<f64>, maneuver: &Maneuver) -> DMatrix<f64> {
+    let n_samples = maneuver.u.nrows();
+    let n = x0.len();
+    let mut y = DMatrix::zeros(n_samples, n);
+    let mut x = x0.clone();
+    for k in 0..n_samples {
+        y.row_mut(k).copy_from(&x.transpose());
+        let u = maneuver.u.row(k).transpose();
+        x = &d.phi * &x + &d.gamma * u + &d.gamma_bias;
+    }
+    y
+}
+
+/// Discrete sensitivity blocks of one shared parameter: d(Phi), d(Gamma), d(G) where
+/// G = int_0^dt e^{A s} ds (so d(gamma_bias) = dG * bias).
+struct SensitivityBlocks {
+    d_phi: DMatrix<f64>,
+    d_gamma: DMatrix<f64>,
+    d_g: DMatrix<f64>,
+}
+
+/// Exact derivatives of the discretisation with respect to A_ij or B_ij, from the matrix
+/// exponential of the sensitivity-augmented system (Van Loan 1978):
+///
+/// $$ \exp\left(\begin{bmatrix}A & 0 & B & I\\ \partial A & A & \partial B & 0\\ 0&0&0&0\end{bmatrix}\Delta t\right)
+///    = \begin{bmatrix}\Phi & 0 & \Gamma & G\\ \partial\Phi & \Phi & \partial\Gamma & \partial G\\ 0&0&I&0\end{bmatrix} $$
+fn sensitivity_blocks(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    da: &DMatrix<f64>,
+    db: &DMatrix<f64>,
+    dt: f64,
+) -> SensitivityBlocks {
+    let n = a.nrows();
+    let m = b.ncols();
+    let size = 2 * n + m + n;
+    let mut z = DMatrix::zeros(size, size);
+    z.view_mut((0, 0), (n, n)).copy_from(a);
+    z.view_mut((0, 2 * n), (n, m)).copy_from(b);
+    z.view_mut((0, 2 * n + m), (n, n)).fill_with_identity();
+    z.view_mut((n, 0), (n, n)).copy_from(da);
+    z.view_mut((n, n), (n, n)).copy_from(a);
+    z.view_mut((n, 2 * n), (n, m)).copy_from(db);
+    let e = (z * dt).exp();
+    SensitivityBlocks {
+        d_phi: e.view((n, 0), (n, n)).into_owned(),
+        d_gamma: e.view((n, 2 * n), (n, m)).into_owned(),
+        d_g: e.view((n, 2 * n + m), (n, n)).into_owned(),
+    }
+}
+
+/// G = int_0^dt e^{A s} ds.
+fn integral_of_exp(a: &DMatrix<f64>, dt: f64) -> DMatrix<f64> {
+    let n = a.nrows();
+    let mut z = DMatrix::zeros(2 * n, 2 * n);
+    z.view_mut((0, 0), (n, n)).copy_from(a);
+    z.view_mut((0, n), (n, n)).fill_with_identity();
+    (z * dt).exp().view((0, n), (n, n)).into_owned()
+}
+
+/// Residuals, cost terms, M and the gradient for the current parameters.
+struct Evaluation {
+    cost: f64,
+    information: DMatrix<f64>,
+    gradient: DVector<f64>,
+}
+
+/// Cost only (for step acceptance).
+fn cost(p: &Parameters, maneuvers: &[Maneuver], r: &DVector<f64>) -> Result<f64, String> {
+    let mut j = 0.0;
+    for (k, m) in maneuvers.iter().enumerate() {
+        let y = simulate(p, k, m);
+        let v = &m.z - &y;
+        for (col, rr) in v.column_iter().zip(r.iter()) {
+            j += 0.5 * col.norm_squared() / rr;
+        }
+    }
+    if j.is_finite() {
+        Ok(j)
+    } else {
+        Err(format!("cost {j}"))
+    }
+}
+
+#[allow(clippy::too_many_lines)]
+fn evaluate(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+    r: &DVector<f64>,
+) -> Result<Evaluation, String> {
+    let n = structure.n();
+    let m_in = structure.m();
+    let n_theta = structure.n_theta(maneuvers.len());
+    let n_shared = structure.n_shared();
+    let dt = maneuvers[0].dt_s;
+    let d0 = discretise(&p.a, &p.b, &DVector::zeros(n), dt);
+    let g_int = integral_of_exp(&p.a, dt);
+    let blocks: Vec<SensitivityBlocks> = structure
+        .free_a
+        .iter()
+        .map(|&(i, j)| {
+            let mut da = DMatrix::zeros(n, n);
+            da[(i, j)] = 1.0;
+            sensitivity_blocks(&p.a, &p.b, &da, &DMatrix::zeros(n, m_in), dt)
+        })
+        .chain(structure.free_b.iter().map(|&(i, j)| {
+            // dGamma/dB_ij = G e_i e_j^T; A does not change.
+            let mut d_gamma = DMatrix::zeros(n, m_in);
+            d_gamma.set_column(j, &g_int.column(i));
+            SensitivityBlocks {
+                d_phi: DMatrix::zeros(n, n),
+                d_gamma,
+                d_g: DMatrix::zeros(n, n),
+            }
+        }))
+        .collect();
+    let r_inv = r.map(|x| 1.0 / x);
+    let mut information = DMatrix::zeros(n_theta, n_theta);
+    let mut gradient = DVector::zeros(n_theta);
+    let mut cost = 0.0;
+    for (k, man) in maneuvers.iter().enumerate() {
+        let bias = &p.bias[k];
+        let gamma_bias = &g_int * bias;
+        let n_samples_k = man.u.nrows();
+        let offset = structure.maneuver_offset(k);
+        // Parameters that move this maneuver: shared ones plus its own.
+        let local: Vec<usize> = (0..n_shared)
+            .chain(offset..offset + structure.n_per_maneuver())
+            .collect();
+        let mut s: Vec<DVector<f64>> = vec![DVector::zeros(n); local.len()];
+        // Initial sensitivities of x0 entries are unit vectors.
+        if structure.estimate_x0 {
+            let x0_start = n_shared + structure.free_bias.len();
+            for i in 0..n {
+                s[x0_start + i][i] = 1.0;
+            }
+        }
+        let mut x = p.x0[k].clone();
+        let mut sens_rows = DMatrix::zeros(n, local.len());
+        for step in 0..n_samples_k {
+            let z = man.z.row(step).transpose();
+            let v = &z - &x;
+            for i in 0..n {
+                cost += 0.5 * v[i] * v[i] * r_inv[i];
+            }
+            for (c, sc) in s.iter().enumerate() {
+                sens_rows.set_column(c, sc);
+            }
+            // (3.40), (3.41): M += S' R^-1 S, g += S' R^-1 v.
+            let weighted = DMatrix::from_fn(n, local.len(), |i, c| sens_rows[(i, c)] * r_inv[i]);
+            let m_local = sens_rows.transpose() * &weighted;
+            let g_local = weighted.transpose() * &v;
+            for (a_idx, &ga) in local.iter().enumerate() {
+                gradient[ga] += g_local[a_idx];
+                for (b_idx, &gb) in local.iter().enumerate() {
+                    information[(ga, gb)] += m_local[(a_idx, b_idx)];
+                }
+            }
+            // Propagate the state and the sensitivities one step.
+            let u = man.u.row(step).transpose();
+            let x_next = &d0.phi * &x + &d0.gamma * &u + &gamma_bias;
+            for (c, sc) in s.iter_mut().enumerate() {
+                let mut next = &d0.phi * &*sc;
+                if c < n_shared {
+                    let bl = &blocks[c];
+                    next += &bl.d_phi * &x + &bl.d_gamma * &u + &bl.d_g * bias;
+                } else {
+                    let local_index = c - n_shared;
+                    if local_index < structure.free_bias.len() {
+                        // d x_{k+1} / d bias_i = G e_i.
+                        next += g_int.column(structure.free_bias[local_index]);
+                    }
+                }
+                *sc = next;
+            }
+            x = x_next;
+            if !x.iter().all(|v| v.is_finite() && v.abs() < 1e6) {
+                return Err(format!(
+                    "maneuver {k} state reached {:.3e} at sample {step}",
+                    x.amax()
+                ));
+            }
+        }
+    }
+    Ok(Evaluation {
+        cost,
+        information,
+        gradient,
+    })
+}
+
+/// M scaled to unit diagonal, D^-1 M D^-1 with D = sqrt(diag M), so that the singular-value
+/// cut-off compares parameters of different units fairly (an rpm derivative is 1e-3 of a
+/// rate derivative), and the scale D.
+fn scaled(information: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    let d = information
+        .diagonal()
+        .map(|v| v.max(f64::MIN_POSITIVE).sqrt());
+    let m = DMatrix::from_fn(information.nrows(), information.ncols(), |i, j| {
+        information[(i, j)] / (d[i] * d[j])
+    });
+    (m, d)
+}
+
+/// Pseudo-inverse of M through the scaled SVD, with singular values of the scaled matrix
+/// below `cutoff` (relative to the largest) dropped; and the rank kept.
+fn pseudo_inverse(information: &DMatrix<f64>, cutoff: f64) -> (DMatrix<f64>, usize) {
+    let (m, d) = scaled(information);
+    let svd = m.svd(true, true);
+    let eps = cutoff * svd.singular_values.max();
+    let rank = svd.singular_values.iter().filter(|&&s| s > eps).count();
+    let inv = svd
+        .pseudo_inverse(eps)
+        .unwrap_or_else(|_| DMatrix::zeros(information.nrows(), information.ncols()));
+    let n = information.nrows();
+    (
+        DMatrix::from_fn(n, n, |i, j| inv[(i, j)] / (d[i] * d[j])),
+        rank,
+    )
+}
+
+/// Solves M dtheta = g (3.41) with the scaled pseudo-inverse; returns the step and the rank.
+fn solve_step(
+    information: &DMatrix<f64>,
+    gradient: &DVector<f64>,
+    cutoff: f64,
+) -> (DVector<f64>, usize) {
+    let (inv, rank) = pseudo_inverse(information, cutoff);
+    (inv * gradient, rank)
+}
+
+/// Output-error fit (thesis Sec. 3.2.2; Klein & Morelli 2006 ch. 6).
+///
+/// Gauss-Newton: $M = \sum_k S_k^\top R^{-1} S_k$ (3.40),
+/// $\Delta\theta = M^{-1}\sum_k S_k^\top R^{-1} v_k$ (3.41), with S = dy/dtheta from the exact
+/// sensitivity recursion; a step that raises the cost is halved up to 10 times. R is
+/// re-estimated from the residuals after every step, $R = \mathrm{diag}(\frac1N\sum v v^\top)$
+/// (3.42), and the fit stops when the relative cost change, every parameter change relative
+/// to its standard error and the relative change of R are all below their tolerances.
+///
+/// # Errors
+/// [`OeError::Data`] for inconsistent data, [`OeError::Diverged`] when the model blows up in
+/// simulation, [`OeError::NotConverged`] at the iteration limit,
+/// [`OeError::SingularInformationMatrix`] when parameters are not identifiable.
+pub fn fit(
+    structure: &Structure,
+    initial: &Parameters,
+    maneuvers: &[Maneuver],
+    config: &OeConfig,
+) -> Result<OeResult, OeError> {
+    check_data(structure, initial, maneuvers)?;
+    let mut p = initial.clone();
+    let mut theta = structure.pack(&p);
+    let names = structure.names(maneuvers.len());
+    // Start R from the residuals of the initial model (3.42).
+    let n = structure.n();
+    let mut r = residual_covariance(structure, &p, maneuvers)
+        .map_err(|why| OeError::Diverged { iteration: 0, why })?;
+    let mut cost_history = Vec::new();
+    let mut last_rel_change = f64::INFINITY;
+    for iteration in 1..=config.max_iterations {
+        let ev = evaluate(structure, &p, maneuvers, &r)
+            .map_err(|why| OeError::Diverged { iteration, why })?;
+        let (mut step, rank) = solve_step(&ev.information, &ev.gradient, config.svd_cutoff);
+        if rank < theta.len() {
+            return Err(singular(&ev.information, rank, &names, config.svd_cutoff));
+        }
+        // Step halving until the cost falls (same R for the comparison).
+        let mut accepted = None;
+        for _ in 0..10 {
+            let trial_theta = &theta + &step;
+            let mut trial = p.clone();
+            structure.unpack(&trial_theta, &mut trial);
+            match cost(&trial, maneuvers, &r) {
+                Ok(j) if j <= ev.cost => {
+                    accepted = Some((trial_theta, trial));
+                    break;
+                }
+                _ => step *= 0.5,
+            }
+        }
+        let Some((new_theta, new_p)) = accepted else {
+            // No descent along the Gauss-Newton direction: at the minimum to rounding.
+            cost_history.push(ev.cost);
+            return Ok(finish(p, theta, &ev, r, names, cost_history, iteration));
+        };
+        let crb_std = crb_std(&ev.information, config.svd_cutoff);
+        let max_step_over_std = step
+            .iter()
+            .zip(crb_std.iter())
+            .map(|(d, s)| d.abs() / s.max(f64::MIN_POSITIVE))
+            .fold(0.0, f64::max);
+        theta = new_theta;
+        p = new_p;
+        let r_new = residual_covariance(structure, &p, maneuvers)
+            .map_err(|why| OeError::Diverged { iteration, why })?;
+        let r_change = (0..n)
+            .map(|i| ((r_new[i] - r[i]) / r[i]).abs())
+            .fold(0.0, f64::max);
+        r = r_new;
+        let new_cost =
+            cost(&p, maneuvers, &r).map_err(|why| OeError::Diverged { iteration, why })?;
+        last_rel_change = cost_history
+            .last()
+            .map_or(f64::INFINITY, |&c: &f64| ((c - new_cost) / c).abs());
+        cost_history.push(new_cost);
+        if last_rel_change < config.cost_rel_tol
+            && max_step_over_std < config.step_over_std_tol
+            && r_change < config.r_rel_tol
+        {
+            let ev = evaluate(structure, &p, maneuvers, &r)
+                .map_err(|why| OeError::Diverged { iteration, why })?;
+            return Ok(finish(p, theta, &ev, r, names, cost_history, iteration));
+        }
+    }
+    Err(OeError::NotConverged {
+        iterations: config.max_iterations,
+        cost: cost_history.last().copied().unwrap_or(f64::NAN),
+        relative_change: last_rel_change,
+    })
+}
+
+fn finish(
+    params: Parameters,
+    theta: DVector<f64>,
+    ev: &Evaluation,
+    r_hat: DVector<f64>,
+    theta_names: Vec<String>,
+    cost_history: Vec<f64>,
+    iterations: usize,
+) -> OeResult {
+    let theta_std = crb_std(&ev.information, 1e-10);
+    OeResult {
+        params,
+        theta,
+        theta_std,
+        theta_names,
+        r_hat,
+        cost_history,
+        iterations,
+        stop_reason: StopReason::Converged,
+        information: ev.information.clone(),
+    }
+}
+
+/// Cramer-Rao standard errors sqrt(diag(M^-1)) through the scaled pseudo-inverse.
+fn crb_std(information: &DMatrix<f64>, cutoff: f64) -> DVector<f64> {
+    pseudo_inverse(information, cutoff)
+        .0
+        .diagonal()
+        .map(|v| v.max(0.0).sqrt())
+}
+
+fn singular(information: &DMatrix<f64>, rank: usize, names: &[String], cutoff: f64) -> OeError {
+    let svd = scaled(information).0.svd(false, true);
+    let eps = cutoff * svd.singular_values.max();
+    let mut weak = Vec::new();
+    if let Some(v_t) = &svd.v_t {
+        for (k, s) in svd.singular_values.iter().enumerate() {
+            if *s <= eps {
+                // The parameter that dominates the null direction.
+                let row = v_t.row(k);
+                let idx = row
+                    .iter()
+                    .enumerate()
+                    .max_by(|x, y| x.1.abs().total_cmp(&y.1.abs()))
+                    .map_or(0, |(i, _)| i);
+                weak.push(names[idx].clone());
+            }
+        }
+    }
+    OeError::SingularInformationMatrix {
+        rank,
+        n_theta: names.len(),
+        names: weak,
+    }
+}
+
+/// R = diag(1/N sum v v') over all maneuvers (3.42), floored to avoid a zero weight.
+fn residual_covariance(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+) -> Result<DVector<f64>, String> {
+    let n = structure.n();
+    let mut sum = DVector::zeros(n);
+    let mut count = 0usize;
+    for (k, m) in maneuvers.iter().enumerate() {
+        let v = &m.z - simulate(p, k, m);
+        for i in 0..n {
+            sum[i] += v.column(i).norm_squared();
+        }
+        count += m.z.nrows();
+    }
+    let r = sum / count as f64;
+    if !r.iter().all(|x| x.is_finite()) {
+        return Err("non-finite residuals".to_owned());
+    }
+    Ok(r.map(|x| x.max(1e-12)))
+}
+
+fn check_data(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+) -> Result<(), OeError> {
+    let bad = |m: String| Err(OeError::Data(m));
+    if maneuvers.is_empty() {
+        return bad("no maneuvers".to_owned());
+    }
+    let (n, m) = (structure.n(), structure.m());
+    if p.a.shape() != (n, n)
+        || p.b.shape() != (n, m)
+        || p.bias.len() != maneuvers.len()
+        || p.x0.len() != maneuvers.len()
+    {
+        return bad("parameter shapes do not match the structure and maneuver count".to_owned());
+    }
+    let dt = maneuvers[0].dt_s;
+    for (k, man) in maneuvers.iter().enumerate() {
+        if man.u.ncols() != m || man.z.ncols() != n || man.u.nrows() != man.z.nrows() {
+            return bad(format!(
+                "maneuver {k}: inputs {:?} and outputs {:?} do not match {n} states, {m} inputs",
+                man.u.shape(),
+                man.z.shape()
+            ));
+        }
+        if man.u.nrows() < 10 {
+            return bad(format!("maneuver {k} has only {} samples", man.u.nrows()));
+        }
+        if (man.dt_s - dt).abs() > 1e-9 * dt || dt <= 0.0 {
+            return bad(format!(
+                "maneuver {k}: sample interval {} s differs from {dt} s",
+                man.dt_s
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aerofit_testkit::central_difference_jacobian;
+
+    fn small_problem() -> (Structure, Parameters, Vec<Maneuver>) {
+        let names = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+        let structure = Structure {
+            states: names(&["x1", "x2"]),
+            inputs: names(&["u1"]),
+            free_a: vec![(0, 0), (0, 1), (1, 0), (1, 1)],
+            free_b: vec![(0, 0), (1, 0)],
+            free_bias: vec![0, 1],
+            estimate_x0: true,
+        };
+        let p = Parameters {
+            a: DMatrix::from_row_slice(2, 2, &[-0.5, 1.0, -2.0, -0.8]),
+            b: DMatrix::from_row_slice(2, 1, &[0.3, -1.2]),
+            bias: vec![DVector::from_vec(vec![0.05, -0.02]); 2],
+            x0: vec![
+                DVector::from_vec(vec![0.1, -0.2]),
+                DVector::from_vec(vec![0.0, 0.3]),
+            ],
+        };
+        let man = |phase: f64| Maneuver {
+            dt_s: 0.05,
+            u: DMatrix::from_fn(80, 1, |i, _| ((i as f64) * 0.2 + phase).sin()),
+            z: DMatrix::from_fn(80, 2, |i, j| 0.01 * (i as f64 + j as f64).cos()),
+        };
+        (structure, p, vec![man(0.0), man(1.0)])
+    }
+
+    /// The gradient of the cost from the analytic sensitivities equals a central difference of
+    /// the cost: g = -dJ/dtheta (with R fixed). Central differences at h = 1e-6 are good to
+    /// about 1e-8 relative here.
+    #[test]
+    fn analytic_gradient_matches_finite_differences_of_the_cost() {
+        let (structure, p, maneuvers) = small_problem();
+        let r = DVector::from_vec(vec![0.01, 0.02]);
+        let ev = evaluate(&structure, &p, &maneuvers, &r).expect("evaluates");
+        let theta = structure.pack(&p);
+        let cost_of = |th: &DVector<f64>| {
+            let mut q = p.clone();
+            structure.unpack(th, &mut q);
+            DVector::from_element(1, cost(&q, &maneuvers, &r).expect("finite"))
+        };
+        let fd = central_difference_jacobian(cost_of, &theta, 1e-6);
+        for j in 0..theta.len() {
+            let analytic = -ev.gradient[j];
+            assert!(
+                (analytic - fd[(0, j)]).abs() <= 1e-6 * fd[(0, j)].abs().max(1.0),
+                "theta[{j}]: analytic {analytic}, finite difference {}",
+                fd[(0, j)]
+            );
+        }
+    }
+}
