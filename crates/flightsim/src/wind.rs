@@ -49,7 +49,7 @@ const V_MIN_MPS: f64 = 1.0;
 /// fraction.
 const V_RECOMPUTE_REL: f64 = 1e-3;
 /// ChaCha stream ids of the three gust components (`u`, `v`, `w` add 0, 1, 2). They are
-/// disjoint from the sensor streams of `sensors.rs`, so a turbulence seed equal to a sensor seed
+/// disjoint from the sensor streams of `sensors/mod.rs`, so a turbulence seed equal to a sensor seed
 /// still gives independent noise.
 const STREAM_WIND_BASE: u64 = 0x5749_4e44_0000_0000; // "WIND"
 
