@@ -86,6 +86,21 @@ fn every_bundled_flight_loads_with_identify_and_estimate_columns() {
             "{}: airspeed error rms {v_err}",
             path.display()
         );
+        // GPS height is the true height plus its error (Gauss-Markov 3 m plus 0.5 m white).
+        let gps_alt = log.sparse(col::GPS_ALT_M).expect("gps alt");
+        let truth_alt = c(col::TRUTH_ALT_M);
+        let alt_err: Vec<f64> = gps_alt
+            .row
+            .iter()
+            .zip(&gps_alt.values)
+            .map(|(&k, h)| h - truth_alt[k])
+            .collect();
+        let alt_rms = rms(&alt_err, &vec![0.0; alt_err.len()]);
+        assert!(
+            alt_rms < 12.0,
+            "{}: GPS height error rms {alt_rms} m",
+            path.display()
+        );
         let a_err = rms(c(col::ALPHA), c(col::TRUTH_ALPHA)).to_degrees();
         assert!(
             a_err > 0.25 && a_err < 0.35,

@@ -78,8 +78,8 @@ pub fn euler_from_quat_ned_body(quat_ned_body: &UnitQuaternion<f64>) -> Euler {
 /// \begin{bmatrix}p\\ q\\ r\end{bmatrix} $$
 ///
 /// The extracted thesis text lost the minus sign of the (2,3) entry; `-sin(phi)` is the
-/// standard kinematics (a positive yaw rate with the wings banked right lowers the nose
-/// attitude of the body y axis), and the test below checks it against the DCM derivative.
+/// standard kinematics (with phi > 0, r has a component -r sin(phi) about the horizontal
+/// pitch axis, lowering the nose), and the test below checks it against the DCM derivative.
 ///
 /// `omega_body` = [p, q, r] [rad/s]; returns [phi_dot, theta_dot, psi_dot] [rad/s]. Singular at
 /// theta = +-90 deg, where it returns non-finite values: callers that can reach it integrate a

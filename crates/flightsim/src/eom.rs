@@ -118,8 +118,9 @@ fn advance(state: &RigidBodyState, d: &StateDerivative, h: f64) -> RigidBodyStat
     RigidBodyState {
         pos_ned_m: state.pos_ned_m + d.pos_ned_dot * h,
         v_body_mps: state.v_body_mps + d.v_body_dot * h,
-        // Intermediate RK4 stages stay un-normalised; the step result is normalised.
-        quat_ned_body: UnitQuaternion::new_unchecked(
+        // Normalised at every stage: nalgebra rotates with the unit-quaternion formula, which
+        // for |q| != 1 stretches the rotated part of a vector by |q|^2.
+        quat_ned_body: UnitQuaternion::from_quaternion(
             state.quat_ned_body.quaternion() + d.quat_dot * h,
         ),
         omega_body_radps: state.omega_body_radps + d.omega_body_dot * h,

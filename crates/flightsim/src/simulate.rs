@@ -289,10 +289,13 @@ fn fly(
     let n_steps = (scenario.duration_s * scenario.sim_rate_hz).round() as usize;
     let n_rows = n_steps / decimation + 1;
     let seed = scenario.seed;
+    // The local NED frame has its origin at sea level under the start point, so that
+    // -pos_ned.z is the height; the simulator's sea level is the WGS-84 ellipsoid (no geoid),
+    // which makes gps_alt_m the height above the ellipsoid as flight-log-v1 asks.
     let origin = GeodeticOrigin {
         lat_deg: ORIGIN_LAT_DEG,
         lon_deg: ORIGIN_LON_DEG,
-        alt_m: altitude_m,
+        alt_m: 0.0,
     };
     let mut wind = WindModel::new(
         scenario.wind_ned_mps,

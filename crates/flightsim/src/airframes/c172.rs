@@ -7,6 +7,13 @@
 //! marked as such: the propeller diameter (75 in) and the stall angle (clean CLmax 1.6 near
 //! 16 deg, where Table A.1's linear lift curve stops being valid). Cm_alpha_dot is not in
 //! Table A.1 and CL_alpha_dot is 0 there, so neither alpha-dot term is modelled.
+//!
+//! The propeller position of Table A.2 (rx = 0.9576 m, rz = -0.6756 m) is used as the thesis
+//! states it, relative to the CG: the thrust line 0.68 m above the CG, a nose-down thrust
+//! moment. (The same numbers are JSBSim c172p's thruster location in its structural frame,
+//! 37.7 in and 26.6 in, where the thrust line sits below the CG; the thesis's simulation is
+//! what aerofit reproduces.) Forces use stability axes (lift and drag rotated by alpha);
+//! JSBSim uses wind axes, which adds about -CD sin(beta) to the side force.
 
 use super::hat_rates;
 use crate::airframe::{

@@ -19,11 +19,13 @@
 //! 2. **Increments that reproduce Table D.2 at the D.3 trim.** Each coefficient gets terms
 //!    linear in (alpha - alpha_ref), q-hat, (de - de_ref), beta, p-hat, r-hat, da, dr and a
 //!    speed term in s(u-hat) = 0.15 tanh(u-hat / 0.15), u-hat = V/V_ref - 1 (Roskam's C_Du,
-//!    C_Lu, C_mu, bounded so that they cannot dominate far from trim). All of them vanish at
-//!    the trim, so they change no trim value, and the dimensional derivatives are linear in
+//!    C_Lu, C_mu, bounded so that they cannot dominate far from trim). The longitudinal ones
+//!    vanish at the trim, so they change no trim value; the lateral ones are linear in beta,
+//!    da, dr, which are small but not zero in the trim (propeller torque), so a few passes of
+//!    trim-then-solve converge on them. The dimensional derivatives are linear in all of
 //!    them: the 12 longitudinal and 15 lateral ones are solved, in [`calibrated`], from the
 //!    simulator's own numerical linearisation so that it reproduces the Table D.2 entries
-//!    exactly. The X row of Table D.2 (Xu, Xw, Xq, Xde) is larger than a drag polar and the
+//!    (the test `ultrastick_linearisation_reproduces_table_d2` checks it to 1e-4). The X row of Table D.2 (Xu, Xw, Xq, Xde) is larger than a drag polar and the
 //!    D.2 propeller explain; the increments carry that too, as the identified aircraft did.
 //!    The lateral coefficients Cl_r and Cn_p scale with CL/CL_ref (strip theory: Cl_r ~ CL/4,
 //!    Cn_p ~ -CL/8), so roll-yaw coupling also changes with speed.
@@ -41,9 +43,17 @@
 //! - Xtheta = -g cos(theta), Ztheta = -g sin(theta) and Yphi = g cos(theta) are gravity, not
 //!   aerodynamics: the simulator produces them from the trim attitude.
 //!
-//! D.2's propeller, CT = 0.1364 - 0.0696 J and CP = 0.0861 - 0.0441 J (both fall with J; the
-//! extraction lost the minus signs), makes only 2.7 N at the 1974 rpm of D.3, which would need
-//! L/D = 30; with the drag polar above the trim rpm comes out near 2900 rpm instead.
+//! D.2's propeller: CT = 0.1364 - 0.0696 J (thrust falls with advance ratio; the extraction
+//! lost the minus sign) and CP = 0.0861 + 0.0441 J (read with a plus: with a minus the
+//! efficiency J CT / CP would exceed 1 above J = 0.63). At the 1974 rpm of D.3 it makes only
+//! 2.7 N, which would need L/D = 65 in D.3's 1 deg climb; with the drag polar above the
+//! trim rpm comes out near 2900 rpm instead.
+//!
+//! Consequences worth knowing: the X-row increments that reproduce Xq = +6.777 and
+//! Xde = +13.444 are CD_q = -36 and CD_de = -0.66 /rad, so the total drag coefficient falls
+//! below zero at pitch rates above about 0.3 rad/s or 5 deg of elevator from trim. The
+//! identification maneuvers stay near that (q within 0.25 rad/s). Lr = -1.922 is also
+//! physically odd for a fin above the roll axis, but the minus sign is printed.
 
 use super::hat_rates;
 use crate::airframe::{
@@ -307,7 +317,7 @@ fn airframe_with(aero: UltraStickAero) -> Airframe {
         propeller: Propeller {
             diameter_m: 18.0 * 0.0254,      // APC 18x12 (D.2)
             ct_poly: vec![0.1364, -0.0696], // (D.1)
-            cp_poly: vec![0.0861, -0.0441], // (D.2)
+            cp_poly: vec![0.0861, 0.0441],  // (D.2)
             r_thrust_body_m: Vector3::zeros(),
             rpm_min: 500.0,
             rpm_max: 7000.0,
@@ -423,7 +433,7 @@ fn solve_reference_trim(aero: &mut UltraStickAero) {
 /// The calibrated coefficient model (computed once, then cached).
 ///
 /// The increments enter the Table D.2 entries linearly, so one solve of the 12x12
-/// (longitudinal) and 15x15 (lateral) sensitivity systems fits them; two passes absorb the
+/// (longitudinal) and 15x15 (lateral) sensitivity systems fits them; three passes absorb the
 /// small lateral trim shift (propeller torque trims with a little aileron and sideslip).
 pub fn calibrated() -> &'static UltraStickAero {
     static CALIBRATED: OnceLock<UltraStickAero> = OnceLock::new();
