@@ -40,3 +40,66 @@ pub enum OeError {
         relative_change: f64,
     },
 }
+
+/// Why identifying an axis from flights failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum IdentifyError {
+    /// The flight data is unusable (missing columns, bad values): bad input.
+    #[error(transparent)]
+    FlightLog(#[from] aerofit_flightlog::FlightLogError),
+    /// An input was not moved enough to identify its derivatives.
+    #[error(
+        "{axis}: {input} has {rms:.2} {unit} RMS about trim in its most active maneuver; {advice}"
+    )]
+    NoExcitation {
+        /// `longitudinal` or `lateral`.
+        axis: &'static str,
+        /// The input column.
+        input: String,
+        /// Its largest RMS perturbation over one maneuver, in `unit`.
+        rms: f64,
+        /// `deg`, `rpm` or `N`.
+        unit: &'static str,
+        /// What input would do.
+        advice: &'static str,
+    },
+    /// No maneuvers were found in the flights.
+    #[error(
+        "{axis}: no maneuvers found in {files:?}: no input steps above the noise (give --window T0:T1)"
+    )]
+    NoManeuvers {
+        /// `longitudinal` or `lateral`.
+        axis: &'static str,
+        /// The flights searched.
+        files: Vec<String>,
+    },
+    /// No quiet trim segment before the first input.
+    #[error(
+        "{file}: no quiet segment of at least 2 s before the first input to take the trim from (give --trim-window T0:T1)"
+    )]
+    NoTrim {
+        /// The flight.
+        file: String,
+    },
+    /// The sample interval is not uniform enough for a fixed-step discretisation.
+    #[error(
+        "{file}: sample interval varies ({min_s} to {max_s} s) inside a maneuver; resample the log to a fixed rate first"
+    )]
+    NonUniformTime {
+        /// The flight.
+        file: String,
+        /// Smallest interval [s].
+        min_s: f64,
+        /// Largest interval [s].
+        max_s: f64,
+    },
+    /// The output-error iteration failed.
+    #[error("{axis}: {source}")]
+    Oe {
+        /// `longitudinal` or `lateral`.
+        axis: &'static str,
+        /// What failed.
+        source: OeError,
+    },
+}

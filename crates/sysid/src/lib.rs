@@ -23,11 +23,21 @@
 #![deny(missing_docs)]
 
 mod discretise;
+mod equation_error;
 mod error;
+mod identify;
 mod oe;
+pub mod prepare;
+mod stats;
 mod structure;
 
 pub use discretise::{Discrete, discretise};
-pub use error::OeError;
-pub use oe::{Maneuver, OeConfig, OeResult, StopReason, fit, simulate};
+pub use equation_error::equation_error;
+pub use error::{IdentifyError, OeError};
+pub use identify::{AxisFit, IdentifyConfig, axis_structure, identify_axis, validate_axis};
+pub use oe::{
+    IterationReport, Maneuver, Observer, OeConfig, OeResult, Silent, StopReason, fit, fit_observed,
+    simulate,
+};
+pub use stats::{OutputMetrics, output_metrics};
 pub use structure::{Parameters, Structure};

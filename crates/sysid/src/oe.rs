@@ -43,6 +43,35 @@ impl Default for OeConfig {
     }
 }
 
+/// What one iteration did, for progress reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterationReport {
+    /// Iteration number, from 1.
+    pub iteration: usize,
+    /// Cost J after the step, with the re-estimated R.
+    pub cost: f64,
+    /// Largest |step| / standard error over the parameters.
+    pub max_step_over_std: f64,
+    /// Relative cost change.
+    pub relative_cost_change: f64,
+    /// Largest relative change of an R entry.
+    pub r_change: f64,
+}
+
+/// Sees each iteration (the solver itself never prints).
+pub trait Observer {
+    /// Called after every accepted step.
+    fn iteration(&mut self, report: &IterationReport);
+}
+
+/// An observer that ignores everything.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Silent;
+
+impl Observer for Silent {
+    fn iteration(&mut self, _report: &IterationReport) {}
+}
+
 /// Why the iteration stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StopReason {
@@ -330,6 +359,20 @@ pub fn fit(
     maneuvers: &[Maneuver],
     config: &OeConfig,
 ) -> Result<OeResult, OeError> {
+    fit_observed(structure, initial, maneuvers, config, &mut Silent)
+}
+
+/// [`fit`], reporting each iteration to `observer`.
+///
+/// # Errors
+/// As [`fit`].
+pub fn fit_observed(
+    structure: &Structure,
+    initial: &Parameters,
+    maneuvers: &[Maneuver],
+    config: &OeConfig,
+    observer: &mut dyn Observer,
+) -> Result<OeResult, OeError> {
     check_data(structure, initial, maneuvers)?;
     let mut p = initial.clone();
     let mut theta = structure.pack(&p);
@@ -386,6 +429,13 @@ pub fn fit(
             .last()
             .map_or(f64::INFINITY, |&c: &f64| ((c - new_cost) / c).abs());
         cost_history.push(new_cost);
+        observer.iteration(&IterationReport {
+            iteration,
+            cost: new_cost,
+            max_step_over_std,
+            relative_cost_change: last_rel_change,
+            r_change,
+        });
         if last_rel_change < config.cost_rel_tol
             && max_step_over_std < config.step_over_std_tol
             && r_change < config.r_rel_tol

@@ -139,10 +139,10 @@ pub fn c172() -> Airframe {
             tau_s: 0.05,
         },
         aero: Box::new(C172Aero::table_a1()),
-        input_amplitude_rad: [3f64.to_radians(), 3f64.to_radians(), 3f64.to_radians()],
+        input_amplitude_rad: [4f64.to_radians(), 4f64.to_radians(), 4f64.to_radians()],
         pulse_width_s: [0.7, 1.0, 1.0],
         free_response_s: 8.0,
-        rpm_step: 100.0,
+        rpm_step: 200.0,
         default_altitude_m: 1500.0,
         sweep_min_airspeed_mps: 32.0,
     }

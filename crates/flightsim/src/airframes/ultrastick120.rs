@@ -329,10 +329,13 @@ fn airframe_with(aero: UltraStickAero) -> Airframe {
             tau_s: 0.03,
         },
         aero: Box::new(aero),
-        input_amplitude_rad: [2f64.to_radians(), 3f64.to_radians(), 3f64.to_radians()],
+        // Large enough that the 0.7 deg potentiometer noise is a small fraction of the input
+        // (errors in the inputs bias output-error estimates towards zero), small enough that
+        // alpha stays within 2 deg of trim.
+        input_amplitude_rad: [4f64.to_radians(), 5f64.to_radians(), 5f64.to_radians()],
         pulse_width_s: [0.35, 0.4, 0.5],
         free_response_s: 3.0,
-        rpm_step: 300.0,
+        rpm_step: 600.0,
         default_altitude_m: 300.0,
         // Thesis Flight 26 slowed to 13 m/s.
         sweep_min_airspeed_mps: 13.0,

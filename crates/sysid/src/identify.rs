@@ -1,0 +1,618 @@
+//! Identifying one axis from flights: trim, maneuvers, equation-error start, output error.
+
+use crate::prepare::{
+    AxisSignals, SegmentConfig, Window, auto_trim_window, axis_signals, median_dt, split_maneuvers,
+    window_of_times,
+};
+use crate::stats::{OutputMetrics, output_metrics};
+use crate::{
+    IdentifyError, Maneuver, Observer, OeConfig, OeResult, Parameters, Structure, equation_error,
+    fit_observed, simulate,
+};
+use aerofit_flightlog::FlightLog;
+use aerofit_model::{Axis, AxisModel};
+use nalgebra::{DMatrix, DVector};
+
+/// Standard gravity [m/s^2] in the fixed gravity entries of A.
+const G_MPS2: f64 = 9.80665;
+
+/// Settings of an axis identification.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IdentifyConfig {
+    /// Automatic maneuver splitting.
+    pub segment: SegmentConfig,
+    /// Output-error iteration.
+    pub oe: OeConfig,
+    /// Trim window [s] (same for every flight); `None` finds the quiet segment before the
+    /// first input.
+    pub trim_window_s: Option<(f64, f64)>,
+    /// Maneuver windows [s] chosen by hand (applied to every flight); empty splits
+    /// automatically by input activity.
+    pub windows_s: Vec<(f64, f64)>,
+    /// Smallest RMS surface perturbation over the maneuvers that identifies its derivatives [rad].
+    pub min_surface_rms_rad: f64,
+    /// Smallest RMS rpm perturbation [rev/min].
+    pub min_rpm_rms: f64,
+    /// Width of the centred moving average applied twice (a zero-phase triangular filter)
+    /// to the measured inputs [samples]; 1 turns it off. Output error treats the inputs as
+    /// exact, and potentiometer noise of 0.7 deg (the thesis's surface sensor) is as large as
+    /// a doublet's spread over a maneuver, which biases every control derivative towards zero
+    /// (errors in variables); five samples at 50 Hz cut the noise by 2.7 and pass the
+    /// aircraft's modes (-3 dB near 4.5 Hz).
+    pub input_smoothing_samples: usize,
+}
+
+impl Default for IdentifyConfig {
+    fn default() -> Self {
+        Self {
+            segment: SegmentConfig::default(),
+            oe: OeConfig::default(),
+            trim_window_s: None,
+            windows_s: Vec::new(),
+            min_surface_rms_rad: 0.2f64.to_radians(),
+            min_rpm_rms: 10.0,
+            input_smoothing_samples: 5,
+        }
+    }
+}
+
+/// The model structure of thesis Appendix C for an axis, with the fixed entries (gravity,
+/// kinematics) of a trim at pitch `theta0` and bank `phi0`.
+///
+/// Longitudinal (C.3)-(C.6), (C.9): u, w, q rows free against u, w, q; elevator free on u,
+/// w, q; thrust (rpm) only on u (it acts through the CG: Z_rpm = M_rpm = 0);
+/// X_theta = -g cos(theta0), Z_theta = -g sin(theta0) cos(phi0), theta_dot = cos(phi0) q.
+/// Lateral: v, p, r rows free against v, p, r; aileron and rudder free on all three;
+/// Y_phi = g cos(theta0) cos(phi0), phi_dot = p + tan(theta0) cos(phi0) r.
+pub fn axis_structure(
+    axis: Axis,
+    inputs: &[&str],
+    theta0: f64,
+    phi0: f64,
+) -> (Structure, DMatrix<f64>, DMatrix<f64>) {
+    let states: Vec<String> = axis.states().iter().map(|s| (*s).to_owned()).collect();
+    let m = inputs.len();
+    let mut a = DMatrix::zeros(4, 4);
+    let mut free_a = Vec::new();
+    for i in 0..3 {
+        for j in 0..3 {
+            free_a.push((i, j));
+        }
+    }
+    let mut free_b = Vec::new();
+    match axis {
+        Axis::Longitudinal => {
+            // States u, w, q, theta: the free block is rows/cols 0..3.
+            a[(0, 3)] = -G_MPS2 * theta0.cos();
+            a[(1, 3)] = -G_MPS2 * theta0.sin() * phi0.cos();
+            a[(3, 2)] = phi0.cos();
+            free_b.extend([(0, 0), (1, 0), (2, 0)]);
+            if m > 1 {
+                free_b.push((0, 1));
+            }
+        }
+        Axis::Lateral => {
+            a[(0, 3)] = G_MPS2 * theta0.cos() * phi0.cos();
+            a[(3, 1)] = 1.0;
+            a[(3, 2)] = theta0.tan() * phi0.cos();
+            for i in 0..3 {
+                for j in 0..m {
+                    free_b.push((i, j));
+                }
+            }
+        }
+    }
+    let structure = Structure {
+        states,
+        inputs: inputs.iter().map(|s| (*s).to_owned()).collect(),
+        free_a,
+        free_b,
+        free_bias: vec![0, 1, 2],
+        estimate_x0: true,
+    };
+    (structure, a, DMatrix::zeros(4, m))
+}
+
+/// The identified axis with its statistics.
+#[derive(Clone, Debug)]
+pub struct AxisFit {
+    /// The axis.
+    pub axis: Axis,
+    /// The structure fitted.
+    pub structure: Structure,
+    /// Trim values (air data, states, inputs) averaged over the flights' trim windows.
+    pub trim: Vec<(String, f64)>,
+    /// Identified A.
+    pub a: DMatrix<f64>,
+    /// Identified B.
+    pub b: DMatrix<f64>,
+    /// Bias: mean of the per-maneuver biases.
+    pub bias: DVector<f64>,
+    /// Standard errors of A (0 for fixed entries).
+    pub a_std: DMatrix<f64>,
+    /// Standard errors of B.
+    pub b_std: DMatrix<f64>,
+    /// Standard error of the mean bias.
+    pub bias_std: DVector<f64>,
+    /// The equation-error start (also a cross-check).
+    pub equation_error: Parameters,
+    /// The output-error result.
+    pub oe: OeResult,
+    /// Fit metrics per output over the maneuvers (perturbations from trim).
+    pub metrics: Vec<OutputMetrics>,
+    /// Maneuvers fitted: (flight index, start [s], end [s]).
+    pub windows: Vec<(usize, f64, f64)>,
+    /// Airspeed range over the maneuvers [m/s].
+    pub airspeed_range_mps: [f64; 2],
+    /// Things a user should know (correlated parameters, weak excitation).
+    pub warnings: Vec<String>,
+}
+
+/// Centred moving average of odd width `width`, twice: zero phase, triangular weights.
+pub(crate) fn smooth_twice(x: &[f64], width: usize) -> Vec<f64> {
+    if width <= 1 || x.len() < width {
+        return x.to_vec();
+    }
+    let half = width / 2;
+    let pass = |v: &[f64]| -> Vec<f64> {
+        let n = v.len();
+        (0..n)
+            .map(|k| {
+                let lo = k.saturating_sub(half);
+                let hi = (k + half).min(n - 1);
+                v[lo..=hi].iter().sum::<f64>() / (hi - lo + 1) as f64
+            })
+            .collect()
+    };
+    pass(&pass(x))
+}
+
+/// The input held over [t_k, t_k+1]: the mean of the samples at its ends.
+///
+/// Surface positions are samples of a continuous signal (the servo moves between log
+/// samples), not values held by the flight computer; holding u_k over the interval would
+/// delay the input by half a sample (10 ms at 50 Hz, 0.07 rad of phase at the short period),
+/// which biases M_q and Z_de. The interval mean is exact to second order for a signal that
+/// is smooth between samples.
+fn interval_input(u: &[f64], k: usize) -> f64 {
+    match u.get(k + 1) {
+        Some(next) => 0.5 * (u[k] + next),
+        None => u[k],
+    }
+}
+
+fn mean_over(x: &[f64], w: Window) -> f64 {
+    x[w.start..w.end].iter().sum::<f64>() / (w.end - w.start) as f64
+}
+
+fn file_name(log: &FlightLog) -> String {
+    log.source()
+        .map_or_else(|| "<in-memory log>".to_owned(), |p| p.display().to_string())
+}
+
+struct FlightPrep {
+    signals: AxisSignals,
+    trim_window: Window,
+    windows: Vec<Window>,
+}
+
+fn smoothed_signals(
+    axis: Axis,
+    log: &FlightLog,
+    cfg: &IdentifyConfig,
+) -> Result<(AxisSignals, AxisSignals), IdentifyError> {
+    let raw = axis_signals(axis, log)?;
+    let mut smoothed = raw.clone();
+    for u in &mut smoothed.u {
+        *u = smooth_twice(u, cfg.input_smoothing_samples);
+    }
+    Ok((raw, smoothed))
+}
+
+fn prepare_flight(
+    axis: Axis,
+    log: &FlightLog,
+    cfg: &IdentifyConfig,
+) -> Result<FlightPrep, IdentifyError> {
+    // Trim and maneuver edges come from the raw inputs (smoothing would blur the edges the
+    // splitter looks for); the fit uses the smoothed ones.
+    let (raw, signals) = smoothed_signals(axis, log, cfg)?;
+    let trim_window = match cfg.trim_window_s {
+        Some((t0, t1)) => window_of_times(&signals.time_s, t0, t1),
+        None => auto_trim_window(&raw).ok_or_else(|| IdentifyError::NoTrim {
+            file: file_name(log),
+        })?,
+    };
+    if trim_window.end <= trim_window.start + 10 {
+        return Err(IdentifyError::NoTrim {
+            file: file_name(log),
+        });
+    }
+    let windows = if cfg.windows_s.is_empty() {
+        split_maneuvers(&raw, &cfg.segment)
+    } else {
+        cfg.windows_s
+            .iter()
+            .map(|&(t0, t1)| window_of_times(&signals.time_s, t0, t1))
+            .filter(|w| w.end > w.start + 10)
+            .collect()
+    };
+    Ok(FlightPrep {
+        signals,
+        trim_window,
+        windows,
+    })
+}
+
+fn check_uniform(time_s: &[f64], w: Window, dt: f64, file: &str) -> Result<(), IdentifyError> {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for pair in time_s[w.start..w.end].windows(2) {
+        let d = pair[1] - pair[0];
+        lo = lo.min(d);
+        hi = hi.max(d);
+    }
+    if hi - lo > 0.01 * dt {
+        return Err(IdentifyError::NonUniformTime {
+            file: file.to_owned(),
+            min_s: lo,
+            max_s: hi,
+        });
+    }
+    Ok(())
+}
+
+/// Identifies one axis from one or more flights near one trim.
+///
+/// Each flight's trim is the mean over its trim window; its maneuvers (split by input
+/// activity, or chosen by hand) become perturbations from that trim, each with its own
+/// initial state and bias. The equation-error estimate starts the output-error fit.
+///
+/// # Errors
+/// Bad flight data ([`IdentifyError::FlightLog`]), no trim segment, no maneuvers, an
+/// input without excitation, a non-uniform time base, or an output-error failure.
+pub fn identify_axis(
+    axis: Axis,
+    flights: &[FlightLog],
+    cfg: &IdentifyConfig,
+    observer: &mut dyn Observer,
+) -> Result<AxisFit, IdentifyError> {
+    let preps = flights
+        .iter()
+        .map(|log| prepare_flight(axis, log, cfg))
+        .collect::<Result<Vec<_>, _>>()?;
+    let axis_key = axis.key();
+    let Some(first) = preps.first() else {
+        return Err(IdentifyError::NoManeuvers {
+            axis: axis_key,
+            files: Vec::new(),
+        });
+    };
+    let inputs = first.signals.inputs.clone();
+    let n = 4;
+    let m = inputs.len();
+    let mut maneuvers = Vec::new();
+    let mut windows = Vec::new();
+    let mut trim_sum: Vec<f64> = Vec::new();
+    // Largest RMS of each input over one maneuver: an input moved in one window of ten is
+    // excited, even though its RMS over all of them is small.
+    let mut input_rms = vec![0.0f64; m];
+    let mut v_range = [f64::INFINITY, f64::NEG_INFINITY];
+    for (f, prep) in preps.iter().enumerate() {
+        let s = &prep.signals;
+        if s.inputs != inputs {
+            return Err(IdentifyError::FlightLog(
+                aerofit_flightlog::FlightLogError::MissingColumns {
+                    file: flights[f]
+                        .source()
+                        .map(std::path::Path::to_path_buf)
+                        .unwrap_or_default(),
+                    names: inputs
+                        .iter()
+                        .filter(|i| !s.inputs.contains(i))
+                        .map(|i| (*i).to_owned())
+                        .collect(),
+                },
+            ));
+        }
+        let tw = prep.trim_window;
+        let z_trim: Vec<f64> = s.z.iter().map(|z| mean_over(z, tw)).collect();
+        let u_trim: Vec<f64> = s.u.iter().map(|u| mean_over(u, tw)).collect();
+        let air_trim = [
+            mean_over(&s.airspeed_mps, tw),
+            mean_over(&s.alpha_rad, tw),
+            mean_over(&s.beta_rad, tw),
+        ];
+        let flight_trim: Vec<f64> = air_trim
+            .iter()
+            .chain(&z_trim)
+            .chain(&u_trim)
+            .copied()
+            .collect();
+        if trim_sum.is_empty() {
+            trim_sum = vec![0.0; flight_trim.len()];
+        }
+        for (acc, v) in trim_sum.iter_mut().zip(&flight_trim) {
+            *acc += v / preps.len() as f64;
+        }
+        let dt = median_dt(&s.time_s);
+        for w in &prep.windows {
+            check_uniform(&s.time_s, *w, dt, &file_name(&flights[f]))?;
+            let len = w.end - w.start;
+            let z = DMatrix::from_fn(len, n, |k, j| s.z[j][w.start + k] - z_trim[j]);
+            let u = DMatrix::from_fn(len, m, |k, j| {
+                interval_input(&s.u[j], w.start + k) - u_trim[j]
+            });
+            for (rms, column) in input_rms.iter_mut().zip(u.column_iter()) {
+                *rms = rms.max((column.norm_squared() / len as f64).sqrt());
+            }
+            for v in &s.airspeed_mps[w.start..w.end] {
+                v_range = [v_range[0].min(*v), v_range[1].max(*v)];
+            }
+            windows.push((f, s.time_s[w.start], s.time_s[w.end - 1]));
+            maneuvers.push(Maneuver { dt_s: dt, u, z });
+        }
+    }
+    if maneuvers.is_empty() {
+        return Err(IdentifyError::NoManeuvers {
+            axis: axis_key,
+            files: flights.iter().map(file_name).collect(),
+        });
+    }
+    for (j, name) in inputs.iter().enumerate() {
+        let rms = input_rms[j];
+        let surface = !matches!(*name, "rpm" | "thrust_n");
+        let needed = if surface {
+            cfg.min_surface_rms_rad
+        } else {
+            cfg.min_rpm_rms
+        };
+        if rms < needed {
+            let (shown, unit, advice) = if surface {
+                (
+                    rms.to_degrees(),
+                    "deg",
+                    "a doublet or 3-2-1-1 of 3-5 deg is needed",
+                )
+            } else {
+                (
+                    rms,
+                    if *name == "rpm" { "rpm" } else { "N" },
+                    "a throttle step of a few percent is needed",
+                )
+            };
+            return Err(IdentifyError::NoExcitation {
+                axis: axis_key,
+                input: (*name).to_owned(),
+                rms: shown,
+                unit,
+                advice,
+            });
+        }
+    }
+    // Trim names: air data, the axis states, its inputs.
+    let mut trim_names: Vec<String> = ["airspeed_mps", "alpha_rad", "beta_rad"]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
+    trim_names.extend(axis.states().iter().map(|s| (*s).to_owned()));
+    trim_names.extend(inputs.iter().map(|s| (*s).to_owned()));
+    let trim: Vec<(String, f64)> = trim_names.into_iter().zip(trim_sum).collect();
+    let trim_of = |name: &str| {
+        trim.iter()
+            .find(|(n, _)| n == name)
+            .map_or(0.0, |(_, v)| *v)
+    };
+    let (theta0, phi0) = match axis {
+        Axis::Longitudinal => (trim_of("theta_rad"), 0.0),
+        Axis::Lateral => (
+            flights_theta_hint(flights).unwrap_or(0.0),
+            trim_of("phi_rad"),
+        ),
+    };
+    let (structure, a_fixed, b_fixed) = axis_structure(axis, &inputs, theta0, phi0);
+    let template = Parameters {
+        a: a_fixed,
+        b: b_fixed,
+        bias: vec![DVector::zeros(n); maneuvers.len()],
+        x0: vec![DVector::zeros(n); maneuvers.len()],
+    };
+    let ee = equation_error(&structure, &template, &maneuvers);
+    let oe = fit_observed(&structure, &ee, &maneuvers, &cfg.oe, observer).map_err(|source| {
+        IdentifyError::Oe {
+            axis: axis_key,
+            source,
+        }
+    })?;
+    let p = &oe.params;
+    let mut a_std = DMatrix::zeros(n, n);
+    let mut b_std = DMatrix::zeros(n, m);
+    for (k, &(i, j)) in structure.free_a.iter().enumerate() {
+        a_std[(i, j)] = oe.theta_std[k];
+    }
+    for (k, &(i, j)) in structure.free_b.iter().enumerate() {
+        b_std[(i, j)] = oe.theta_std[structure.free_a.len() + k];
+    }
+    let n_man = maneuvers.len();
+    let mut bias = DVector::zeros(n);
+    let mut bias_var = DVector::zeros(n);
+    for k in 0..n_man {
+        let off = structure.maneuver_offset(k);
+        for (c, &row) in structure.free_bias.iter().enumerate() {
+            bias[row] += p.bias[k][row] / n_man as f64;
+            bias_var[row] += oe.theta_std[off + c].powi(2) / (n_man * n_man) as f64;
+        }
+    }
+    // Fit metrics over all maneuvers.
+    let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n];
+    let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n];
+    for (k, man) in maneuvers.iter().enumerate() {
+        let y = simulate(p, k, man);
+        for j in 0..n {
+            z_all[j].extend(man.z.column(j).iter());
+            y_all[j].extend(y.column(j).iter());
+        }
+    }
+    let metrics = (0..n)
+        .map(|j| output_metrics(&structure.states[j], &z_all[j], &y_all[j]))
+        .collect();
+    let warnings = correlation_warnings(&oe, structure.n_shared());
+    Ok(AxisFit {
+        axis,
+        trim,
+        a: p.a.clone(),
+        b: p.b.clone(),
+        bias,
+        a_std,
+        b_std,
+        bias_std: bias_var.map(f64::sqrt),
+        equation_error: ee,
+        metrics,
+        windows,
+        airspeed_range_mps: v_range,
+        warnings,
+        structure,
+        oe,
+    })
+}
+
+/// Pitch trim for the lateral kinematics, from the flights' attitude when they have it.
+fn flights_theta_hint(flights: &[FlightLog]) -> Option<f64> {
+    let theta = flights.first()?.column(aerofit_flightlog::columns::THETA)?;
+    let n = theta.len().min(250);
+    Some(theta[..n].iter().sum::<f64>() / n as f64)
+}
+
+/// Correlation above this between two shared parameters is reported.
+const CORRELATION_WARN: f64 = 0.9;
+
+fn correlation_warnings(oe: &OeResult, n_shared: usize) -> Vec<String> {
+    let Some(cov) = oe.information.clone().try_inverse() else {
+        return vec![
+            "the information matrix could not be inverted for the correlation matrix".to_owned(),
+        ];
+    };
+    let mut out = Vec::new();
+    for i in 0..n_shared {
+        for j in (i + 1)..n_shared {
+            let r = cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt();
+            if r.abs() > CORRELATION_WARN {
+                out.push(format!(
+                    "{} and {} are correlated ({r:+.3})",
+                    oe.theta_names[i], oe.theta_names[j]
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// Validation of an axis model on a flight: the model simulated from each maneuver's
+/// measured inputs, with only the initial state and bias of each maneuver re-estimated,
+/// against the measured outputs, as perturbations from the model's trim.
+///
+/// # Errors
+/// As [`identify_axis`] for the flight data; an output-error failure of the re-estimation.
+pub fn validate_axis(
+    axis: Axis,
+    model: &AxisModel,
+    trim_of: &dyn Fn(&str) -> Option<f64>,
+    log: &FlightLog,
+    cfg: &IdentifyConfig,
+) -> Result<Vec<OutputMetrics>, IdentifyError> {
+    let (raw, signals) = smoothed_signals(axis, log, cfg)?;
+    let windows = if cfg.windows_s.is_empty() {
+        split_maneuvers(&raw, &cfg.segment)
+    } else {
+        cfg.windows_s
+            .iter()
+            .map(|&(t0, t1)| window_of_times(&signals.time_s, t0, t1))
+            .collect()
+    };
+    let axis_key = axis.key();
+    if windows.is_empty() {
+        return Err(IdentifyError::NoManeuvers {
+            axis: axis_key,
+            files: vec![file_name(log)],
+        });
+    }
+    let n = 4;
+    let m = model.inputs.len();
+    let z_trim: Vec<f64> = model
+        .states
+        .iter()
+        .map(|s| trim_of(s).unwrap_or(0.0))
+        .collect();
+    let u_trim: Vec<f64> = model
+        .inputs
+        .iter()
+        .map(|s| trim_of(s).unwrap_or(0.0))
+        .collect();
+    let input_index: Vec<usize> = model
+        .inputs
+        .iter()
+        .map(|name| signals.inputs.iter().position(|i| i == name))
+        .collect::<Option<Vec<_>>>()
+        .ok_or_else(|| {
+            IdentifyError::FlightLog(aerofit_flightlog::FlightLogError::MissingColumns {
+                file: log
+                    .source()
+                    .map(std::path::Path::to_path_buf)
+                    .unwrap_or_default(),
+                names: model
+                    .inputs
+                    .iter()
+                    .filter(|i| !signals.inputs.contains(&i.as_str()))
+                    .cloned()
+                    .collect(),
+            })
+        })?;
+    let dt = median_dt(&signals.time_s);
+    let maneuvers: Vec<Maneuver> = windows
+        .iter()
+        .map(|w| {
+            let len = w.end - w.start;
+            Maneuver {
+                dt_s: dt,
+                z: DMatrix::from_fn(len, n, |k, j| signals.z[j][w.start + k] - z_trim[j]),
+                u: DMatrix::from_fn(len, m, |k, j| {
+                    interval_input(&signals.u[input_index[j]], w.start + k) - u_trim[j]
+                }),
+            }
+        })
+        .collect();
+    let structure = Structure {
+        states: model.states.clone(),
+        inputs: model.inputs.clone(),
+        free_a: Vec::new(),
+        free_b: Vec::new(),
+        free_bias: vec![0, 1, 2],
+        estimate_x0: true,
+    };
+    let bias0 = model.bias_vector();
+    let start = Parameters {
+        a: model.a_matrix(),
+        b: model.b_matrix(),
+        bias: vec![bias0; maneuvers.len()],
+        x0: maneuvers
+            .iter()
+            .map(|man| man.z.row(0).transpose())
+            .collect(),
+    };
+    let fitted = fit_observed(&structure, &start, &maneuvers, &cfg.oe, &mut crate::Silent)
+        .map_err(|source| IdentifyError::Oe {
+            axis: axis_key,
+            source,
+        })?;
+    let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n];
+    let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n];
+    for (k, man) in maneuvers.iter().enumerate() {
+        let y = simulate(&fitted.params, k, man);
+        for j in 0..n {
+            z_all[j].extend(man.z.column(j).iter());
+            y_all[j].extend(y.column(j).iter());
+        }
+    }
+    Ok((0..n)
+        .map(|j| output_metrics(&model.states[j], &z_all[j], &y_all[j]))
+        .collect())
+}

@@ -1,0 +1,323 @@
+//! From a flight log to identification data: the axis signals, the trim, and the maneuvers.
+
+use aerofit_flightlog::{FlightLog, FlightLogError, Resample, columns as col};
+use aerofit_model::Axis;
+
+/// What an axis needs from a flight, and how its outputs are formed.
+///
+/// Longitudinal z = [u, w, q, theta] with u = V cos(alpha) cos(beta), w = V sin(alpha)
+/// cos(beta) from the air data; lateral z = [v, p, r, phi], v = V sin(beta).
+pub fn required_columns(axis: Axis, log: &FlightLog) -> Vec<&'static str> {
+    match axis {
+        Axis::Longitudinal => {
+            let mut c = vec![
+                col::ELEVATOR,
+                col::AIRSPEED,
+                col::ALPHA,
+                col::GYRO_Y,
+                col::THETA,
+            ];
+            if log.has(col::BETA) {
+                c.push(col::BETA);
+            }
+            if let Some(p) = propulsion_input(log) {
+                c.push(p);
+            }
+            c
+        }
+        Axis::Lateral => vec![
+            col::AILERON,
+            col::RUDDER,
+            col::AIRSPEED,
+            col::BETA,
+            col::GYRO_X,
+            col::GYRO_Z,
+            col::PHI,
+        ],
+    }
+}
+
+/// The propulsion input the flight has: rpm, else thrust, else none (a glide).
+pub fn propulsion_input(log: &FlightLog) -> Option<&'static str> {
+    if log.has(col::RPM) {
+        Some(col::RPM)
+    } else if log.has(col::THRUST_N) {
+        Some(col::THRUST_N)
+    } else {
+        None
+    }
+}
+
+/// One axis of one flight: full-valued signals on the flight's time base.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisSignals {
+    /// Sample times [s].
+    pub time_s: Vec<f64>,
+    /// Output (state) names, model-file order.
+    pub states: Vec<&'static str>,
+    /// Input names (flight-log columns).
+    pub inputs: Vec<&'static str>,
+    /// z, one Vec per state.
+    pub z: Vec<Vec<f64>>,
+    /// u, one Vec per input (sparse rpm interpolated linearly between its samples).
+    pub u: Vec<Vec<f64>>,
+    /// True airspeed [m/s] (for the envelope and the trim).
+    pub airspeed_mps: Vec<f64>,
+    /// Angle of attack [rad].
+    pub alpha_rad: Vec<f64>,
+    /// Sideslip [rad] (zero when the flight has no beta).
+    pub beta_rad: Vec<f64>,
+}
+
+/// Reads an axis's signals from a checked flight.
+///
+/// # Errors
+/// Missing columns (all named at once), non-finite or out-of-range values, from
+/// [`FlightLog::require`].
+pub fn axis_signals(axis: Axis, log: &FlightLog) -> Result<AxisSignals, FlightLogError> {
+    log.require(&required_columns(axis, log))?;
+    let get =
+        |name: &str| -> Vec<f64> { log.column(name).map(<[f64]>::to_vec).unwrap_or_default() };
+    let v = get(col::AIRSPEED);
+    let alpha = get(col::ALPHA);
+    let beta = if log.has(col::BETA) {
+        get(col::BETA)
+    } else {
+        vec![0.0; log.len()]
+    };
+    let (states, z, inputs): (Vec<&'static str>, Vec<Vec<f64>>, Vec<&'static str>) = match axis {
+        Axis::Longitudinal => {
+            let u_body: Vec<f64> = (0..v.len())
+                .map(|k| v[k] * alpha[k].cos() * beta[k].cos())
+                .collect();
+            let w_body: Vec<f64> = (0..v.len())
+                .map(|k| v[k] * alpha[k].sin() * beta[k].cos())
+                .collect();
+            let mut inputs = vec![col::ELEVATOR];
+            inputs.extend(propulsion_input(log));
+            (
+                Axis::Longitudinal.states().to_vec(),
+                vec![u_body, w_body, get(col::GYRO_Y), get(col::THETA)],
+                inputs,
+            )
+        }
+        Axis::Lateral => {
+            let v_body: Vec<f64> = (0..v.len()).map(|k| v[k] * beta[k].sin()).collect();
+            (
+                Axis::Lateral.states().to_vec(),
+                vec![v_body, get(col::GYRO_X), get(col::GYRO_Z), get(col::PHI)],
+                vec![col::AILERON, col::RUDDER],
+            )
+        }
+    };
+    let u = inputs
+        .iter()
+        .map(|name| {
+            if aerofit_flightlog::columns::is_sparse(name) {
+                log.resample(name, Resample::Linear)
+            } else {
+                Ok(get(name))
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(AxisSignals {
+        time_s: log.time_s().to_vec(),
+        states,
+        inputs,
+        z,
+        u,
+        airspeed_mps: v,
+        alpha_rad: alpha,
+        beta_rad: beta,
+    })
+}
+
+/// Robust noise standard deviation of a signal from its sample-to-sample differences
+/// (1.4826 MAD / sqrt 2), insensitive to the steps of a doublet.
+pub fn noise_std(x: &[f64]) -> f64 {
+    let mut d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let mid = d.len() / 2;
+    let (_, median, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
+    1.4826 * *median / std::f64::consts::SQRT_2
+}
+
+/// Smallest input step that counts as a maneuver: 0.5 deg for surfaces, 30 rpm, 5 N.
+fn min_step(name: &str) -> f64 {
+    match name {
+        col::RPM => 30.0,
+        col::THRUST_N => 5.0,
+        _ => 0.5f64.to_radians(),
+    }
+}
+
+/// Half-width of the moving average used to find input steps [samples].
+const STEP_SMOOTH_HALF: usize = 2;
+/// A step must exceed this many noise standard deviations of the smoothed difference.
+const STEP_SIGMAS: f64 = 8.0;
+
+/// Sample indices where an input jumps (an edge of a doublet, 3-2-1-1 or step).
+pub fn input_edges(u: &[f64], name: &str) -> Vec<usize> {
+    let h = STEP_SMOOTH_HALF;
+    let n = u.len();
+    if n < 4 * h + 2 {
+        return Vec::new();
+    }
+    let width = (2 * h + 1) as f64;
+    let smooth: Vec<f64> = (0..n)
+        .map(|k| {
+            let lo = k.saturating_sub(h);
+            let hi = (k + h).min(n - 1);
+            u[lo..=hi].iter().sum::<f64>() / (hi - lo + 1) as f64
+        })
+        .collect();
+    // The difference of two averages of 2h+1 noisy samples has std sigma sqrt(2 / (2h+1)).
+    let sigma = noise_std(u) * (2.0 / width).sqrt();
+    let threshold = (STEP_SIGMAS * sigma).max(min_step(name));
+    let span = 2 * h + 1;
+    (span..n)
+        .filter(|&k| (smooth[k] - smooth[k - span]).abs() > threshold)
+        .collect()
+}
+
+/// A time window [start, end) in sample indices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    /// First sample.
+    pub start: usize,
+    /// One past the last sample.
+    pub end: usize,
+}
+
+/// How maneuvers are cut out of a flight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentConfig {
+    /// Time kept before the first input edge [s].
+    pub lead_s: f64,
+    /// Free response kept after the last edge [s].
+    pub free_response_s: f64,
+    /// Edges closer than this belong to one maneuver [s].
+    pub merge_gap_s: f64,
+}
+
+impl Default for SegmentConfig {
+    fn default() -> Self {
+        Self {
+            lead_s: 1.0,
+            free_response_s: 5.0,
+            merge_gap_s: 3.0,
+        }
+    }
+}
+
+/// Splits a flight into maneuvers by input activity: edges on any of the axis's inputs,
+/// merged when closer than `merge_gap_s`, each kept from `lead_s` before its first edge to
+/// `free_response_s` after its last (cut at the next maneuver's lead-in).
+pub fn split_maneuvers(signals: &AxisSignals, cfg: &SegmentConfig) -> Vec<Window> {
+    let n = signals.time_s.len();
+    let dt = median_dt(&signals.time_s);
+    let mut edges: Vec<usize> = signals
+        .u
+        .iter()
+        .zip(&signals.inputs)
+        .flat_map(|(u, name)| input_edges(u, name))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    let gap = (cfg.merge_gap_s / dt).round() as usize;
+    let mut bursts: Vec<(usize, usize)> = Vec::new();
+    for e in edges {
+        match bursts.last_mut() {
+            Some((_, last)) if e <= *last + gap => *last = e,
+            _ => bursts.push((e, e)),
+        }
+    }
+    let lead = (cfg.lead_s / dt).round() as usize;
+    let free = (cfg.free_response_s / dt).round() as usize;
+    let mut windows = Vec::new();
+    for (k, &(first, last)) in bursts.iter().enumerate() {
+        let start = first.saturating_sub(lead);
+        let next_start = bursts
+            .get(k + 1)
+            .map_or(n, |&(f, _)| f.saturating_sub(lead));
+        let end = (last + free).min(next_start).min(n);
+        if end > start + 10 {
+            windows.push(Window { start, end });
+        }
+    }
+    windows
+}
+
+/// Median sample interval [s].
+pub fn median_dt(time_s: &[f64]) -> f64 {
+    let mut d: Vec<f64> = time_s.windows(2).map(|w| w[1] - w[0]).collect();
+    if d.is_empty() {
+        return f64::NAN;
+    }
+    let mid = d.len() / 2;
+    *d.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// The trim window: from the start of the flight to 1 s before the first input edge.
+///
+/// Returns `None` when that leaves under 2 s.
+pub fn auto_trim_window(signals: &AxisSignals) -> Option<Window> {
+    let dt = median_dt(&signals.time_s);
+    let first_edge = signals
+        .u
+        .iter()
+        .zip(&signals.inputs)
+        .filter_map(|(u, name)| input_edges(u, name).first().copied())
+        .min()?;
+    let end = first_edge.saturating_sub((1.0 / dt).round() as usize);
+    (end as f64 * dt >= 2.0).then_some(Window { start: 0, end })
+}
+
+/// Window of samples with time in [t0, t1].
+pub fn window_of_times(time_s: &[f64], t0: f64, t1: f64) -> Window {
+    Window {
+        start: time_s.partition_point(|&t| t < t0),
+        end: time_s.partition_point(|&t| t <= t1),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edges_of_a_noisy_doublet_are_found_and_noise_is_not() {
+        // 2 deg doublet on 0.7 deg white noise (the thesis's surface sensor).
+        let mut state = 12345u64;
+        let mut noise = || {
+            // Irwin-Hall approximation of a normal from a small LCG, deterministic.
+            let mut s = 0.0;
+            for _ in 0..12 {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                s += (state >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            s - 6.0
+        };
+        let n = 2000;
+        let u: Vec<f64> = (0..n)
+            .map(|k| {
+                let doublet = match k {
+                    1000..=1016 => 2.0,
+                    1017..=1033 => -2.0,
+                    _ => 0.0,
+                };
+                (doublet + 0.7 * noise()).to_radians()
+            })
+            .collect();
+        let edges = input_edges(&u, col::ELEVATOR);
+        assert!(!edges.is_empty(), "the doublet is found");
+        assert!(
+            edges.iter().all(|&k| (995..=1040).contains(&k)),
+            "no false edges: {edges:?}"
+        );
+    }
+}

@@ -1,0 +1,124 @@
+//! Identification on the bundled simulator flights against the simulator's own
+//! linearisation, and validation on the holdouts.
+
+use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
+use aerofit_model::Axis;
+use aerofit_sysid::{IdentifyConfig, Silent, identify_axis, validate_axis};
+use std::path::PathBuf;
+
+fn flight(name: &str) -> aerofit_flightlog::FlightLog {
+    let path = aerofit_testkit::bundled_flights_dir().join(name);
+    let mut log = aerofit_flightlog::read(&path).unwrap_or_else(|e| panic!("{e}"));
+    log.set_source(PathBuf::from(name));
+    log
+}
+
+fn check(aircraft: &str, v: f64, id: &str, holdout: &str) {
+    let airframe = airframes::by_name(aircraft).expect("airframe");
+    let h = airframe.default_altitude_m;
+    let point = trim(
+        &airframe,
+        &TrimSpec {
+            airspeed_mps: v,
+            bank_rad: 0.0,
+            gamma_rad: 0.0,
+            altitude_m: h,
+        },
+    )
+    .expect("trims");
+    let truth = linear_model(&airframe, &point);
+    let cfg = IdentifyConfig::default();
+    let id_log = flight(id);
+    let hold_log = flight(holdout);
+    for axis in [Axis::Longitudinal, Axis::Lateral] {
+        let fit = identify_axis(axis, std::slice::from_ref(&id_log), &cfg, &mut Silent)
+            .unwrap_or_else(|e| panic!("{aircraft} {axis:?}: {e}"));
+        let t = truth.axis(axis).expect("truth axis");
+        let (a_true, b_true) = (t.a_matrix(), t.b_matrix());
+        eprintln!(
+            "{aircraft} {axis:?}: {} maneuvers, {} iterations, metrics {:?}",
+            fit.windows.len(),
+            fit.oe.iterations,
+            fit.metrics
+                .iter()
+                .map(|m| (m.name.clone(), m.theil_u))
+                .collect::<Vec<_>>()
+        );
+        let mut checked = 0;
+        for (i, j) in fit.structure.free_a.iter().copied() {
+            let (est, sd, tr) = (fit.a[(i, j)], fit.a_std[(i, j)], a_true[(i, j)]);
+            eprintln!("  A[{i},{j}] {est:+.4} +- {sd:.4}  truth {tr:+.4}");
+            if sd < 0.03 * est.abs() {
+                checked += 1;
+                assert!(
+                    (est - tr).abs() <= 0.10 * tr.abs(),
+                    "{aircraft} {axis:?} A[{i},{j}] = {est} +- {sd}, linearisation {tr}"
+                );
+            }
+        }
+        for (i, j) in fit.structure.free_b.iter().copied() {
+            let (est, sd, tr) = (fit.b[(i, j)], fit.b_std[(i, j)], b_true[(i, j)]);
+            eprintln!("  B[{i},{j}] {est:+.4e} +- {sd:.4e}  truth {tr:+.4e}");
+            if sd < 0.03 * est.abs() {
+                checked += 1;
+                assert!(
+                    (est - tr).abs() <= 0.10 * tr.abs(),
+                    "{aircraft} {axis:?} B[{i},{j}] = {est} +- {sd}, linearisation {tr}"
+                );
+            }
+        }
+        assert!(
+            checked >= 4,
+            "{aircraft} {axis:?}: only {checked} well-determined derivatives"
+        );
+        assert!(
+            fit.oe.iterations <= 15,
+            "{aircraft} {axis:?}: {} iterations",
+            fit.oe.iterations
+        );
+        // Holdout: Theil U <= 0.25 per output, with the identified model written as a file axis.
+        let model_axis = aerofit_model::AxisModel::from_matrices(
+            &axis.states(),
+            &fit.structure
+                .inputs
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>(),
+            &fit.a,
+            &fit.b,
+            &fit.bias,
+        );
+        let trim_of = |name: &str| fit.trim.iter().find(|(n, _)| n == name).map(|(_, v)| *v);
+        let metrics = validate_axis(axis, &model_axis, &trim_of, &hold_log, &cfg)
+            .unwrap_or_else(|e| panic!("{e}"));
+        for m in &metrics {
+            eprintln!("  holdout {}: U {:.3} R2 {:.3}", m.name, m.theil_u, m.r2);
+            assert!(
+                m.theil_u <= 0.25,
+                "{aircraft} {axis:?} holdout {}: Theil U {}",
+                m.name,
+                m.theil_u
+            );
+        }
+    }
+}
+
+#[test]
+fn ultrastick_19_matches_linearisation_and_predicts_holdout() {
+    check(
+        "ultrastick120",
+        19.0,
+        "us120_v19_id.parquet",
+        "us120_v19_holdout.parquet",
+    );
+}
+
+#[test]
+fn c172_45_matches_linearisation_and_predicts_holdout() {
+    check(
+        "c172",
+        45.0,
+        "c172_v45_id.parquet",
+        "c172_v45_holdout.parquet",
+    );
+}
