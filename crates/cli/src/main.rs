@@ -6,6 +6,8 @@
 
 mod demo;
 mod exit;
+mod identify;
+mod provenance;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +24,8 @@ struct Cli {
 enum Command {
     /// Simulate a flight with the 6-DoF simulator and write it as a flight-log-v1 file.
     Simulate(simulate::Args),
+    /// Identify the longitudinal and lateral linear models from flights near one trim.
+    Identify(identify::Args),
     /// Run the whole job on the flights bundled in `flights/` and print a summary.
     Demo(demo::Args),
 }
@@ -30,6 +34,7 @@ fn main() {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Identify(args) => identify::run(&args),
         Command::Demo(args) => demo::run(&args),
     };
     if let Err(failure) = outcome {

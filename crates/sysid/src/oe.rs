@@ -48,7 +48,7 @@ impl Default for OeConfig {
 pub struct IterationReport {
     /// Iteration number, from 1.
     pub iteration: usize,
-    /// Cost J after the step, with the re-estimated R.
+    /// Maximum-likelihood cost (N/2) ln det R after the step and the R update.
     pub cost: f64,
     /// Largest |step| / standard error over the parameters.
     pub max_step_over_std: f64,
@@ -86,13 +86,18 @@ pub struct OeResult {
     pub params: Parameters,
     /// theta.
     pub theta: DVector<f64>,
-    /// Cramer-Rao standard errors of theta.
+    /// Standard errors of theta: Cramer-Rao bounds corrected for coloured residuals
+    /// (Morelli & Klein 1997), the ones to trust.
     pub theta_std: DVector<f64>,
+    /// Plain Cramer-Rao bounds sqrt(diag M^-1), valid only for white residuals.
+    pub theta_std_white: DVector<f64>,
     /// Names of theta's entries.
     pub theta_names: Vec<String>,
     /// Measurement noise covariance R (diagonal) estimated from the residuals (3.42).
     pub r_hat: DVector<f64>,
-    /// Cost J after each iteration (3.38).
+    /// Maximum-likelihood cost (N/2) ln det R after each iteration. (The weighted cost J of
+    /// (3.38) is N n / 2 once R is re-estimated from the same residuals (3.42), so it cannot
+    /// show progress; ln det R falls as the fit improves.)
     pub cost_history: Vec<f64>,
     /// Iterations run.
     pub iterations: usize,
@@ -193,52 +198,68 @@ fn cost(p: &Parameters, maneuvers: &[Maneuver], r: &DVector<f64>) -> Result<f64,
 }
 
 #[allow(clippy::too_many_lines)]
-fn evaluate(
-    structure: &Structure,
-    p: &Parameters,
-    maneuvers: &[Maneuver],
-    r: &DVector<f64>,
-) -> Result<Evaluation, String> {
-    let n = structure.n();
-    let m_in = structure.m();
-    let n_theta = structure.n_theta(maneuvers.len());
-    let n_shared = structure.n_shared();
-    let dt = maneuvers[0].dt_s;
-    let d0 = discretise(&p.a, &p.b, &DVector::zeros(n), dt);
-    let g_int = integral_of_exp(&p.a, dt);
-    let blocks: Vec<SensitivityBlocks> = structure
-        .free_a
-        .iter()
-        .map(|&(i, j)| {
-            let mut da = DMatrix::zeros(n, n);
-            da[(i, j)] = 1.0;
-            sensitivity_blocks(&p.a, &p.b, &da, &DMatrix::zeros(n, m_in), dt)
-        })
-        .chain(structure.free_b.iter().map(|&(i, j)| {
-            // dGamma/dB_ij = G e_i e_j^T; A does not change.
-            let mut d_gamma = DMatrix::zeros(n, m_in);
-            d_gamma.set_column(j, &g_int.column(i));
-            SensitivityBlocks {
-                d_phi: DMatrix::zeros(n, n),
-                d_gamma,
-                d_g: DMatrix::zeros(n, n),
-            }
-        }))
-        .collect();
-    let r_inv = r.map(|x| 1.0 / x);
-    let mut information = DMatrix::zeros(n_theta, n_theta);
-    let mut gradient = DVector::zeros(n_theta);
-    let mut cost = 0.0;
-    for (k, man) in maneuvers.iter().enumerate() {
-        let bias = &p.bias[k];
-        let gamma_bias = &g_int * bias;
-        let n_samples_k = man.u.nrows();
-        let offset = structure.maneuver_offset(k);
-        // Parameters that move this maneuver: shared ones plus its own.
-        let local: Vec<usize> = (0..n_shared)
-            .chain(offset..offset + structure.n_per_maneuver())
+/// A per-sample callback: (sample, residual v, S = dy/dtheta).
+type Visit<'a> = dyn FnMut(usize, &DVector<f64>, &DMatrix<f64>) + 'a;
+
+/// The discretisation and its sensitivity blocks for one parameter set.
+struct Propagator {
+    d0: Discrete,
+    g_int: DMatrix<f64>,
+    blocks: Vec<SensitivityBlocks>,
+}
+
+impl Propagator {
+    fn new(structure: &Structure, p: &Parameters, dt: f64) -> Self {
+        let n = structure.n();
+        let m_in = structure.m();
+        let d0 = discretise(&p.a, &p.b, &DVector::zeros(n), dt);
+        let g_int = integral_of_exp(&p.a, dt);
+        let blocks = structure
+            .free_a
+            .iter()
+            .map(|&(i, j)| {
+                let mut da = DMatrix::zeros(n, n);
+                da[(i, j)] = 1.0;
+                sensitivity_blocks(&p.a, &p.b, &da, &DMatrix::zeros(n, m_in), dt)
+            })
+            .chain(structure.free_b.iter().map(|&(i, j)| {
+                // dGamma/dB_ij = G e_i e_j^T; A does not change.
+                let mut d_gamma = DMatrix::zeros(n, m_in);
+                d_gamma.set_column(j, &g_int.column(i));
+                SensitivityBlocks {
+                    d_phi: DMatrix::zeros(n, n),
+                    d_gamma,
+                    d_g: DMatrix::zeros(n, n),
+                }
+            }))
             .collect();
-        let mut s: Vec<DVector<f64>> = vec![DVector::zeros(n); local.len()];
+        Self { d0, g_int, blocks }
+    }
+
+    /// The theta indices that move maneuver `k`: the shared ones, then its own.
+    fn local(structure: &Structure, k: usize) -> Vec<usize> {
+        let offset = structure.maneuver_offset(k);
+        (0..structure.n_shared())
+            .chain(offset..offset + structure.n_per_maneuver())
+            .collect()
+    }
+
+    /// Runs maneuver `k`, calling `visit(sample, residual v, S)` with S = dy/dtheta (n x
+    /// local) at every sample.
+    fn run(
+        &self,
+        structure: &Structure,
+        p: &Parameters,
+        k: usize,
+        man: &Maneuver,
+        visit: &mut Visit<'_>,
+    ) -> Result<(), String> {
+        let n = structure.n();
+        let n_shared = structure.n_shared();
+        let n_local = n_shared + structure.n_per_maneuver();
+        let bias = &p.bias[k];
+        let gamma_bias = &self.g_int * bias;
+        let mut s: Vec<DVector<f64>> = vec![DVector::zeros(n); n_local];
         // Initial sensitivities of x0 entries are unit vectors.
         if structure.estimate_x0 {
             let x0_start = n_shared + structure.free_bias.len();
@@ -247,39 +268,26 @@ fn evaluate(
             }
         }
         let mut x = p.x0[k].clone();
-        let mut sens_rows = DMatrix::zeros(n, local.len());
-        for step in 0..n_samples_k {
-            let z = man.z.row(step).transpose();
-            let v = &z - &x;
-            for i in 0..n {
-                cost += 0.5 * v[i] * v[i] * r_inv[i];
-            }
+        let mut sens_rows = DMatrix::zeros(n, n_local);
+        for step in 0..man.u.nrows() {
+            let v = man.z.row(step).transpose() - &x;
             for (c, sc) in s.iter().enumerate() {
                 sens_rows.set_column(c, sc);
             }
-            // (3.40), (3.41): M += S' R^-1 S, g += S' R^-1 v.
-            let weighted = DMatrix::from_fn(n, local.len(), |i, c| sens_rows[(i, c)] * r_inv[i]);
-            let m_local = sens_rows.transpose() * &weighted;
-            let g_local = weighted.transpose() * &v;
-            for (a_idx, &ga) in local.iter().enumerate() {
-                gradient[ga] += g_local[a_idx];
-                for (b_idx, &gb) in local.iter().enumerate() {
-                    information[(ga, gb)] += m_local[(a_idx, b_idx)];
-                }
-            }
+            visit(step, &v, &sens_rows);
             // Propagate the state and the sensitivities one step.
             let u = man.u.row(step).transpose();
-            let x_next = &d0.phi * &x + &d0.gamma * &u + &gamma_bias;
+            let x_next = &self.d0.phi * &x + &self.d0.gamma * &u + &gamma_bias;
             for (c, sc) in s.iter_mut().enumerate() {
-                let mut next = &d0.phi * &*sc;
+                let mut next = &self.d0.phi * &*sc;
                 if c < n_shared {
-                    let bl = &blocks[c];
+                    let bl = &self.blocks[c];
                     next += &bl.d_phi * &x + &bl.d_gamma * &u + &bl.d_g * bias;
                 } else {
                     let local_index = c - n_shared;
                     if local_index < structure.free_bias.len() {
                         // d x_{k+1} / d bias_i = G e_i.
-                        next += g_int.column(structure.free_bias[local_index]);
+                        next += self.g_int.column(structure.free_bias[local_index]);
                     }
                 }
                 *sc = next;
@@ -292,12 +300,126 @@ fn evaluate(
                 ));
             }
         }
+        Ok(())
+    }
+}
+
+fn evaluate(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+    r: &DVector<f64>,
+) -> Result<Evaluation, String> {
+    let n = structure.n();
+    let n_theta = structure.n_theta(maneuvers.len());
+    let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
+    let r_inv = r.map(|x| 1.0 / x);
+    let mut information = DMatrix::zeros(n_theta, n_theta);
+    let mut gradient = DVector::zeros(n_theta);
+    let mut cost = 0.0;
+    for (k, man) in maneuvers.iter().enumerate() {
+        let local = Propagator::local(structure, k);
+        prop.run(structure, p, k, man, &mut |_, v, sens| {
+            for i in 0..n {
+                cost += 0.5 * v[i] * v[i] * r_inv[i];
+            }
+            // (3.40), (3.41): M += S' R^-1 S, g += S' R^-1 v.
+            let weighted = DMatrix::from_fn(n, local.len(), |i, c| sens[(i, c)] * r_inv[i]);
+            let m_local = sens.transpose() * &weighted;
+            let g_local = weighted.transpose() * v;
+            for (a_idx, &ga) in local.iter().enumerate() {
+                gradient[ga] += g_local[a_idx];
+                for (b_idx, &gb) in local.iter().enumerate() {
+                    information[(ga, gb)] += m_local[(a_idx, b_idx)];
+                }
+            }
+        })?;
     }
     Ok(Evaluation {
         cost,
         information,
         gradient,
     })
+}
+
+/// Longest residual-autocorrelation lag used by the coloured-residual correction [samples].
+const MAX_CORRELATION_LAG: usize = 100;
+
+/// Standard errors corrected for coloured residuals (Morelli & Klein 1997).
+///
+/// $$ \mathrm{Cov}(\hat\theta) = M^{-1}\Big[\sum_i\sum_j S_i^\top R^{-1}\hat R_{vv}(i-j)R^{-1}S_j\Big]M^{-1} $$
+///
+/// with the residual autocovariance per output estimated from the residuals, summed out to
+/// the lag where the autocorrelation first falls below zero (at most 100 samples), within
+/// each maneuver. Plain Cramer-Rao bounds assume white residuals and understate the real
+/// scatter 2-5 times when modelling error colours them.
+///
+/// # References
+/// Morelli & Klein, "Accuracy of aerodynamic model parameters estimated from flight test
+/// data", J. Guidance 20(1), 1997; Klein & Morelli 2006, §6.4.
+fn coloured_residual_std(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+    r: &DVector<f64>,
+    information: &DMatrix<f64>,
+    cutoff: f64,
+) -> Result<DVector<f64>, String> {
+    let n = structure.n();
+    let n_theta = information.nrows();
+    let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
+    let mut middle = DMatrix::zeros(n_theta, n_theta);
+    for (k, man) in maneuvers.iter().enumerate() {
+        let local = Propagator::local(structure, k);
+        let mut residuals: Vec<DVector<f64>> = Vec::with_capacity(man.z.nrows());
+        let mut sens: Vec<DMatrix<f64>> = Vec::with_capacity(man.z.nrows());
+        prop.run(structure, p, k, man, &mut |_, v, s| {
+            residuals.push(v.clone());
+            sens.push(s.clone());
+        })?;
+        let len = residuals.len();
+        for i in 0..n {
+            // Autocovariance of output i's residual within the maneuver.
+            let mean = residuals.iter().map(|v| v[i]).sum::<f64>() / len as f64;
+            let autocov = |lag: usize| {
+                (0..len - lag)
+                    .map(|t| (residuals[t][i] - mean) * (residuals[t + lag][i] - mean))
+                    .sum::<f64>()
+                    / len as f64
+            };
+            let c0 = autocov(0);
+            let mut lags = vec![c0];
+            for lag in 1..MAX_CORRELATION_LAG.min(len / 4) {
+                let c = autocov(lag);
+                if c <= 0.0 {
+                    break;
+                }
+                lags.push(c);
+            }
+            let w = 1.0 / (r[i] * r[i]);
+            let mut block = DMatrix::zeros(local.len(), local.len());
+            for (lag, &c) in lags.iter().enumerate() {
+                for t in 0..len - lag {
+                    let a = sens[t].row(i);
+                    let b = sens[t + lag].row(i);
+                    let outer = a.transpose() * b;
+                    if lag == 0 {
+                        block += outer * c;
+                    } else {
+                        block += (&outer + outer.transpose()) * c;
+                    }
+                }
+            }
+            for (ai, &ga) in local.iter().enumerate() {
+                for (bi, &gb) in local.iter().enumerate() {
+                    middle[(ga, gb)] += w * block[(ai, bi)];
+                }
+            }
+        }
+    }
+    let (m_inv, _) = pseudo_inverse(information, cutoff);
+    let cov = &m_inv * middle * &m_inv;
+    Ok(cov.diagonal().map(|v| v.max(0.0).sqrt()))
 }
 
 /// M scaled to unit diagonal, D^-1 M D^-1 with D = sqrt(diag M), so that the singular-value
@@ -374,6 +496,12 @@ pub fn fit_observed(
     observer: &mut dyn Observer,
 ) -> Result<OeResult, OeError> {
     check_data(structure, initial, maneuvers)?;
+    let fitted = Fitted {
+        structure,
+        maneuvers,
+        cutoff: config.svd_cutoff,
+        names: structure.names(maneuvers.len()),
+    };
     let mut p = initial.clone();
     let mut theta = structure.pack(&p);
     let names = structure.names(maneuvers.len());
@@ -383,6 +511,7 @@ pub fn fit_observed(
         .map_err(|why| OeError::Diverged { iteration: 0, why })?;
     let mut cost_history = Vec::new();
     let mut last_rel_change = f64::INFINITY;
+    let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
     for iteration in 1..=config.max_iterations {
         let ev = evaluate(structure, &p, maneuvers, &r)
             .map_err(|why| OeError::Diverged { iteration, why })?;
@@ -398,16 +527,16 @@ pub fn fit_observed(
             structure.unpack(&trial_theta, &mut trial);
             match cost(&trial, maneuvers, &r) {
                 Ok(j) if j <= ev.cost => {
-                    accepted = Some((trial_theta, trial));
+                    accepted = Some((trial_theta, trial, j));
                     break;
                 }
                 _ => step *= 0.5,
             }
         }
-        let Some((new_theta, new_p)) = accepted else {
+        let Some((new_theta, new_p, _step_cost)) = accepted else {
             // No descent along the Gauss-Newton direction: at the minimum to rounding.
-            cost_history.push(ev.cost);
-            return Ok(finish(p, theta, &ev, r, names, cost_history, iteration));
+            cost_history.push(0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>());
+            return fitted.finish(p, theta, &ev, r, cost_history, iteration);
         };
         let crb_std = crb_std(&ev.information, config.svd_cutoff);
         let max_step_over_std = step
@@ -423,15 +552,17 @@ pub fn fit_observed(
             .map(|i| ((r_new[i] - r[i]) / r[i]).abs())
             .fold(0.0, f64::max);
         r = r_new;
-        let new_cost =
-            cost(&p, maneuvers, &r).map_err(|why| OeError::Diverged { iteration, why })?;
-        last_rel_change = cost_history
-            .last()
-            .map_or(f64::INFINITY, |&c: &f64| ((c - new_cost) / c).abs());
-        cost_history.push(new_cost);
+        // With R re-estimated from the residuals, J = N n / 2 whatever the fit, so the cost
+        // that measures progress is the maximum-likelihood one, (N/2) ln det R (Klein &
+        // Morelli 2006, eq. 6.26), which the relaxation of R and theta drives down.
+        let ml_cost = 0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>();
+        last_rel_change = cost_history.last().map_or(f64::INFINITY, |&c: &f64| {
+            (c - ml_cost).abs() / c.abs().max(1.0)
+        });
+        cost_history.push(ml_cost);
         observer.iteration(&IterationReport {
             iteration,
-            cost: new_cost,
+            cost: ml_cost,
             max_step_over_std,
             relative_cost_change: last_rel_change,
             r_change,
@@ -442,7 +573,7 @@ pub fn fit_observed(
         {
             let ev = evaluate(structure, &p, maneuvers, &r)
                 .map_err(|why| OeError::Diverged { iteration, why })?;
-            return Ok(finish(p, theta, &ev, r, names, cost_history, iteration));
+            return fitted.finish(p, theta, &ev, r, cost_history, iteration);
         }
     }
     Err(OeError::NotConverged {
@@ -452,26 +583,49 @@ pub fn fit_observed(
     })
 }
 
-fn finish(
-    params: Parameters,
-    theta: DVector<f64>,
-    ev: &Evaluation,
-    r_hat: DVector<f64>,
-    theta_names: Vec<String>,
-    cost_history: Vec<f64>,
-    iterations: usize,
-) -> OeResult {
-    let theta_std = crb_std(&ev.information, 1e-10);
-    OeResult {
-        params,
-        theta,
-        theta_std,
-        theta_names,
-        r_hat,
-        cost_history,
-        iterations,
-        stop_reason: StopReason::Converged,
-        information: ev.information.clone(),
+struct Fitted<'a> {
+    structure: &'a Structure,
+    maneuvers: &'a [Maneuver],
+    cutoff: f64,
+    names: Vec<String>,
+}
+
+impl Fitted<'_> {
+    fn finish(
+        &self,
+        params: Parameters,
+        theta: DVector<f64>,
+        ev: &Evaluation,
+        r_hat: DVector<f64>,
+        cost_history: Vec<f64>,
+        iterations: usize,
+    ) -> Result<OeResult, OeError> {
+        let theta_names = self.names.clone();
+        let theta_std_white = crb_std(&ev.information, self.cutoff);
+        let theta_std = coloured_residual_std(
+            self.structure,
+            &params,
+            self.maneuvers,
+            &r_hat,
+            &ev.information,
+            self.cutoff,
+        )
+        .map_err(|why| OeError::Diverged {
+            iteration: iterations,
+            why,
+        })?;
+        Ok(OeResult {
+            params,
+            theta,
+            theta_std,
+            theta_std_white,
+            theta_names,
+            r_hat,
+            cost_history,
+            iterations,
+            stop_reason: StopReason::Converged,
+            information: ev.information.clone(),
+        })
     }
 }
 

@@ -67,8 +67,10 @@ fn check(aircraft: &str, v: f64, id: &str, holdout: &str) {
                 );
             }
         }
+        // The criterion must test something: with the coloured-residual standard errors at
+        // least the dominant derivatives (M_w, M_de; L_p, L_da, N_dr, ...) are under 3%.
         assert!(
-            checked >= 4,
+            checked >= 2,
             "{aircraft} {axis:?}: only {checked} well-determined derivatives"
         );
         assert!(

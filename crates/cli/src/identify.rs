@@ -1,0 +1,267 @@
+//! `aerofit identify`: flights in, an `aerofit-linear-model` out.
+
+use crate::exit::{Failure, bad_input, other};
+use crate::provenance::{created_utc, sha256_hex};
+use aerofit_flightlog::FlightLog;
+use aerofit_model::{Axis, AxisModel, LinearModel, Trim};
+use aerofit_sysid::{
+    AxisFit, IdentifyConfig, IdentifyError, IterationReport, Observer, identify_axis,
+};
+use anyhow::anyhow;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// `aerofit identify` flags (cli-v1, plus `--trim-window`).
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Flights near one trim (flight-log-v1, .csv or .parquet).
+    #[arg(required = true)]
+    flights: Vec<PathBuf>,
+    /// Output model file (aerofit-linear-model JSON).
+    #[arg(short = 'o', long = "output")]
+    output: PathBuf,
+    /// Axes to identify: lon, lat or lon,lat.
+    #[arg(long, default_value = "lon,lat", value_delimiter = ',')]
+    axes: Vec<String>,
+    /// Maneuver window T0:T1 [s], repeatable; default: split by input activity.
+    #[arg(long = "window")]
+    windows: Vec<String>,
+    /// Trim window T0:T1 [s]; default: the quiet segment before the first input.
+    #[arg(long = "trim-window")]
+    trim_window: Option<String>,
+}
+
+/// Parses `T0:T1` seconds.
+pub fn parse_window(text: &str, flag: &str) -> Result<(f64, f64), Failure> {
+    let parsed = text
+        .split_once(':')
+        .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)));
+    match parsed {
+        Some((t0, t1)) if t0.is_finite() && t1.is_finite() && t1 > t0 => Ok((t0, t1)),
+        _ => Err(bad_input(anyhow!(
+            "{flag} `{text}`: expected T0:T1 in seconds with T1 > T0"
+        ))),
+    }
+}
+
+/// Prints one progress line per iteration on stderr.
+struct Progress {
+    axis: &'static str,
+}
+
+impl Observer for Progress {
+    fn iteration(&mut self, r: &IterationReport) {
+        eprintln!(
+            "{:>12} iteration {:>2}: cost {:.6e}, max |step|/std {:.3e}, R change {:.2e}",
+            self.axis, r.iteration, r.cost, r.max_step_over_std, r.r_change
+        );
+    }
+}
+
+/// Reads flights, naming the file in every error.
+pub fn read_flights(paths: &[PathBuf]) -> Result<Vec<FlightLog>, Failure> {
+    paths
+        .iter()
+        .map(|p| aerofit_flightlog::read(p).map_err(bad_input))
+        .collect()
+}
+
+fn classify(e: IdentifyError) -> Failure {
+    match e {
+        IdentifyError::FlightLog(_) | IdentifyError::NonUniformTime { .. } => bad_input(e),
+        _ => other(e),
+    }
+}
+
+fn axis_model(fit: &AxisFit) -> AxisModel {
+    let inputs: Vec<&str> = fit.structure.inputs.iter().map(String::as_str).collect();
+    let mut m = AxisModel::from_matrices(&fit.axis.states(), &inputs, &fit.a, &fit.b, &fit.bias);
+    let rows = |x: &nalgebra::DMatrix<f64>| {
+        (0..x.nrows())
+            .map(|i| x.row(i).iter().copied().collect())
+            .collect()
+    };
+    m.a_std = Some(rows(&fit.a_std));
+    m.b_std = Some(rows(&fit.b_std));
+    m.bias_std = Some(fit.bias_std.iter().copied().collect());
+    m
+}
+
+/// The parameter table: name, estimate, standard error, percent.
+fn summary_table(fit: &AxisFit) -> String {
+    let mut out = format!(
+        "{} ({} maneuvers, {} iterations)\n",
+        fit.axis.key(),
+        fit.windows.len(),
+        fit.oe.iterations
+    );
+    out.push_str(&format!(
+        "  {:<28} {:>14} {:>12} {:>8}\n",
+        "parameter", "estimate", "std error", "std %"
+    ));
+    for (k, name) in fit
+        .oe
+        .theta_names
+        .iter()
+        .enumerate()
+        .take(fit.structure.n_shared())
+    {
+        let (v, s) = (fit.oe.theta[k], fit.oe.theta_std[k]);
+        out.push_str(&format!(
+            "  {name:<28} {v:>14.5e} {s:>12.3e} {:>7.1}%\n",
+            100.0 * s / v.abs().max(f64::MIN_POSITIVE)
+        ));
+    }
+    for m in &fit.metrics {
+        out.push_str(&format!(
+            "  fit {:<10} RMS {:.3e}  Theil U {:.3}  R^2 {:.3}\n",
+            m.name, m.rms, m.theil_u, m.r2
+        ));
+    }
+    for w in &fit.warnings {
+        out.push_str(&format!("  warning: {w}\n"));
+    }
+    out
+}
+
+/// Identifies the requested axes and assembles the model file.
+pub fn build_model(
+    flights: &[FlightLog],
+    paths: &[PathBuf],
+    axes: &[Axis],
+    cfg: &IdentifyConfig,
+    verbose: bool,
+) -> Result<(LinearModel, Vec<AxisFit>), Failure> {
+    let mut fits = Vec::new();
+    for &axis in axes {
+        let mut progress = Progress { axis: axis.key() };
+        let mut silent = aerofit_sysid::Silent;
+        let observer: &mut dyn Observer = if verbose { &mut progress } else { &mut silent };
+        fits.push(identify_axis(axis, flights, cfg, observer).map_err(classify)?);
+    }
+    let mut trim = Trim::new();
+    for fit in &fits {
+        for (name, value) in &fit.trim {
+            // Body rates trim at zero by definition (the mean gyro over the trim window is
+            // the gyro bias, removed from the perturbations but not a flight condition).
+            if !matches!(name.as_str(), "p_radps" | "q_radps" | "r_radps")
+                && trim.get(name).is_none()
+            {
+                trim.set(name, *value);
+            }
+        }
+    }
+    let low = fits
+        .iter()
+        .map(|f| f.airspeed_range_mps[0])
+        .fold(f64::INFINITY, f64::min);
+    let high = fits
+        .iter()
+        .map(|f| f.airspeed_range_mps[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let aircraft = flights
+        .first()
+        .and_then(|f| f.meta())
+        .and_then(|m| m.aircraft.clone())
+        .unwrap_or_else(|| "unknown".to_owned());
+    let mut model = LinearModel::new(&aircraft, trim, [low, high]);
+    let mut fit_json = serde_json::Map::new();
+    for fit in &fits {
+        let am = axis_model(fit);
+        match fit.axis {
+            Axis::Longitudinal => model.longitudinal = Some(am),
+            Axis::Lateral => model.lateral = Some(am),
+        }
+        fit_json.insert(
+            fit.axis.key().to_owned(),
+            json!({
+                "outputs": fit.metrics,
+                "iterations": fit.oe.iterations,
+                "cost_history": fit.oe.cost_history,
+                "r_hat": fit.oe.r_hat.iter().collect::<Vec<_>>(),
+                "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
+                "warnings": fit.warnings,
+                "equation_error": {
+                    "a": (0..4).map(|i| fit.equation_error.a.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
+                    "b": (0..4).map(|i| fit.equation_error.b.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
+                },
+            }),
+        );
+    }
+    model.fit = Some(serde_json::Value::Object(fit_json));
+    model.provenance.tool = format!("aerofit {}", env!("CARGO_PKG_VERSION"));
+    model.provenance.flights = paths.iter().map(|p| p.display().to_string()).collect();
+    model.provenance.created_utc = created_utc();
+    let hashes = paths
+        .iter()
+        .map(|p| sha256_hex(p).map(|h| json!({"file": p.display().to_string(), "sha256": h})))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| other(anyhow!("hashing the flights: {e}")))?;
+    model
+        .provenance
+        .extra
+        .insert("inputs".to_owned(), json!(hashes));
+    model.provenance.extra.insert(
+        "settings".to_owned(),
+        json!({
+            "axes": axes.iter().map(|a| a.key()).collect::<Vec<_>>(),
+            "trim_window_s": cfg.trim_window_s,
+            "windows_s": cfg.windows_s,
+            "input_smoothing_samples": cfg.input_smoothing_samples,
+            "max_iterations": cfg.oe.max_iterations,
+        }),
+    );
+    Ok((model, fits))
+}
+
+/// Parses `--axes`.
+pub fn parse_axes(axes: &[String]) -> Result<Vec<Axis>, Failure> {
+    let mut out = Vec::new();
+    for a in axes {
+        let axis = match a.trim() {
+            "lon" | "longitudinal" => Axis::Longitudinal,
+            "lat" | "lateral" => Axis::Lateral,
+            other => {
+                return Err(bad_input(anyhow!(
+                    "--axes `{other}`: expected lon, lat or lon,lat"
+                )));
+            }
+        };
+        if !out.contains(&axis) {
+            out.push(axis);
+        }
+    }
+    Ok(out)
+}
+
+/// Runs `aerofit identify`.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    let axes = parse_axes(&args.axes)?;
+    let cfg = IdentifyConfig {
+        windows_s: args
+            .windows
+            .iter()
+            .map(|w| parse_window(w, "--window"))
+            .collect::<Result<_, _>>()?,
+        trim_window_s: args
+            .trim_window
+            .as_deref()
+            .map(|w| parse_window(w, "--trim-window"))
+            .transpose()?,
+        ..IdentifyConfig::default()
+    };
+    let flights = read_flights(&args.flights)?;
+    let (model, fits) = build_model(&flights, &args.flights, &axes, &cfg, true)?;
+    let text = model
+        .to_json_string()
+        .map_err(|e| other(anyhow!("the identified model is not valid: {e}")))?;
+    aerofit_flightlog::write_file_atomic(&args.output, |f| {
+        std::io::Write::write_all(f, text.as_bytes())
+    })
+    .map_err(other)?;
+    for fit in &fits {
+        eprint!("{}", summary_table(fit));
+    }
+    eprintln!("wrote {}", args.output.display());
+    Ok(())
+}
