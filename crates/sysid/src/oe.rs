@@ -116,12 +116,22 @@ pub fn simulate(p: &Parameters, k: usize, maneuver: &Maneuver) -> DMatrix<f64> {
 fn run(d: &Discrete, x0: &DVector<f64>, maneuver: &Maneuver) -> DMatrix<f64> {
     let n_samples = maneuver.u.nrows();
     let n = x0.len();
+    let m = maneuver.u.ncols();
     let mut y = DMatrix::zeros(n_samples, n);
     let mut x = x0.clone();
+    let mut x_next = DVector::zeros(n);
+    let mut u = DVector::zeros(m);
     for k in 0..n_samples {
-        y.row_mut(k).copy_from(&x.transpose());
-        let u = maneuver.u.row(k).transpose();
-        x = &d.phi * &x + &d.gamma * u + &d.gamma_bias;
+        for i in 0..n {
+            y[(k, i)] = x[i];
+        }
+        for j in 0..m {
+            u[j] = maneuver.u[(k, j)];
+        }
+        x_next.copy_from(&d.gamma_bias);
+        x_next.gemv(1.0, &d.phi, &x, 1.0);
+        x_next.gemv(1.0, &d.gamma, &u, 1.0);
+        std::mem::swap(&mut x, &mut x_next);
     }
     y
 }
@@ -206,6 +216,9 @@ struct Propagator {
     d0: Discrete,
     g_int: DMatrix<f64>,
     blocks: Vec<SensitivityBlocks>,
+    /// [dPhi_c dGamma_c] of every shared parameter c stacked row-wise, (n n_shared) x
+    /// (n + m), so that all shared sensitivity inputs are one matrix-vector product.
+    stacked: DMatrix<f64>,
 }
 
 impl Propagator {
@@ -214,7 +227,7 @@ impl Propagator {
         let m_in = structure.m();
         let d0 = discretise(&p.a, &p.b, &DVector::zeros(n), dt);
         let g_int = integral_of_exp(&p.a, dt);
-        let blocks = structure
+        let blocks: Vec<SensitivityBlocks> = structure
             .free_a
             .iter()
             .map(|&(i, j)| {
@@ -233,7 +246,20 @@ impl Propagator {
                 }
             }))
             .collect();
-        Self { d0, g_int, blocks }
+        let n_shared = blocks.len();
+        let mut stacked = DMatrix::zeros(n * n_shared, n + m_in);
+        for (c, bl) in blocks.iter().enumerate() {
+            stacked.view_mut((c * n, 0), (n, n)).copy_from(&bl.d_phi);
+            stacked
+                .view_mut((c * n, n), (n, m_in))
+                .copy_from(&bl.d_gamma);
+        }
+        Self {
+            d0,
+            g_int,
+            blocks,
+            stacked,
+        }
     }
 
     /// The theta indices that move maneuver `k`: the shared ones, then its own.
@@ -255,44 +281,68 @@ impl Propagator {
         visit: &mut Visit<'_>,
     ) -> Result<(), String> {
         let n = structure.n();
+        let m_in = structure.m();
         let n_shared = structure.n_shared();
         let n_local = n_shared + structure.n_per_maneuver();
         let bias = &p.bias[k];
         let gamma_bias = &self.g_int * bias;
-        let mut s: Vec<DVector<f64>> = vec![DVector::zeros(n); n_local];
-        // Initial sensitivities of x0 entries are unit vectors.
+        // Per-maneuver constant parts of the sensitivity recursion: dG b for shared
+        // parameters, G e_i for bias parameters.
+        let constant: Vec<DVector<f64>> = (0..n_local)
+            .map(|c| {
+                if c < n_shared {
+                    &self.blocks[c].d_g * bias
+                } else if c - n_shared < structure.free_bias.len() {
+                    self.g_int
+                        .column(structure.free_bias[c - n_shared])
+                        .into_owned()
+                } else {
+                    DVector::zeros(n)
+                }
+            })
+            .collect();
+        // Buffers, so that the sample loop does not allocate.
+        let mut sens = DMatrix::zeros(n, n_local);
+        let mut next_sens = DMatrix::zeros(n, n_local);
         if structure.estimate_x0 {
+            // Initial sensitivities of x0 entries are unit vectors.
             let x0_start = n_shared + structure.free_bias.len();
             for i in 0..n {
-                s[x0_start + i][i] = 1.0;
+                sens[(i, x0_start + i)] = 1.0;
             }
         }
         let mut x = p.x0[k].clone();
-        let mut sens_rows = DMatrix::zeros(n, n_local);
+        let mut x_next = DVector::zeros(n);
+        let mut v = DVector::zeros(n);
+        let mut u = DVector::zeros(m_in);
+        let mut xu = DVector::zeros(n + m_in);
+        let mut forced = DVector::zeros(n * n_shared);
         for step in 0..man.u.nrows() {
-            let v = man.z.row(step).transpose() - &x;
-            for (c, sc) in s.iter().enumerate() {
-                sens_rows.set_column(c, sc);
+            for i in 0..n {
+                v[i] = man.z[(step, i)] - x[i];
             }
-            visit(step, &v, &sens_rows);
-            // Propagate the state and the sensitivities one step.
-            let u = man.u.row(step).transpose();
-            let x_next = &self.d0.phi * &x + &self.d0.gamma * &u + &gamma_bias;
-            for (c, sc) in s.iter_mut().enumerate() {
-                let mut next = &self.d0.phi * &*sc;
+            visit(step, &v, &sens);
+            for j in 0..m_in {
+                u[j] = man.u[(step, j)];
+            }
+            // x_{k+1} = Phi x_k + Gamma u_k + gamma_b.
+            x_next.copy_from(&gamma_bias);
+            x_next.gemv(1.0, &self.d0.phi, &x, 1.0);
+            x_next.gemv(1.0, &self.d0.gamma, &u, 1.0);
+            // S_{k+1} = Phi S_k + [dPhi x_k + dGamma u_k + dG b] per shared parameter.
+            next_sens.gemm(1.0, &self.d0.phi, &sens, 0.0);
+            xu.rows_mut(0, n).copy_from(&x);
+            xu.rows_mut(n, m_in).copy_from(&u);
+            forced.gemv(1.0, &self.stacked, &xu, 0.0);
+            for (c, add) in constant.iter().enumerate() {
+                let mut target = next_sens.column_mut(c);
+                target += add;
                 if c < n_shared {
-                    let bl = &self.blocks[c];
-                    next += &bl.d_phi * &x + &bl.d_gamma * &u + &bl.d_g * bias;
-                } else {
-                    let local_index = c - n_shared;
-                    if local_index < structure.free_bias.len() {
-                        // d x_{k+1} / d bias_i = G e_i.
-                        next += self.g_int.column(structure.free_bias[local_index]);
-                    }
+                    target += forced.rows(c * n, n);
                 }
-                *sc = next;
             }
-            x = x_next;
+            std::mem::swap(&mut sens, &mut next_sens);
+            std::mem::swap(&mut x, &mut x_next);
             if !x.iter().all(|v| v.is_finite() && v.abs() < 1e6) {
                 return Err(format!(
                     "maneuver {k} state reached {:.3e} at sample {step}",
@@ -312,6 +362,7 @@ fn evaluate(
 ) -> Result<Evaluation, String> {
     let n = structure.n();
     let n_theta = structure.n_theta(maneuvers.len());
+    let n_local = structure.n_shared() + structure.n_per_maneuver();
     let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
     let r_inv = r.map(|x| 1.0 / x);
     let mut information = DMatrix::zeros(n_theta, n_theta);
@@ -319,21 +370,38 @@ fn evaluate(
     let mut cost = 0.0;
     for (k, man) in maneuvers.iter().enumerate() {
         let local = Propagator::local(structure, k);
-        prop.run(structure, p, k, man, &mut |_, v, sens| {
+        let len = man.z.nrows();
+        // All samples' S rows stacked, (len n) x n_local, weighted by R^-1/2, so that
+        // M = S' R^-1 S and g = S' R^-1 v are one large product each (3.40), (3.41).
+        let mut rows = DMatrix::zeros(len * n, n_local);
+        let mut residual = DVector::zeros(len * n);
+        prop.run(structure, p, k, man, &mut |step, v, sens| {
             for i in 0..n {
                 cost += 0.5 * v[i] * v[i] * r_inv[i];
-            }
-            // (3.40), (3.41): M += S' R^-1 S, g += S' R^-1 v.
-            let weighted = DMatrix::from_fn(n, local.len(), |i, c| sens[(i, c)] * r_inv[i]);
-            let m_local = sens.transpose() * &weighted;
-            let g_local = weighted.transpose() * v;
-            for (a_idx, &ga) in local.iter().enumerate() {
-                gradient[ga] += g_local[a_idx];
-                for (b_idx, &gb) in local.iter().enumerate() {
-                    information[(ga, gb)] += m_local[(a_idx, b_idx)];
+                let w = r_inv[i].sqrt();
+                residual[step * n + i] = w * v[i];
+                for c in 0..n_local {
+                    rows[(step * n + i, c)] = w * sens[(i, c)];
                 }
             }
         })?;
+        // S' S by column dot products on one triangle (symmetric), contiguous in memory.
+        let mut m_local = DMatrix::zeros(n_local, n_local);
+        for a in 0..n_local {
+            let col_a = rows.column(a);
+            for b in a..n_local {
+                let dot = col_a.dot(&rows.column(b));
+                m_local[(a, b)] = dot;
+                m_local[(b, a)] = dot;
+            }
+        }
+        let g_local = rows.tr_mul(&residual);
+        for (a_idx, &ga) in local.iter().enumerate() {
+            gradient[ga] += g_local[a_idx];
+            for (b_idx, &gb) in local.iter().enumerate() {
+                information[(ga, gb)] += m_local[(a_idx, b_idx)];
+            }
+        }
     }
     Ok(Evaluation {
         cost,
@@ -378,8 +446,10 @@ fn coloured_residual_std(
             sens.push(s.clone());
         })?;
         let len = residuals.len();
+        let n_local = local.len();
         for i in 0..n {
-            // Autocovariance of output i's residual within the maneuver.
+            // Autocovariance of output i's residual within the maneuver, to the first lag
+            // where it is no longer positive.
             let mean = residuals.iter().map(|v| v[i]).sum::<f64>() / len as f64;
             let autocov = |lag: usize| {
                 (0..len - lag)
@@ -387,8 +457,7 @@ fn coloured_residual_std(
                     .sum::<f64>()
                     / len as f64
             };
-            let c0 = autocov(0);
-            let mut lags = vec![c0];
+            let mut lags = vec![autocov(0)];
             for lag in 1..MAX_CORRELATION_LAG.min(len / 4) {
                 let c = autocov(lag);
                 if c <= 0.0 {
@@ -396,20 +465,24 @@ fn coloured_residual_std(
                 }
                 lags.push(c);
             }
-            let w = 1.0 / (r[i] * r[i]);
-            let mut block = DMatrix::zeros(local.len(), local.len());
-            for (lag, &c) in lags.iter().enumerate() {
-                for t in 0..len - lag {
-                    let a = sens[t].row(i);
-                    let b = sens[t + lag].row(i);
-                    let outer = a.transpose() * b;
-                    if lag == 0 {
-                        block += outer * c;
-                    } else {
-                        block += (&outer + outer.transpose()) * c;
+            // sum_t sum_tau c(tau) a_t b_{t+tau}^T = A^T B~ with B~ the rows filtered by the
+            // symmetric FIR c(|tau|): one matrix product instead of one per lag.
+            let rows = DMatrix::from_fn(len, n_local, |t, c| sens[t][(i, c)]);
+            let mut filtered = &rows * lags[0];
+            for (lag, &c) in lags.iter().enumerate().skip(1) {
+                let span = len - lag;
+                // Column-major storage: run down each column.
+                for col in 0..n_local {
+                    let src = rows.column(col);
+                    let mut dst = filtered.column_mut(col);
+                    for t in 0..span {
+                        dst[t] += c * src[t + lag];
+                        dst[t + lag] += c * src[t];
                     }
                 }
             }
+            let block = rows.transpose() * filtered;
+            let w = 1.0 / (r[i] * r[i]);
             for (ai, &ga) in local.iter().enumerate() {
                 for (bi, &gb) in local.iter().enumerate() {
                     middle[(ga, gb)] += w * block[(ai, bi)];
@@ -435,31 +508,32 @@ fn scaled(information: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
     (m, d)
 }
 
-/// Pseudo-inverse of M through the scaled SVD, with singular values of the scaled matrix
-/// below `cutoff` (relative to the largest) dropped; and the rank kept.
+/// Inverse of M through its diagonally scaled form, and the rank kept.
+///
+/// Cholesky first (M is symmetric positive semi-definite); when a Cholesky pivot of the
+/// scaled matrix falls below `cutoff` the matrix is near-singular and the SVD pseudo-inverse
+/// drops the singular values below `cutoff` times the largest instead.
 fn pseudo_inverse(information: &DMatrix<f64>, cutoff: f64) -> (DMatrix<f64>, usize) {
     let (m, d) = scaled(information);
+    let n = information.nrows();
+    let unscale = |inv: &DMatrix<f64>| DMatrix::from_fn(n, n, |i, j| inv[(i, j)] / (d[i] * d[j]));
+    if let Some(chol) = m.clone().cholesky() {
+        let smallest_pivot = chol
+            .l_dirty()
+            .diagonal()
+            .iter()
+            .fold(f64::INFINITY, |a, &b| a.min(b * b));
+        if smallest_pivot > cutoff {
+            return (unscale(&chol.inverse()), n);
+        }
+    }
     let svd = m.svd(true, true);
     let eps = cutoff * svd.singular_values.max();
     let rank = svd.singular_values.iter().filter(|&&s| s > eps).count();
     let inv = svd
         .pseudo_inverse(eps)
-        .unwrap_or_else(|_| DMatrix::zeros(information.nrows(), information.ncols()));
-    let n = information.nrows();
-    (
-        DMatrix::from_fn(n, n, |i, j| inv[(i, j)] / (d[i] * d[j])),
-        rank,
-    )
-}
-
-/// Solves M dtheta = g (3.41) with the scaled pseudo-inverse; returns the step and the rank.
-fn solve_step(
-    information: &DMatrix<f64>,
-    gradient: &DVector<f64>,
-    cutoff: f64,
-) -> (DVector<f64>, usize) {
-    let (inv, rank) = pseudo_inverse(information, cutoff);
-    (inv * gradient, rank)
+        .unwrap_or_else(|_| DMatrix::zeros(n, n));
+    (unscale(&inv), rank)
 }
 
 /// Output-error fit (thesis Sec. 3.2.2; Klein & Morelli 2006 ch. 6).
@@ -515,7 +589,10 @@ pub fn fit_observed(
     for iteration in 1..=config.max_iterations {
         let ev = evaluate(structure, &p, maneuvers, &r)
             .map_err(|why| OeError::Diverged { iteration, why })?;
-        let (mut step, rank) = solve_step(&ev.information, &ev.gradient, config.svd_cutoff);
+        // (3.41), with one inverse serving the step and the standard errors.
+        let (m_inv, rank) = pseudo_inverse(&ev.information, config.svd_cutoff);
+        let mut step = &m_inv * &ev.gradient;
+        let crb_std = m_inv.diagonal().map(|v| v.max(0.0).sqrt());
         if rank < theta.len() {
             return Err(singular(&ev.information, rank, &names, config.svd_cutoff));
         }
@@ -538,7 +615,6 @@ pub fn fit_observed(
             cost_history.push(0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>());
             return fitted.finish(p, theta, &ev, r, cost_history, iteration);
         };
-        let crb_std = crb_std(&ev.information, config.svd_cutoff);
         let max_step_over_std = step
             .iter()
             .zip(crb_std.iter())

@@ -1,0 +1,27 @@
+//! Identification speed: both axes of a 120 s, 50 Hz flight (the bundled Ultra Stick
+//! 19 m/s identification flight, first 120 s). Run `cargo bench -p aerofit-sysid -- --quick`.
+
+use aerofit_model::Axis;
+use aerofit_sysid::{IdentifyConfig, Silent, identify_axis};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn bench_identify(c: &mut Criterion) {
+    let path = aerofit_testkit::bundled_flights_dir().join("us120_v19_id.parquet");
+    let log = aerofit_flightlog::read(&path)
+        .expect("bundled flight")
+        .slice_time(0.0, 120.0)
+        .expect("120 s");
+    let flights = [log];
+    let cfg = IdentifyConfig::default();
+    c.bench_function("identify_both_axes_120s_50hz", |b| {
+        b.iter(|| {
+            for axis in [Axis::Longitudinal, Axis::Lateral] {
+                black_box(identify_axis(axis, &flights, &cfg, &mut Silent).expect("identifies"));
+            }
+        })
+    });
+}
+
+criterion_group!(benches, bench_identify);
+criterion_main!(benches);
