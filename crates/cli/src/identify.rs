@@ -181,6 +181,10 @@ pub fn build_model(
                 "r_hat": fit.oe.r_hat.iter().collect::<Vec<_>>(),
                 "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
                 "warnings": fit.warnings,
+                "correlation": {
+                    "parameters": fit.oe.theta_names[..fit.structure.n_shared()],
+                    "matrix": (0..fit.correlation.nrows()).map(|i| fit.correlation.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
+                },
                 "equation_error": {
                     "a": (0..4).map(|i| fit.equation_error.a.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
                     "b": (0..4).map(|i| fit.equation_error.b.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),

@@ -185,13 +185,98 @@ fn bundled_flights_regenerate_bit_for_bit() {
 #[test]
 fn demo_runs_and_prints_the_summary_table() {
     let dir = temp_dir("demo");
-    let out = aerofit(&["demo", "--out", dir.to_str().expect("utf-8 path")]);
+    let flights = workspace_root().join("flights");
+    let out = aerofit(&[
+        "demo",
+        "--out",
+        dir.to_str().expect("utf-8 path"),
+        "--flights",
+        flights.to_str().expect("utf-8 path"),
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(
         table.contains("ultrastick120") && table.contains("c172"),
         "{table}"
     );
-    assert!(dir.join("ultrastick120_demo.csv").exists());
+    let model = std::fs::read_to_string(dir.join("ultrastick120_v19.json")).expect("model written");
+    aerofit_model::LinearModel::from_json_str(&model, "demo").expect("loads");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn identify_writes_a_model_that_loads_and_names_its_inputs() {
+    let dir = temp_dir("identify");
+    let model_path = dir.join("m.json");
+    let flight = workspace_root().join("flights/us120_v19_id.parquet");
+    let out = aerofit(&[
+        "identify",
+        flight.to_str().expect("utf-8 path"),
+        "-o",
+        model_path.to_str().expect("utf-8 path"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("iteration  1") && err.contains("B[q_radps,elevator_rad]"),
+        "progress and table on stderr: {err}"
+    );
+    let text = std::fs::read_to_string(&model_path).expect("model written");
+    let model =
+        aerofit_model::LinearModel::from_json_str(&text, "m.json").expect("loads under schema 1");
+    let lon = model.longitudinal.as_ref().expect("longitudinal");
+    assert_eq!(lon.inputs, ["elevator_rad", "rpm"]);
+    // M_de within 10% of the simulator's linearisation at 19 m/s (-36.6 1/s^2).
+    let m_de = lon.b[2][0];
+    assert!((m_de + 36.6).abs() < 3.7, "M_de {m_de}");
+    assert!(lon.b_std.as_ref().expect("b_std")[2][0] > 0.0);
+    assert!(
+        model.provenance.extra["inputs"][0]["sha256"]
+            .as_str()
+            .is_some_and(|h| h.len() == 64)
+    );
+    let [low, high] = model.envelope.airspeed_mps;
+    assert!(low < 19.0 && high > 19.0, "envelope {low}..{high}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn identify_refuses_flights_it_cannot_use() {
+    let dir = temp_dir("identify-bad");
+    let model_path = dir.join("m.json");
+    let m = model_path.to_str().expect("utf-8 path");
+    // A turns flight has no doublets: no maneuver to fit (exit 1, not a usage error).
+    let turns = workspace_root().join("flights/us120_v19_turns.parquet");
+    let out = aerofit(&[
+        "identify",
+        turns.to_str().expect("utf-8"),
+        "-o",
+        m,
+        "--axes",
+        "lon",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(!model_path.exists());
+    // A flight without alpha: bad input (exit 2) naming the missing column.
+    let log = aerofit_flightlog::read(&workspace_root().join("flights/us120_v19_id.parquet"))
+        .expect("bundled");
+    let mut cut = aerofit_flightlog::FlightLog::new(log.time_s().to_vec()).expect("time");
+    for name in log.column_names() {
+        if name != "time_s" && name != "alpha_rad" {
+            cut.push_column(
+                name,
+                log.column(name)
+                    .map(<[f64]>::to_vec)
+                    .unwrap_or_else(|| vec![f64::NAN; log.len()]),
+            )
+            .expect("column");
+        }
+    }
+    let no_alpha = dir.join("no_alpha.csv");
+    aerofit_flightlog::write(&cut, &no_alpha).expect("writes");
+    let out = aerofit(&["identify", no_alpha.to_str().expect("utf-8"), "-o", m]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("alpha_rad"), "{}", stderr(&out));
+    assert!(!model_path.exists());
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -19,7 +19,7 @@ pub enum OeError {
     },
     /// The model response grew without bound during the iterations.
     #[error(
-        "the model diverges in simulation at iteration {iteration}: the identified model is unstable over the maneuver ({why})"
+        "the model diverges in simulation at iteration {iteration} ({why}): the model is unstable over the maneuvers; choose shorter maneuvers with --window T0:T1"
     )]
     Diverged {
         /// Iteration at which it happened.

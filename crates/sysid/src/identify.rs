@@ -146,6 +146,8 @@ pub struct AxisFit {
     pub airspeed_range_mps: [f64; 2],
     /// Things a user should know (correlated parameters, weak excitation).
     pub warnings: Vec<String>,
+    /// Correlation matrix of the shared (A, B) parameters, in theta order.
+    pub correlation: DMatrix<f64>,
 }
 
 /// Centred moving average of odd width `width`, twice: zero phase, triangular weights.
@@ -455,7 +457,7 @@ pub fn identify_axis(
     let metrics = (0..n)
         .map(|j| output_metrics(&structure.states[j], &z_all[j], &y_all[j]))
         .collect();
-    let warnings = correlation_warnings(&oe, structure.n_shared());
+    let (correlation, warnings) = correlations(&oe, structure.n_shared());
     Ok(AxisFit {
         axis,
         trim,
@@ -470,6 +472,7 @@ pub fn identify_axis(
         windows,
         airspeed_range_mps: v_range,
         warnings,
+        correlation,
         structure,
         oe,
     })
@@ -485,16 +488,17 @@ fn flights_theta_hint(flights: &[FlightLog]) -> Option<f64> {
 /// Correlation above this between two shared parameters is reported.
 const CORRELATION_WARN: f64 = 0.9;
 
-fn correlation_warnings(oe: &OeResult, n_shared: usize) -> Vec<String> {
-    let Some(cov) = oe.information.clone().try_inverse() else {
-        return vec![
-            "the information matrix could not be inverted for the correlation matrix".to_owned(),
-        ];
-    };
+/// Correlation matrix of the shared (A, B) parameters, from M^-1, and a warning for each
+/// pair above [`CORRELATION_WARN`].
+fn correlations(oe: &OeResult, n_shared: usize) -> (DMatrix<f64>, Vec<String>) {
+    let cov = crate::oe::covariance(&oe.information);
+    let corr = DMatrix::from_fn(n_shared, n_shared, |i, j| {
+        cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt().max(f64::MIN_POSITIVE)
+    });
     let mut out = Vec::new();
     for i in 0..n_shared {
         for j in (i + 1)..n_shared {
-            let r = cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt();
+            let r = corr[(i, j)];
             if r.abs() > CORRELATION_WARN {
                 out.push(format!(
                     "{} and {} are correlated ({r:+.3})",
@@ -503,7 +507,7 @@ fn correlation_warnings(oe: &OeResult, n_shared: usize) -> Vec<String> {
             }
         }
     }
-    out
+    (corr, out)
 }
 
 /// Validation of an axis model on a flight: the model simulated from each maneuver's

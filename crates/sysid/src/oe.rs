@@ -4,6 +4,7 @@
 use crate::discretise::{Discrete, discretise};
 use crate::{OeError, Parameters, Structure};
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 /// One maneuver: inputs and measured outputs (the states) at a fixed sample interval.
 #[derive(Clone, Debug, PartialEq)]
@@ -354,6 +355,13 @@ impl Propagator {
     }
 }
 
+/// One maneuver's share of the cost, M and the gradient.
+struct ManeuverSums {
+    cost: f64,
+    information: DMatrix<f64>,
+    gradient: DVector<f64>,
+}
+
 fn evaluate(
     structure: &Structure,
     p: &Parameters,
@@ -365,37 +373,57 @@ fn evaluate(
     let n_local = structure.n_shared() + structure.n_per_maneuver();
     let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
     let r_inv = r.map(|x| 1.0 / x);
+    // Maneuvers are independent given theta: each is run on its own thread (rayon), and
+    // the per-maneuver sums are added in maneuver order, so the result does not depend on
+    // the number of threads.
+    let per_maneuver: Vec<Result<ManeuverSums, String>> = maneuvers
+        .par_iter()
+        .enumerate()
+        .map(|(k, man)| {
+            let len = man.z.nrows();
+            // All samples' S rows stacked, (len n) x n_local, weighted by R^-1/2, so that
+            // M = S' R^-1 S and g = S' R^-1 v are one large product each (3.40), (3.41).
+            let mut rows = DMatrix::zeros(len * n, n_local);
+            let mut residual = DVector::zeros(len * n);
+            let mut cost = 0.0;
+            prop.run(structure, p, k, man, &mut |step, v, sens| {
+                for i in 0..n {
+                    cost += 0.5 * v[i] * v[i] * r_inv[i];
+                    let w = r_inv[i].sqrt();
+                    residual[step * n + i] = w * v[i];
+                    for c in 0..n_local {
+                        rows[(step * n + i, c)] = w * sens[(i, c)];
+                    }
+                }
+            })?;
+            // S' S by column dot products on one triangle (symmetric), contiguous in memory.
+            let mut m_local = DMatrix::zeros(n_local, n_local);
+            for a in 0..n_local {
+                let col_a = rows.column(a);
+                for b in a..n_local {
+                    let dot = col_a.dot(&rows.column(b));
+                    m_local[(a, b)] = dot;
+                    m_local[(b, a)] = dot;
+                }
+            }
+            Ok(ManeuverSums {
+                cost,
+                information: m_local,
+                gradient: rows.tr_mul(&residual),
+            })
+        })
+        .collect();
     let mut information = DMatrix::zeros(n_theta, n_theta);
     let mut gradient = DVector::zeros(n_theta);
     let mut cost = 0.0;
-    for (k, man) in maneuvers.iter().enumerate() {
+    for (k, result) in per_maneuver.into_iter().enumerate() {
+        let ManeuverSums {
+            cost: c,
+            information: m_local,
+            gradient: g_local,
+        } = result?;
+        cost += c;
         let local = Propagator::local(structure, k);
-        let len = man.z.nrows();
-        // All samples' S rows stacked, (len n) x n_local, weighted by R^-1/2, so that
-        // M = S' R^-1 S and g = S' R^-1 v are one large product each (3.40), (3.41).
-        let mut rows = DMatrix::zeros(len * n, n_local);
-        let mut residual = DVector::zeros(len * n);
-        prop.run(structure, p, k, man, &mut |step, v, sens| {
-            for i in 0..n {
-                cost += 0.5 * v[i] * v[i] * r_inv[i];
-                let w = r_inv[i].sqrt();
-                residual[step * n + i] = w * v[i];
-                for c in 0..n_local {
-                    rows[(step * n + i, c)] = w * sens[(i, c)];
-                }
-            }
-        })?;
-        // S' S by column dot products on one triangle (symmetric), contiguous in memory.
-        let mut m_local = DMatrix::zeros(n_local, n_local);
-        for a in 0..n_local {
-            let col_a = rows.column(a);
-            for b in a..n_local {
-                let dot = col_a.dot(&rows.column(b));
-                m_local[(a, b)] = dot;
-                m_local[(b, a)] = dot;
-            }
-        }
-        let g_local = rows.tr_mul(&residual);
         for (a_idx, &ga) in local.iter().enumerate() {
             gradient[ga] += g_local[a_idx];
             for (b_idx, &gb) in local.iter().enumerate() {
@@ -703,6 +731,11 @@ impl Fitted<'_> {
             information: ev.information.clone(),
         })
     }
+}
+
+/// M^-1 through the scaled pseudo-inverse (cut-off 1e-10).
+pub(crate) fn covariance(information: &DMatrix<f64>) -> DMatrix<f64> {
+    pseudo_inverse(information, 1e-10).0
 }
 
 /// Cramer-Rao standard errors sqrt(diag(M^-1)) through the scaled pseudo-inverse.

@@ -2,7 +2,7 @@
 //! noise; the output-error fit must recover every free entry within its own standard errors
 //! and the standard errors must match the seed-to-seed scatter (honest uncertainty).
 
-use aerofit_sysid::{Maneuver, OeConfig, Parameters, Structure, fit, simulate};
+use aerofit_sysid::{Maneuver, OeConfig, Parameters, Structure, fit, output_metrics, simulate};
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -51,14 +51,16 @@ const DT_S: f64 = 0.02;
 const NOISE_STD: [f64; 4] = [0.3, 0.3, 0.005, 0.004];
 
 fn maneuvers(seed: u64) -> Vec<Maneuver> {
+    maneuvers_with(seed, &[(0.35, 1.0), (0.5, -1.0), (0.25, 1.0)])
+}
+
+/// Maneuvers of (doublet pulse width [s], sign) each, with an rpm step, and output noise.
+fn maneuvers_with(seed: u64, inputs: &[(f64, f64)]) -> Vec<Maneuver> {
     let (a, b) = truth();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n_samples = 500; // 10 s each
     let mut out = Vec::new();
-    for (k, (pulse_s, sign)) in [(0.35, 1.0), (0.5, -1.0), (0.25, 1.0)]
-        .into_iter()
-        .enumerate()
-    {
+    for (k, &(pulse_s, sign)) in inputs.iter().enumerate() {
         let u = DMatrix::from_fn(n_samples, 2, |i, j| {
             let t = i as f64 * DT_S - 1.0;
             let doublet = if t >= 0.0 && t < pulse_s {
@@ -169,4 +171,41 @@ fn recovers_known_model_with_honest_standard_errors() {
         );
     }
     assert!(max_iterations <= 15, "took {max_iterations} iterations");
+}
+
+/// The identified model predicts a holdout (other input shapes, other noise) as well as the
+/// true model does: Theil U within 5% of the true model's on every output.
+#[test]
+fn identified_model_predicts_holdout_like_the_true_model() {
+    let s = structure();
+    let (a_true, b_true) = truth();
+    let result = fit(&s, &start(), &maneuvers(7), &OeConfig::default()).expect("fits");
+    let holdout = maneuvers_with(1001, &[(0.7, -1.0), (0.2, 1.0)]);
+    let zero = || vec![DVector::zeros(4); holdout.len()];
+    let true_p = Parameters {
+        a: a_true,
+        b: b_true,
+        bias: zero(),
+        x0: zero(),
+    };
+    let id_p = Parameters {
+        a: result.params.a.clone(),
+        b: result.params.b.clone(),
+        bias: zero(),
+        x0: zero(),
+    };
+    for j in 0..4 {
+        let (mut z, mut y_true, mut y_id) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, man) in holdout.iter().enumerate() {
+            z.extend(man.z.column(j).iter());
+            y_true.extend(simulate(&true_p, k, man).column(j).iter());
+            y_id.extend(simulate(&id_p, k, man).column(j).iter());
+        }
+        let u_true = output_metrics("truth", &z, &y_true).theil_u;
+        let u_id = output_metrics("identified", &z, &y_id).theil_u;
+        assert!(
+            (u_id - u_true).abs() <= 0.05 * u_true,
+            "output {j}: identified U {u_id:.4} vs true model {u_true:.4}"
+        );
+    }
 }
