@@ -5,7 +5,8 @@ use crate::provenance::{created_utc, sha256_hex};
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, AxisModel, LinearModel, Trim};
 use aerofit_sysid::{
-    AxisFit, IdentifyConfig, IdentifyError, IterationReport, Observer, identify_axis,
+    AxisFit, Entry, EntryValue, IdentifyConfig, IdentifyError, IterationReport, Observer,
+    identify_axis,
 };
 use anyhow::anyhow;
 use serde_json::json;
@@ -29,6 +30,53 @@ pub struct Args {
     /// Trim window T0:T1 [s]; default: the quiet segment before the first input.
     #[arg(long = "trim-window")]
     trim_window: Option<String>,
+    /// Hold an entry at a value instead of estimating it, e.g. `A[u_mps,q_radps]=0`
+    /// (repeatable).
+    #[arg(long = "fix")]
+    fix: Vec<String>,
+    /// Estimate an entry the default structure (thesis App. C) holds fixed, e.g.
+    /// `B[q_radps,rpm]` (repeatable).
+    #[arg(long = "free")]
+    free: Vec<String>,
+}
+
+/// Names every axis knows, for checking `--fix` / `--free` entries.
+fn entry_exists(entry: &Entry) -> bool {
+    [Axis::Longitudinal, Axis::Lateral].iter().any(|axis| {
+        let states = axis.states();
+        let inputs: &[&str] = match axis {
+            Axis::Longitudinal => &["elevator_rad", "rpm", "thrust_n"],
+            Axis::Lateral => &["aileron_rad", "rudder_rad"],
+        };
+        let columns: &[&str] = if entry.matrix == 'A' { &states } else { inputs };
+        states.contains(&entry.row.as_str()) && columns.contains(&entry.column.as_str())
+    })
+}
+
+fn parse_entry(text: &str, flag: &str) -> Result<Entry, Failure> {
+    Entry::parse(text).filter(entry_exists).ok_or_else(|| {
+        bad_input(anyhow!(
+            "{flag} `{text}`: expected A[state,state] or B[state,input] with the model-file names of one axis, e.g. A[u_mps,q_radps] or B[p_radps,aileron_rad]"
+        ))
+    })
+}
+
+fn parse_fixed(text: &str) -> Result<EntryValue, Failure> {
+    let (entry, value) = text.split_once('=').ok_or_else(|| {
+        bad_input(anyhow!(
+            "--fix `{text}`: expected ENTRY=VALUE, e.g. A[u_mps,q_radps]=0"
+        ))
+    })?;
+    let value: f64 = value
+        .trim()
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| bad_input(anyhow!("--fix `{text}`: the value must be a finite number")))?;
+    Ok(EntryValue {
+        entry: parse_entry(entry, "--fix")?,
+        value,
+    })
 }
 
 /// Parses `T0:T1` seconds.
@@ -212,6 +260,8 @@ pub fn build_model(
             "trim_window_s": cfg.trim_window_s,
             "windows_s": cfg.windows_s,
             "input_smoothing_samples": cfg.input_smoothing_samples,
+            "fixed": cfg.fixed.iter().map(|f| json!({"entry": f.entry.to_string(), "value": f.value})).collect::<Vec<_>>(),
+            "freed": cfg.freed.iter().map(ToString::to_string).collect::<Vec<_>>(),
             "max_iterations": cfg.oe.max_iterations,
         }),
     );
@@ -252,6 +302,16 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .as_deref()
             .map(|w| parse_window(w, "--trim-window"))
             .transpose()?,
+        fixed: args
+            .fix
+            .iter()
+            .map(|f| parse_fixed(f))
+            .collect::<Result<_, _>>()?,
+        freed: args
+            .free
+            .iter()
+            .map(|f| parse_entry(f, "--free"))
+            .collect::<Result<_, _>>()?,
         ..IdentifyConfig::default()
     };
     let flights = read_flights(&args.flights)?;

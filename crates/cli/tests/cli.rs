@@ -280,3 +280,45 @@ fn identify_refuses_flights_it_cannot_use() {
     assert!(!model_path.exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn identify_holds_fixed_entries_and_estimates_freed_ones() {
+    let dir = temp_dir("identify-fix");
+    let model_path = dir.join("m.json");
+    let flight = workspace_root().join("flights/us120_v19_id.parquet");
+    let out = aerofit(&[
+        "identify",
+        flight.to_str().expect("utf-8 path"),
+        "-o",
+        model_path.to_str().expect("utf-8 path"),
+        "--axes",
+        "lon",
+        "--fix",
+        "A[u_mps,q_radps]=6.66",
+        "--free",
+        "B[q_radps,rpm]",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&model_path).expect("model written");
+    let model = aerofit_model::LinearModel::from_json_str(&text, "m.json").expect("loads");
+    assert!(model.lateral.is_none(), "--axes lon writes no lateral axis");
+    let lon = model.longitudinal.expect("longitudinal");
+    let (a_std, b_std) = (lon.a_std.expect("a_std"), lon.b_std.expect("b_std"));
+    assert!(
+        (lon.a[0][2] - 6.66).abs() < 1e-12 && a_std[0][2] == 0.0,
+        "fixed: {} +- {}",
+        lon.a[0][2],
+        a_std[0][2]
+    );
+    assert!(b_std[2][1] > 0.0, "freed M_rpm has a standard error");
+    let bad = aerofit(&[
+        "identify",
+        flight.to_str().expect("utf-8"),
+        "-o",
+        model_path.to_str().expect("utf-8"),
+        "--fix",
+        "A[u_mps,nope]=1",
+    ]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    std::fs::remove_dir_all(&dir).ok();
+}

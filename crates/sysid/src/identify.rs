@@ -40,6 +40,62 @@ pub struct IdentifyConfig {
     /// (errors in variables); five samples at 50 Hz cut the noise by 2.7 and pass the
     /// aircraft's modes (-3 dB near 4.5 Hz).
     pub input_smoothing_samples: usize,
+    /// Entries held fixed at a value instead of estimated (overrides the default structure).
+    pub fixed: Vec<EntryValue>,
+    /// Entries estimated although the default structure fixes them (at zero start).
+    pub freed: Vec<Entry>,
+}
+
+/// A model entry by name: `A[row_state, column_state]` or `B[row_state, input]`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Entry {
+    /// `A` or `B`.
+    pub matrix: char,
+    /// Row (a state name).
+    pub row: String,
+    /// Column (a state name for A, an input name for B).
+    pub column: String,
+}
+
+/// An entry and the value to hold it at.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EntryValue {
+    /// The entry.
+    pub entry: Entry,
+    /// Its value (units of the entry).
+    pub value: f64,
+}
+
+impl Entry {
+    /// Parses `A[u_mps,q_radps]` or `B[q_radps,elevator_rad]`.
+    pub fn parse(text: &str) -> Option<Self> {
+        let text = text.trim();
+        let matrix = text.chars().next()?;
+        if !matches!(matrix, 'A' | 'B') {
+            return None;
+        }
+        let inner = text[1..].strip_prefix('[')?.strip_suffix(']')?;
+        let (row, column) = inner.split_once(',')?;
+        Some(Self {
+            matrix,
+            row: row.trim().to_owned(),
+            column: column.trim().to_owned(),
+        })
+    }
+
+    /// (row, column) indices in an axis, if the entry belongs to it.
+    fn indices(&self, states: &[String], inputs: &[String]) -> Option<(usize, usize)> {
+        let row = states.iter().position(|s| *s == self.row)?;
+        let columns = if self.matrix == 'A' { states } else { inputs };
+        let column = columns.iter().position(|s| *s == self.column)?;
+        Some((row, column))
+    }
+}
+
+impl std::fmt::Display for Entry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{},{}]", self.matrix, self.row, self.column)
+    }
 }
 
 impl Default for IdentifyConfig {
@@ -52,6 +108,8 @@ impl Default for IdentifyConfig {
             min_surface_rms_rad: 0.2f64.to_radians(),
             min_rpm_rms: 10.0,
             input_smoothing_samples: 5,
+            fixed: Vec::new(),
+            freed: Vec::new(),
         }
     }
 }
@@ -411,7 +469,31 @@ pub fn identify_axis(
             trim_of("phi_rad"),
         ),
     };
-    let (structure, a_fixed, b_fixed) = axis_structure(axis, &inputs, theta0, phi0);
+    let (mut structure, mut a_fixed, mut b_fixed) = axis_structure(axis, &inputs, theta0, phi0);
+    // The user's fixed and freed entries override the default structure.
+    for ev in &cfg.fixed {
+        if let Some((i, j)) = ev.entry.indices(&structure.states, &structure.inputs) {
+            if ev.entry.matrix == 'A' {
+                structure.free_a.retain(|&e| e != (i, j));
+                a_fixed[(i, j)] = ev.value;
+            } else {
+                structure.free_b.retain(|&e| e != (i, j));
+                b_fixed[(i, j)] = ev.value;
+            }
+        }
+    }
+    for entry in &cfg.freed {
+        if let Some((i, j)) = entry.indices(&structure.states, &structure.inputs) {
+            let list = if entry.matrix == 'A' {
+                &mut structure.free_a
+            } else {
+                &mut structure.free_b
+            };
+            if !list.contains(&(i, j)) {
+                list.push((i, j));
+            }
+        }
+    }
     let template = Parameters {
         a: a_fixed,
         b: b_fixed,

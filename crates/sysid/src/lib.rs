@@ -34,7 +34,9 @@ mod structure;
 pub use discretise::{Discrete, discretise};
 pub use equation_error::equation_error;
 pub use error::{IdentifyError, OeError};
-pub use identify::{AxisFit, IdentifyConfig, axis_structure, identify_axis, validate_axis};
+pub use identify::{
+    AxisFit, Entry, EntryValue, IdentifyConfig, axis_structure, identify_axis, validate_axis,
+};
 pub use oe::{
     IterationReport, Maneuver, Observer, OeConfig, OeResult, Silent, StopReason, fit, fit_observed,
     simulate,

@@ -564,11 +564,18 @@ fn pseudo_inverse(information: &DMatrix<f64>, cutoff: f64) -> (DMatrix<f64>, usi
     (unscale(&inv), rank)
 }
 
+/// Step halvings tried before Levenberg-Marquardt damping.
+const MAX_HALVINGS: usize = 10;
+/// First and largest Levenberg-Marquardt factor mu in (M + mu diag M) dtheta = g.
+const LM_MU_START: f64 = 1e-3;
+const LM_MU_MAX: f64 = 1e3;
+
 /// Output-error fit (thesis Sec. 3.2.2; Klein & Morelli 2006 ch. 6).
 ///
 /// Gauss-Newton: $M = \sum_k S_k^\top R^{-1} S_k$ (3.40),
 /// $\Delta\theta = M^{-1}\sum_k S_k^\top R^{-1} v_k$ (3.41), with S = dy/dtheta from the exact
-/// sensitivity recursion; a step that raises the cost is halved up to 10 times. R is
+/// sensitivity recursion; a step that raises the cost is halved up to 10 times, then damped
+/// (Levenberg-Marquardt, mu from 1e-3 to 1e3) before the fit is declared converged. R is
 /// re-estimated from the residuals after every step, $R = \mathrm{diag}(\frac1N\sum v v^\top)$
 /// (3.42), and the fit stops when the relative cost change, every parameter change relative
 /// to its standard error and the relative change of R are all below their tolerances.
@@ -624,18 +631,36 @@ pub fn fit_observed(
         if rank < theta.len() {
             return Err(singular(&ev.information, rank, &names, config.svd_cutoff));
         }
-        // Step halving until the cost falls (same R for the comparison).
-        let mut accepted = None;
-        for _ in 0..10 {
-            let trial_theta = &theta + &step;
+        // Step halving until the cost falls (same R for the comparison), then
+        // Levenberg-Marquardt damping (M + mu diag M) when halving does not help.
+        let try_step = |step: &DVector<f64>| {
+            let trial_theta = &theta + step;
             let mut trial = p.clone();
             structure.unpack(&trial_theta, &mut trial);
             match cost(&trial, maneuvers, &r) {
-                Ok(j) if j <= ev.cost => {
-                    accepted = Some((trial_theta, trial, j));
-                    break;
+                Ok(j) if j <= ev.cost => Some((trial_theta, trial, j)),
+                _ => None,
+            }
+        };
+        let mut accepted = None;
+        for _ in 0..MAX_HALVINGS {
+            accepted = try_step(&step);
+            if accepted.is_some() {
+                break;
+            }
+            step *= 0.5;
+        }
+        if accepted.is_none() {
+            let mut mu = LM_MU_START;
+            while accepted.is_none() && mu <= LM_MU_MAX {
+                let mut damped = ev.information.clone();
+                for i in 0..damped.nrows() {
+                    damped[(i, i)] *= 1.0 + mu;
                 }
-                _ => step *= 0.5,
+                let (damped_inv, _) = pseudo_inverse(&damped, config.svd_cutoff);
+                step = &damped_inv * &ev.gradient;
+                accepted = try_step(&step);
+                mu *= 10.0;
             }
         }
         let Some((new_theta, new_p, _step_cost)) = accepted else {
