@@ -95,8 +95,16 @@ pub fn equation_error(
                 r += 1;
             }
         }
-        let Ok(sol) = x.svd(true, true).solve(&y, 1e-12) else {
-            continue;
+        // Normal equations by Cholesky (the regressor matrix is tall and thin); SVD only when
+        // they are singular.
+        let xtx = x.tr_mul(&x);
+        let xty = x.tr_mul(&y);
+        let sol = match xtx.clone().cholesky() {
+            Some(chol) => chol.solve(&xty),
+            None => match xtx.svd(true, true).solve(&xty, 1e-12) {
+                Ok(sol) => sol,
+                Err(_) => continue,
+            },
         };
         for (c, &j) in cols_a.iter().enumerate() {
             p.a[(row, j)] = sol[c];

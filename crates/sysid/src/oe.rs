@@ -331,7 +331,25 @@ impl Propagator {
             x_next.gemv(1.0, &self.d0.phi, &x, 1.0);
             x_next.gemv(1.0, &self.d0.gamma, &u, 1.0);
             // S_{k+1} = Phi S_k + [dPhi x_k + dGamma u_k + dG b] per shared parameter.
-            next_sens.gemm(1.0, &self.d0.phi, &sens, 0.0);
+            // Phi S on the raw column-major slices: at n = 4 and ~20 columns the general
+            // gemm's dispatch costs more than the arithmetic.
+            {
+                let phi = self.d0.phi.as_slice();
+                let src = sens.as_slice();
+                for (dst_col, src_col) in next_sens
+                    .as_mut_slice()
+                    .chunks_exact_mut(n)
+                    .zip(src.chunks_exact(n))
+                {
+                    for (i, d) in dst_col.iter_mut().enumerate() {
+                        *d = src_col
+                            .iter()
+                            .enumerate()
+                            .map(|(l, s)| phi[l * n + i] * s)
+                            .sum();
+                    }
+                }
+            }
             xu.rows_mut(0, n).copy_from(&x);
             xu.rows_mut(n, m_in).copy_from(&u);
             forced.gemv(1.0, &self.stacked, &xu, 0.0);
