@@ -30,6 +30,10 @@ pub struct Args {
     /// Trim window T0:T1 [s]; default: the quiet segment before the first input.
     #[arg(long = "trim-window")]
     trim_window: Option<String>,
+    /// Fit the accelerometers as extra outputs (a_x, a_z longitudinal; a_y lateral): they
+    /// share the force rows' parameters and sharpen X_u, X_w, Z_de, Y_v.
+    #[arg(long = "accel-outputs")]
+    accel_outputs: bool,
     /// Hold an entry at a value instead of estimating it, e.g. `A[u_mps,q_radps]=0`
     /// (repeatable).
     #[arg(long = "fix")]
@@ -260,6 +264,7 @@ pub fn build_model(
             "trim_window_s": cfg.trim_window_s,
             "windows_s": cfg.windows_s,
             "input_smoothing_samples": cfg.input_smoothing_samples,
+            "accel_outputs": cfg.accel_outputs,
             "fixed": cfg.fixed.iter().map(|f| json!({"entry": f.entry.to_string(), "value": f.value})).collect::<Vec<_>>(),
             "freed": cfg.freed.iter().map(ToString::to_string).collect::<Vec<_>>(),
             "max_iterations": cfg.oe.max_iterations,
@@ -302,6 +307,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .as_deref()
             .map(|w| parse_window(w, "--trim-window"))
             .transpose()?,
+        accel_outputs: args.accel_outputs,
         fixed: args
             .fix
             .iter()

@@ -41,7 +41,11 @@ pub fn equation_error(
     let n = structure.n();
     let n_man = maneuvers.len();
     let mut p = fixed.clone();
-    let smoothed: Vec<DMatrix<f64>> = maneuvers.iter().map(|m| smooth(&m.z)).collect();
+    // The states are the first n outputs (extra outputs such as accelerometers follow).
+    let smoothed: Vec<DMatrix<f64>> = maneuvers
+        .iter()
+        .map(|m| smooth(&m.z.columns(0, n).into_owned()))
+        .collect();
     let derivs: Vec<DMatrix<f64>> = smoothed
         .iter()
         .zip(maneuvers)

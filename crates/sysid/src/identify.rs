@@ -40,6 +40,9 @@ pub struct IdentifyConfig {
     /// (errors in variables); five samples at 50 Hz cut the noise by 2.7 and pass the
     /// aircraft's modes (-3 dB near 4.5 Hz).
     pub input_smoothing_samples: usize,
+    /// Fit the accelerometers too: a_x, a_z (longitudinal) and a_y (lateral) as extra
+    /// outputs that share the force rows' parameters (they sharpen X_u, X_w, Z_de, Y_v ...).
+    pub accel_outputs: bool,
     /// Entries held fixed at a value instead of estimated (overrides the default structure).
     pub fixed: Vec<EntryValue>,
     /// Entries estimated although the default structure fixes them (at zero start).
@@ -108,6 +111,7 @@ impl Default for IdentifyConfig {
             min_surface_rms_rad: 0.2f64.to_radians(),
             min_rpm_rms: 10.0,
             input_smoothing_samples: 5,
+            accel_outputs: false,
             fixed: Vec::new(),
             freed: Vec::new(),
         }
@@ -167,6 +171,7 @@ pub fn axis_structure(
         free_b,
         free_bias: vec![0, 1, 2],
         estimate_x0: true,
+        extra_outputs: Vec::new(),
     };
     (structure, a, DMatrix::zeros(4, m))
 }
@@ -254,6 +259,31 @@ struct FlightPrep {
     signals: AxisSignals,
     trim_window: Window,
     windows: Vec<Window>,
+    /// Accelerometer columns used as extra outputs (empty unless asked for).
+    accel: Vec<Vec<f64>>,
+}
+
+/// The accelerometer axes that measure an axis's force rows, with the row they measure.
+fn accel_columns(axis: Axis) -> &'static [(&'static str, usize)] {
+    use aerofit_flightlog::columns as col;
+    match axis {
+        Axis::Longitudinal => &[(col::ACCEL_X, 0), (col::ACCEL_Z, 1)],
+        Axis::Lateral => &[(col::ACCEL_Y, 0)],
+    }
+}
+
+/// The kinematic and gravity terms that turn a state-derivative row into specific force,
+/// linearised about the trim (flight-log-v1 body axes):
+/// a_x = u_dot + w q + g cos(theta) theta, a_z = w_dot - u q + g sin(theta) cos(phi) theta,
+/// a_y = v_dot - w p + u r - g cos(theta) cos(phi) phi.
+fn accel_offset(axis: Axis, name: &str, u0: f64, w0: f64, theta0: f64, phi0: f64) -> DVector<f64> {
+    use aerofit_flightlog::columns as col;
+    let v = match (axis, name) {
+        (Axis::Longitudinal, col::ACCEL_X) => [0.0, 0.0, w0, G_MPS2 * theta0.cos()],
+        (Axis::Longitudinal, _) => [0.0, 0.0, -u0, G_MPS2 * theta0.sin() * phi0.cos()],
+        (Axis::Lateral, _) => [0.0, -w0, u0, -G_MPS2 * theta0.cos() * phi0.cos()],
+    };
+    DVector::from_column_slice(&v)
 }
 
 fn smoothed_signals(
@@ -297,10 +327,21 @@ fn prepare_flight(
             .filter(|w| w.end > w.start + 10)
             .collect()
     };
+    let accel = if cfg.accel_outputs {
+        let names: Vec<&str> = accel_columns(axis).iter().map(|(n, _)| *n).collect();
+        log.require(&names)?;
+        names
+            .iter()
+            .map(|n| log.column(n).map(<[f64]>::to_vec).unwrap_or_default())
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(FlightPrep {
         signals,
         trim_window,
         windows,
+        accel,
     })
 }
 
@@ -398,7 +439,15 @@ pub fn identify_axis(
         for w in &prep.windows {
             check_uniform(&s.time_s, *w, dt, &file_name(&flights[f]))?;
             let len = w.end - w.start;
-            let z = DMatrix::from_fn(len, n, |k, j| s.z[j][w.start + k] - z_trim[j]);
+            let n_acc = prep.accel.len();
+            let acc_trim: Vec<f64> = prep.accel.iter().map(|a| mean_over(a, tw)).collect();
+            let z = DMatrix::from_fn(len, n + n_acc, |k, j| {
+                if j < n {
+                    s.z[j][w.start + k] - z_trim[j]
+                } else {
+                    prep.accel[j - n][w.start + k] - acc_trim[j - n]
+                }
+            });
             let u = DMatrix::from_fn(len, m, |k, j| {
                 interval_input(&s.u[j], w.start + k) - u_trim[j]
             });
@@ -470,6 +519,23 @@ pub fn identify_axis(
         ),
     };
     let (mut structure, mut a_fixed, mut b_fixed) = axis_structure(axis, &inputs, theta0, phi0);
+    if cfg.accel_outputs {
+        // Body air velocity at trim from the air data (the lateral trim has no u, w).
+        let (v0, a0, b0) = (
+            trim_of("airspeed_mps"),
+            trim_of("alpha_rad"),
+            trim_of("beta_rad"),
+        );
+        let (u0, w0) = (v0 * a0.cos() * b0.cos(), v0 * a0.sin() * b0.cos());
+        structure.extra_outputs = accel_columns(axis)
+            .iter()
+            .map(|&(name, row)| crate::ExtraOutput {
+                name: name.to_owned(),
+                row,
+                c_offset: accel_offset(axis, name, u0, w0, theta0, phi0),
+            })
+            .collect();
+    }
     // The user's fixed and freed entries override the default structure.
     for ev in &cfg.fixed {
         if let Some((i, j)) = ev.entry.indices(&structure.states, &structure.inputs) {
@@ -526,18 +592,25 @@ pub fn identify_axis(
             bias_var[row] += oe.theta_std[off + c].powi(2) / (n_man * n_man) as f64;
         }
     }
-    // Fit metrics over all maneuvers.
-    let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n];
-    let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n];
+    // Fit metrics over all maneuvers, every output.
+    let n_out = structure.n_out();
+    let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n_out];
+    let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n_out];
     for (k, man) in maneuvers.iter().enumerate() {
-        let y = simulate(p, k, man);
-        for j in 0..n {
+        let y = crate::simulate_outputs(&structure, p, k, man);
+        for j in 0..n_out {
             z_all[j].extend(man.z.column(j).iter());
             y_all[j].extend(y.column(j).iter());
         }
     }
-    let metrics = (0..n)
-        .map(|j| output_metrics(&structure.states[j], &z_all[j], &y_all[j]))
+    let output_names: Vec<&str> = structure
+        .states
+        .iter()
+        .map(String::as_str)
+        .chain(structure.extra_outputs.iter().map(|e| e.name.as_str()))
+        .collect();
+    let metrics = (0..n_out)
+        .map(|j| output_metrics(output_names[j], &z_all[j], &y_all[j]))
         .collect();
     let (correlation, warnings) = correlations(&oe, structure.n_shared());
     Ok(AxisFit {
@@ -673,6 +746,7 @@ pub fn validate_axis(
         free_b: Vec::new(),
         free_bias: vec![0, 1, 2],
         estimate_x0: true,
+        extra_outputs: Vec::new(),
     };
     let bias0 = model.bias_vector();
     let start = Parameters {

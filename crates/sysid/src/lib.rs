@@ -39,7 +39,7 @@ pub use identify::{
 };
 pub use oe::{
     IterationReport, Maneuver, Observer, OeConfig, OeResult, Silent, StopReason, fit, fit_observed,
-    simulate,
+    simulate, simulate_outputs,
 };
 pub use stats::{OutputMetrics, output_metrics};
-pub use structure::{Parameters, Structure};
+pub use structure::{ExtraOutput, Parameters, Structure};

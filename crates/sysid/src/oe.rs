@@ -114,6 +114,33 @@ pub fn simulate(p: &Parameters, k: usize, maneuver: &Maneuver) -> DMatrix<f64> {
     run(&d, &p.x0[k], maneuver)
 }
 
+/// Model outputs (N x n_out: the states, then the structure's extra outputs) of maneuver `k`.
+pub fn simulate_outputs(
+    structure: &Structure,
+    p: &Parameters,
+    k: usize,
+    maneuver: &Maneuver,
+) -> DMatrix<f64> {
+    let x = simulate(p, k, maneuver);
+    if structure.extra_outputs.is_empty() {
+        return x;
+    }
+    let n = structure.n();
+    let n_samples = x.nrows();
+    let mut y = DMatrix::zeros(n_samples, structure.n_out());
+    y.view_mut((0, 0), (n_samples, n)).copy_from(&x);
+    for (q, e) in structure.extra_outputs.iter().enumerate() {
+        let c = p.a.row(e.row).transpose() + &e.c_offset;
+        let d = p.b.row(e.row).transpose();
+        for t in 0..n_samples {
+            y[(t, n + q)] = x.row(t).dot(&c.transpose())
+                + maneuver.u.row(t).dot(&d.transpose())
+                + p.bias[k][e.row];
+        }
+    }
+    y
+}
+
 fn run(d: &Discrete, x0: &DVector<f64>, maneuver: &Maneuver) -> DMatrix<f64> {
     let n_samples = maneuver.u.nrows();
     let n = x0.len();
@@ -192,10 +219,15 @@ struct Evaluation {
 }
 
 /// Cost only (for step acceptance).
-fn cost(p: &Parameters, maneuvers: &[Maneuver], r: &DVector<f64>) -> Result<f64, String> {
+fn cost(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+    r: &DVector<f64>,
+) -> Result<f64, String> {
     let mut j = 0.0;
     for (k, m) in maneuvers.iter().enumerate() {
-        let y = simulate(p, k, m);
+        let y = simulate_outputs(structure, p, k, m);
         let v = &m.z - &y;
         for (col, rr) in v.column_iter().zip(r.iter()) {
             j += 0.5 * col.norm_squared() / rr;
@@ -303,8 +335,21 @@ impl Propagator {
             })
             .collect();
         // Buffers, so that the sample loop does not allocate.
+        let n_out = structure.n_out();
         let mut sens = DMatrix::zeros(n, n_local);
         let mut next_sens = DMatrix::zeros(n, n_local);
+        // Output sensitivities: the states' rows, then the extra outputs' rows.
+        let mut out_sens = DMatrix::zeros(n_out, n_local);
+        let extras: Vec<(DVector<f64>, DVector<f64>)> = structure
+            .extra_outputs
+            .iter()
+            .map(|e| {
+                (
+                    p.a.row(e.row).transpose() + &e.c_offset,
+                    p.b.row(e.row).transpose(),
+                )
+            })
+            .collect();
         if structure.estimate_x0 {
             // Initial sensitivities of x0 entries are unit vectors.
             let x0_start = n_shared + structure.free_bias.len();
@@ -314,17 +359,49 @@ impl Propagator {
         }
         let mut x = p.x0[k].clone();
         let mut x_next = DVector::zeros(n);
-        let mut v = DVector::zeros(n);
+        let mut v = DVector::zeros(n_out);
         let mut u = DVector::zeros(m_in);
         let mut xu = DVector::zeros(n + m_in);
         let mut forced = DVector::zeros(n * n_shared);
         for step in 0..man.u.nrows() {
+            for j in 0..m_in {
+                u[j] = man.u[(step, j)];
+            }
             for i in 0..n {
                 v[i] = man.z[(step, i)] - x[i];
             }
-            visit(step, &v, &sens);
-            for j in 0..m_in {
-                u[j] = man.u[(step, j)];
+            if extras.is_empty() {
+                visit(step, &v, &sens);
+            } else {
+                out_sens.view_mut((0, 0), (n, n_local)).copy_from(&sens);
+                for (q, (e, (c_row, d_row))) in
+                    structure.extra_outputs.iter().zip(&extras).enumerate()
+                {
+                    let o = n + q;
+                    v[o] = man.z[(step, o)] - (c_row.dot(&x) + d_row.dot(&u) + bias[e.row]);
+                    for c in 0..n_local {
+                        // y_e = C x + D u + b: C dx/dtheta, plus the direct terms of the
+                        // parameters of its own row.
+                        let mut d = c_row.dot(&sens.column(c));
+                        if c < structure.free_a.len() {
+                            let (i, j) = structure.free_a[c];
+                            if i == e.row {
+                                d += x[j];
+                            }
+                        } else if c < n_shared {
+                            let (i, j) = structure.free_b[c - structure.free_a.len()];
+                            if i == e.row {
+                                d += u[j];
+                            }
+                        } else if c - n_shared < structure.free_bias.len()
+                            && structure.free_bias[c - n_shared] == e.row
+                        {
+                            d += 1.0;
+                        }
+                        out_sens[(o, c)] = d;
+                    }
+                }
+                visit(step, &v, &out_sens);
             }
             // x_{k+1} = Phi x_k + Gamma u_k + gamma_b.
             x_next.copy_from(&gamma_bias);
@@ -386,7 +463,7 @@ fn evaluate(
     maneuvers: &[Maneuver],
     r: &DVector<f64>,
 ) -> Result<Evaluation, String> {
-    let n = structure.n();
+    let n = structure.n_out();
     let n_theta = structure.n_theta(maneuvers.len());
     let n_local = structure.n_shared() + structure.n_per_maneuver();
     let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
@@ -479,7 +556,7 @@ fn coloured_residual_std(
     information: &DMatrix<f64>,
     cutoff: f64,
 ) -> Result<DVector<f64>, String> {
-    let n = structure.n();
+    let n = structure.n_out();
     let n_theta = information.nrows();
     let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
     let mut middle = DMatrix::zeros(n_theta, n_theta);
@@ -655,7 +732,7 @@ pub fn fit_observed(
             let trial_theta = &theta + step;
             let mut trial = p.clone();
             structure.unpack(&trial_theta, &mut trial);
-            match cost(&trial, maneuvers, &r) {
+            match cost(structure, &trial, maneuvers, &r) {
                 Ok(j) if j <= ev.cost => Some((trial_theta, trial, j)),
                 _ => None,
             }
@@ -820,11 +897,11 @@ fn residual_covariance(
     p: &Parameters,
     maneuvers: &[Maneuver],
 ) -> Result<DVector<f64>, String> {
-    let n = structure.n();
+    let n = structure.n_out();
     let mut sum = DVector::zeros(n);
     let mut count = 0usize;
     for (k, m) in maneuvers.iter().enumerate() {
-        let v = &m.z - simulate(p, k, m);
+        let v = &m.z - simulate_outputs(structure, p, k, m);
         for i in 0..n {
             sum[i] += v.column(i).norm_squared();
         }
@@ -846,7 +923,7 @@ fn check_data(
     if maneuvers.is_empty() {
         return bad("no maneuvers".to_owned());
     }
-    let (n, m) = (structure.n(), structure.m());
+    let (n, n_out, m) = (structure.n(), structure.n_out(), structure.m());
     if p.a.shape() != (n, n)
         || p.b.shape() != (n, m)
         || p.bias.len() != maneuvers.len()
@@ -856,9 +933,9 @@ fn check_data(
     }
     let dt = maneuvers[0].dt_s;
     for (k, man) in maneuvers.iter().enumerate() {
-        if man.u.ncols() != m || man.z.ncols() != n || man.u.nrows() != man.z.nrows() {
+        if man.u.ncols() != m || man.z.ncols() != n_out || man.u.nrows() != man.z.nrows() {
             return bad(format!(
-                "maneuver {k}: inputs {:?} and outputs {:?} do not match {n} states, {m} inputs",
+                "maneuver {k}: inputs {:?} and outputs {:?} do not match {n_out} outputs, {m} inputs",
                 man.u.shape(),
                 man.z.shape()
             ));
@@ -890,6 +967,12 @@ mod tests {
             free_b: vec![(0, 0), (1, 0)],
             free_bias: vec![0, 1],
             estimate_x0: true,
+            // An accelerometer-like output on row 0, so its sensitivities are checked too.
+            extra_outputs: vec![crate::ExtraOutput {
+                name: "a1".to_owned(),
+                row: 0,
+                c_offset: DVector::from_vec(vec![0.3, -0.1]),
+            }],
         };
         let p = Parameters {
             a: DMatrix::from_row_slice(2, 2, &[-0.5, 1.0, -2.0, -0.8]),
@@ -903,7 +986,7 @@ mod tests {
         let man = |phase: f64| Maneuver {
             dt_s: 0.05,
             u: DMatrix::from_fn(80, 1, |i, _| ((i as f64) * 0.2 + phase).sin()),
-            z: DMatrix::from_fn(80, 2, |i, j| 0.01 * (i as f64 + j as f64).cos()),
+            z: DMatrix::from_fn(80, 3, |i, j| 0.01 * (i as f64 + j as f64).cos()),
         };
         (structure, p, vec![man(0.0), man(1.0)])
     }
@@ -914,13 +997,13 @@ mod tests {
     #[test]
     fn analytic_gradient_matches_finite_differences_of_the_cost() {
         let (structure, p, maneuvers) = small_problem();
-        let r = DVector::from_vec(vec![0.01, 0.02]);
+        let r = DVector::from_vec(vec![0.01, 0.02, 0.005]);
         let ev = evaluate(&structure, &p, &maneuvers, &r).expect("evaluates");
         let theta = structure.pack(&p);
         let cost_of = |th: &DVector<f64>| {
             let mut q = p.clone();
             structure.unpack(th, &mut q);
-            DVector::from_element(1, cost(&q, &maneuvers, &r).expect("finite"))
+            DVector::from_element(1, cost(&structure, &q, &maneuvers, &r).expect("finite"))
         };
         let fd = central_difference_jacobian(cost_of, &theta, 1e-6);
         for j in 0..theta.len() {

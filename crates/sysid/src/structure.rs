@@ -20,6 +20,24 @@ pub struct Structure {
     pub free_bias: Vec<usize>,
     /// Whether each maneuver's initial state is estimated.
     pub estimate_x0: bool,
+    /// Outputs beyond the states (accelerometers), each a row of the state equation.
+    pub extra_outputs: Vec<ExtraOutput>,
+}
+
+/// An output that measures one row of the state equation plus known kinematic terms:
+/// y = (A[row,:] + c_offset) x + B[row,:] u + bias[row].
+///
+/// Specific force is exactly this: a_x = u_dot + w q + g cos(theta) theta (linearised), so
+/// with `row` = u and `c_offset` = [0, 0, w_trim, g cos(theta_trim)] it shares the X-row
+/// parameters and sharpens them (the accelerometer is far less noisy than the pitot).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExtraOutput {
+    /// Output name (a flight-log column, e.g. `accel_x_mps2`).
+    pub name: String,
+    /// The state-equation row it measures.
+    pub row: usize,
+    /// Known terms added to A's row.
+    pub c_offset: DVector<f64>,
 }
 
 /// Model parameters: shared A and B, per-maneuver bias and initial state.
@@ -39,6 +57,11 @@ impl Structure {
     /// Number of states n.
     pub fn n(&self) -> usize {
         self.states.len()
+    }
+
+    /// Number of outputs: the states, then the extra outputs.
+    pub fn n_out(&self) -> usize {
+        self.n() + self.extra_outputs.len()
     }
 
     /// Number of inputs m.

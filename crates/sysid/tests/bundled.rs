@@ -124,3 +124,70 @@ fn c172_45_matches_linearisation_and_predicts_holdout() {
         "c172_v45_holdout.parquet",
     );
 }
+
+/// With the accelerometers as extra outputs the force-row derivatives sharpen: the X-row
+/// standard errors fall and the estimates stay within 3 sigma (corrected) of the
+/// simulator's linearisation.
+#[test]
+fn accelerometer_outputs_sharpen_force_derivatives() {
+    let airframe = airframes::ultrastick120();
+    let point = trim(
+        &airframe,
+        &TrimSpec {
+            airspeed_mps: 19.0,
+            bank_rad: 0.0,
+            gamma_rad: 0.0,
+            altitude_m: 300.0,
+        },
+    )
+    .expect("trims");
+    let truth = linear_model(&airframe, &point);
+    let t = truth.longitudinal.expect("lon");
+    let log = flight("us120_v19_id.parquet");
+    let plain = identify_axis(
+        Axis::Longitudinal,
+        std::slice::from_ref(&log),
+        &IdentifyConfig::default(),
+        &mut Silent,
+    )
+    .expect("plain");
+    let cfg = IdentifyConfig {
+        accel_outputs: true,
+        ..IdentifyConfig::default()
+    };
+    let with_acc = identify_axis(
+        Axis::Longitudinal,
+        std::slice::from_ref(&log),
+        &cfg,
+        &mut Silent,
+    )
+    .expect("with accelerometers");
+    assert_eq!(with_acc.metrics.len(), 6, "u, w, q, theta, a_x, a_z");
+    for (i, j, label) in [(0, 0, "X_u"), (0, 1, "X_w"), (1, 0, "Z_u")] {
+        let (s_plain, s_acc) = (plain.a_std[(i, j)], with_acc.a_std[(i, j)]);
+        eprintln!(
+            "{label}: plain {:.4} +- {s_plain:.4}, with accel {:.4} +- {s_acc:.4}, truth {:.4}",
+            plain.a[(i, j)],
+            with_acc.a[(i, j)],
+            t.a[i][j]
+        );
+        assert!(
+            s_acc < s_plain,
+            "{label}: standard error {s_acc} not below {s_plain}"
+        );
+        assert!(
+            (with_acc.a[(i, j)] - t.a[i][j]).abs() <= 3.0 * s_acc,
+            "{label} = {} +- {s_acc}, linearisation {}",
+            with_acc.a[(i, j)],
+            t.a[i][j]
+        );
+    }
+    let (s_plain, s_acc) = (plain.b_std[(1, 0)], with_acc.b_std[(1, 0)]);
+    eprintln!(
+        "Z_de: plain {:.3} +- {s_plain:.3}, with accel {:.3} +- {s_acc:.3}, truth {:.3}",
+        plain.b[(1, 0)],
+        with_acc.b[(1, 0)],
+        t.b[1][0]
+    );
+    assert!(s_acc < s_plain);
+}

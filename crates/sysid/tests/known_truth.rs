@@ -43,6 +43,7 @@ fn structure() -> Structure {
         free_b: vec![(0, 0), (1, 0), (2, 0), (0, 1)],
         free_bias: vec![0, 1, 2],
         estimate_x0: true,
+        extra_outputs: Vec::new(),
     }
 }
 
