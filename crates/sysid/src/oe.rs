@@ -476,9 +476,10 @@ fn evaluate(
         .enumerate()
         .map(|(k, man)| {
             let len = man.z.nrows();
-            // All samples' S rows stacked, (len n) x n_local, weighted by R^-1/2, so that
-            // M = S' R^-1 S and g = S' R^-1 v are one large product each (3.40), (3.41).
-            let mut rows = DMatrix::zeros(len * n, n_local);
+            // All samples' S rows stacked as the columns of an n_local x (len n) matrix,
+            // weighted by R^-1/2, so that M = S' R^-1 S and g = S' R^-1 v are one large
+            // product each (3.40), (3.41); each sample writes contiguous memory.
+            let mut rows_t = DMatrix::zeros(n_local, len * n);
             let mut residual = DVector::zeros(len * n);
             let mut cost = 0.0;
             prop.run(structure, p, k, man, &mut |step, v, sens| {
@@ -486,25 +487,18 @@ fn evaluate(
                     cost += 0.5 * v[i] * v[i] * r_inv[i];
                     let w = r_inv[i].sqrt();
                     residual[step * n + i] = w * v[i];
+                    let mut col = rows_t.column_mut(step * n + i);
                     for c in 0..n_local {
-                        rows[(step * n + i, c)] = w * sens[(i, c)];
+                        col[c] = w * sens[(i, c)];
                     }
                 }
             })?;
-            // S' S by column dot products on one triangle (symmetric), contiguous in memory.
-            let mut m_local = DMatrix::zeros(n_local, n_local);
-            for a in 0..n_local {
-                let col_a = rows.column(a);
-                for b in a..n_local {
-                    let dot = col_a.dot(&rows.column(b));
-                    m_local[(a, b)] = dot;
-                    m_local[(b, a)] = dot;
-                }
-            }
+            let m_local = &rows_t * rows_t.transpose();
+            let gradient = &rows_t * &residual;
             Ok(ManeuverSums {
                 cost,
                 information: m_local,
-                gradient: rows.tr_mul(&residual),
+                gradient,
             })
         })
         .collect();
