@@ -3,7 +3,7 @@
 use crate::exit::{Failure, bad_input, other};
 use crate::provenance::{created_utc, sha256_hex};
 use aerofit_flightlog::FlightLog;
-use aerofit_model::{Axis, AxisModel, LinearModel, Trim};
+use aerofit_model::{Axis, LinearModel, Trim};
 use aerofit_sysid::{
     AxisFit, Entry, EntryValue, IdentifyConfig, IdentifyError, IterationReport, Observer,
     identify_axis,
@@ -125,20 +125,6 @@ fn classify(e: IdentifyError) -> Failure {
     }
 }
 
-fn axis_model(fit: &AxisFit) -> AxisModel {
-    let inputs: Vec<&str> = fit.structure.inputs.iter().map(String::as_str).collect();
-    let mut m = AxisModel::from_matrices(&fit.axis.states(), &inputs, &fit.a, &fit.b, &fit.bias);
-    let rows = |x: &nalgebra::DMatrix<f64>| {
-        (0..x.nrows())
-            .map(|i| x.row(i).iter().copied().collect())
-            .collect()
-    };
-    m.a_std = Some(rows(&fit.a_std));
-    m.b_std = Some(rows(&fit.b_std));
-    m.bias_std = Some(fit.bias_std.iter().copied().collect());
-    m
-}
-
 /// The parameter table: name, estimate, standard error, percent.
 fn summary_table(fit: &AxisFit) -> String {
     let mut out = format!(
@@ -219,7 +205,7 @@ pub fn build_model(
     let mut model = LinearModel::new(&aircraft, trim, [low, high]);
     let mut fit_json = serde_json::Map::new();
     for fit in &fits {
-        let am = axis_model(fit);
+        let am = fit.axis_model();
         match fit.axis {
             Axis::Longitudinal => model.longitudinal = Some(am),
             Axis::Lateral => model.lateral = Some(am),

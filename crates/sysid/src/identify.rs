@@ -286,6 +286,20 @@ fn accel_offset(axis: Axis, name: &str, u0: f64, w0: f64, theta0: f64, phi0: f64
     DVector::from_column_slice(&v)
 }
 
+/// The maneuvers of a flight: split by input activity on the raw inputs, or the windows the
+/// user chose (those with at least 10 samples).
+fn maneuver_windows(raw: &AxisSignals, cfg: &IdentifyConfig) -> Vec<Window> {
+    if cfg.windows_s.is_empty() {
+        split_maneuvers(raw, &cfg.segment)
+    } else {
+        cfg.windows_s
+            .iter()
+            .map(|&(t0, t1)| window_of_times(&raw.time_s, t0, t1))
+            .filter(|w| w.end > w.start + 10)
+            .collect()
+    }
+}
+
 fn smoothed_signals(
     axis: Axis,
     log: &FlightLog,
@@ -318,15 +332,7 @@ fn prepare_flight(
             file: file_name(log),
         });
     }
-    let windows = if cfg.windows_s.is_empty() {
-        split_maneuvers(&raw, &cfg.segment)
-    } else {
-        cfg.windows_s
-            .iter()
-            .map(|&(t0, t1)| window_of_times(&signals.time_s, t0, t1))
-            .filter(|w| w.end > w.start + 10)
-            .collect()
-    };
+    let windows = maneuver_windows(&raw, cfg);
     let accel = if cfg.accel_outputs {
         let names: Vec<&str> = accel_columns(axis).iter().map(|(n, _)| *n).collect();
         log.require(&names)?;
@@ -665,6 +671,29 @@ fn correlations(oe: &OeResult, n_shared: usize) -> (DMatrix<f64>, Vec<String>) {
     (corr, out)
 }
 
+impl AxisFit {
+    /// The fit as a model-file axis, with its standard errors.
+    pub fn axis_model(&self) -> AxisModel {
+        let inputs: Vec<&str> = self.structure.inputs.iter().map(String::as_str).collect();
+        let mut m =
+            AxisModel::from_matrices(&self.axis.states(), &inputs, &self.a, &self.b, &self.bias);
+        let rows = |x: &DMatrix<f64>| {
+            (0..x.nrows())
+                .map(|i| x.row(i).iter().copied().collect())
+                .collect()
+        };
+        m.a_std = Some(rows(&self.a_std));
+        m.b_std = Some(rows(&self.b_std));
+        m.bias_std = Some(self.bias_std.iter().copied().collect());
+        m
+    }
+
+    /// A trim value of the fit by name.
+    pub fn trim_value(&self, name: &str) -> Option<f64> {
+        self.trim.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+}
+
 /// Validation of an axis model on a flight: the model simulated from each maneuver's
 /// measured inputs, with only the initial state and bias of each maneuver re-estimated,
 /// against the measured outputs, as perturbations from the model's trim.
@@ -679,14 +708,7 @@ pub fn validate_axis(
     cfg: &IdentifyConfig,
 ) -> Result<Vec<OutputMetrics>, IdentifyError> {
     let (raw, signals) = smoothed_signals(axis, log, cfg)?;
-    let windows = if cfg.windows_s.is_empty() {
-        split_maneuvers(&raw, &cfg.segment)
-    } else {
-        cfg.windows_s
-            .iter()
-            .map(|&(t0, t1)| window_of_times(&signals.time_s, t0, t1))
-            .collect()
-    };
+    let windows = maneuver_windows(&raw, cfg);
     let axis_key = axis.key();
     if windows.is_empty() {
         return Err(IdentifyError::NoManeuvers {

@@ -79,18 +79,8 @@ fn check(aircraft: &str, v: f64, id: &str, holdout: &str) {
             fit.oe.iterations
         );
         // Holdout: Theil U <= 0.25 per output, with the identified model written as a file axis.
-        let model_axis = aerofit_model::AxisModel::from_matrices(
-            &axis.states(),
-            &fit.structure
-                .inputs
-                .iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>(),
-            &fit.a,
-            &fit.b,
-            &fit.bias,
-        );
-        let trim_of = |name: &str| fit.trim.iter().find(|(n, _)| n == name).map(|(_, v)| *v);
+        let model_axis = fit.axis_model();
+        let trim_of = |name: &str| fit.trim_value(name);
         let metrics = validate_axis(axis, &model_axis, &trim_of, &hold_log, &cfg)
             .unwrap_or_else(|e| panic!("{e}"));
         for m in &metrics {

@@ -22,18 +22,8 @@ fn holdout_theil(id: &[&str], holdout: &str) -> Vec<(String, f64)> {
             "{axis:?}: {} iterations",
             fit.oe.iterations
         );
-        let model_axis = aerofit_model::AxisModel::from_matrices(
-            &axis.states(),
-            &fit.structure
-                .inputs
-                .iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>(),
-            &fit.a,
-            &fit.b,
-            &fit.bias,
-        );
-        let trim_of = |name: &str| fit.trim.iter().find(|(n, _)| n == name).map(|(_, v)| *v);
+        let model_axis = fit.axis_model();
+        let trim_of = |name: &str| fit.trim_value(name);
         for m in validate_axis(axis, &model_axis, &trim_of, &hold, &cfg)
             .unwrap_or_else(|e| panic!("{e}"))
         {
