@@ -104,8 +104,14 @@ struct Progress {
 impl Observer for Progress {
     fn iteration(&mut self, r: &IterationReport) {
         eprintln!(
-            "{:>12} iteration {:>2}: cost {:.6e}, max |step|/std {:.3e}, R change {:.2e}",
-            self.axis, r.iteration, r.cost, r.max_step_over_std, r.r_change
+            "{:>12} iteration {:>2}: cost {:.6e}, rel. change {:.2e}, max |step|/std {:.3e}, |gradient| std {:.2e}, R change {:.2e}",
+            self.axis,
+            r.iteration,
+            r.cost,
+            r.relative_cost_change,
+            r.max_step_over_std,
+            r.gradient_scaled,
+            r.r_change
         );
     }
 }

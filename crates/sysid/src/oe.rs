@@ -57,6 +57,10 @@ pub struct IterationReport {
     pub relative_cost_change: f64,
     /// Largest relative change of an R entry.
     pub r_change: f64,
+    /// Largest |gradient_i| times the parameter's standard error: the first-order cost
+    /// decrease available per standard error of movement (dimensionless), near zero at a
+    /// minimum.
+    pub gradient_scaled: f64,
 }
 
 /// Sees each iteration (the solver itself never prints).
@@ -757,6 +761,12 @@ pub fn fit_observed(
             cost_history.push(0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>());
             return fitted.finish(p, theta, &ev, r, cost_history, iteration);
         };
+        let gradient_scaled = ev
+            .gradient
+            .iter()
+            .zip(crb_std.iter())
+            .map(|(g, s)| (g * s).abs())
+            .fold(0.0, f64::max);
         let max_step_over_std = step
             .iter()
             .zip(crb_std.iter())
@@ -784,6 +794,7 @@ pub fn fit_observed(
             max_step_over_std,
             relative_cost_change: last_rel_change,
             r_change,
+            gradient_scaled,
         });
         if last_rel_change < config.cost_rel_tol
             && max_step_over_std < config.step_over_std_tol
