@@ -1,0 +1,24 @@
+//! Errors of the estimators.
+
+/// What can stop an estimator.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AirDataError {
+    /// The flight log lacks what the estimator needs, or holds bad values.
+    #[error(transparent)]
+    FlightLog(#[from] aerofit_flightlog::FlightLogError),
+    /// No GPS fix with which to start the INS.
+    #[error("{file}: no GPS fix with velocity above {min_speed_mps} m/s to align the INS on")]
+    NoAlignment {
+        /// The flight.
+        file: String,
+        /// The speed the alignment waits for.
+        min_speed_mps: f64,
+    },
+    /// The covariance lost positive definiteness (a numerical failure).
+    #[error("the INS covariance is no longer positive definite at t = {time_s:.2} s")]
+    CovarianceNotPositiveDefinite {
+        /// When.
+        time_s: f64,
+    },
+}

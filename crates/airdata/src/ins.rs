@@ -1,0 +1,364 @@
+//! Filter 1: the 15-state INS/GPS error-state EKF (thesis Sec. 4.2, eq. (4.13)).
+#![allow(non_snake_case)]
+
+use aerofit_core::{Euler, G0_MPS2, euler_from_quat_ned_body, quat_ned_body_from_euler};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+/// Error-state layout: named indices, never magic numbers.
+pub mod idx {
+    /// Position error, NED [m] (3).
+    pub const POS: usize = 0;
+    /// Velocity error, NED [m/s] (3).
+    pub const VEL: usize = 3;
+    /// Attitude error, small rotation in NED [rad] (3).
+    pub const ATT: usize = 6;
+    /// Accelerometer bias error, body [m/s^2] (3).
+    pub const ACC_BIAS: usize = 9;
+    /// Gyro bias error, body [rad/s] (3).
+    pub const GYRO_BIAS: usize = 12;
+    /// Number of error states.
+    pub const N: usize = 15;
+}
+
+type Vec15 = SVector<f64, { idx::N }>;
+type Mat15 = SMatrix<f64, { idx::N }, { idx::N }>;
+
+/// Noise and initial-uncertainty settings of the INS (defaults: a consumer MEMS IMU of the
+/// ADIS16405 class and a 5 Hz GPS, as the thesis flew).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InsConfig {
+    /// Accelerometer white noise per sample [m/s^2].
+    pub accel_noise_std_mps2: f64,
+    /// Gyro white noise per sample [rad/s].
+    pub gyro_noise_std_radps: f64,
+    /// Accelerometer bias random-walk rate [m/s^2 / sqrt(s)].
+    pub accel_bias_walk_mps2_rtsec: f64,
+    /// Gyro bias random-walk rate [rad/s / sqrt(s)].
+    pub gyro_bias_walk_radps_rtsec: f64,
+    /// GPS horizontal position 1-sigma [m] (covers its slowly wandering error).
+    pub gps_pos_std_ne_m: f64,
+    /// GPS vertical position 1-sigma [m].
+    pub gps_pos_std_d_m: f64,
+    /// GPS horizontal velocity 1-sigma [m/s].
+    pub gps_vel_std_ne_mps: f64,
+    /// GPS vertical velocity 1-sigma [m/s].
+    pub gps_vel_std_d_mps: f64,
+    /// Initial roll and pitch 1-sigma [rad] (accelerometer leveling in flight).
+    pub init_tilt_std_rad: f64,
+    /// Initial heading 1-sigma [rad] (GPS course; sideslip and crab unknown).
+    pub init_heading_std_rad: f64,
+    /// Initial accelerometer bias 1-sigma [m/s^2].
+    pub init_accel_bias_std_mps2: f64,
+    /// Initial gyro bias 1-sigma [rad/s].
+    pub init_gyro_bias_std_radps: f64,
+    /// Innovation gate: chi-square of the 6-dof GPS innovation above which the fix is
+    /// rejected (99.99% for 6 dof is 27.86).
+    pub gate_chi2: f64,
+}
+
+impl Default for InsConfig {
+    fn default() -> Self {
+        Self {
+            accel_noise_std_mps2: 0.05,
+            gyro_noise_std_radps: 0.1f64.to_radians(),
+            accel_bias_walk_mps2_rtsec: 1e-3,
+            // A Gauss-Markov drift of 0.02 deg/s with tau = 300 s (ADIS16405 class) wanders like a
+            // random walk of sigma sqrt(2 / tau) = 0.0016 deg/s/sqrt(s) over the filter's horizon.
+            gyro_bias_walk_radps_rtsec: 0.0016f64.to_radians(),
+            gps_pos_std_ne_m: 2.0,
+            gps_pos_std_d_m: 4.0,
+            gps_vel_std_ne_mps: 0.15,
+            gps_vel_std_d_mps: 0.25,
+            init_tilt_std_rad: 3f64.to_radians(),
+            init_heading_std_rad: 15f64.to_radians(),
+            init_accel_bias_std_mps2: 0.1,
+            init_gyro_bias_std_radps: 0.5f64.to_radians(),
+            gate_chi2: 27.86,
+        }
+    }
+}
+
+/// A GPS fix in the local NED frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GpsFix {
+    /// Position, NED [m].
+    pub pos_ned_m: Vector3<f64>,
+    /// Velocity, NED [m/s].
+    pub v_ned_mps: Vector3<f64>,
+}
+
+/// The record of one measurement update (PX4's aid-source record).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Innovation {
+    /// Normalised innovation squared nu' S^-1 nu.
+    pub nis: f64,
+    /// Whether the update was applied (false: rejected by the gate).
+    pub accepted: bool,
+}
+
+/// The INS solution at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InsEstimate {
+    /// Position, NED [m].
+    pub pos_ned_m: Vector3<f64>,
+    /// Velocity, NED [m/s].
+    pub v_ned_mps: Vector3<f64>,
+    /// Attitude.
+    pub euler: Euler,
+    /// Accelerometer bias estimate [m/s^2].
+    pub accel_bias_mps2: Vector3<f64>,
+    /// Gyro bias estimate [rad/s].
+    pub gyro_bias_radps: Vector3<f64>,
+    /// Bias-corrected body rates [rad/s].
+    pub omega_body_radps: Vector3<f64>,
+    /// Bias-corrected specific force [m/s^2].
+    pub f_body_mps2: Vector3<f64>,
+    /// 1-sigma of velocity (NED) and attitude error (NED small angles).
+    pub v_std_mps: Vector3<f64>,
+    /// 1-sigma of the attitude error (NED small angles) [rad].
+    pub att_std_rad: Vector3<f64>,
+    /// Covariance of [velocity error (NED); Euler angle errors (phi, theta, psi)] (6x6),
+    /// the measurement covariance Filter 2 takes [thesis (4.18)].
+    pub v_att_cov: SMatrix<f64, 6, 6>,
+}
+
+/// The INS/GPS error-state EKF.
+#[derive(Clone, Debug)]
+pub struct Ins {
+    cfg: InsConfig,
+    pos_ned_m: Vector3<f64>,
+    v_ned_mps: Vector3<f64>,
+    quat_ned_body: UnitQuaternion<f64>,
+    accel_bias_mps2: Vector3<f64>,
+    gyro_bias_radps: Vector3<f64>,
+    /// Error covariance P.
+    p: Mat15,
+    last_f_body: Vector3<f64>,
+    last_omega_body: Vector3<f64>,
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    v.cross_matrix()
+}
+
+impl Ins {
+    /// Aligns on a GPS fix and an accelerometer sample: position and velocity from GPS,
+    /// roll and pitch from the specific force (leveling, assuming unaccelerated flight),
+    /// heading from the GPS course [thesis Sec. 4.3].
+    ///
+    /// $$ \phi = \operatorname{atan2}(-f_y, -f_z),\quad \theta = \operatorname{atan2}(f_x, \sqrt{f_y^2+f_z^2}),\quad
+    ///    \psi = \operatorname{atan2}(v_E, v_N) $$
+    pub fn align(cfg: InsConfig, fix: &GpsFix, f_body_mps2: &Vector3<f64>) -> Self {
+        let f = f_body_mps2;
+        let euler = Euler {
+            phi_rad: (-f.y).atan2(-f.z),
+            theta_rad: f.x.atan2(f.y.hypot(f.z)),
+            psi_rad: fix.v_ned_mps.y.atan2(fix.v_ned_mps.x),
+        };
+        let mut p = Mat15::zeros();
+        let set = |p: &mut Mat15, at: usize, v: [f64; 3]| {
+            for (k, s) in v.iter().enumerate() {
+                p[(at + k, at + k)] = s * s;
+            }
+        };
+        set(
+            &mut p,
+            idx::POS,
+            [
+                cfg.gps_pos_std_ne_m,
+                cfg.gps_pos_std_ne_m,
+                cfg.gps_pos_std_d_m,
+            ],
+        );
+        set(
+            &mut p,
+            idx::VEL,
+            [
+                cfg.gps_vel_std_ne_mps,
+                cfg.gps_vel_std_ne_mps,
+                cfg.gps_vel_std_d_mps,
+            ],
+        );
+        set(
+            &mut p,
+            idx::ATT,
+            [
+                cfg.init_tilt_std_rad,
+                cfg.init_tilt_std_rad,
+                cfg.init_heading_std_rad,
+            ],
+        );
+        set(&mut p, idx::ACC_BIAS, [cfg.init_accel_bias_std_mps2; 3]);
+        set(&mut p, idx::GYRO_BIAS, [cfg.init_gyro_bias_std_radps; 3]);
+        Self {
+            pos_ned_m: fix.pos_ned_m,
+            v_ned_mps: fix.v_ned_mps,
+            quat_ned_body: quat_ned_body_from_euler(&euler),
+            accel_bias_mps2: Vector3::zeros(),
+            gyro_bias_radps: Vector3::zeros(),
+            p,
+            last_f_body: *f_body_mps2,
+            last_omega_body: Vector3::zeros(),
+            cfg,
+        }
+    }
+
+    /// Mechanises one IMU sample over `dt_s` and propagates the covariance [thesis (4.13)].
+    ///
+    /// Nominal: $q \leftarrow q\otimes\exp(\tfrac12\omega\Delta t)$,
+    /// $v \leftarrow v + (C_{ned,body} f + g)\Delta t$, $p \leftarrow p + v\Delta t$, with
+    /// $\omega = \tilde\omega - b_g$, $f = \tilde f - b_a$. Error dynamics (global attitude
+    /// error in NED, Sola 2017 §7.2):
+    ///
+    /// $$ \delta\dot p = \delta v,\quad \delta\dot v = -[C f]_\times\delta\psi - C\,\delta b_a - C n_a,\quad
+    ///    \delta\dot\psi = -C\,\delta b_g - C n_g,\quad \delta\dot b = n_b $$
+    ///
+    /// discretised as $\Phi = I + F\Delta t + \tfrac12 F^2\Delta t^2$ and
+    /// $Q_d = \tfrac12(\Phi G Q G^\top\Phi^\top + G Q G^\top)\Delta t$ (trapezoid).
+    pub fn predict(&mut self, gyro_radps: &Vector3<f64>, accel_mps2: &Vector3<f64>, dt_s: f64) {
+        let omega = gyro_radps - self.gyro_bias_radps;
+        let f = accel_mps2 - self.accel_bias_mps2;
+        let c = self.quat_ned_body.to_rotation_matrix().into_inner();
+        let a_ned = c * f + Vector3::new(0.0, 0.0, G0_MPS2);
+        self.pos_ned_m += self.v_ned_mps * dt_s + 0.5 * a_ned * dt_s * dt_s;
+        self.v_ned_mps += a_ned * dt_s;
+        self.quat_ned_body *= UnitQuaternion::from_scaled_axis(omega * dt_s);
+        self.last_f_body = f;
+        self.last_omega_body = omega;
+        let mut F = Mat15::zeros();
+        F.fixed_view_mut::<3, 3>(idx::POS, idx::VEL)
+            .fill_with_identity();
+        F.fixed_view_mut::<3, 3>(idx::VEL, idx::ATT)
+            .copy_from(&(-skew(&(c * f))));
+        F.fixed_view_mut::<3, 3>(idx::VEL, idx::ACC_BIAS)
+            .copy_from(&(-c));
+        F.fixed_view_mut::<3, 3>(idx::ATT, idx::GYRO_BIAS)
+            .copy_from(&(-c));
+        let fdt = F * dt_s;
+        let phi = Mat15::identity() + fdt + 0.5 * fdt * fdt;
+        // Continuous noise spectral densities from per-sample white noise: q = sigma^2 dt.
+        let qa = self.cfg.accel_noise_std_mps2.powi(2) * dt_s;
+        let qg = self.cfg.gyro_noise_std_radps.powi(2) * dt_s;
+        let qba = self.cfg.accel_bias_walk_mps2_rtsec.powi(2);
+        let qbg = self.cfg.gyro_bias_walk_radps_rtsec.powi(2);
+        let mut gqg = Mat15::zeros();
+        // C Q C' = q I for isotropic white noise.
+        for k in 0..3 {
+            gqg[(idx::VEL + k, idx::VEL + k)] = qa;
+            gqg[(idx::ATT + k, idx::ATT + k)] = qg;
+            gqg[(idx::ACC_BIAS + k, idx::ACC_BIAS + k)] = qba;
+            gqg[(idx::GYRO_BIAS + k, idx::GYRO_BIAS + k)] = qbg;
+        }
+        let qd = 0.5 * (phi * gqg * phi.transpose() + gqg) * dt_s;
+        self.p = phi * self.p * phi.transpose() + qd;
+        self.p = 0.5 * (self.p + self.p.transpose());
+    }
+
+    /// GPS position and velocity update with chi-square gating, Joseph form and error reset
+    /// [thesis (4.16)-(4.27)].
+    ///
+    /// $$ \nu = z - h(\hat x),\ S = HPH^\top + R,\ K = PH^\top S^{-1},\
+    ///    P = (I-KH)P(I-KH)^\top + KRK^\top $$
+    pub fn update_gps(&mut self, fix: &GpsFix) -> Innovation {
+        let mut nu = SVector::<f64, 6>::zeros();
+        nu.fixed_rows_mut::<3>(0)
+            .copy_from(&(fix.pos_ned_m - self.pos_ned_m));
+        nu.fixed_rows_mut::<3>(3)
+            .copy_from(&(fix.v_ned_mps - self.v_ned_mps));
+        let mut H = SMatrix::<f64, 6, { idx::N }>::zeros();
+        H.fixed_view_mut::<3, 3>(0, idx::POS).fill_with_identity();
+        H.fixed_view_mut::<3, 3>(3, idx::VEL).fill_with_identity();
+        let c = &self.cfg;
+        let r_diag = SVector::<f64, 6>::from_column_slice(&[
+            c.gps_pos_std_ne_m.powi(2),
+            c.gps_pos_std_ne_m.powi(2),
+            c.gps_pos_std_d_m.powi(2),
+            c.gps_vel_std_ne_mps.powi(2),
+            c.gps_vel_std_ne_mps.powi(2),
+            c.gps_vel_std_d_mps.powi(2),
+        ]);
+        let R = SMatrix::<f64, 6, 6>::from_diagonal(&r_diag);
+        let S = H * self.p * H.transpose() + R;
+        let Some(s_chol) = S.cholesky() else {
+            return Innovation {
+                nis: f64::INFINITY,
+                accepted: false,
+            };
+        };
+        let nis = nu.dot(&s_chol.solve(&nu));
+        if nis > self.cfg.gate_chi2 {
+            return Innovation {
+                nis,
+                accepted: false,
+            };
+        }
+        // K = P H' S^-1, by solving rather than inverting.
+        let K = s_chol.solve(&(H * self.p)).transpose();
+        let dx: Vec15 = K * nu;
+        let ikh = Mat15::identity() - K * H;
+        self.p = ikh * self.p * ikh.transpose() + K * R * K.transpose(); // Joseph form
+        self.p = 0.5 * (self.p + self.p.transpose());
+        self.inject(&dx);
+        Innovation {
+            nis,
+            accepted: true,
+        }
+    }
+
+    /// Error reset [thesis (4.27)]: fold the error estimate into the nominal state. The
+    /// covariance reset Jacobian is the identity to first order for a global attitude error.
+    fn inject(&mut self, dx: &Vec15) {
+        self.pos_ned_m += dx.fixed_rows::<3>(idx::POS);
+        self.v_ned_mps += dx.fixed_rows::<3>(idx::VEL);
+        let dpsi: Vector3<f64> = dx.fixed_rows::<3>(idx::ATT).into_owned();
+        self.quat_ned_body = UnitQuaternion::from_scaled_axis(dpsi) * self.quat_ned_body;
+        self.accel_bias_mps2 += dx.fixed_rows::<3>(idx::ACC_BIAS);
+        self.gyro_bias_radps += dx.fixed_rows::<3>(idx::GYRO_BIAS);
+    }
+
+    /// Error covariance P (15x15).
+    pub fn covariance(&self) -> &SMatrix<f64, { idx::N }, { idx::N }> {
+        &self.p
+    }
+
+    /// The current solution.
+    pub fn estimate(&self) -> InsEstimate {
+        let euler = euler_from_quat_ned_body(&self.quat_ned_body);
+        // Euler-angle errors from the NED small-angle error: d(phi,theta,psi) = E dpsi_ned,
+        // with E the inverse of the map from Euler rates to NED-frame rotation rates.
+        let (st, ct) = euler.theta_rad.sin_cos();
+        let (sp, cp) = euler.psi_rad.sin_cos();
+        let ct = if ct.abs() < 1e-6 {
+            1e-6f64.copysign(ct)
+        } else {
+            ct
+        };
+        // Rotation-rate in NED of Euler rates: w_ned = M [phi_dot, theta_dot, psi_dot].
+        let m = Matrix3::new(ct * cp, -sp, 0.0, ct * sp, cp, 0.0, -st, 0.0, 1.0);
+        let e = m.try_inverse().unwrap_or_else(Matrix3::identity);
+        let mut j = SMatrix::<f64, 6, { idx::N }>::zeros();
+        j.fixed_view_mut::<3, 3>(0, idx::VEL).fill_with_identity();
+        j.fixed_view_mut::<3, 3>(3, idx::ATT).copy_from(&e);
+        let v_att_cov = j * self.p * j.transpose();
+        let diag = |at: usize| {
+            Vector3::new(
+                self.p[(at, at)],
+                self.p[(at + 1, at + 1)],
+                self.p[(at + 2, at + 2)],
+            )
+            .map(|v| v.max(0.0).sqrt())
+        };
+        InsEstimate {
+            pos_ned_m: self.pos_ned_m,
+            v_ned_mps: self.v_ned_mps,
+            euler,
+            accel_bias_mps2: self.accel_bias_mps2,
+            gyro_bias_radps: self.gyro_bias_radps,
+            omega_body_radps: self.last_omega_body,
+            f_body_mps2: self.last_f_body,
+            v_std_mps: diag(idx::VEL),
+            att_std_rad: diag(idx::ATT),
+            v_att_cov,
+        }
+    }
+}
