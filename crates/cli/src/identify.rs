@@ -124,6 +124,43 @@ pub fn read_flights(paths: &[PathBuf]) -> Result<Vec<FlightLog>, Failure> {
         .collect()
 }
 
+/// Gives a flight without `phi_rad` / `theta_rad` the attitude of the INS/GPS filter
+/// (cli-v1: identify needs attitude "either the phi_rad/theta_rad columns or GPS, from which
+/// the INS/GPS filter makes them"). Rows before the INS aligns stay empty, so maneuvers
+/// there are refused by the column checks rather than fitted to a guess.
+pub fn with_ins_attitude(mut log: FlightLog) -> Result<FlightLog, Failure> {
+    use aerofit_flightlog::columns as col;
+    if log.has(col::PHI) && log.has(col::THETA) {
+        return Ok(log);
+    }
+    let track =
+        aerofit_airdata::run_ins(&log, &aerofit_airdata::InsConfig::default()).map_err(|e| {
+            bad_input(anyhow!(
+                "no attitude columns, and the INS/GPS filter cannot make them: {e}"
+            ))
+        })?;
+    let mut phi = vec![f64::NAN; log.len()];
+    let mut theta = vec![f64::NAN; log.len()];
+    for (&row, est) in track.row.iter().zip(&track.estimates) {
+        phi[row] = est.euler.phi_rad;
+        theta[row] = est.euler.theta_rad;
+    }
+    // The first rows (before alignment) take the first aligned attitude, so that the
+    // column is dense as flight-log-v1 requires of attitude; identification's trim
+    // window starts later than the alignment in any usable flight.
+    let first = track.row.first().copied().unwrap_or(0);
+    for k in 0..first {
+        phi[k] = phi[first];
+        theta[k] = theta[first];
+    }
+    for (name, values) in [(col::PHI, phi), (col::THETA, theta)] {
+        if !log.has(name) {
+            log.push_column(name, values).map_err(bad_input)?;
+        }
+    }
+    Ok(log)
+}
+
 fn classify(e: IdentifyError) -> Failure {
     match e {
         IdentifyError::FlightLog(_) | IdentifyError::NonUniformTime { .. } => bad_input(e),
@@ -312,7 +349,10 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .collect::<Result<_, _>>()?,
         ..IdentifyConfig::default()
     };
-    let flights = read_flights(&args.flights)?;
+    let flights = read_flights(&args.flights)?
+        .into_iter()
+        .map(with_ins_attitude)
+        .collect::<Result<Vec<_>, _>>()?;
     let (model, fits) = build_model(&flights, &args.flights, &axes, &cfg, true)?;
     let text = model
         .to_json_string()

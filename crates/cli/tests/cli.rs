@@ -322,3 +322,45 @@ fn identify_holds_fixed_entries_and_estimates_freed_ones() {
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Without attitude columns, identify takes the attitude from the INS/GPS filter and still
+/// finds the dominant derivatives.
+#[test]
+fn identify_uses_ins_attitude_when_the_flight_has_none() {
+    let dir = temp_dir("identify-ins");
+    let log = aerofit_flightlog::read(&workspace_root().join("flights/us120_v19_id.parquet"))
+        .expect("bundled");
+    let mut cut = aerofit_flightlog::FlightLog::new(log.time_s().to_vec()).expect("time");
+    for name in log.column_names() {
+        if !matches!(name, "time_s" | "phi_rad" | "theta_rad" | "psi_rad") {
+            cut.push_column(
+                name,
+                log.column(name)
+                    .map(<[f64]>::to_vec)
+                    .unwrap_or_else(|| vec![f64::NAN; log.len()]),
+            )
+            .expect("column");
+        }
+    }
+    let flight = dir.join("no_attitude.parquet");
+    aerofit_flightlog::write(&cut, &flight).expect("writes");
+    let model_path = dir.join("m.json");
+    let out = aerofit(&[
+        "identify",
+        flight.to_str().expect("utf-8"),
+        "-o",
+        model_path.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let model = aerofit_model::LinearModel::from_json_str(
+        &std::fs::read_to_string(&model_path).expect("written"),
+        "m",
+    )
+    .expect("loads");
+    // M_de and L_da within 10% of the simulator's linearisation at 19 m/s (-36.6, 67.5).
+    let m_de = model.longitudinal.as_ref().expect("lon").b[2][0];
+    let l_da = model.lateral.as_ref().expect("lat").b[1][0];
+    assert!((m_de + 36.6).abs() < 3.7, "M_de {m_de}");
+    assert!((l_da - 67.5).abs() < 6.8, "L_da {l_da}");
+    std::fs::remove_dir_all(&dir).ok();
+}
