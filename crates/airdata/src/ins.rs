@@ -141,6 +141,26 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     v.cross_matrix()
 }
 
+/// The continuous error-state Jacobian F of (4.13), linearised about the mid-step attitude
+/// `c_mid` (C_ned_body), which the mechanisation rotates the specific force `f` with and
+/// about which a body-axis gyro error turns the attitude over the step.
+fn error_jacobian(c_mid: &Matrix3<f64>, f: &Vector3<f64>) -> Mat15 {
+    let mut big_f = Mat15::zeros();
+    big_f
+        .fixed_view_mut::<3, 3>(idx::POS, idx::VEL)
+        .fill_with_identity();
+    big_f
+        .fixed_view_mut::<3, 3>(idx::VEL, idx::ATT)
+        .copy_from(&(-skew(&(c_mid * f))));
+    big_f
+        .fixed_view_mut::<3, 3>(idx::VEL, idx::ACC_BIAS)
+        .copy_from(&(-c_mid));
+    big_f
+        .fixed_view_mut::<3, 3>(idx::ATT, idx::GYRO_BIAS)
+        .copy_from(&(-c_mid));
+    big_f
+}
+
 impl Ins {
     /// Aligns on a GPS fix and an accelerometer sample: position and velocity from GPS,
     /// roll and pitch from the specific force (leveling, assuming unaccelerated flight),
@@ -218,23 +238,18 @@ impl Ins {
     pub fn predict(&mut self, gyro_radps: &Vector3<f64>, accel_mps2: &Vector3<f64>, dt_s: f64) {
         let omega = gyro_radps - self.gyro_bias_radps;
         let f = accel_mps2 - self.accel_bias_mps2;
-        let c = self.quat_ned_body.to_rotation_matrix().into_inner();
-        let a_ned = c * f + Vector3::new(0.0, 0.0, G0_MPS2);
+        // The specific force is rotated with the mid-step attitude (second order in dt, as
+        // the transition matrix below is).
+        let c_mid = (self.quat_ned_body * UnitQuaternion::from_scaled_axis(0.5 * omega * dt_s))
+            .to_rotation_matrix()
+            .into_inner();
+        let a_ned = c_mid * f + Vector3::new(0.0, 0.0, G0_MPS2);
         self.pos_ned_m += self.v_ned_mps * dt_s + 0.5 * a_ned * dt_s * dt_s;
         self.v_ned_mps += a_ned * dt_s;
         self.quat_ned_body *= UnitQuaternion::from_scaled_axis(omega * dt_s);
         self.last_f_body = f;
         self.last_omega_body = omega;
-        let mut F = Mat15::zeros();
-        F.fixed_view_mut::<3, 3>(idx::POS, idx::VEL)
-            .fill_with_identity();
-        F.fixed_view_mut::<3, 3>(idx::VEL, idx::ATT)
-            .copy_from(&(-skew(&(c * f))));
-        F.fixed_view_mut::<3, 3>(idx::VEL, idx::ACC_BIAS)
-            .copy_from(&(-c));
-        F.fixed_view_mut::<3, 3>(idx::ATT, idx::GYRO_BIAS)
-            .copy_from(&(-c));
-        let fdt = F * dt_s;
+        let fdt = error_jacobian(&c_mid, &f) * dt_s;
         let phi = Mat15::identity() + fdt + 0.5 * fdt * fdt;
         // Continuous noise spectral densities from per-sample white noise: q = sigma^2 dt.
         let qa = self.cfg.accel_noise_std_mps2.powi(2) * dt_s;
@@ -359,6 +374,77 @@ impl Ins {
             v_std_mps: diag(idx::VEL),
             att_std_rad: diag(idx::ATT),
             v_att_cov,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The error-state transition matrix Phi of `predict` matches a central difference of
+    /// the nominal mechanisation: inject +-eps along each error direction, mechanise one step,
+    /// and take the error between the two results. Central differences at eps = 1e-6 are
+    /// good to ~1e-8; Phi is second order, and the largest third-order term it leaves out
+    /// is position <- velocity <- attitude <- gyro bias, |C f| dt^3 / 6 = 11 * 0.02^3 / 6 =
+    /// 1.5e-5, so the tolerance is twice that.
+    #[test]
+    fn transition_matrix_matches_finite_differences_of_the_mechanisation() {
+        const EPS: f64 = 1e-6;
+        const TOL: f64 = 3e-5;
+        let fix = GpsFix {
+            pos_ned_m: Vector3::new(10.0, -5.0, -300.0),
+            v_ned_mps: Vector3::new(15.0, 8.0, -1.0),
+        };
+        let mut base = Ins::align(InsConfig::default(), &fix, &Vector3::new(0.5, 0.3, -9.7));
+        base.accel_bias_mps2 = Vector3::new(0.02, -0.03, 0.01);
+        base.gyro_bias_radps = Vector3::new(0.002, 0.001, -0.003);
+        let (gyro, accel, dt) = (
+            Vector3::new(0.3, -0.2, 0.5),
+            Vector3::new(1.0, 0.8, -11.0),
+            0.02,
+        );
+        let error_between = |a: &Ins, b: &Ins| -> Vec15 {
+            let mut e = Vec15::zeros();
+            e.fixed_rows_mut::<3>(idx::POS)
+                .copy_from(&(a.pos_ned_m - b.pos_ned_m));
+            e.fixed_rows_mut::<3>(idx::VEL)
+                .copy_from(&(a.v_ned_mps - b.v_ned_mps));
+            e.fixed_rows_mut::<3>(idx::ATT)
+                .copy_from(&(a.quat_ned_body * b.quat_ned_body.inverse()).scaled_axis());
+            e.fixed_rows_mut::<3>(idx::ACC_BIAS)
+                .copy_from(&(a.accel_bias_mps2 - b.accel_bias_mps2));
+            e.fixed_rows_mut::<3>(idx::GYRO_BIAS)
+                .copy_from(&(a.gyro_bias_radps - b.gyro_bias_radps));
+            e
+        };
+        // Phi as predict builds it, from the state before the step.
+        let f = accel - base.accel_bias_mps2;
+        let omega = gyro - base.gyro_bias_radps;
+        let c_mid = (base.quat_ned_body * UnitQuaternion::from_scaled_axis(0.5 * omega * dt))
+            .to_rotation_matrix()
+            .into_inner();
+        let big_f = error_jacobian(&c_mid, &f);
+        let fdt = big_f * dt;
+        let phi = Mat15::identity() + fdt + 0.5 * fdt * fdt;
+        for j in 0..idx::N {
+            let mut plus = base.clone();
+            let mut minus = base.clone();
+            let mut dx = Vec15::zeros();
+            dx[j] = EPS;
+            plus.inject(&dx);
+            minus.inject(&(-dx));
+            plus.predict(&gyro, &accel, dt);
+            minus.predict(&gyro, &accel, dt);
+            let column = error_between(&plus, &minus) / (2.0 * EPS);
+            for i in 0..idx::N {
+                assert!(
+                    (column[i] - phi[(i, j)]).abs() < TOL,
+                    "Phi[{i},{j}]: finite difference {} vs {}",
+                    column[i],
+                    phi[(i, j)]
+                );
+            }
         }
     }
 }
