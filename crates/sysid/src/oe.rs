@@ -248,6 +248,14 @@ fn cost(
 /// A per-sample callback: (sample, residual v, S = dy/dtheta).
 type Visit<'a> = dyn FnMut(usize, &DVector<f64>, &DMatrix<f64>) + 'a;
 
+/// Fixed-size copies of the sensitivity recursion for four states and up to two inputs.
+struct Fast4 {
+    phi: nalgebra::Matrix4<f64>,
+    d_phi: Vec<nalgebra::Matrix4<f64>>,
+    d_gamma: Vec<nalgebra::Matrix4x2<f64>>,
+    constant: Vec<nalgebra::Vector4<f64>>,
+}
+
 /// The discretisation and its sensitivity blocks for one parameter set.
 struct Propagator {
     d0: Discrete,
@@ -338,6 +346,27 @@ impl Propagator {
                 }
             })
             .collect();
+        let fast4 = (n == 4 && m_in <= 2).then(|| Fast4 {
+            phi: nalgebra::Matrix4::from_fn(|i, j| self.d0.phi[(i, j)]),
+            d_phi: self
+                .blocks
+                .iter()
+                .map(|bl| nalgebra::Matrix4::from_fn(|i, j| bl.d_phi[(i, j)]))
+                .collect(),
+            d_gamma: self
+                .blocks
+                .iter()
+                .map(|bl| {
+                    nalgebra::Matrix4x2::from_fn(
+                        |i, j| if j < m_in { bl.d_gamma[(i, j)] } else { 0.0 },
+                    )
+                })
+                .collect(),
+            constant: constant
+                .iter()
+                .map(|c| nalgebra::Vector4::new(c[0], c[1], c[2], c[3]))
+                .collect(),
+        });
         // Buffers, so that the sample loop does not allocate.
         let n_out = structure.n_out();
         let mut sens = DMatrix::zeros(n, n_local);
@@ -412,33 +441,35 @@ impl Propagator {
             x_next.gemv(1.0, &self.d0.phi, &x, 1.0);
             x_next.gemv(1.0, &self.d0.gamma, &u, 1.0);
             // S_{k+1} = Phi S_k + [dPhi x_k + dGamma u_k + dG b] per shared parameter.
-            // Phi S on the raw column-major slices: at n = 4 and ~20 columns the general
-            // gemm's dispatch costs more than the arithmetic.
-            {
-                let phi = self.d0.phi.as_slice();
-                let src = sens.as_slice();
-                for (dst_col, src_col) in next_sens
-                    .as_mut_slice()
-                    .chunks_exact_mut(n)
-                    .zip(src.chunks_exact(n))
-                {
-                    for (i, d) in dst_col.iter_mut().enumerate() {
-                        *d = src_col
-                            .iter()
-                            .enumerate()
-                            .map(|(l, s)| phi[l * n + i] * s)
-                            .sum();
+            if let Some(fast) = &fast4 {
+                // Four states (every aircraft axis): fixed-size 4x4 products the compiler
+                // unrolls, instead of the general routines' dispatch.
+                let x4 = nalgebra::Vector4::new(x[0], x[1], x[2], x[3]);
+                let u2 = nalgebra::Vector2::new(u[0], if m_in > 1 { u[1] } else { 0.0 });
+                for c in 0..n_local {
+                    let s4 = nalgebra::Vector4::new(
+                        sens[(0, c)],
+                        sens[(1, c)],
+                        sens[(2, c)],
+                        sens[(3, c)],
+                    );
+                    let mut next = fast.phi * s4 + fast.constant[c];
+                    if c < n_shared {
+                        next += fast.d_phi[c] * x4 + fast.d_gamma[c] * u2;
                     }
+                    next_sens.column_mut(c).copy_from(&next);
                 }
-            }
-            xu.rows_mut(0, n).copy_from(&x);
-            xu.rows_mut(n, m_in).copy_from(&u);
-            forced.gemv(1.0, &self.stacked, &xu, 0.0);
-            for (c, add) in constant.iter().enumerate() {
-                let mut target = next_sens.column_mut(c);
-                target += add;
-                if c < n_shared {
-                    target += forced.rows(c * n, n);
+            } else {
+                next_sens.gemm(1.0, &self.d0.phi, &sens, 0.0);
+                xu.rows_mut(0, n).copy_from(&x);
+                xu.rows_mut(n, m_in).copy_from(&u);
+                forced.gemv(1.0, &self.stacked, &xu, 0.0);
+                for (c, add) in constant.iter().enumerate() {
+                    let mut target = next_sens.column_mut(c);
+                    target += add;
+                    if c < n_shared {
+                        target += forced.rows(c * n, n);
+                    }
                 }
             }
             std::mem::swap(&mut sens, &mut next_sens);
@@ -592,13 +623,18 @@ fn coloured_residual_std(
             let mut filtered = &rows * lags[0];
             for (lag, &c) in lags.iter().enumerate().skip(1) {
                 let span = len - lag;
-                // Column-major storage: run down each column.
-                for col in 0..n_local {
-                    let src = rows.column(col);
-                    let mut dst = filtered.column_mut(col);
-                    for t in 0..span {
-                        dst[t] += c * src[t + lag];
-                        dst[t + lag] += c * src[t];
+                // Column-major storage: run down each column on the raw slices.
+                let src_all = rows.as_slice();
+                for (dst, src) in filtered
+                    .as_mut_slice()
+                    .chunks_exact_mut(len)
+                    .zip(src_all.chunks_exact(len))
+                {
+                    for (d, s) in dst[..span].iter_mut().zip(&src[lag..]) {
+                        *d += c * s;
+                    }
+                    for (d, s) in dst[lag..].iter_mut().zip(&src[..span]) {
+                        *d += c * s;
                     }
                 }
             }
