@@ -223,22 +223,27 @@ struct Evaluation {
 }
 
 /// Cost only (for step acceptance).
+/// The cost J under `r`, and the residual sum of squares per output (from which R is
+/// re-estimated without simulating again).
 fn cost(
     structure: &Structure,
     p: &Parameters,
     maneuvers: &[Maneuver],
     r: &DVector<f64>,
-) -> Result<f64, String> {
+) -> Result<(f64, DVector<f64>), String> {
     let mut j = 0.0;
+    let mut rss = DVector::zeros(structure.n_out());
     for (k, m) in maneuvers.iter().enumerate() {
         let y = simulate_outputs(structure, p, k, m);
         let v = &m.z - &y;
-        for (col, rr) in v.column_iter().zip(r.iter()) {
-            j += 0.5 * col.norm_squared() / rr;
+        for ((col, rr), acc) in v.column_iter().zip(r.iter()).zip(rss.iter_mut()) {
+            let sq = col.norm_squared();
+            j += 0.5 * sq / rr;
+            *acc += sq;
         }
     }
     if j.is_finite() {
-        Ok(j)
+        Ok((j, rss))
     } else {
         Err(format!("cost {j}"))
     }
@@ -693,6 +698,9 @@ fn pseudo_inverse(information: &DMatrix<f64>, cutoff: f64) -> (DMatrix<f64>, usi
     (unscale(&inv), rank)
 }
 
+/// Smallest R entry, so that a perfectly fitted output cannot get an infinite weight.
+const R_FLOOR: f64 = 1e-12;
+
 /// Step halvings tried before Levenberg-Marquardt damping.
 const MAX_HALVINGS: usize = 10;
 /// First and largest Levenberg-Marquardt factor mu in (M + mu diag M) dtheta = g.
@@ -744,7 +752,7 @@ pub fn fit_observed(
     let mut theta = structure.pack(&p);
     let names = structure.names(maneuvers.len());
     // Start R from the residuals of the initial model (3.42).
-    let n = structure.n();
+    let n = structure.n_out();
     let mut r = residual_covariance(structure, &p, maneuvers)
         .map_err(|why| OeError::Diverged { iteration: 0, why })?;
     let mut cost_history = Vec::new();
@@ -767,7 +775,7 @@ pub fn fit_observed(
             let mut trial = p.clone();
             structure.unpack(&trial_theta, &mut trial);
             match cost(structure, &trial, maneuvers, &r) {
-                Ok(j) if j <= ev.cost => Some((trial_theta, trial, j)),
+                Ok((j, rss)) if j <= ev.cost => Some((trial_theta, trial, rss)),
                 _ => None,
             }
         };
@@ -792,7 +800,7 @@ pub fn fit_observed(
                 mu *= 10.0;
             }
         }
-        let Some((new_theta, new_p, _step_cost)) = accepted else {
+        let Some((new_theta, new_p, rss)) = accepted else {
             // No descent along the Gauss-Newton direction: at the minimum to rounding.
             cost_history.push(0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>());
             return fitted.finish(p, theta, &ev, r, cost_history, iteration);
@@ -810,8 +818,8 @@ pub fn fit_observed(
             .fold(0.0, f64::max);
         theta = new_theta;
         p = new_p;
-        let r_new = residual_covariance(structure, &p, maneuvers)
-            .map_err(|why| OeError::Diverged { iteration, why })?;
+        // (3.42) from the accepted step's residuals.
+        let r_new = (rss / n_total as f64).map(|x| x.max(R_FLOOR));
         let r_change = (0..n)
             .map(|i| ((r_new[i] - r[i]) / r[i]).abs())
             .fold(0.0, f64::max);
@@ -952,7 +960,7 @@ fn residual_covariance(
     if !r.iter().all(|x| x.is_finite()) {
         return Err("non-finite residuals".to_owned());
     }
-    Ok(r.map(|x| x.max(1e-12)))
+    Ok(r.map(|x| x.max(R_FLOOR)))
 }
 
 fn check_data(
@@ -1044,7 +1052,7 @@ mod tests {
         let cost_of = |th: &DVector<f64>| {
             let mut q = p.clone();
             structure.unpack(th, &mut q);
-            DVector::from_element(1, cost(&structure, &q, &maneuvers, &r).expect("finite"))
+            DVector::from_element(1, cost(&structure, &q, &maneuvers, &r).expect("finite").0)
         };
         let fd = central_difference_jacobian(cost_of, &theta, 1e-6);
         for j in 0..theta.len() {
