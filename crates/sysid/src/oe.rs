@@ -587,12 +587,13 @@ fn coloured_residual_std(
     p: &Parameters,
     maneuvers: &[Maneuver],
     r: &DVector<f64>,
-    information: &DMatrix<f64>,
     cutoff: f64,
-) -> Result<DVector<f64>, String> {
+) -> Result<(DMatrix<f64>, DVector<f64>), String> {
     let n = structure.n_out();
-    let n_theta = information.nrows();
+    let n_theta = structure.n_theta(maneuvers.len());
     let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
+    // The same sensitivity pass gives M (3.40) and the coloured middle term.
+    let mut information = DMatrix::zeros(n_theta, n_theta);
     let mut middle = DMatrix::zeros(n_theta, n_theta);
     for (k, man) in maneuvers.iter().enumerate() {
         let local = Propagator::local(structure, k);
@@ -643,18 +644,21 @@ fn coloured_residual_std(
                     }
                 }
             }
-            let block = rows.transpose() * filtered;
+            let rows_t = rows.transpose();
+            let block = &rows_t * filtered;
+            let gram = &rows_t * &rows;
             let w = 1.0 / (r[i] * r[i]);
             for (ai, &ga) in local.iter().enumerate() {
                 for (bi, &gb) in local.iter().enumerate() {
                     middle[(ga, gb)] += w * block[(ai, bi)];
+                    information[(ga, gb)] += gram[(ai, bi)] / r[i];
                 }
             }
         }
     }
-    let (m_inv, _) = pseudo_inverse(information, cutoff);
+    let (m_inv, _) = pseudo_inverse(&information, cutoff);
     let cov = &m_inv * middle * &m_inv;
-    Ok(cov.diagonal().map(|v| v.max(0.0).sqrt()))
+    Ok((information, cov.diagonal().map(|v| v.max(0.0).sqrt())))
 }
 
 /// M scaled to unit diagonal, D^-1 M D^-1 with D = sqrt(diag M), so that the singular-value
@@ -803,7 +807,7 @@ pub fn fit_observed(
         let Some((new_theta, new_p, rss)) = accepted else {
             // No descent along the Gauss-Newton direction: at the minimum to rounding.
             cost_history.push(0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>());
-            return fitted.finish(p, theta, &ev, r, cost_history, iteration);
+            return fitted.finish(p, theta, r, cost_history, iteration);
         };
         let gradient_scaled = ev
             .gradient
@@ -844,9 +848,7 @@ pub fn fit_observed(
             && max_step_over_std < config.step_over_std_tol
             && r_change < config.r_rel_tol
         {
-            let ev = evaluate(structure, &p, maneuvers, &r)
-                .map_err(|why| OeError::Diverged { iteration, why })?;
-            return fitted.finish(p, theta, &ev, r, cost_history, iteration);
+            return fitted.finish(p, theta, r, cost_history, iteration);
         }
     }
     Err(OeError::NotConverged {
@@ -864,29 +866,24 @@ struct Fitted<'a> {
 }
 
 impl Fitted<'_> {
+    /// The result at the converged parameters: M and both kinds of standard error from one
+    /// final sensitivity pass with the final R.
     fn finish(
         &self,
         params: Parameters,
         theta: DVector<f64>,
-        ev: &Evaluation,
         r_hat: DVector<f64>,
         cost_history: Vec<f64>,
         iterations: usize,
     ) -> Result<OeResult, OeError> {
         let theta_names = self.names.clone();
-        let theta_std_white = crb_std(&ev.information, self.cutoff);
-        let theta_std = coloured_residual_std(
-            self.structure,
-            &params,
-            self.maneuvers,
-            &r_hat,
-            &ev.information,
-            self.cutoff,
-        )
-        .map_err(|why| OeError::Diverged {
-            iteration: iterations,
-            why,
-        })?;
+        let (information, theta_std) =
+            coloured_residual_std(self.structure, &params, self.maneuvers, &r_hat, self.cutoff)
+                .map_err(|why| OeError::Diverged {
+                    iteration: iterations,
+                    why,
+                })?;
+        let theta_std_white = crb_std(&information, self.cutoff);
         Ok(OeResult {
             params,
             theta,
@@ -897,7 +894,7 @@ impl Fitted<'_> {
             cost_history,
             iterations,
             stop_reason: StopReason::Converged,
-            information: ev.information.clone(),
+            information,
         })
     }
 }
