@@ -28,23 +28,7 @@ const ALIGN_MIN_SPEED_MPS: f64 = 5.0;
 /// # Errors
 /// Missing or bad IMU/GPS columns; no fix to align on.
 pub fn run_ins(log: &FlightLog, cfg: &InsConfig) -> Result<InsTrack, AirDataError> {
-    let imu = [
-        col::GYRO_X,
-        col::GYRO_Y,
-        col::GYRO_Z,
-        col::ACCEL_X,
-        col::ACCEL_Y,
-        col::ACCEL_Z,
-    ];
-    let gps = [
-        col::GPS_LAT_DEG,
-        col::GPS_LON_DEG,
-        col::GPS_ALT_M,
-        col::GPS_VN,
-        col::GPS_VE,
-        col::GPS_VD,
-    ];
-    let needed: Vec<&str> = imu.iter().chain(&gps).copied().collect();
+    let needed: Vec<&str> = col::IMU.iter().chain(col::GPS).copied().collect();
     log.require(&needed)?;
     let column = |n: &str| log.column(n).unwrap_or(&[]);
     let (gx, gy, gz) = (
@@ -57,7 +41,7 @@ pub fn run_ins(log: &FlightLog, cfg: &InsConfig) -> Result<InsTrack, AirDataErro
         column(col::ACCEL_Y),
         column(col::ACCEL_Z),
     );
-    let gcols: Vec<&[f64]> = gps.iter().map(|n| column(n)).collect();
+    let gcols: Vec<&[f64]> = col::GPS.iter().map(|n| column(n)).collect();
     let t = log.time_s();
     let fix_at = |k: usize| -> Option<[f64; 6]> {
         let v = [

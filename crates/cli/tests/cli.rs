@@ -24,6 +24,25 @@ fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+/// The bundled 19 m/s identification flight without the named columns, written to `dir`.
+fn bundled_without(dir: &Path, drop: &[&str], file: &str) -> PathBuf {
+    let log = aerofit_flightlog::read(&workspace_root().join("flights/us120_v19_id.parquet"))
+        .expect("bundled");
+    let mut cut = aerofit_flightlog::FlightLog::new(log.time_s().to_vec()).expect("time");
+    for name in log.column_names() {
+        if name != "time_s" && !drop.contains(&name) {
+            let values = log
+                .column(name)
+                .map(<[f64]>::to_vec)
+                .unwrap_or_else(|| vec![f64::NAN; log.len()]);
+            cut.push_column(name, values).expect("column");
+        }
+    }
+    let path = dir.join(file);
+    aerofit_flightlog::write(&cut, &path).expect("writes");
+    path
+}
+
 #[test]
 fn simulate_writes_a_flight_log_that_reads_back() {
     let dir = temp_dir("simulate");
@@ -258,22 +277,7 @@ fn identify_refuses_flights_it_cannot_use() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(!model_path.exists());
     // A flight without alpha: bad input (exit 2) naming the missing column.
-    let log = aerofit_flightlog::read(&workspace_root().join("flights/us120_v19_id.parquet"))
-        .expect("bundled");
-    let mut cut = aerofit_flightlog::FlightLog::new(log.time_s().to_vec()).expect("time");
-    for name in log.column_names() {
-        if name != "time_s" && name != "alpha_rad" {
-            cut.push_column(
-                name,
-                log.column(name)
-                    .map(<[f64]>::to_vec)
-                    .unwrap_or_else(|| vec![f64::NAN; log.len()]),
-            )
-            .expect("column");
-        }
-    }
-    let no_alpha = dir.join("no_alpha.csv");
-    aerofit_flightlog::write(&cut, &no_alpha).expect("writes");
+    let no_alpha = bundled_without(&dir, &["alpha_rad"], "no_alpha.csv");
     let out = aerofit(&["identify", no_alpha.to_str().expect("utf-8"), "-o", m]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("alpha_rad"), "{}", stderr(&out));
@@ -328,22 +332,11 @@ fn identify_holds_fixed_entries_and_estimates_freed_ones() {
 #[test]
 fn identify_uses_ins_attitude_when_the_flight_has_none() {
     let dir = temp_dir("identify-ins");
-    let log = aerofit_flightlog::read(&workspace_root().join("flights/us120_v19_id.parquet"))
-        .expect("bundled");
-    let mut cut = aerofit_flightlog::FlightLog::new(log.time_s().to_vec()).expect("time");
-    for name in log.column_names() {
-        if !matches!(name, "time_s" | "phi_rad" | "theta_rad" | "psi_rad") {
-            cut.push_column(
-                name,
-                log.column(name)
-                    .map(<[f64]>::to_vec)
-                    .unwrap_or_else(|| vec![f64::NAN; log.len()]),
-            )
-            .expect("column");
-        }
-    }
-    let flight = dir.join("no_attitude.parquet");
-    aerofit_flightlog::write(&cut, &flight).expect("writes");
+    let flight = bundled_without(
+        &dir,
+        &["phi_rad", "theta_rad", "psi_rad"],
+        "no_attitude.parquet",
+    );
     let model_path = dir.join("m.json");
     let out = aerofit(&[
         "identify",

@@ -123,6 +123,9 @@ pub const SPARSE: &[&str] = &[
 /// The six GPS columns (position and velocity), filled together on rows with a new fix.
 pub const GPS: &[&str] = &[GPS_LAT_DEG, GPS_LON_DEG, GPS_ALT_M, GPS_VN, GPS_VE, GPS_VD];
 
+/// The six IMU columns: gyro x, y, z then accelerometer x, y, z.
+pub const IMU: &[&str] = &[GYRO_X, GYRO_Y, GYRO_Z, ACCEL_X, ACCEL_Y, ACCEL_Z];
+
 /// The 19 simulation-truth columns, in the spec's order.
 pub const TRUTH: &[&str] = &[
     TRUTH_AIRSPEED,
