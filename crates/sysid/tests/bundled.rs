@@ -181,3 +181,28 @@ fn accelerometer_outputs_sharpen_force_derivatives() {
     );
     assert!(s_acc < s_plain);
 }
+
+/// Several flights near one trim are fitted together, each maneuver with its own initial
+/// state and bias: two Ultra Stick 19 m/s flights with different inputs give more
+/// maneuvers and smaller standard errors than either alone.
+#[test]
+fn two_flights_at_one_trim_fit_together() {
+    let a = flight("us120_v19_id.parquet");
+    let b = flight("us120_v19_holdout.parquet");
+    let cfg = IdentifyConfig::default();
+    let one = identify_axis(Axis::Lateral, std::slice::from_ref(&a), &cfg, &mut Silent)
+        .expect("one flight");
+    let both = identify_axis(Axis::Lateral, &[a, b], &cfg, &mut Silent).expect("two flights");
+    assert!(both.windows.len() > one.windows.len());
+    assert!(
+        both.windows.iter().any(|w| w.0 == 1),
+        "maneuvers come from the second flight too"
+    );
+    // L_da (p row, aileron) is sharper with twice the data.
+    assert!(
+        both.b_std[(1, 0)] < one.b_std[(1, 0)],
+        "{} vs {}",
+        both.b_std[(1, 0)],
+        one.b_std[(1, 0)]
+    );
+}
