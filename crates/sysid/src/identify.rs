@@ -652,7 +652,7 @@ const CORRELATION_WARN: f64 = 0.9;
 /// Correlation matrix of the shared (A, B) parameters, from M^-1, and a warning for each
 /// pair above [`CORRELATION_WARN`].
 fn correlations(oe: &OeResult, n_shared: usize) -> (DMatrix<f64>, Vec<String>) {
-    let cov = crate::oe::covariance(&oe.information);
+    let cov = crate::crb::covariance(&oe.information);
     let corr = DMatrix::from_fn(n_shared, n_shared, |i, j| {
         cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt().max(f64::MIN_POSITIVE)
     });

@@ -22,12 +22,14 @@
 //! | (3.42) R from the residuals | [`fit`] |
 #![deny(missing_docs)]
 
+mod crb;
 mod discretise;
 mod equation_error;
 mod error;
 mod identify;
 mod oe;
 pub mod prepare;
+mod sensitivity;
 mod stats;
 mod structure;
 

@@ -1,0 +1,187 @@
+//! Information-matrix inversion and standard errors: Cramer-Rao bounds, with the correction
+//! for coloured residuals.
+#![allow(non_snake_case)]
+
+use crate::OeError;
+use crate::oe::Maneuver;
+use crate::sensitivity::Propagator;
+use crate::{Parameters, Structure};
+use nalgebra::{DMatrix, DVector};
+
+/// Longest residual-autocorrelation lag used by the coloured-residual correction [samples].
+pub(crate) const MAX_CORRELATION_LAG: usize = 100;
+
+/// Standard errors corrected for coloured residuals (Morelli & Klein 1997).
+///
+/// $$ \mathrm{Cov}(\hat\theta) = M^{-1}\Big[\sum_i\sum_j S_i^\top R^{-1}\hat R_{vv}(i-j)R^{-1}S_j\Big]M^{-1} $$
+///
+/// with the residual autocovariance per output estimated from the residuals, summed out to
+/// the lag where the autocorrelation first falls below zero (at most 100 samples), within
+/// each maneuver. Plain Cramer-Rao bounds assume white residuals and understate the real
+/// scatter 2-5 times when modelling error colours them.
+///
+/// # References
+/// Morelli & Klein, "Accuracy of aerodynamic model parameters estimated from flight test
+/// data", J. Guidance 20(1), 1997; Klein & Morelli 2006, §6.4.
+pub(crate) fn coloured_residual_std(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+    r: &DVector<f64>,
+    cutoff: f64,
+) -> Result<(DMatrix<f64>, DVector<f64>), String> {
+    let n = structure.n_out();
+    let n_theta = structure.n_theta(maneuvers.len());
+    let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
+    // The same sensitivity pass gives M (3.40) and the coloured middle term.
+    let mut information = DMatrix::zeros(n_theta, n_theta);
+    let mut middle = DMatrix::zeros(n_theta, n_theta);
+    for (k, man) in maneuvers.iter().enumerate() {
+        let local = Propagator::local(structure, k);
+        let mut residuals: Vec<DVector<f64>> = Vec::with_capacity(man.z.nrows());
+        let mut sens: Vec<DMatrix<f64>> = Vec::with_capacity(man.z.nrows());
+        prop.run(structure, p, k, man, &mut |_, v, s| {
+            residuals.push(v.clone());
+            sens.push(s.clone());
+        })?;
+        let len = residuals.len();
+        let n_local = local.len();
+        for i in 0..n {
+            // Autocovariance of output i's residual within the maneuver, to the first lag
+            // where it is no longer positive.
+            let mean = residuals.iter().map(|v| v[i]).sum::<f64>() / len as f64;
+            let autocov = |lag: usize| {
+                (0..len - lag)
+                    .map(|t| (residuals[t][i] - mean) * (residuals[t + lag][i] - mean))
+                    .sum::<f64>()
+                    / len as f64
+            };
+            let mut lags = vec![autocov(0)];
+            for lag in 1..MAX_CORRELATION_LAG.min(len / 4) {
+                let c = autocov(lag);
+                if c <= 0.0 {
+                    break;
+                }
+                lags.push(c);
+            }
+            // sum_t sum_tau c(tau) a_t b_{t+tau}^T = A^T B~ with B~ the rows filtered by the
+            // symmetric FIR c(|tau|): one matrix product instead of one per lag.
+            let rows = DMatrix::from_fn(len, n_local, |t, c| sens[t][(i, c)]);
+            let mut filtered = &rows * lags[0];
+            for (lag, &c) in lags.iter().enumerate().skip(1) {
+                let span = len - lag;
+                // Column-major storage: run down each column on the raw slices.
+                let src_all = rows.as_slice();
+                for (dst, src) in filtered
+                    .as_mut_slice()
+                    .chunks_exact_mut(len)
+                    .zip(src_all.chunks_exact(len))
+                {
+                    for (d, s) in dst[..span].iter_mut().zip(&src[lag..]) {
+                        *d += c * s;
+                    }
+                    for (d, s) in dst[lag..].iter_mut().zip(&src[..span]) {
+                        *d += c * s;
+                    }
+                }
+            }
+            let rows_t = rows.transpose();
+            let block = &rows_t * filtered;
+            let gram = &rows_t * &rows;
+            let w = 1.0 / (r[i] * r[i]);
+            for (ai, &ga) in local.iter().enumerate() {
+                for (bi, &gb) in local.iter().enumerate() {
+                    middle[(ga, gb)] += w * block[(ai, bi)];
+                    information[(ga, gb)] += gram[(ai, bi)] / r[i];
+                }
+            }
+        }
+    }
+    let (m_inv, _) = pseudo_inverse(&information, cutoff);
+    let cov = &m_inv * middle * &m_inv;
+    Ok((information, cov.diagonal().map(|v| v.max(0.0).sqrt())))
+}
+
+/// M scaled to unit diagonal, D^-1 M D^-1 with D = sqrt(diag M), so that the singular-value
+/// cut-off compares parameters of different units fairly (an rpm derivative is 1e-3 of a
+/// rate derivative), and the scale D.
+pub(crate) fn scaled(information: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    let d = information
+        .diagonal()
+        .map(|v| v.max(f64::MIN_POSITIVE).sqrt());
+    let m = DMatrix::from_fn(information.nrows(), information.ncols(), |i, j| {
+        information[(i, j)] / (d[i] * d[j])
+    });
+    (m, d)
+}
+
+/// Inverse of M through its diagonally scaled form, and the rank kept.
+///
+/// Cholesky first (M is symmetric positive semi-definite); when a Cholesky pivot of the
+/// scaled matrix falls below `cutoff` the matrix is near-singular and the SVD pseudo-inverse
+/// drops the singular values below `cutoff` times the largest instead.
+pub(crate) fn pseudo_inverse(information: &DMatrix<f64>, cutoff: f64) -> (DMatrix<f64>, usize) {
+    let (m, d) = scaled(information);
+    let n = information.nrows();
+    let unscale = |inv: &DMatrix<f64>| DMatrix::from_fn(n, n, |i, j| inv[(i, j)] / (d[i] * d[j]));
+    if let Some(chol) = m.clone().cholesky() {
+        let smallest_pivot = chol
+            .l_dirty()
+            .diagonal()
+            .iter()
+            .fold(f64::INFINITY, |a, &b| a.min(b * b));
+        if smallest_pivot > cutoff {
+            return (unscale(&chol.inverse()), n);
+        }
+    }
+    let svd = m.svd(true, true);
+    let eps = cutoff * svd.singular_values.max();
+    let rank = svd.singular_values.iter().filter(|&&s| s > eps).count();
+    let inv = svd
+        .pseudo_inverse(eps)
+        .unwrap_or_else(|_| DMatrix::zeros(n, n));
+    (unscale(&inv), rank)
+}
+
+/// M^-1 through the scaled pseudo-inverse (cut-off 1e-10).
+pub(crate) fn covariance(information: &DMatrix<f64>) -> DMatrix<f64> {
+    pseudo_inverse(information, 1e-10).0
+}
+
+/// Cramer-Rao standard errors sqrt(diag(M^-1)) through the scaled pseudo-inverse.
+pub(crate) fn crb_std(information: &DMatrix<f64>, cutoff: f64) -> DVector<f64> {
+    pseudo_inverse(information, cutoff)
+        .0
+        .diagonal()
+        .map(|v| v.max(0.0).sqrt())
+}
+
+pub(crate) fn singular(
+    information: &DMatrix<f64>,
+    rank: usize,
+    names: &[String],
+    cutoff: f64,
+) -> OeError {
+    let svd = scaled(information).0.svd(false, true);
+    let eps = cutoff * svd.singular_values.max();
+    let mut weak = Vec::new();
+    if let Some(v_t) = &svd.v_t {
+        for (k, s) in svd.singular_values.iter().enumerate() {
+            if *s <= eps {
+                // The parameter that dominates the null direction.
+                let row = v_t.row(k);
+                let idx = row
+                    .iter()
+                    .enumerate()
+                    .max_by(|x, y| x.1.abs().total_cmp(&y.1.abs()))
+                    .map_or(0, |(i, _)| i);
+                weak.push(names[idx].clone());
+            }
+        }
+    }
+    OeError::SingularInformationMatrix {
+        rank,
+        n_theta: names.len(),
+        names: weak,
+    }
+}

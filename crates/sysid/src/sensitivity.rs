@@ -1,0 +1,486 @@
+//! Simulation of the discretised model and its output sensitivities dy/dtheta.
+#![allow(non_snake_case)]
+
+use crate::discretise::{Discrete, discretise};
+use crate::oe::{Maneuver, R_FLOOR};
+use crate::{Parameters, Structure};
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+/// Model outputs y (N x n) of maneuver `k` under `p`.
+pub fn simulate(p: &Parameters, k: usize, maneuver: &Maneuver) -> DMatrix<f64> {
+    let d = discretise(&p.a, &p.b, &p.bias[k], maneuver.dt_s);
+    run(&d, &p.x0[k], maneuver)
+}
+
+/// Model outputs (N x n_out: the states, then the structure's extra outputs) of maneuver `k`.
+pub fn simulate_outputs(
+    structure: &Structure,
+    p: &Parameters,
+    k: usize,
+    maneuver: &Maneuver,
+) -> DMatrix<f64> {
+    let x = simulate(p, k, maneuver);
+    if structure.extra_outputs.is_empty() {
+        return x;
+    }
+    let n = structure.n();
+    let n_samples = x.nrows();
+    let mut y = DMatrix::zeros(n_samples, structure.n_out());
+    y.view_mut((0, 0), (n_samples, n)).copy_from(&x);
+    for (q, e) in structure.extra_outputs.iter().enumerate() {
+        let c = p.a.row(e.row).transpose() + &e.c_offset;
+        let d = p.b.row(e.row).transpose();
+        for t in 0..n_samples {
+            y[(t, n + q)] = x.row(t).dot(&c.transpose())
+                + maneuver.u.row(t).dot(&d.transpose())
+                + p.bias[k][e.row];
+        }
+    }
+    y
+}
+
+pub(crate) fn run(d: &Discrete, x0: &DVector<f64>, maneuver: &Maneuver) -> DMatrix<f64> {
+    let n_samples = maneuver.u.nrows();
+    let n = x0.len();
+    let m = maneuver.u.ncols();
+    let mut y = DMatrix::zeros(n_samples, n);
+    let mut x = x0.clone();
+    let mut x_next = DVector::zeros(n);
+    let mut u = DVector::zeros(m);
+    for k in 0..n_samples {
+        for i in 0..n {
+            y[(k, i)] = x[i];
+        }
+        for j in 0..m {
+            u[j] = maneuver.u[(k, j)];
+        }
+        x_next.copy_from(&d.gamma_bias);
+        x_next.gemv(1.0, &d.phi, &x, 1.0);
+        x_next.gemv(1.0, &d.gamma, &u, 1.0);
+        std::mem::swap(&mut x, &mut x_next);
+    }
+    y
+}
+
+/// Discrete sensitivity blocks of one shared parameter: d(Phi), d(Gamma), d(G) where
+/// G = int_0^dt e^{A s} ds (so d(gamma_bias) = dG * bias).
+pub(crate) struct SensitivityBlocks {
+    d_phi: DMatrix<f64>,
+    d_gamma: DMatrix<f64>,
+    d_g: DMatrix<f64>,
+}
+
+/// Exact derivatives of the discretisation with respect to A_ij or B_ij, from the matrix
+/// exponential of the sensitivity-augmented system (Van Loan 1978):
+///
+/// $$ \exp\left(\begin{bmatrix}A & 0 & B & I\\ \partial A & A & \partial B & 0\\ 0&0&0&0\end{bmatrix}\Delta t\right)
+///    = \begin{bmatrix}\Phi & 0 & \Gamma & G\\ \partial\Phi & \Phi & \partial\Gamma & \partial G\\ 0&0&I&0\end{bmatrix} $$
+pub(crate) fn sensitivity_blocks(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    da: &DMatrix<f64>,
+    db: &DMatrix<f64>,
+    dt: f64,
+) -> SensitivityBlocks {
+    let n = a.nrows();
+    let m = b.ncols();
+    let size = 2 * n + m + n;
+    let mut z = DMatrix::zeros(size, size);
+    z.view_mut((0, 0), (n, n)).copy_from(a);
+    z.view_mut((0, 2 * n), (n, m)).copy_from(b);
+    z.view_mut((0, 2 * n + m), (n, n)).fill_with_identity();
+    z.view_mut((n, 0), (n, n)).copy_from(da);
+    z.view_mut((n, n), (n, n)).copy_from(a);
+    z.view_mut((n, 2 * n), (n, m)).copy_from(db);
+    let e = (z * dt).exp();
+    SensitivityBlocks {
+        d_phi: e.view((n, 0), (n, n)).into_owned(),
+        d_gamma: e.view((n, 2 * n), (n, m)).into_owned(),
+        d_g: e.view((n, 2 * n + m), (n, n)).into_owned(),
+    }
+}
+
+/// G = int_0^dt e^{A s} ds.
+pub(crate) fn integral_of_exp(a: &DMatrix<f64>, dt: f64) -> DMatrix<f64> {
+    let n = a.nrows();
+    let mut z = DMatrix::zeros(2 * n, 2 * n);
+    z.view_mut((0, 0), (n, n)).copy_from(a);
+    z.view_mut((0, n), (n, n)).fill_with_identity();
+    (z * dt).exp().view((0, n), (n, n)).into_owned()
+}
+
+/// Residuals, cost terms, M and the gradient for the current parameters.
+pub(crate) struct Evaluation {
+    pub(crate) cost: f64,
+    pub(crate) information: DMatrix<f64>,
+    pub(crate) gradient: DVector<f64>,
+}
+
+/// Cost only (for step acceptance).
+/// The cost J under `r`, and the residual sum of squares per output (from which R is
+/// re-estimated without simulating again).
+pub(crate) fn cost(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+    r: &DVector<f64>,
+) -> Result<(f64, DVector<f64>), String> {
+    let mut j = 0.0;
+    let mut rss = DVector::zeros(structure.n_out());
+    for (k, m) in maneuvers.iter().enumerate() {
+        let y = simulate_outputs(structure, p, k, m);
+        let v = &m.z - &y;
+        for ((col, rr), acc) in v.column_iter().zip(r.iter()).zip(rss.iter_mut()) {
+            let sq = col.norm_squared();
+            j += 0.5 * sq / rr;
+            *acc += sq;
+        }
+    }
+    if j.is_finite() {
+        Ok((j, rss))
+    } else {
+        Err(format!("cost {j}"))
+    }
+}
+
+#[allow(clippy::too_many_lines)]
+/// A per-sample callback: (sample, residual v, S = dy/dtheta).
+pub(crate) type Visit<'a> = dyn FnMut(usize, &DVector<f64>, &DMatrix<f64>) + 'a;
+
+/// Fixed-size copies of the sensitivity recursion for four states and up to two inputs.
+pub(crate) struct Fast4 {
+    phi: nalgebra::Matrix4<f64>,
+    d_phi: Vec<nalgebra::Matrix4<f64>>,
+    d_gamma: Vec<nalgebra::Matrix4x2<f64>>,
+    constant: Vec<nalgebra::Vector4<f64>>,
+}
+
+/// The discretisation and its sensitivity blocks for one parameter set.
+pub(crate) struct Propagator {
+    d0: Discrete,
+    g_int: DMatrix<f64>,
+    blocks: Vec<SensitivityBlocks>,
+    /// [dPhi_c dGamma_c] of every shared parameter c stacked row-wise, (n n_shared) x
+    /// (n + m), so that all shared sensitivity inputs are one matrix-vector product.
+    stacked: DMatrix<f64>,
+}
+
+impl Propagator {
+    pub(crate) fn new(structure: &Structure, p: &Parameters, dt: f64) -> Self {
+        let n = structure.n();
+        let m_in = structure.m();
+        let d0 = discretise(&p.a, &p.b, &DVector::zeros(n), dt);
+        let g_int = integral_of_exp(&p.a, dt);
+        let blocks: Vec<SensitivityBlocks> = structure
+            .free_a
+            .iter()
+            .map(|&(i, j)| {
+                let mut da = DMatrix::zeros(n, n);
+                da[(i, j)] = 1.0;
+                sensitivity_blocks(&p.a, &p.b, &da, &DMatrix::zeros(n, m_in), dt)
+            })
+            .chain(structure.free_b.iter().map(|&(i, j)| {
+                // dGamma/dB_ij = G e_i e_j^T; A does not change.
+                let mut d_gamma = DMatrix::zeros(n, m_in);
+                d_gamma.set_column(j, &g_int.column(i));
+                SensitivityBlocks {
+                    d_phi: DMatrix::zeros(n, n),
+                    d_gamma,
+                    d_g: DMatrix::zeros(n, n),
+                }
+            }))
+            .collect();
+        let n_shared = blocks.len();
+        let mut stacked = DMatrix::zeros(n * n_shared, n + m_in);
+        for (c, bl) in blocks.iter().enumerate() {
+            stacked.view_mut((c * n, 0), (n, n)).copy_from(&bl.d_phi);
+            stacked
+                .view_mut((c * n, n), (n, m_in))
+                .copy_from(&bl.d_gamma);
+        }
+        Self {
+            d0,
+            g_int,
+            blocks,
+            stacked,
+        }
+    }
+
+    /// The theta indices that move maneuver `k`: the shared ones, then its own.
+    pub(crate) fn local(structure: &Structure, k: usize) -> Vec<usize> {
+        let offset = structure.maneuver_offset(k);
+        (0..structure.n_shared())
+            .chain(offset..offset + structure.n_per_maneuver())
+            .collect()
+    }
+
+    /// Runs maneuver `k`, calling `visit(sample, residual v, S)` with S = dy/dtheta (n x
+    /// local) at every sample.
+    pub(crate) fn run(
+        &self,
+        structure: &Structure,
+        p: &Parameters,
+        k: usize,
+        man: &Maneuver,
+        visit: &mut Visit<'_>,
+    ) -> Result<(), String> {
+        let n = structure.n();
+        let m_in = structure.m();
+        let n_shared = structure.n_shared();
+        let n_local = n_shared + structure.n_per_maneuver();
+        let bias = &p.bias[k];
+        let gamma_bias = &self.g_int * bias;
+        // Per-maneuver constant parts of the sensitivity recursion: dG b for shared
+        // parameters, G e_i for bias parameters.
+        let constant: Vec<DVector<f64>> = (0..n_local)
+            .map(|c| {
+                if c < n_shared {
+                    &self.blocks[c].d_g * bias
+                } else if c - n_shared < structure.free_bias.len() {
+                    self.g_int
+                        .column(structure.free_bias[c - n_shared])
+                        .into_owned()
+                } else {
+                    DVector::zeros(n)
+                }
+            })
+            .collect();
+        let fast4 = (n == 4 && m_in <= 2).then(|| Fast4 {
+            phi: nalgebra::Matrix4::from_fn(|i, j| self.d0.phi[(i, j)]),
+            d_phi: self
+                .blocks
+                .iter()
+                .map(|bl| nalgebra::Matrix4::from_fn(|i, j| bl.d_phi[(i, j)]))
+                .collect(),
+            d_gamma: self
+                .blocks
+                .iter()
+                .map(|bl| {
+                    nalgebra::Matrix4x2::from_fn(
+                        |i, j| if j < m_in { bl.d_gamma[(i, j)] } else { 0.0 },
+                    )
+                })
+                .collect(),
+            constant: constant
+                .iter()
+                .map(|c| nalgebra::Vector4::new(c[0], c[1], c[2], c[3]))
+                .collect(),
+        });
+        // Buffers, so that the sample loop does not allocate.
+        let n_out = structure.n_out();
+        let mut sens = DMatrix::zeros(n, n_local);
+        let mut next_sens = DMatrix::zeros(n, n_local);
+        // Output sensitivities: the states' rows, then the extra outputs' rows.
+        let mut out_sens = DMatrix::zeros(n_out, n_local);
+        let extras: Vec<(DVector<f64>, DVector<f64>)> = structure
+            .extra_outputs
+            .iter()
+            .map(|e| {
+                (
+                    p.a.row(e.row).transpose() + &e.c_offset,
+                    p.b.row(e.row).transpose(),
+                )
+            })
+            .collect();
+        if structure.estimate_x0 {
+            // Initial sensitivities of x0 entries are unit vectors.
+            let x0_start = n_shared + structure.free_bias.len();
+            for i in 0..n {
+                sens[(i, x0_start + i)] = 1.0;
+            }
+        }
+        let mut x = p.x0[k].clone();
+        let mut x_next = DVector::zeros(n);
+        let mut v = DVector::zeros(n_out);
+        let mut u = DVector::zeros(m_in);
+        let mut xu = DVector::zeros(n + m_in);
+        let mut forced = DVector::zeros(n * n_shared);
+        for step in 0..man.u.nrows() {
+            for j in 0..m_in {
+                u[j] = man.u[(step, j)];
+            }
+            for i in 0..n {
+                v[i] = man.z[(step, i)] - x[i];
+            }
+            if extras.is_empty() {
+                visit(step, &v, &sens);
+            } else {
+                out_sens.view_mut((0, 0), (n, n_local)).copy_from(&sens);
+                for (q, (e, (c_row, d_row))) in
+                    structure.extra_outputs.iter().zip(&extras).enumerate()
+                {
+                    let o = n + q;
+                    v[o] = man.z[(step, o)] - (c_row.dot(&x) + d_row.dot(&u) + bias[e.row]);
+                    for c in 0..n_local {
+                        // y_e = C x + D u + b: C dx/dtheta, plus the direct terms of the
+                        // parameters of its own row.
+                        let mut d = c_row.dot(&sens.column(c));
+                        if c < structure.free_a.len() {
+                            let (i, j) = structure.free_a[c];
+                            if i == e.row {
+                                d += x[j];
+                            }
+                        } else if c < n_shared {
+                            let (i, j) = structure.free_b[c - structure.free_a.len()];
+                            if i == e.row {
+                                d += u[j];
+                            }
+                        } else if c - n_shared < structure.free_bias.len()
+                            && structure.free_bias[c - n_shared] == e.row
+                        {
+                            d += 1.0;
+                        }
+                        out_sens[(o, c)] = d;
+                    }
+                }
+                visit(step, &v, &out_sens);
+            }
+            // x_{k+1} = Phi x_k + Gamma u_k + gamma_b.
+            x_next.copy_from(&gamma_bias);
+            x_next.gemv(1.0, &self.d0.phi, &x, 1.0);
+            x_next.gemv(1.0, &self.d0.gamma, &u, 1.0);
+            // S_{k+1} = Phi S_k + [dPhi x_k + dGamma u_k + dG b] per shared parameter.
+            if let Some(fast) = &fast4 {
+                // Four states (every aircraft axis): fixed-size 4x4 products the compiler
+                // unrolls, instead of the general routines' dispatch.
+                let x4 = nalgebra::Vector4::new(x[0], x[1], x[2], x[3]);
+                let u2 = nalgebra::Vector2::new(u[0], if m_in > 1 { u[1] } else { 0.0 });
+                for c in 0..n_local {
+                    let s4 = nalgebra::Vector4::new(
+                        sens[(0, c)],
+                        sens[(1, c)],
+                        sens[(2, c)],
+                        sens[(3, c)],
+                    );
+                    let mut next = fast.phi * s4 + fast.constant[c];
+                    if c < n_shared {
+                        next += fast.d_phi[c] * x4 + fast.d_gamma[c] * u2;
+                    }
+                    next_sens.column_mut(c).copy_from(&next);
+                }
+            } else {
+                next_sens.gemm(1.0, &self.d0.phi, &sens, 0.0);
+                xu.rows_mut(0, n).copy_from(&x);
+                xu.rows_mut(n, m_in).copy_from(&u);
+                forced.gemv(1.0, &self.stacked, &xu, 0.0);
+                for (c, add) in constant.iter().enumerate() {
+                    let mut target = next_sens.column_mut(c);
+                    target += add;
+                    if c < n_shared {
+                        target += forced.rows(c * n, n);
+                    }
+                }
+            }
+            std::mem::swap(&mut sens, &mut next_sens);
+            std::mem::swap(&mut x, &mut x_next);
+            if !x.iter().all(|v| v.is_finite() && v.abs() < 1e6) {
+                return Err(format!(
+                    "maneuver {k} state reached {:.3e} at sample {step}",
+                    x.amax()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One maneuver's share of the cost, M and the gradient.
+pub(crate) struct ManeuverSums {
+    cost: f64,
+    information: DMatrix<f64>,
+    gradient: DVector<f64>,
+}
+
+pub(crate) fn evaluate(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+    r: &DVector<f64>,
+) -> Result<Evaluation, String> {
+    let n = structure.n_out();
+    let n_theta = structure.n_theta(maneuvers.len());
+    let n_local = structure.n_shared() + structure.n_per_maneuver();
+    let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
+    let r_inv = r.map(|x| 1.0 / x);
+    // Maneuvers are independent given theta: each is run on its own thread (rayon), and
+    // the per-maneuver sums are added in maneuver order, so the result does not depend on
+    // the number of threads.
+    let per_maneuver: Vec<Result<ManeuverSums, String>> = maneuvers
+        .par_iter()
+        .enumerate()
+        .map(|(k, man)| {
+            let len = man.z.nrows();
+            // All samples' S rows stacked as the columns of an n_local x (len n) matrix,
+            // weighted by R^-1/2, so that M = S' R^-1 S and g = S' R^-1 v are one large
+            // product each (3.40), (3.41); each sample writes contiguous memory.
+            let mut rows_t = DMatrix::zeros(n_local, len * n);
+            let mut residual = DVector::zeros(len * n);
+            let mut cost = 0.0;
+            prop.run(structure, p, k, man, &mut |step, v, sens| {
+                for i in 0..n {
+                    cost += 0.5 * v[i] * v[i] * r_inv[i];
+                    let w = r_inv[i].sqrt();
+                    residual[step * n + i] = w * v[i];
+                    let mut col = rows_t.column_mut(step * n + i);
+                    for c in 0..n_local {
+                        col[c] = w * sens[(i, c)];
+                    }
+                }
+            })?;
+            let m_local = &rows_t * rows_t.transpose();
+            let gradient = &rows_t * &residual;
+            Ok(ManeuverSums {
+                cost,
+                information: m_local,
+                gradient,
+            })
+        })
+        .collect();
+    let mut information = DMatrix::zeros(n_theta, n_theta);
+    let mut gradient = DVector::zeros(n_theta);
+    let mut cost = 0.0;
+    for (k, result) in per_maneuver.into_iter().enumerate() {
+        let ManeuverSums {
+            cost: c,
+            information: m_local,
+            gradient: g_local,
+        } = result?;
+        cost += c;
+        let local = Propagator::local(structure, k);
+        for (a_idx, &ga) in local.iter().enumerate() {
+            gradient[ga] += g_local[a_idx];
+            for (b_idx, &gb) in local.iter().enumerate() {
+                information[(ga, gb)] += m_local[(a_idx, b_idx)];
+            }
+        }
+    }
+    Ok(Evaluation {
+        cost,
+        information,
+        gradient,
+    })
+}
+
+/// R = diag(1/N sum v v') over all maneuvers (3.42), floored to avoid a zero weight.
+pub(crate) fn residual_covariance(
+    structure: &Structure,
+    p: &Parameters,
+    maneuvers: &[Maneuver],
+) -> Result<DVector<f64>, String> {
+    let n = structure.n_out();
+    let mut sum = DVector::zeros(n);
+    let mut count = 0usize;
+    for (k, m) in maneuvers.iter().enumerate() {
+        let v = &m.z - simulate_outputs(structure, p, k, m);
+        for i in 0..n {
+            sum[i] += v.column(i).norm_squared();
+        }
+        count += m.z.nrows();
+    }
+    let r = sum / count as f64;
+    if !r.iter().all(|x| x.is_finite()) {
+        return Err("non-finite residuals".to_owned());
+    }
+    Ok(r.map(|x| x.max(R_FLOOR)))
+}
