@@ -7,7 +7,7 @@ use crate::prepare::{
 use crate::stats::{OutputMetrics, output_metrics};
 use crate::{
     IdentifyError, Maneuver, Observer, OeConfig, OeResult, Parameters, Structure, equation_error,
-    fit_observed, simulate,
+    fit_observed,
 };
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, AxisModel};
@@ -239,7 +239,7 @@ pub(crate) fn smooth_twice(x: &[f64], width: usize) -> Vec<f64> {
 /// delay the input by half a sample (10 ms at 50 Hz, 0.07 rad of phase at the short period),
 /// which biases M_q and Z_de. The interval mean is exact to second order for a signal that
 /// is smooth between samples.
-fn interval_input(u: &[f64], k: usize) -> f64 {
+pub(crate) fn interval_input(u: &[f64], k: usize) -> f64 {
     match u.get(k + 1) {
         Some(next) => 0.5 * (u[k] + next),
         None => u[k],
@@ -250,7 +250,7 @@ fn mean_over(x: &[f64], w: Window) -> f64 {
     x[w.start..w.end].iter().sum::<f64>() / (w.end - w.start) as f64
 }
 
-fn file_name(log: &FlightLog) -> String {
+pub(crate) fn file_name(log: &FlightLog) -> String {
     log.source()
         .map_or_else(|| "<in-memory log>".to_owned(), |p| p.display().to_string())
 }
@@ -288,7 +288,7 @@ fn accel_offset(axis: Axis, name: &str, u0: f64, w0: f64, theta0: f64, phi0: f64
 
 /// The maneuvers of a flight: split by input activity on the raw inputs, or the windows the
 /// user chose (those with at least 10 samples).
-fn maneuver_windows(raw: &AxisSignals, cfg: &IdentifyConfig) -> Vec<Window> {
+pub(crate) fn maneuver_windows(raw: &AxisSignals, cfg: &IdentifyConfig) -> Vec<Window> {
     if cfg.windows_s.is_empty() {
         split_maneuvers(raw, &cfg.segment)
     } else {
@@ -300,7 +300,7 @@ fn maneuver_windows(raw: &AxisSignals, cfg: &IdentifyConfig) -> Vec<Window> {
     }
 }
 
-fn smoothed_signals(
+pub(crate) fn smoothed_signals(
     axis: Axis,
     log: &FlightLog,
     cfg: &IdentifyConfig,
@@ -692,109 +692,4 @@ impl AxisFit {
     pub fn trim_value(&self, name: &str) -> Option<f64> {
         self.trim.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
     }
-}
-
-/// Validation of an axis model on a flight: the model simulated from each maneuver's
-/// measured inputs, with only the initial state and bias of each maneuver re-estimated,
-/// against the measured outputs, as perturbations from the model's trim.
-///
-/// # Errors
-/// As [`identify_axis`] for the flight data; an output-error failure of the re-estimation.
-pub fn validate_axis(
-    axis: Axis,
-    model: &AxisModel,
-    trim_of: &dyn Fn(&str) -> Option<f64>,
-    log: &FlightLog,
-    cfg: &IdentifyConfig,
-) -> Result<Vec<OutputMetrics>, IdentifyError> {
-    let (raw, signals) = smoothed_signals(axis, log, cfg)?;
-    let windows = maneuver_windows(&raw, cfg);
-    let axis_key = axis.key();
-    if windows.is_empty() {
-        return Err(IdentifyError::NoManeuvers {
-            axis: axis_key,
-            files: vec![file_name(log)],
-        });
-    }
-    let n = 4;
-    let m = model.inputs.len();
-    let z_trim: Vec<f64> = model
-        .states
-        .iter()
-        .map(|s| trim_of(s).unwrap_or(0.0))
-        .collect();
-    let u_trim: Vec<f64> = model
-        .inputs
-        .iter()
-        .map(|s| trim_of(s).unwrap_or(0.0))
-        .collect();
-    let input_index: Vec<usize> = model
-        .inputs
-        .iter()
-        .map(|name| signals.inputs.iter().position(|i| i == name))
-        .collect::<Option<Vec<_>>>()
-        .ok_or_else(|| {
-            IdentifyError::FlightLog(aerofit_flightlog::FlightLogError::MissingColumns {
-                file: log
-                    .source()
-                    .map(std::path::Path::to_path_buf)
-                    .unwrap_or_default(),
-                names: model
-                    .inputs
-                    .iter()
-                    .filter(|i| !signals.inputs.contains(&i.as_str()))
-                    .cloned()
-                    .collect(),
-            })
-        })?;
-    let dt = median_dt(&signals.time_s);
-    let maneuvers: Vec<Maneuver> = windows
-        .iter()
-        .map(|w| {
-            let len = w.end - w.start;
-            Maneuver {
-                dt_s: dt,
-                z: DMatrix::from_fn(len, n, |k, j| signals.z[j][w.start + k] - z_trim[j]),
-                u: DMatrix::from_fn(len, m, |k, j| {
-                    interval_input(&signals.u[input_index[j]], w.start + k) - u_trim[j]
-                }),
-            }
-        })
-        .collect();
-    let structure = Structure {
-        states: model.states.clone(),
-        inputs: model.inputs.clone(),
-        free_a: Vec::new(),
-        free_b: Vec::new(),
-        free_bias: vec![0, 1, 2],
-        estimate_x0: true,
-        extra_outputs: Vec::new(),
-    };
-    let bias0 = model.bias_vector();
-    let start = Parameters {
-        a: model.a_matrix(),
-        b: model.b_matrix(),
-        bias: vec![bias0; maneuvers.len()],
-        x0: maneuvers
-            .iter()
-            .map(|man| man.z.row(0).transpose())
-            .collect(),
-    };
-    let fitted = fit_observed(&structure, &start, &maneuvers, &cfg.oe, &mut crate::Silent)
-        .map_err(|source| IdentifyError::Oe {
-            axis: axis_key,
-            source,
-        })?;
-    let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n];
-    let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n];
-    for (k, man) in maneuvers.iter().enumerate() {
-        let y = simulate(&fitted.params, k, man);
-        for j in 0..n {
-            z_all[j].extend(man.z.column(j).iter());
-            y_all[j].extend(y.column(j).iter());
-        }
-    }
-    Ok((0..n)
-        .map(|j| output_metrics(&model.states[j], &z_all[j], &y_all[j]))
-        .collect())
 }

@@ -32,16 +32,16 @@ pub mod prepare;
 mod sensitivity;
 mod stats;
 mod structure;
+mod validate;
 
 pub use discretise::{Discrete, discretise};
 pub use equation_error::equation_error;
 pub use error::{IdentifyError, OeError};
-pub use identify::{
-    AxisFit, Entry, EntryValue, IdentifyConfig, axis_structure, identify_axis, validate_axis,
-};
+pub use identify::{AxisFit, Entry, EntryValue, IdentifyConfig, axis_structure, identify_axis};
 pub use oe::{
     IterationReport, Maneuver, Observer, OeConfig, OeResult, Silent, StopReason, fit, fit_observed,
     simulate, simulate_outputs,
 };
 pub use stats::{OutputMetrics, output_metrics};
 pub use structure::{ExtraOutput, Parameters, Structure};
+pub use validate::validate_axis;

@@ -1,0 +1,116 @@
+//! Validation: a model's prediction of a flight it was not fitted to.
+
+use crate::identify::{
+    IdentifyConfig, file_name, interval_input, maneuver_windows, smoothed_signals,
+};
+use crate::prepare::median_dt;
+use crate::stats::{OutputMetrics, output_metrics};
+use crate::{IdentifyError, Maneuver, Parameters, Structure, fit_observed, simulate};
+use aerofit_flightlog::FlightLog;
+use aerofit_model::{Axis, AxisModel};
+use nalgebra::DMatrix;
+
+/// Validation of an axis model on a flight: the model simulated from each maneuver's
+/// measured inputs, with only the initial state and bias of each maneuver re-estimated,
+/// against the measured outputs, as perturbations from the model's trim.
+///
+/// # Errors
+/// As [`identify_axis`] for the flight data; an output-error failure of the re-estimation.
+pub fn validate_axis(
+    axis: Axis,
+    model: &AxisModel,
+    trim_of: &dyn Fn(&str) -> Option<f64>,
+    log: &FlightLog,
+    cfg: &IdentifyConfig,
+) -> Result<Vec<OutputMetrics>, IdentifyError> {
+    let (raw, signals) = smoothed_signals(axis, log, cfg)?;
+    let windows = maneuver_windows(&raw, cfg);
+    let axis_key = axis.key();
+    if windows.is_empty() {
+        return Err(IdentifyError::NoManeuvers {
+            axis: axis_key,
+            files: vec![file_name(log)],
+        });
+    }
+    let n = 4;
+    let m = model.inputs.len();
+    let z_trim: Vec<f64> = model
+        .states
+        .iter()
+        .map(|s| trim_of(s).unwrap_or(0.0))
+        .collect();
+    let u_trim: Vec<f64> = model
+        .inputs
+        .iter()
+        .map(|s| trim_of(s).unwrap_or(0.0))
+        .collect();
+    let input_index: Vec<usize> = model
+        .inputs
+        .iter()
+        .map(|name| signals.inputs.iter().position(|i| i == name))
+        .collect::<Option<Vec<_>>>()
+        .ok_or_else(|| {
+            IdentifyError::FlightLog(aerofit_flightlog::FlightLogError::MissingColumns {
+                file: log
+                    .source()
+                    .map(std::path::Path::to_path_buf)
+                    .unwrap_or_default(),
+                names: model
+                    .inputs
+                    .iter()
+                    .filter(|i| !signals.inputs.contains(&i.as_str()))
+                    .cloned()
+                    .collect(),
+            })
+        })?;
+    let dt = median_dt(&signals.time_s);
+    let maneuvers: Vec<Maneuver> = windows
+        .iter()
+        .map(|w| {
+            let len = w.end - w.start;
+            Maneuver {
+                dt_s: dt,
+                z: DMatrix::from_fn(len, n, |k, j| signals.z[j][w.start + k] - z_trim[j]),
+                u: DMatrix::from_fn(len, m, |k, j| {
+                    interval_input(&signals.u[input_index[j]], w.start + k) - u_trim[j]
+                }),
+            }
+        })
+        .collect();
+    let structure = Structure {
+        states: model.states.clone(),
+        inputs: model.inputs.clone(),
+        free_a: Vec::new(),
+        free_b: Vec::new(),
+        free_bias: vec![0, 1, 2],
+        estimate_x0: true,
+        extra_outputs: Vec::new(),
+    };
+    let bias0 = model.bias_vector();
+    let start = Parameters {
+        a: model.a_matrix(),
+        b: model.b_matrix(),
+        bias: vec![bias0; maneuvers.len()],
+        x0: maneuvers
+            .iter()
+            .map(|man| man.z.row(0).transpose())
+            .collect(),
+    };
+    let fitted = fit_observed(&structure, &start, &maneuvers, &cfg.oe, &mut crate::Silent)
+        .map_err(|source| IdentifyError::Oe {
+            axis: axis_key,
+            source,
+        })?;
+    let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n];
+    let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n];
+    for (k, man) in maneuvers.iter().enumerate() {
+        let y = simulate(&fitted.params, k, man);
+        for j in 0..n {
+            z_all[j].extend(man.z.column(j).iter());
+            y_all[j].extend(y.column(j).iter());
+        }
+    }
+    Ok((0..n)
+        .map(|j| output_metrics(&model.states[j], &z_all[j], &y_all[j]))
+        .collect())
+}
