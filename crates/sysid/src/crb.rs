@@ -97,7 +97,12 @@ pub(crate) fn coloured_residual_std(
             }
         }
     }
-    let (m_inv, _) = pseudo_inverse(&information, cutoff);
+    let (m_inv, _) = pseudo_inverse_blocked(
+        &information,
+        structure.n_shared(),
+        structure.n_per_maneuver(),
+        cutoff,
+    );
     let cov = &m_inv * middle * &m_inv;
     Ok((information, cov.diagonal().map(|v| v.max(0.0).sqrt())))
 }
@@ -143,6 +148,83 @@ pub(crate) fn pseudo_inverse(information: &DMatrix<f64>, cutoff: f64) -> (DMatri
     (unscale(&inv), rank)
 }
 
+/// [`pseudo_inverse`] exploiting the structure of M: the per-maneuver parameters (initial
+/// state, bias) of different maneuvers do not interact, so M = [[A, B], [B', D]] with D
+/// block-diagonal (one `n_per` block per maneuver). Then, with S = A - B D^-1 B' (the Schur
+/// complement, n_shared square),
+///
+/// $$ M^{-1} = \begin{bmatrix} S^{-1} & -S^{-1} X^\top \\ -X S^{-1} & D^{-1} + X S^{-1} X^\top \end{bmatrix},\quad X = D^{-1} B^\top $$
+///
+/// costs O(n_man n_per^3 + n_shared^3) instead of O((n_shared + n_man n_per)^3). Falls back
+/// to the general path when a Cholesky pivot of a block falls below `cutoff`.
+pub(crate) fn pseudo_inverse_blocked(
+    information: &DMatrix<f64>,
+    n_shared: usize,
+    n_per: usize,
+    cutoff: f64,
+) -> (DMatrix<f64>, usize) {
+    let n = information.nrows();
+    if n_per == 0 || n <= n_shared || (n - n_shared) % n_per != 0 {
+        return pseudo_inverse(information, cutoff);
+    }
+    let (m, d) = scaled(information);
+    let n_man = (n - n_shared) / n_per;
+    let pivots_ok = |chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>| {
+        chol.l_dirty().diagonal().iter().all(|&l| l * l > cutoff)
+    };
+    let mut x_blocks = Vec::with_capacity(n_man);
+    let mut d_invs = Vec::with_capacity(n_man);
+    let mut schur = m.view((0, 0), (n_shared, n_shared)).into_owned();
+    for k in 0..n_man {
+        let o = n_shared + k * n_per;
+        let Some(chol) = m.view((o, o), (n_per, n_per)).into_owned().cholesky() else {
+            return pseudo_inverse(information, cutoff);
+        };
+        if !pivots_ok(&chol) {
+            return pseudo_inverse(information, cutoff);
+        }
+        let b_t = m.view((o, 0), (n_per, n_shared)).into_owned();
+        let x = chol.solve(&b_t); // D_k^-1 B_k'
+        schur -= b_t.transpose() * &x;
+        d_invs.push(chol.inverse());
+        x_blocks.push(x);
+    }
+    let Some(s_chol) = schur.cholesky() else {
+        return pseudo_inverse(information, cutoff);
+    };
+    if !pivots_ok(&s_chol) {
+        return pseudo_inverse(information, cutoff);
+    }
+    let s_inv = s_chol.inverse();
+    let mut inv = DMatrix::zeros(n, n);
+    inv.view_mut((0, 0), (n_shared, n_shared)).copy_from(&s_inv);
+    let xs: Vec<DMatrix<f64>> = x_blocks.iter().map(|x| x * &s_inv).collect(); // X_k S^-1
+    for k in 0..n_man {
+        let o = n_shared + k * n_per;
+        let top_right = -xs[k].transpose();
+        inv.view_mut((0, o), (n_shared, n_per))
+            .copy_from(&top_right);
+        inv.view_mut((o, 0), (n_per, n_shared))
+            .copy_from(&top_right.transpose());
+        for l in k..n_man {
+            let ol = n_shared + l * n_per;
+            let mut block = &xs[k] * x_blocks[l].transpose();
+            if k == l {
+                block += &d_invs[k];
+            }
+            inv.view_mut((o, ol), (n_per, n_per)).copy_from(&block);
+            if l != k {
+                inv.view_mut((ol, o), (n_per, n_per))
+                    .copy_from(&block.transpose());
+            }
+        }
+    }
+    (
+        DMatrix::from_fn(n, n, |i, j| inv[(i, j)] / (d[i] * d[j])),
+        n,
+    )
+}
+
 /// M^-1 through the scaled pseudo-inverse (cut-off 1e-10).
 pub(crate) fn covariance(information: &DMatrix<f64>) -> DMatrix<f64> {
     pseudo_inverse(information, 1e-10).0
@@ -183,5 +265,41 @@ pub(crate) fn singular(
         rank,
         n_theta: names.len(),
         names: weak,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The block inverse equals the general one on a random SPD matrix of the OE shape.
+    #[test]
+    fn block_inverse_matches_the_general_inverse() {
+        let (n_shared, n_per, n_man) = (5, 3, 4);
+        let n = n_shared + n_per * n_man;
+        // SPD with the OE sparsity: J' J where maneuver blocks of J do not overlap.
+        let mut j = DMatrix::zeros(3 * n, n);
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for r in 0..3 * n {
+            let k = r % n_man;
+            for c in 0..n_shared {
+                j[(r, c)] = next();
+            }
+            for c in 0..n_per {
+                j[(r, n_shared + k * n_per + c)] = next();
+            }
+        }
+        let m = j.transpose() * &j + DMatrix::identity(n, n) * 1e-3;
+        let (general, _) = pseudo_inverse(&m, 1e-12);
+        let (blocked, rank) = pseudo_inverse_blocked(&m, n_shared, n_per, 1e-12);
+        assert_eq!(rank, n);
+        let err = (&general - &blocked).amax() / general.amax();
+        assert!(err < 1e-10, "relative difference {err}");
     }
 }

@@ -1,7 +1,7 @@
 //! The output-error Gauss-Newton iteration with analytic sensitivities.
 #![allow(non_snake_case)]
 
-use crate::crb::{coloured_residual_std, crb_std, pseudo_inverse, singular};
+use crate::crb::{coloured_residual_std, crb_std, pseudo_inverse_blocked, singular};
 use crate::sensitivity::{cost, evaluate, residual_covariance};
 pub use crate::sensitivity::{simulate, simulate_outputs};
 use crate::{OeError, Parameters, Structure};
@@ -177,7 +177,12 @@ pub fn fit_observed(
         let ev = evaluate(structure, &p, maneuvers, &r)
             .map_err(|why| OeError::Diverged { iteration, why })?;
         // (3.41), with one inverse serving the step and the standard errors.
-        let (m_inv, rank) = pseudo_inverse(&ev.information, config.svd_cutoff);
+        let (m_inv, rank) = pseudo_inverse_blocked(
+            &ev.information,
+            structure.n_shared(),
+            structure.n_per_maneuver(),
+            config.svd_cutoff,
+        );
         let mut step = &m_inv * &ev.gradient;
         let crb_std = m_inv.diagonal().map(|v| v.max(0.0).sqrt());
         if rank < theta.len() {
@@ -209,7 +214,12 @@ pub fn fit_observed(
                 for i in 0..damped.nrows() {
                     damped[(i, i)] *= 1.0 + mu;
                 }
-                let (damped_inv, _) = pseudo_inverse(&damped, config.svd_cutoff);
+                let (damped_inv, _) = pseudo_inverse_blocked(
+                    &damped,
+                    structure.n_shared(),
+                    structure.n_per_maneuver(),
+                    config.svd_cutoff,
+                );
                 step = &damped_inv * &ev.gradient;
                 accepted = try_step(&step);
                 mu *= 10.0;
