@@ -164,7 +164,7 @@ pub(crate) fn pseudo_inverse_blocked(
     cutoff: f64,
 ) -> (DMatrix<f64>, usize) {
     let n = information.nrows();
-    if n_per == 0 || n <= n_shared || (n - n_shared) % n_per != 0 {
+    if n_per == 0 || n <= n_shared || !(n - n_shared).is_multiple_of(n_per) {
         return pseudo_inverse(information, cutoff);
     }
     let (m, d) = scaled(information);
@@ -206,9 +206,9 @@ pub(crate) fn pseudo_inverse_blocked(
             .copy_from(&top_right);
         inv.view_mut((o, 0), (n_per, n_shared))
             .copy_from(&top_right.transpose());
-        for l in k..n_man {
+        for (l, x_l) in x_blocks.iter().enumerate().skip(k) {
             let ol = n_shared + l * n_per;
-            let mut block = &xs[k] * x_blocks[l].transpose();
+            let mut block = &xs[k] * x_l.transpose();
             if k == l {
                 block += &d_invs[k];
             }
