@@ -29,24 +29,8 @@ const IDENTIFY_COLUMNS: &[&str] = &[
     col::PHI,
     col::THETA,
 ];
-const ESTIMATE_COLUMNS: &[&str] = &[
-    col::GYRO_X,
-    col::GYRO_Y,
-    col::GYRO_Z,
-    col::ACCEL_X,
-    col::ACCEL_Y,
-    col::ACCEL_Z,
-    col::ELEVATOR,
-    col::AILERON,
-    col::RUDDER,
-    col::RPM,
-    col::GPS_LAT_DEG,
-    col::GPS_LON_DEG,
-    col::GPS_ALT_M,
-    col::GPS_VN,
-    col::GPS_VE,
-    col::GPS_VD,
-];
+/// What `estimate` reads besides the IMU and GPS (flight-log-v1).
+const ESTIMATE_EXTRA_COLUMNS: &[&str] = &[col::ELEVATOR, col::AILERON, col::RUDDER, col::RPM];
 
 fn rms(a: &[f64], b: &[f64]) -> f64 {
     (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64).sqrt()
@@ -63,8 +47,13 @@ fn every_bundled_flight_loads_with_identify_and_estimate_columns() {
         let log: FlightLog = aerofit_flightlog::read(&path).unwrap_or_else(|e| panic!("{e}"));
         log.require(IDENTIFY_COLUMNS)
             .unwrap_or_else(|e| panic!("{e}"));
-        log.require(ESTIMATE_COLUMNS)
-            .unwrap_or_else(|e| panic!("{e}"));
+        let estimate: Vec<&str> = col::IMU
+            .iter()
+            .chain(col::GPS)
+            .chain(ESTIMATE_EXTRA_COLUMNS)
+            .copied()
+            .collect();
+        log.require(&estimate).unwrap_or_else(|e| panic!("{e}"));
         assert!(
             (log.median_dt_s() - 0.02).abs() < 1e-9,
             "{}: 50 Hz",

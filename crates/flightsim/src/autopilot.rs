@@ -180,12 +180,6 @@ impl Autopilot {
         &self.table
     }
 
-    /// Clears the integrators (when taking over from an open-loop window).
-    pub fn reset(&mut self) {
-        self.h_int = 0.0;
-        self.v_int = 0.0;
-    }
-
     /// Control commands for one step of `dt_s`.
     pub fn step(
         &mut self,
