@@ -3,10 +3,10 @@
 use crate::exit::{Failure, bad_input, other};
 use crate::provenance::{created_utc, sha256_hex};
 use aerofit_flightlog::FlightLog;
-use aerofit_model::{Axis, LinearModel, Trim};
+use aerofit_model::{Axis, LinearModel};
 use aerofit_sysid::{
     AxisFit, Entry, EntryValue, IdentifyConfig, IdentifyError, IterationReport, Observer,
-    identify_axis,
+    assemble_model, identify_axis,
 };
 use anyhow::anyhow;
 use serde_json::json;
@@ -220,60 +220,12 @@ pub fn build_model(
         let observer: &mut dyn Observer = if verbose { &mut progress } else { &mut silent };
         fits.push(identify_axis(axis, flights, cfg, observer).map_err(classify)?);
     }
-    let mut trim = Trim::new();
-    for fit in &fits {
-        for (name, value) in &fit.trim {
-            // Body rates trim at zero by definition (the mean gyro over the trim window is
-            // the gyro bias, removed from the perturbations but not a flight condition).
-            if !matches!(name.as_str(), "p_radps" | "q_radps" | "r_radps")
-                && trim.get(name).is_none()
-            {
-                trim.set(name, *value);
-            }
-        }
-    }
-    let low = fits
-        .iter()
-        .map(|f| f.airspeed_range_mps[0])
-        .fold(f64::INFINITY, f64::min);
-    let high = fits
-        .iter()
-        .map(|f| f.airspeed_range_mps[1])
-        .fold(f64::NEG_INFINITY, f64::max);
     let aircraft = flights
         .first()
         .and_then(|f| f.meta())
         .and_then(|m| m.aircraft.clone())
         .unwrap_or_else(|| "unknown".to_owned());
-    let mut model = LinearModel::new(&aircraft, trim, [low, high]);
-    let mut fit_json = serde_json::Map::new();
-    for fit in &fits {
-        let am = fit.axis_model();
-        match fit.axis {
-            Axis::Longitudinal => model.longitudinal = Some(am),
-            Axis::Lateral => model.lateral = Some(am),
-        }
-        fit_json.insert(
-            fit.axis.key().to_owned(),
-            json!({
-                "outputs": fit.metrics,
-                "iterations": fit.oe.iterations,
-                "cost_history": fit.oe.cost_history,
-                "r_hat": fit.oe.r_hat.iter().collect::<Vec<_>>(),
-                "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
-                "warnings": fit.warnings,
-                "correlation": {
-                    "parameters": fit.oe.theta_names[..fit.structure.n_shared()],
-                    "matrix": (0..fit.correlation.nrows()).map(|i| fit.correlation.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
-                },
-                "equation_error": {
-                    "a": (0..4).map(|i| fit.equation_error.a.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
-                    "b": (0..4).map(|i| fit.equation_error.b.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
-                },
-            }),
-        );
-    }
-    model.fit = Some(serde_json::Value::Object(fit_json));
+    let mut model = assemble_model(&fits, &aircraft);
     model.provenance.tool = format!("aerofit {}", env!("CARGO_PKG_VERSION"));
     model.provenance.flights = paths.iter().map(|p| p.display().to_string()).collect();
     model.provenance.created_utc = created_utc();

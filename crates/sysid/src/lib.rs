@@ -27,6 +27,7 @@ mod discretise;
 mod equation_error;
 mod error;
 mod identify;
+mod model_file;
 mod oe;
 pub mod prepare;
 mod sensitivity;
@@ -38,6 +39,7 @@ pub use discretise::{Discrete, discretise};
 pub use equation_error::equation_error;
 pub use error::{IdentifyError, OeError};
 pub use identify::{AxisFit, Entry, EntryValue, IdentifyConfig, axis_structure, identify_axis};
+pub use model_file::{assemble_model, identify_model};
 pub use oe::{
     IterationReport, Maneuver, Observer, OeConfig, OeResult, Silent, StopReason, fit, fit_observed,
     simulate, simulate_outputs,

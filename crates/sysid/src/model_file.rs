@@ -1,0 +1,84 @@
+//! From axis fits to an `aerofit-linear-model` (model-file-v1).
+
+use crate::{AxisFit, IdentifyConfig, IdentifyError, Silent, identify_axis};
+use aerofit_flightlog::FlightLog;
+use aerofit_model::{Axis, LinearModel, Trim};
+use serde_json::json;
+
+/// The model file of identified axes: their A, B, bias and standard errors, the trim (from
+/// the first fit that has each value), the airspeed envelope seen, and the fit statistics
+/// under `fit`. Provenance is the caller's to add.
+pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
+    let mut trim = Trim::new();
+    for fit in fits {
+        for (name, value) in &fit.trim {
+            // Body rates trim at zero by definition (the mean gyro over the trim window is
+            // the gyro bias, removed from the perturbations but not a flight condition).
+            if !matches!(name.as_str(), "p_radps" | "q_radps" | "r_radps")
+                && trim.get(name).is_none()
+            {
+                trim.set(name, *value);
+            }
+        }
+    }
+    let low = fits
+        .iter()
+        .map(|f| f.airspeed_range_mps[0])
+        .fold(f64::INFINITY, f64::min);
+    let high = fits
+        .iter()
+        .map(|f| f.airspeed_range_mps[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut model = LinearModel::new(aircraft, trim, [low, high]);
+    let mut fit_json = serde_json::Map::new();
+    for fit in fits {
+        let am = fit.axis_model();
+        match fit.axis {
+            Axis::Longitudinal => model.longitudinal = Some(am),
+            Axis::Lateral => model.lateral = Some(am),
+        }
+        fit_json.insert(
+            fit.axis.key().to_owned(),
+            json!({
+                "outputs": fit.metrics,
+                "iterations": fit.oe.iterations,
+                "cost_history": fit.oe.cost_history,
+                "r_hat": fit.oe.r_hat.iter().collect::<Vec<_>>(),
+                "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
+                "warnings": fit.warnings,
+                "correlation": {
+                    "parameters": fit.oe.theta_names[..fit.structure.n_shared()],
+                    "matrix": (0..fit.correlation.nrows()).map(|i| fit.correlation.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
+                },
+                "equation_error": {
+                    "a": (0..4).map(|i| fit.equation_error.a.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
+                    "b": (0..4).map(|i| fit.equation_error.b.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
+                },
+            }),
+        );
+    }
+    model.fit = Some(serde_json::Value::Object(fit_json));
+    model
+}
+
+/// Identifies `axes` from `flights` and assembles the model (no progress output): the fit
+/// `aerofit identify` makes, for tools that call it without the CLI.
+///
+/// # Errors
+/// As [`identify_axis`].
+pub fn identify_model(
+    flights: &[FlightLog],
+    axes: &[Axis],
+    cfg: &IdentifyConfig,
+) -> Result<(LinearModel, Vec<AxisFit>), IdentifyError> {
+    let fits = axes
+        .iter()
+        .map(|&axis| identify_axis(axis, flights, cfg, &mut Silent))
+        .collect::<Result<Vec<_>, _>>()?;
+    let aircraft = flights
+        .first()
+        .and_then(|f| f.meta())
+        .and_then(|m| m.aircraft.clone())
+        .unwrap_or_else(|| "unknown".to_owned());
+    Ok((assemble_model(&fits, &aircraft), fits))
+}
