@@ -15,8 +15,23 @@ pub enum AirDataError {
         /// The speed the alignment waits for.
         min_speed_mps: f64,
     },
+    /// The model cannot drive the estimator.
+    #[error(transparent)]
+    Model(#[from] aerofit_model::ModelError),
+    /// A tuning value is out of range.
+    #[error("tuning: {message}")]
+    Tuning {
+        /// Which value and why.
+        message: String,
+    },
+    /// Writing the output failed.
+    #[error("{message}")]
+    Output {
+        /// What failed.
+        message: String,
+    },
     /// The covariance lost positive definiteness (a numerical failure).
-    #[error("the INS covariance is no longer positive definite at t = {time_s:.2} s")]
+    #[error("the filter covariance is no longer positive definite at t = {time_s:.2} s")]
     CovarianceNotPositiveDefinite {
         /// When.
         time_s: f64,

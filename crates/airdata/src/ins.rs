@@ -1,6 +1,7 @@
 //! Filter 1: the 15-state INS/GPS error-state EKF (thesis Sec. 4.2, eq. (4.13)).
 #![allow(non_snake_case)]
 
+use crate::kalman::joseph_update;
 use aerofit_core::{Euler, G0_MPS2, euler_from_quat_ned_body, quat_ned_body_from_euler};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
@@ -94,6 +95,9 @@ pub struct Innovation {
     pub nis: f64,
     /// Whether the update was applied (false: rejected by the gate).
     pub accepted: bool,
+    /// The update was applied after the covariance was scaled up to make the innovation
+    /// consistent (a recovery after repeated rejections).
+    pub inflated: bool,
 }
 
 /// The INS solution at one instant.
@@ -144,6 +148,7 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 /// The continuous error-state Jacobian F of (4.13), linearised about the mid-step attitude
 /// `c_mid` (C_ned_body), which the mechanisation rotates the specific force `f` with and
 /// about which a body-axis gyro error turns the attitude over the step.
+#[cfg(test)]
 fn error_jacobian(c_mid: &Matrix3<f64>, f: &Vector3<f64>) -> Mat15 {
     let mut big_f = Mat15::zeros();
     big_f
@@ -159,6 +164,62 @@ fn error_jacobian(c_mid: &Matrix3<f64>, f: &Vector3<f64>) -> Mat15 {
         .fixed_view_mut::<3, 3>(idx::ATT, idx::GYRO_BIAS)
         .copy_from(&(-c_mid));
     big_f
+}
+
+/// `Phi = I + F dt + F^2 dt^2 / 2` of [`error_jacobian`], kept as its seven non-zero 3x3
+/// blocks off the identity (F^2 adds position <- attitude, position <- accelerometer bias and
+/// velocity <- gyro bias), so that `Phi P Phi'` costs 2 x 7 small products instead of two
+/// 15x15x15 ones.
+struct SparseTransition {
+    /// (row block, column block, block) of `Phi - I`.
+    blocks: [(usize, usize, Matrix3<f64>); 7],
+}
+
+impl SparseTransition {
+    fn new(c_mid: &Matrix3<f64>, f: &Vector3<f64>, dt_s: f64) -> Self {
+        let f_va = -skew(&(c_mid * f)); // velocity <- attitude
+        let f_vb = -c_mid; // velocity <- accelerometer bias
+        let f_ag = -c_mid; // attitude <- gyro bias
+        let half_dt2 = 0.5 * dt_s * dt_s;
+        Self {
+            blocks: [
+                (idx::POS, idx::VEL, Matrix3::identity() * dt_s),
+                (idx::POS, idx::ATT, f_va * half_dt2),
+                (idx::POS, idx::ACC_BIAS, f_vb * half_dt2),
+                (idx::VEL, idx::ATT, f_va * dt_s),
+                (idx::VEL, idx::ACC_BIAS, f_vb * dt_s),
+                (idx::VEL, idx::GYRO_BIAS, f_va * f_ag * half_dt2),
+                (idx::ATT, idx::GYRO_BIAS, f_ag * dt_s),
+            ],
+        }
+    }
+
+    /// `Phi P Phi'` with `Phi = I + N`: `A = P + N P`, then `A + A N'`.
+    fn apply(&self, p: &Mat15) -> Mat15 {
+        let mut a = *p;
+        for (r, c, m) in &self.blocks {
+            let rows = m * p.fixed_rows::<3>(*c);
+            let mut target = a.fixed_rows_mut::<3>(*r);
+            target += rows;
+        }
+        let mut out = a;
+        for (r, c, m) in &self.blocks {
+            let cols = a.fixed_columns::<3>(*c) * m.transpose();
+            let mut target = out.fixed_columns_mut::<3>(*r);
+            target += cols;
+        }
+        out
+    }
+
+    /// The full Phi (for tests).
+    #[cfg(test)]
+    fn matrix(&self) -> Mat15 {
+        let mut phi = Mat15::identity();
+        for (r, c, m) in &self.blocks {
+            phi.fixed_view_mut::<3, 3>(*r, *c).copy_from(m);
+        }
+        phi
+    }
 }
 
 impl Ins {
@@ -234,7 +295,8 @@ impl Ins {
     ///    \delta\dot\psi = -C\,\delta b_g - C n_g,\quad \delta\dot b = n_b $$
     ///
     /// discretised as $\Phi = I + F\Delta t + \tfrac12 F^2\Delta t^2$ and
-    /// $Q_d = \tfrac12(\Phi G Q G^\top\Phi^\top + G Q G^\top)\Delta t$ (trapezoid).
+    /// $Q_d = \tfrac12(\Phi G Q G^\top\Phi^\top + G Q G^\top)\Delta t$ (trapezoid), applied as
+    /// $P \leftarrow \Phi(P + \tfrac12 GQG^\top\Delta t)\Phi^\top + \tfrac12 GQG^\top\Delta t$.
     pub fn predict(&mut self, gyro_radps: &Vector3<f64>, accel_mps2: &Vector3<f64>, dt_s: f64) {
         let omega = gyro_radps - self.gyro_bias_radps;
         let f = accel_mps2 - self.accel_bias_mps2;
@@ -249,8 +311,7 @@ impl Ins {
         self.quat_ned_body *= UnitQuaternion::from_scaled_axis(omega * dt_s);
         self.last_f_body = f;
         self.last_omega_body = omega;
-        let fdt = error_jacobian(&c_mid, &f) * dt_s;
-        let phi = Mat15::identity() + fdt + 0.5 * fdt * fdt;
+        let phi = SparseTransition::new(&c_mid, &f, dt_s);
         // Continuous noise spectral densities from per-sample white noise: q = sigma^2 dt.
         let qa = self.cfg.accel_noise_std_mps2.powi(2) * dt_s;
         let qg = self.cfg.gyro_noise_std_radps.powi(2) * dt_s;
@@ -264,8 +325,9 @@ impl Ins {
             gqg[(idx::ACC_BIAS + k, idx::ACC_BIAS + k)] = qba;
             gqg[(idx::GYRO_BIAS + k, idx::GYRO_BIAS + k)] = qbg;
         }
-        let qd = 0.5 * (phi * gqg * phi.transpose() + gqg) * dt_s;
-        self.p = phi * self.p * phi.transpose() + qd;
+        // Trapezoid rule folded into one transition: P = Phi (P + Q dt/2) Phi' + Q dt/2.
+        let half_q = gqg * (0.5 * dt_s);
+        self.p = phi.apply(&(self.p + half_q)) + half_q;
         self.p = 0.5 * (self.p + self.p.transpose());
     }
 
@@ -293,31 +355,11 @@ impl Ins {
             c.gps_vel_std_d_mps.powi(2),
         ]);
         let R = SMatrix::<f64, 6, 6>::from_diagonal(&r_diag);
-        let S = H * self.p * H.transpose() + R;
-        let Some(s_chol) = S.cholesky() else {
-            return Innovation {
-                nis: f64::INFINITY,
-                accepted: false,
-            };
-        };
-        let nis = nu.dot(&s_chol.solve(&nu));
-        if nis > self.cfg.gate_chi2 {
-            return Innovation {
-                nis,
-                accepted: false,
-            };
+        let (dx, innovation) = joseph_update(&mut self.p, &nu, &H, &R, self.cfg.gate_chi2);
+        if let Some(dx) = dx {
+            self.inject(&dx);
         }
-        // K = P H' S^-1, by solving rather than inverting.
-        let K = s_chol.solve(&(H * self.p)).transpose();
-        let dx: Vec15 = K * nu;
-        let ikh = Mat15::identity() - K * H;
-        self.p = ikh * self.p * ikh.transpose() + K * R * K.transpose(); // Joseph form
-        self.p = 0.5 * (self.p + self.p.transpose());
-        self.inject(&dx);
-        Innovation {
-            nis,
-            accepted: true,
-        }
+        innovation
     }
 
     /// Error reset [thesis (4.27)]: fold the error estimate into the nominal state. The
@@ -329,6 +371,31 @@ impl Ins {
         self.quat_ned_body = UnitQuaternion::from_scaled_axis(dpsi) * self.quat_ned_body;
         self.accel_bias_mps2 += dx.fixed_rows::<3>(idx::ACC_BIAS);
         self.gyro_bias_radps += dx.fixed_rows::<3>(idx::GYRO_BIAS);
+    }
+
+    /// The noise settings.
+    pub fn config(&self) -> &InsConfig {
+        &self.cfg
+    }
+
+    /// Velocity, NED [m/s].
+    pub fn v_ned_mps(&self) -> Vector3<f64> {
+        self.v_ned_mps
+    }
+
+    /// Attitude, body to NED.
+    pub fn quat_ned_body(&self) -> UnitQuaternion<f64> {
+        self.quat_ned_body
+    }
+
+    /// Bias-corrected body rates of the last IMU sample [rad/s].
+    pub fn omega_body_radps(&self) -> Vector3<f64> {
+        self.last_omega_body
+    }
+
+    /// Bias-corrected specific force of the last IMU sample [m/s^2, body].
+    pub fn f_body_mps2(&self) -> Vector3<f64> {
+        self.last_f_body
     }
 
     /// Error covariance P (15x15).
@@ -426,7 +493,21 @@ mod tests {
             .into_inner();
         let big_f = error_jacobian(&c_mid, &f);
         let fdt = big_f * dt;
-        let phi = Mat15::identity() + fdt + 0.5 * fdt * fdt;
+        let dense = Mat15::identity() + fdt + 0.5 * fdt * fdt;
+        let transition = SparseTransition::new(&c_mid, &f, dt);
+        let phi = transition.matrix();
+        assert!(
+            (phi - dense).abs().max() < 1e-15,
+            "the sparse Phi is I + F dt + F^2 dt^2 / 2"
+        );
+        let p = base.p + Mat15::from_fn(|i, j| 1e-3 * ((i * 5 + j * 3) % 7) as f64);
+        let p = 0.5 * (p + p.transpose());
+        assert!(
+            (transition.apply(&p) - phi * p * phi.transpose())
+                .abs()
+                .max()
+                < 1e-12
+        );
         for j in 0..idx::N {
             let mut plus = base.clone();
             let mut minus = base.clone();

@@ -1,25 +1,48 @@
-//! Synthetic air data estimation (thesis Ch. 4): Filter 1, the INS/GPS error-state EKF.
+//! Synthetic air data estimation (thesis Ch. 4): V, alpha, beta and wind without a pitot tube.
 //!
-//! [`Ins`] mechanises the IMU in a local NED frame and corrects it with GPS position and
-//! velocity; its velocity, attitude and their covariance are what the air data filter
-//! (Filter 2, thesis Sec. 4.2) takes as measurement and R. [`run_ins`] runs it over a
-//! flight log. This crate never reads air data or truth columns: only IMU and GPS.
-//! It is *not* a navigation-grade INS: flat, non-rotating earth (Earth rate, 7.3e-5 rad/s,
-//! is below a consumer gyro's noise), no lever arms.
+//! The cascade of thesis Fig. 4.2. Filter 1, [`Ins`], mechanises the IMU in a local NED frame
+//! and corrects it with GPS position and velocity. Filter 2, [`AirDataFilter`], propagates the
+//! identified linear model ([`ModelDynamics`]) with the measured surfaces and rpm and takes
+//! Filter 1's velocity and attitude, with their covariance as R, as its measurement.
+//! [`run_estimator`] runs both over a flight log, streaming rows. This crate never reads air
+//! data or truth columns: only IMU, GPS, surfaces and rpm.
+//! Filter 1 is *not* a navigation-grade INS: flat, non-rotating earth (Earth rate, 7.3e-5
+//! rad/s, is below a consumer gyro's noise), no lever arms.
 //!
 //! # Equation map
 //!
 //! | thesis | item |
 //! |---|---|
 //! | (4.13) 15-state INS/GPS error model | [`Ins::predict`] |
-//! | (4.16)-(4.27) measurement update, error reset | [`Ins::update_gps`] |
-//! | (4.18) velocity and attitude covariance for Filter 2 | [`InsEstimate::v_att_cov`] |
+//! | (4.16)-(4.27) Filter 1 GPS update, error reset | [`Ins::update_gps`] |
+//! | (4.14), (4.18) Filter 2's measurement and R | [`NavMeasurement::from_ins`] |
+//! | (3.51), (3.52), (3.43) model dynamics, nonlinear gravity | [`ModelDynamics::derivative`] |
+//! | (3.16) nonlinear attitude kinematics, (C.1)-(C.9) covariance | [`AirDataFilter::predict`] |
+//! | (3.46)-(3.49), (3.55)-(3.57) Gauss-Markov states, (5.1), (5.2) defaults | [`AirDataTuning`] |
+//! | (4.19)-(4.27) Filter 2 update, error reset | [`AirDataFilter::update`] |
+//! | (4.28), (4.29) initialisation | [`AirDataFilter::new`] |
+//! | Sec. 4.3 airborne detection | [`run_estimator`] |
 #![deny(missing_docs)]
 
+mod airdata_filter;
+mod dynamics;
 mod error;
+mod estimator;
+mod evaluation;
 mod ins;
+mod kalman;
 mod run;
+mod schedule;
+mod single;
+mod tuning;
 
+pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
+pub use dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
 pub use error::AirDataError;
+pub use estimator::{Architecture, EstimateRow, EstimatorConfig, RunSummary, run_estimator};
+pub use evaluation::{DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind};
 pub use ins::{GpsFix, Innovation, Ins, InsConfig, InsEstimate, idx};
-pub use run::{InsTrack, run_ins};
+pub use run::{ImuGpsRows, InsStream, InsTrack, run_ins};
+pub use schedule::{ActiveModels, Interpolation, ModelSchedule, ScheduleCursor};
+pub use single::{SingleFilter, idx_single};
+pub use tuning::{AirDataTuning, GaussMarkov, Turbulence};

@@ -5,6 +5,7 @@
 //! or bad input, 1 any other failure (cli-v1).
 
 mod demo;
+mod estimate;
 mod exit;
 mod identify;
 mod provenance;
@@ -26,6 +27,8 @@ enum Command {
     Simulate(simulate::Args),
     /// Identify the longitudinal and lateral linear models from flights near one trim.
     Identify(identify::Args),
+    /// Estimate airspeed, angle of attack, sideslip and wind from IMU, GPS, surfaces and rpm.
+    Estimate(estimate::Args),
     /// Run the whole job on the flights bundled in `flights/` and print a summary.
     Demo(demo::Args),
 }
@@ -35,6 +38,7 @@ fn main() {
     let outcome = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Identify(args) => identify::run(&args),
+        Command::Estimate(args) => estimate::run(&args),
         Command::Demo(args) => demo::run(&args),
     };
     if let Err(failure) = outcome {

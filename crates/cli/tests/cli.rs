@@ -357,3 +357,110 @@ fn identify_uses_ins_attitude_when_the_flight_has_none() {
     assert!((l_da - 67.5).abs() < 6.8, "L_da {l_da}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Identifies the bundled 19 m/s model into `dir` (what a user runs first).
+fn identified_model(dir: &Path) -> PathBuf {
+    let model = dir.join("us19.json");
+    let flight = workspace_root().join("flights/us120_v19_id.parquet");
+    let out = aerofit(&[
+        "identify",
+        flight.to_str().expect("utf-8 path"),
+        "-o",
+        model.to_str().expect("utf-8 path"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    model
+}
+
+#[test]
+fn estimate_writes_estimate_v1_rows_and_json_statistics() {
+    let dir = temp_dir("estimate");
+    let model = identified_model(&dir);
+    let csv = dir.join("est.csv");
+    let flight = workspace_root().join("flights/us120_v19_turns.parquet");
+    let out = aerofit(&[
+        "estimate",
+        "--model",
+        model.to_str().expect("utf-8 path"),
+        flight.to_str().expect("utf-8 path"),
+        "-o",
+        csv.to_str().expect("utf-8 path"),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&csv).expect("estimate written");
+    let mut lines = text.lines();
+    let header = lines.next().expect("header");
+    assert!(
+        header.starts_with(
+            "time_s,airspeed_mps,alpha_rad,beta_rad,airspeed_sigma_mps,alpha_sigma_rad,\
+             beta_sigma_rad,wind_n_mps,wind_e_mps,wind_d_mps"
+        ),
+        "{header}"
+    );
+    let columns = header.split(',').count();
+    let rows: Vec<&str> = lines.collect();
+    // 120 s at 50 Hz, from the second row on.
+    assert!(rows.len() > 5900, "{} rows", rows.len());
+    assert!(rows.iter().all(|r| r.split(',').count() == columns));
+    let json: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("--json prints JSON on stdout");
+    assert_eq!(json["reference"], "truth");
+    assert_eq!(json["architecture"], "cascaded");
+    let rms_v = json["airspeed_mps"]["rms"].as_f64().expect("rms");
+    // The same limit as the library test of this flight (issue 4: 0.5 m/s).
+    assert!(rms_v > 0.0 && rms_v < 0.5, "RMS V {rms_v}");
+    assert!(json["transient"]["settle_s"].as_f64() == Some(30.0));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn estimate_refuses_bad_input_with_exit_2_and_no_output() {
+    let dir = temp_dir("estimate-bad");
+    let model = identified_model(&dir);
+    let flight = workspace_root().join("flights/us120_v19_turns.parquet");
+    let csv = dir.join("est.csv");
+    let run = |extra: &[&str], flight: &Path, model: &Path| {
+        let mut args = vec![
+            "estimate",
+            "--model",
+            model.to_str().expect("utf-8 path"),
+            flight.to_str().expect("utf-8 path"),
+            "-o",
+            csv.to_str().expect("utf-8 path"),
+        ];
+        args.extend_from_slice(extra);
+        aerofit(&args)
+    };
+    let out = run(&["--architecture", "triple"], &flight, &model);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--architecture"), "{}", stderr(&out));
+    let out = run(&["--turbulence", "severe"], &flight, &model);
+    assert_eq!(out.status.code(), Some(2));
+    // A flight without the rpm column the model's input needs.
+    let no_rpm = bundled_without(&dir, &["rpm"], "no_rpm.parquet");
+    let out = run(&[], &no_rpm, &model);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("rpm"), "{}", stderr(&out));
+    // A model without the lateral axis.
+    let text = std::fs::read_to_string(&model).expect("model");
+    let mut value: serde_json::Value = serde_json::from_str(&text).expect("json");
+    value.as_object_mut().expect("object").remove("lateral");
+    let lon_only = dir.join("lon_only.json");
+    std::fs::write(&lon_only, value.to_string()).expect("write");
+    let out = run(&[], &flight, &lon_only);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("lateral"), "{}", stderr(&out));
+    // A tuning file with a typo.
+    let tuning = dir.join("tuning.json");
+    std::fs::write(&tuning, r#"{"gate_chi": 30}"#).expect("write");
+    let out = run(
+        &["--tuning", tuning.to_str().expect("utf-8")],
+        &flight,
+        &model,
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("gate_chi"), "{}", stderr(&out));
+    assert!(!csv.exists(), "a refused run leaves no output");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,52 @@
+//! Estimator speed: the full cascade (INS/GPS filter and air data filter) over a 300 s,
+//! 50 Hz flight, and the single filter for comparison. Target: >= 2000x real time on one
+//! core, i.e. <= 0.15 s per run. Run `cargo bench -p aerofit-airdata -- --quick`.
+
+use aerofit_airdata::{Architecture, EstimatorConfig, ModelDynamics, ModelSchedule, run_estimator};
+use aerofit_flightsim::{
+    ManeuverKind, Scenario, TrimSpec, airframes, linear_model, simulate, trim,
+};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn bench_estimate(c: &mut Criterion) {
+    let flight = simulate(&Scenario {
+        maneuver: ManeuverKind::Mixed,
+        duration_s: 300.0,
+        ..Scenario::default()
+    })
+    .expect("simulates")
+    .log;
+    let af = airframes::ultrastick120();
+    let spec = TrimSpec {
+        airspeed_mps: 19.0,
+        bank_rad: 0.0,
+        gamma_rad: 0.0,
+        altitude_m: 300.0,
+    };
+    let model = linear_model(&af, &trim(&af, &spec).expect("trims"));
+    let (dynamics, columns) = ModelDynamics::from_model(&model, "us120").expect("model");
+    let schedule = ModelSchedule::single(dynamics, columns);
+    let mut group = c.benchmark_group("estimate_300s_50hz");
+    for architecture in [Architecture::Cascaded, Architecture::Single] {
+        let cfg = EstimatorConfig {
+            architecture,
+            ..EstimatorConfig::default()
+        };
+        group.bench_function(architecture.name(), |b| {
+            b.iter(|| {
+                let mut last = 0.0;
+                let summary = run_estimator(&flight, &schedule, &cfg, |row| {
+                    last = row.air.airspeed_mps;
+                    Ok(())
+                })
+                .expect("runs");
+                black_box((summary, last))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_estimate);
+criterion_main!(benches);

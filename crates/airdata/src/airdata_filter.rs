@@ -1,0 +1,817 @@
+//! Filter 2: the model-aided air data EKF (thesis Sec. 4.2, eqs. (4.15)-(4.29), App. C).
+//!
+//! Nominal state (4.15) with (3.50): air-relative body velocity `V_B` [m/s, body], body rates
+//! `omega` [rad/s, body], attitude `C_ned_body`, pseudo-wind `W_N` [m/s, NED], the correlated
+//! attitude error of Filter 1 `b_att` [rad, NED small angles] and the aerodynamic biases
+//! `b_Aero = [X_b Y_b Z_b | L_b M_b N_b]` [m/s^2 | rad/s^2].
+//!
+//! Error state (21): `[dV_B, d_omega, eps, dW_N, d_b_att, d_b_Aero]`, with the attitude error a
+//! small rotation in NED, `C_true = (I + [eps x]) C_hat`, the same convention as Filter 1.
+//!
+//! - Time update: [`ModelDynamics`] (3.51), (3.52) driven by the measured inputs, attitude by
+//!   the nonlinear kinematics (3.16) (integrated as a quaternion, which is the same ODE without
+//!   the Euler-angle singularity), gravity nonlinear (3.43). The pseudo-wind and `b_Aero` are
+//!   propagated as constants (thesis Sec. 3.2.2: their variation is zero-mean), `b_att` decays
+//!   with its correlation time. Covariance: `Phi = exp(F dt)` (C.1) with F from (C.2)-(C.7),
+//!   and the noise of the measured inputs through the input matrix (C.9).
+//! - Measurement update (4.16)-(4.27) on Filter 1's NED velocity and attitude with R its
+//!   covariance block (4.18); chi-square gate, Joseph form, error reset (4.27).
+//!
+//! Reading of the Gauss-Markov states. The thesis writes the horizontal wind and the aero
+//! biases as an unknown constant mean plus a Gauss-Markov variation (3.46), (3.54), and
+//! propagates the estimate as a constant. A single state cannot carry both; decaying its covariance with `exp(-dt/tau)`
+//! while holding its estimate would make the filter claim, after a few `tau`, to know the
+//! mean wind to `sigma`, whatever the data said. So the covariance of those states
+//! is propagated consistently with the estimate: held, plus the Gauss-Markov driving noise
+//! `2 sigma^2 / tau` (a random walk that follows the variation over the filter's horizon).
+//! `b_att`, a zero-mean correlated error, and the vertical wind, which has no lasting mean, are
+//! true Gauss-Markov states (they decay in both).
+#![allow(non_snake_case)]
+
+use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
+use crate::kalman::{consistent_scale, joseph_update};
+use crate::tuning::AirDataTuning;
+use crate::{Innovation, idx as idx1};
+use aerofit_core::{Euler, G0_MPS2, euler_from_quat_ned_body};
+use nalgebra::{Matrix3, RowVector3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+/// Error-state layout of Filter 2.
+pub mod idx2 {
+    /// Body velocity error [m/s] (3).
+    pub const VEL: usize = 0;
+    /// Body rate error [rad/s] (3).
+    pub const RATE: usize = 3;
+    /// Attitude error, small rotation in NED [rad] (3).
+    pub const ATT: usize = 6;
+    /// Pseudo-wind error, NED [m/s] (3).
+    pub const WIND: usize = 9;
+    /// Correlated attitude error of Filter 1 [rad] (3).
+    pub const ATT_CORR: usize = 12;
+    /// Aerodynamic force bias [m/s^2] (3).
+    pub const AERO_FORCE: usize = 15;
+    /// Aerodynamic moment bias [rad/s^2] (3).
+    pub const AERO_MOMENT: usize = 18;
+    /// Number of error states.
+    pub const N: usize = 21;
+}
+use idx2 as ix;
+
+type Vec21 = SVector<f64, { ix::N }>;
+type Mat21 = SMatrix<f64, { ix::N }, { ix::N }>;
+
+/// What Filter 2 measures: Filter 1's velocity and attitude (4.14) and its bias-corrected
+/// specific force, with their joint covariance (4.18); and the bias-corrected body rates
+/// Filter 2 starts from (4.28).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NavMeasurement {
+    /// Ground velocity, NED [m/s].
+    pub v_ned_mps: Vector3<f64>,
+    /// Attitude.
+    pub quat_ned_body: UnitQuaternion<f64>,
+    /// Body rates, gyro minus Filter 1's bias estimate [rad/s].
+    pub omega_body_radps: Vector3<f64>,
+    /// Specific force, accelerometer minus Filter 1's bias estimate [m/s^2, body].
+    pub f_body_mps2: Vector3<f64>,
+    /// Covariance of [velocity error (NED); attitude error (NED small angles); specific-force
+    /// error] (9x9). The first 6x6 block is thesis (4.18), P1 rows and columns 4-9.
+    pub cov: SMatrix<f64, 9, 9>,
+}
+
+impl NavMeasurement {
+    /// Filter 1's solution as Filter 2's measurement. The specific-force error is the
+    /// accelerometer's white noise minus Filter 1's bias error, so its covariance and its
+    /// correlation with the velocity and attitude errors come from P1 as well:
+    /// `cov = J P1 J' + diag(0, 0, sigma_accel^2)` with `J` picking velocity, attitude and
+    /// minus the accelerometer bias.
+    pub fn from_ins(ins: &crate::Ins) -> Self {
+        let p = ins.covariance();
+        let mut j = SMatrix::<f64, 9, { idx1::N }>::zeros();
+        j.fixed_view_mut::<3, 3>(0, idx1::VEL).fill_with_identity();
+        j.fixed_view_mut::<3, 3>(3, idx1::ATT).fill_with_identity();
+        j.fixed_view_mut::<3, 3>(6, idx1::ACC_BIAS)
+            .copy_from(&(-Matrix3::identity()));
+        let mut cov = j * p * j.transpose();
+        let accel_var = ins.config().accel_noise_std_mps2.powi(2);
+        for k in 6..9 {
+            cov[(k, k)] += accel_var;
+        }
+        Self {
+            v_ned_mps: ins.v_ned_mps(),
+            quat_ned_body: ins.quat_ned_body(),
+            omega_body_radps: ins.omega_body_radps(),
+            f_body_mps2: ins.f_body_mps2(),
+            cov,
+        }
+    }
+}
+
+/// The air data solution at one instant, with 1-sigma from the filter's own covariance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AirDataEstimate {
+    /// True airspeed [m/s].
+    pub airspeed_mps: f64,
+    /// Angle of attack [rad].
+    pub alpha_rad: f64,
+    /// Sideslip [rad].
+    pub beta_rad: f64,
+    /// 1-sigma of the airspeed [m/s].
+    pub airspeed_sigma_mps: f64,
+    /// 1-sigma of alpha [rad].
+    pub alpha_sigma_rad: f64,
+    /// 1-sigma of beta [rad].
+    pub beta_sigma_rad: f64,
+    /// Pseudo-wind (air-mass velocity), NED [m/s].
+    pub wind_ned_mps: Vector3<f64>,
+    /// 1-sigma of the pseudo-wind [m/s].
+    pub wind_sigma_mps: Vector3<f64>,
+    /// Air-relative body velocity [m/s].
+    pub v_body_mps: Vector3<f64>,
+    /// Body rates [rad/s].
+    pub omega_body_radps: Vector3<f64>,
+    /// Attitude.
+    pub euler: Euler,
+    /// Aerodynamic biases `[X_b Y_b Z_b L_b M_b N_b]` [m/s^2, rad/s^2].
+    pub aero_bias: SVector<f64, 6>,
+}
+
+/// The model-aided air data EKF (Filter 2).
+#[derive(Clone, Debug)]
+pub struct AirDataFilter {
+    tuning: AirDataTuning,
+    v_body_mps: Vector3<f64>,
+    omega_radps: Vector3<f64>,
+    quat_ned_body: UnitQuaternion<f64>,
+    wind_ned_mps: Vector3<f64>,
+    att_corr_rad: Vector3<f64>,
+    aero_bias: SVector<f64, 6>,
+    p: Mat21,
+    /// Per-sample input noise variances, packed order.
+    input_var: SVector<f64, N_INPUTS>,
+    /// Velocity-and-attitude updates rejected since the last accepted one.
+    nav_rejections_in_a_row: u32,
+}
+
+/// `exp(M)` by a Taylor series to fourth order (the tests' reference for [`Transition`]). For the filter's `F dt` (largest eigenvalue
+/// magnitude of order `|L_p| dt` = 8 x 0.02 = 0.16) the first omitted term is below
+/// 0.16^5 / 120 = 9e-7 of the identity: far under the covariance's own accuracy.
+#[cfg(test)]
+fn expm_taylor4(m: &Mat21) -> Mat21 {
+    let m2 = m * m;
+    let m3 = m2 * m;
+    let m4 = m3 * m;
+    Mat21::identity() + m + m2 * 0.5 + m3 * (1.0 / 6.0) + m4 * (1.0 / 24.0)
+}
+
+type Dyn9 = SMatrix<f64, 9, 9>;
+
+/// The dynamic block of F (C.2)-(C.7): `[dV_B, d_omega, eps]` among themselves,
+///
+/// $$ F_{dd} = \begin{bmatrix} A_{VV} & A_{V\omega} & C_{BN}[g_N\times] \\
+///    A_{\omega V} & A_{\omega\omega} & 0 \\ 0 & C_{NB} & 0 \end{bmatrix} $$
+///
+/// Gravity in body axes is `g_B = C_body_ned g_N`, and with `C_true' = C' (I - [eps x])`,
+/// `d(g_B)/d(eps) = C_body_ned [g_N x]` (C.5); the NED attitude error is driven by the
+/// body-rate error, `eps_dot = C_ned_body d_omega` (C.7).
+fn dynamic_jacobian(model: &ModelDynamics, c_ned_body: &Matrix3<f64>) -> Dyn9 {
+    let mut f = Dyn9::zeros();
+    f.fixed_view_mut::<3, 3>(ix::VEL, ix::VEL)
+        .copy_from(&model.a_vv);
+    f.fixed_view_mut::<3, 3>(ix::VEL, ix::RATE)
+        .copy_from(&model.a_vw);
+    f.fixed_view_mut::<3, 3>(ix::RATE, ix::VEL)
+        .copy_from(&model.a_wv);
+    f.fixed_view_mut::<3, 3>(ix::RATE, ix::RATE)
+        .copy_from(&model.a_ww);
+    let g_ned = Vector3::new(0.0, 0.0, G0_MPS2);
+    f.fixed_view_mut::<3, 3>(ix::VEL, ix::ATT)
+        .copy_from(&(c_ned_body.transpose() * g_ned.cross_matrix()));
+    f.fixed_view_mut::<3, 3>(ix::ATT, ix::RATE)
+        .copy_from(c_ned_body);
+    f
+}
+
+/// `Phi = exp(F dt)` of Filter 2, by blocks. F couples only the dynamic states
+/// `d = [dV_B, d_omega, eps]` (9) among themselves and to the aero biases (through
+/// `E = [I 0; 0 I; 0 0]`); the wind, correlated-attitude and aero-bias states are scalar
+/// Gauss-Markov or constant. So
+///
+/// $$ \Phi_{dd} = e^{F_{dd}\Delta t},\quad
+///    \Phi_{d,aero} = \int_0^{\Delta t} e^{F_{dd}s}\,ds\;E,\quad
+///    \Phi_{wind} = \mathrm{diag}(1, 1, e^{-\Delta t/\tau_D}),\quad
+///    \Phi_{att} = e^{-\Delta t/\tau} I,\quad \Phi_{aero} = I $$
+///
+/// with both series to fourth order (the first omitted term is below (|F_dd| dt)^5 / 120 =
+/// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs two 9x21 products instead of two
+/// 21x21x21 ones.
+struct Transition {
+    f_dd: Dyn9,
+    phi_dd: Dyn9,
+    phi_da: SMatrix<f64, 9, 6>,
+    wind_d_decay: f64,
+    att_corr_decay: f64,
+}
+
+impl Transition {
+    fn new(f_dd: Dyn9, dt_s: f64, tuning: &AirDataTuning) -> Self {
+        let m = f_dd * dt_s;
+        let m2 = m * m;
+        let m3 = m2 * m;
+        let m4 = m2 * m2;
+        let phi_dd = Dyn9::identity() + m + m2 * 0.5 + m3 * (1.0 / 6.0) + m4 * (1.0 / 24.0);
+        let integral = (Dyn9::identity() + m * 0.5 + m2 * (1.0 / 6.0) + m3 * (1.0 / 24.0)) * dt_s;
+        Self {
+            f_dd,
+            phi_dd,
+            phi_da: integral.fixed_columns::<6>(0).into_owned(),
+            wind_d_decay: (-dt_s / tuning.wind_d.tau_s).exp(),
+            att_corr_decay: (-dt_s / tuning.attitude_correlated.tau_s).exp(),
+        }
+    }
+
+    /// Scales rows (`left`) or columns of the scalar-state blocks.
+    fn diagonal(&self) -> [f64; 12] {
+        let mut d = [1.0; 12];
+        d[2] = self.wind_d_decay;
+        d[3..6].fill(self.att_corr_decay);
+        d
+    }
+
+    /// `P <- Phi P Phi'`, in place: rows first (`A = Phi P`), then columns (`A Phi'`).
+    fn apply(&self, p: &mut Mat21) {
+        let diag = self.diagonal();
+        let rows_d = self.phi_dd * p.fixed_view::<9, { ix::N }>(0, 0)
+            + self.phi_da * p.fixed_view::<6, { ix::N }>(ix::AERO_FORCE, 0);
+        p.fixed_view_mut::<9, { ix::N }>(0, 0).copy_from(&rows_d);
+        for (k, s) in diag.iter().enumerate() {
+            p.row_mut(9 + k).scale_mut(*s);
+        }
+        let cols_d = p.fixed_view::<{ ix::N }, 9>(0, 0) * self.phi_dd.transpose()
+            + p.fixed_view::<{ ix::N }, 6>(0, ix::AERO_FORCE) * self.phi_da.transpose();
+        p.fixed_view_mut::<{ ix::N }, 9>(0, 0).copy_from(&cols_d);
+        for (k, s) in diag.iter().enumerate() {
+            p.column_mut(9 + k).scale_mut(*s);
+        }
+    }
+
+    /// The full Phi (for tests).
+    #[cfg(test)]
+    fn matrix(&self) -> Mat21 {
+        let mut phi = Mat21::identity();
+        phi.fixed_view_mut::<9, 9>(0, 0).copy_from(&self.phi_dd);
+        phi.fixed_view_mut::<9, 6>(0, ix::AERO_FORCE)
+            .copy_from(&self.phi_da);
+        for (k, s) in self.diagonal().iter().enumerate() {
+            phi[(9 + k, 9 + k)] = *s;
+        }
+        phi
+    }
+}
+
+impl AirDataFilter {
+    /// Initialises from Filter 1 (4.28), (4.29), (5.1): attitude and its covariance from
+    /// Filter 1, body rates from the bias-corrected gyro, wind and correlated errors zero. The
+    /// body velocity is the ground speed along the model's trim angles of attack and sideslip
+    /// (the thesis puts it all on `u`; the trim angles are known and cost nothing).
+    pub fn new(
+        tuning: AirDataTuning,
+        model: &ModelDynamics,
+        nav: &NavMeasurement,
+        omega_body_radps: &Vector3<f64>,
+    ) -> Self {
+        let speed = nav.v_ned_mps.norm();
+        let v_trim = model.v_trim_body_mps;
+        let v_body_mps = v_trim * (speed / v_trim.norm().max(1e-9));
+        let mut p = Mat21::zeros();
+        let t = &tuning;
+        for k in 0..3 {
+            p[(ix::VEL + k, ix::VEL + k)] = t.init_velocity_std_mps[k].powi(2);
+            p[(ix::RATE + k, ix::RATE + k)] = t.init_rate_std_radps.powi(2);
+            p[(ix::ATT + k, ix::ATT + k)] = nav.cov[(3 + k, 3 + k)];
+            p[(ix::WIND + k, ix::WIND + k)] = t.init_wind_std_mps[k].powi(2);
+            p[(ix::ATT_CORR + k, ix::ATT_CORR + k)] = t.init_attitude_correlated_std_rad.powi(2);
+            p[(ix::AERO_FORCE + k, ix::AERO_FORCE + k)] = t.init_aero_force_bias_std_mps2.powi(2);
+            p[(ix::AERO_MOMENT + k, ix::AERO_MOMENT + k)] =
+                t.init_aero_moment_bias_std_radps2.powi(2);
+        }
+        let s = t.surface_noise_std_rad.powi(2);
+        let input_var = SVector::<f64, N_INPUTS>::new(s, s, s, t.rpm_noise_std.powi(2));
+        Self {
+            v_body_mps,
+            omega_radps: *omega_body_radps,
+            quat_ned_body: nav.quat_ned_body,
+            wind_ned_mps: Vector3::zeros(),
+            att_corr_rad: Vector3::zeros(),
+            aero_bias: SVector::zeros(),
+            p,
+            input_var,
+            nav_rejections_in_a_row: 0,
+            tuning,
+        }
+    }
+
+    /// Uses the thrust noise instead of the rpm noise for the fourth input.
+    pub fn use_thrust_input(&mut self) {
+        self.input_var[3] = self.tuning.thrust_noise_std_n.powi(2);
+    }
+
+    /// `[V_B_dot; omega_dot]` including the `b_Aero` states.
+    fn rates(
+        &self,
+        model: &ModelDynamics,
+        v: &Vector3<f64>,
+        w: &Vector3<f64>,
+        q: &UnitQuaternion<f64>,
+        u: &Inputs,
+    ) -> SVector<f64, 6> {
+        let e = euler_from_quat_ned_body(q);
+        model.derivative(v, w, e.phi_rad, e.theta_rad, u) + self.aero_bias
+    }
+
+    /// Time update over `dt_s` with the measured inputs `u` (held over the step).
+    ///
+    /// State: second-order Runge-Kutta (midpoint) of (3.51), (3.52) with the attitude
+    /// integrated alongside. Covariance: `P = Phi P Phi' + Q_d`, `Phi = exp(F dt)` (C.1),
+    /// input noise as per-sample white noise through `Gamma = (I + F dt / 2) G dt` (C.9),
+    /// Gauss-Markov driving noise by the trapezoid rule.
+    pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
+        // Jacobian at the start of the step.
+        let c = self.quat_ned_body.to_rotation_matrix().into_inner();
+        let f_dd = dynamic_jacobian(model, &c);
+        // Nominal state, midpoint rule.
+        let k1 = self.rates(
+            model,
+            &self.v_body_mps,
+            &self.omega_radps,
+            &self.quat_ned_body,
+            u,
+        );
+        let half = 0.5 * dt_s;
+        let v_mid = self.v_body_mps + k1.fixed_rows::<3>(0) * half;
+        let w_mid = self.omega_radps + k1.fixed_rows::<3>(3) * half;
+        let q_mid = self.quat_ned_body * UnitQuaternion::from_scaled_axis(self.omega_radps * half);
+        let k2 = self.rates(model, &v_mid, &w_mid, &q_mid, u);
+        self.v_body_mps += k2.fixed_rows::<3>(0) * dt_s;
+        self.omega_radps += k2.fixed_rows::<3>(3) * dt_s;
+        self.quat_ned_body *= UnitQuaternion::from_scaled_axis(w_mid * dt_s);
+        let decay = (-dt_s / self.tuning.attitude_correlated.tau_s).exp();
+        self.att_corr_rad *= decay;
+        // The vertical wind has no sustained mean (no lasting up- or downdraught at the
+        // scale of a test flight): a zero-mean Gauss-Markov state, decaying in the estimate
+        // and the covariance alike.
+        self.wind_ned_mps.z *= (-dt_s / self.tuning.wind_d.tau_s).exp();
+        // Covariance.
+        let t = &self.tuning;
+        let mut q_cont = Vec21::zeros();
+        let q_wind = Vector3::new(t.wind_ne.psd(), t.wind_ne.psd(), t.wind_d.psd());
+        for k in 0..3 {
+            q_cont[ix::WIND + k] = q_wind[k];
+            q_cont[ix::ATT_CORR + k] = t.attitude_correlated.psd();
+            q_cont[ix::AERO_FORCE + k] = if k == 1 {
+                t.aero_side_force_bias.psd()
+            } else {
+                t.aero_force_bias.psd()
+            };
+            q_cont[ix::AERO_MOMENT + k] = t.aero_moment_bias.psd();
+        }
+        // Trapezoid rule for the driving noise, Q_d = (Phi Q Phi' + Q) dt / 2, folded into
+        // one transition: P = Phi (P + Q dt / 2) Phi' + Q dt / 2.
+        let transition = Transition::new(f_dd, dt_s, t);
+        let coupling = t.gust_coupling.then(|| {
+            // A change of the air mass's velocity changes the air-relative velocity by the
+            // opposite amount, not the ground velocity (the aircraft's inertia): the wind's
+            // driving noise n_w enters as dW_dot = n_w, dV_B_dot = -C_body_ned n_w.
+            let c_bn = c.transpose();
+            let q_w = Matrix3::from_diagonal(&q_wind);
+            (c_bn * q_w * c, -c_bn * q_w)
+        });
+        let add_half_q = |p: &mut Mat21| {
+            for k in 0..ix::N {
+                p[(k, k)] += 0.5 * dt_s * q_cont[k];
+            }
+            if let Some((vv, vw)) = &coupling {
+                let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::VEL);
+                b += vv * (0.5 * dt_s);
+                let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::WIND);
+                b += vw * (0.5 * dt_s);
+                let mut b = p.fixed_view_mut::<3, 3>(ix::WIND, ix::VEL);
+                b += vw.transpose() * (0.5 * dt_s);
+            }
+        };
+        add_half_q(&mut self.p);
+        transition.apply(&mut self.p);
+        add_half_q(&mut self.p);
+        // The measured inputs' noise, per sample, through Gamma = (I + F dt / 2) G dt (C.9);
+        // G has rows in the dynamic block only.
+        let gamma = (Dyn9::identity() + transition.f_dd * (0.5 * dt_s)).fixed_columns::<6>(0)
+            * model.b
+            * dt_s;
+        let input_noise = gamma
+            * SMatrix::<f64, N_INPUTS, N_INPUTS>::from_diagonal(&self.input_var)
+            * gamma.transpose();
+        let mut dd = self.p.fixed_view_mut::<9, 9>(0, 0);
+        dd += input_noise;
+        self.p = 0.5 * (self.p + self.p.transpose());
+    }
+
+    /// The continuous error-state Jacobian F (C.2)-(C.7), extended with the pseudo-wind,
+    /// correlated attitude error and `b_Aero` columns (the tests' reference; the filter uses
+    /// its blocks, see [`Transition`]).
+    #[cfg(test)]
+    fn jacobian(&self, model: &ModelDynamics, c_ned_body: &Matrix3<f64>) -> Mat21 {
+        let mut f = Mat21::zeros();
+        f.fixed_view_mut::<9, 9>(0, 0)
+            .copy_from(&dynamic_jacobian(model, c_ned_body));
+        for k in 0..3 {
+            f[(ix::ATT_CORR + k, ix::ATT_CORR + k)] = -1.0 / self.tuning.attitude_correlated.tau_s;
+            f[(ix::VEL + k, ix::AERO_FORCE + k)] = 1.0;
+            f[(ix::RATE + k, ix::AERO_MOMENT + k)] = 1.0;
+        }
+        f[(ix::WIND + 2, ix::WIND + 2)] = -1.0 / self.tuning.wind_d.tau_s;
+        f
+    }
+
+    /// Measurement update on Filter 1's velocity and attitude (4.16)-(4.27).
+    ///
+    /// $$ \delta y_{GS} = V_N|_{F1} - (\hat C_{NB}\hat V_B + \hat W_N),\quad
+    ///    \delta y_{att} = \log(C_{NB}|_{F1}\,\hat C_{NB}^\top) - \hat b_{att} $$
+    /// $$ H = \begin{bmatrix} \hat C_{NB} & 0 & -[(\hat C_{NB}\hat V_B)\times] & I & 0 & 0\\
+    ///                        0 & 0 & I & 0 & I & 0 \end{bmatrix} \quad (4.23) $$
+    ///
+    /// (4.23) prints `+[(C V) x]` for the thesis's opposite attitude-error sign.
+    ///
+    /// Gated at `gate_chi2`. A filter whose model has drifted (a manoeuvre it does not
+    /// describe) would otherwise reject every later update and never come back; so after
+    /// `recover_after_rejections` rejections in a row the covariance is scaled up until the
+    /// innovation is as likely as its degrees of freedom say, `nu' (l H P H' + R)^-1 nu = 6`,
+    /// and the update is applied ([`Innovation::inflated`] says so).
+    pub fn update_nav(&mut self, nav: &NavMeasurement) -> Innovation {
+        let c = self.quat_ned_body.to_rotation_matrix().into_inner();
+        let v_ned_air = c * self.v_body_mps;
+        let mut nu = SVector::<f64, 6>::zeros();
+        nu.fixed_rows_mut::<3>(0)
+            .copy_from(&(nav.v_ned_mps - (v_ned_air + self.wind_ned_mps)));
+        let rot = (nav.quat_ned_body * self.quat_ned_body.inverse()).scaled_axis();
+        nu.fixed_rows_mut::<3>(3)
+            .copy_from(&(rot - self.att_corr_rad));
+        let mut H = SMatrix::<f64, 6, { ix::N }>::zeros();
+        H.fixed_view_mut::<3, 3>(0, ix::VEL).copy_from(&c);
+        H.fixed_view_mut::<3, 3>(0, ix::ATT)
+            .copy_from(&(-v_ned_air.cross_matrix()));
+        H.fixed_view_mut::<3, 3>(0, ix::WIND).fill_with_identity();
+        H.fixed_view_mut::<3, 3>(3, ix::ATT).fill_with_identity();
+        H.fixed_view_mut::<3, 3>(3, ix::ATT_CORR)
+            .fill_with_identity();
+        let cov = nav.cov.fixed_view::<6, 6>(0, 0);
+        let R = 0.5 * (cov + cov.transpose());
+        let mut innovation = self.apply_update(&nu, &H, &R, self.tuning.gate_chi2, false);
+        if innovation.accepted {
+            self.nav_rejections_in_a_row = 0;
+        } else {
+            self.nav_rejections_in_a_row += 1;
+            if self.nav_rejections_in_a_row >= self.tuning.recover_after_rejections {
+                let hph = H * self.p * H.transpose();
+                if let Some(scale) = consistent_scale(&nu, &hph, &R) {
+                    self.p *= scale;
+                    innovation = self.apply_update(&nu, &H, &R, f64::INFINITY, true);
+                    self.nav_rejections_in_a_row = 0;
+                }
+            }
+        }
+        innovation
+    }
+
+    /// Update on Filter 1's bias-corrected specific force against the model's force rows
+    /// (an extension of the thesis's measurement (4.14)). The model predicts
+    ///
+    /// $$ f_B = \dot V_B - g_B + \omega\times V_B
+    ///      = A_{VV}\delta V + A_{V\omega}\delta\omega + B_V\delta U + b_V - \bar g_B
+    ///        + \omega\times V_B + b_{Aero,V} $$
+    ///
+    /// (the attitude cancels: gravity is not felt by an accelerometer), so
+    /// `H = [A_VV + [omega x], A_Vw - [V_B x], 0, 0, 0, I, 0]`. The measured inputs' noise
+    /// enters the prediction: `R = R_F1 + B_V Q_U B_V'`. Filter 1's accelerometer-bias error
+    /// is constant over minutes, like model error, and is taken up by `b_Aero`.
+    pub fn update_specific_force(
+        &mut self,
+        model: &ModelDynamics,
+        nav: &NavMeasurement,
+        u: &Inputs,
+    ) -> Innovation {
+        let e = euler_from_quat_ned_body(&self.quat_ned_body);
+        let x_dot = self.rates(
+            model,
+            &self.v_body_mps,
+            &self.omega_radps,
+            &self.quat_ned_body,
+            u,
+        );
+        let f_pred = x_dot.fixed_rows::<3>(0) - gravity_body_mps2(e.phi_rad, e.theta_rad)
+            + self.omega_radps.cross(&self.v_body_mps);
+        let nu = nav.f_body_mps2 - f_pred;
+        let mut H = SMatrix::<f64, 3, { ix::N }>::zeros();
+        H.fixed_view_mut::<3, 3>(0, ix::VEL)
+            .copy_from(&(model.a_vv + self.omega_radps.cross_matrix()));
+        H.fixed_view_mut::<3, 3>(0, ix::RATE)
+            .copy_from(&(model.a_vw - self.v_body_mps.cross_matrix()));
+        H.fixed_view_mut::<3, 3>(0, ix::AERO_FORCE)
+            .fill_with_identity();
+        let b_v = model.b.fixed_rows::<3>(0);
+        let cov = nav.cov.fixed_view::<3, 3>(6, 6);
+        let R = 0.5 * (cov + cov.transpose())
+            + b_v
+                * SMatrix::<f64, N_INPUTS, N_INPUTS>::from_diagonal(&self.input_var)
+                * b_v.transpose()
+            + Matrix3::from_diagonal(
+                &Vector3::from(self.tuning.specific_force_model_std_mps2).map(|s| s * s),
+            );
+        self.apply_update(&nu, &H, &R, self.tuning.gate_chi2_force, false)
+    }
+
+    /// Gated Joseph-form update with innovation `nu`, Jacobian `H`, noise `R`, then the
+    /// error reset.
+    fn apply_update<const M: usize>(
+        &mut self,
+        nu: &SVector<f64, M>,
+        H: &SMatrix<f64, M, { ix::N }>,
+        R: &SMatrix<f64, M, M>,
+        gate_chi2: f64,
+        inflated: bool,
+    ) -> Innovation {
+        let (dx, mut innovation) = joseph_update(&mut self.p, nu, H, R, gate_chi2);
+        if let Some(dx) = dx {
+            self.inject(&dx);
+            innovation.inflated = inflated;
+        }
+        innovation
+    }
+
+    /// Error reset (4.27).
+    fn inject(&mut self, dx: &Vec21) {
+        self.v_body_mps += dx.fixed_rows::<3>(ix::VEL);
+        self.omega_radps += dx.fixed_rows::<3>(ix::RATE);
+        let eps: Vector3<f64> = dx.fixed_rows::<3>(ix::ATT).into_owned();
+        self.quat_ned_body = UnitQuaternion::from_scaled_axis(eps) * self.quat_ned_body;
+        self.wind_ned_mps += dx.fixed_rows::<3>(ix::WIND);
+        self.att_corr_rad += dx.fixed_rows::<3>(ix::ATT_CORR);
+        self.aero_bias += dx.fixed_rows::<6>(ix::AERO_FORCE);
+    }
+
+    /// Error covariance P (21x21).
+    pub fn covariance(&self) -> &SMatrix<f64, { ix::N }, { ix::N }> {
+        &self.p
+    }
+
+    /// Whether every variance is finite and non-negative.
+    pub fn is_healthy(&self) -> bool {
+        self.p.diagonal().iter().all(|v| v.is_finite() && *v >= 0.0)
+            && self.v_body_mps.iter().all(|v| v.is_finite())
+    }
+
+    /// V, alpha, beta and wind with their 1-sigma.
+    pub fn estimate(&self) -> AirDataEstimate {
+        AirDataEstimate::from_state(
+            &self.v_body_mps,
+            &self.p.fixed_view::<3, 3>(ix::VEL, ix::VEL).into_owned(),
+            &self.wind_ned_mps,
+            &self.p.fixed_view::<3, 3>(ix::WIND, ix::WIND).into_owned(),
+            &self.omega_radps,
+            &self.quat_ned_body,
+            &self.aero_bias,
+        )
+    }
+}
+
+impl AirDataEstimate {
+    /// V, alpha, beta with their 1-sigma by first-order propagation of the body-velocity
+    /// covariance `p_vv`, and the wind with its 1-sigma from `wind_cov`.
+    ///
+    /// $$ \frac{\partial V}{\partial V_B} = \frac{V_B^\top}{V},\quad
+    ///    \frac{\partial\alpha}{\partial(u,w)} = \frac{(-w,\ u)}{u^2+w^2},\quad
+    ///    \frac{\partial\beta}{\partial V_B} = \frac{e_y^\top - (v/V^2) V_B^\top}{V\cos\beta} $$
+    pub fn from_state(
+        v_body_mps: &Vector3<f64>,
+        p_vv: &Matrix3<f64>,
+        wind_ned_mps: &Vector3<f64>,
+        wind_cov: &Matrix3<f64>,
+        omega_body_radps: &Vector3<f64>,
+        quat_ned_body: &UnitQuaternion<f64>,
+        aero_bias: &SVector<f64, 6>,
+    ) -> Self {
+        let vb = *v_body_mps;
+        let (u, v, w) = (vb.x, vb.y, vb.z);
+        let speed = vb.norm().max(1e-6);
+        let uw2 = (u * u + w * w).max(1e-12);
+        let beta = (v / speed).clamp(-1.0, 1.0).asin();
+        let j_v = vb.transpose() / speed;
+        let j_a = RowVector3::new(-w / uw2, 0.0, u / uw2);
+        let j_b = (RowVector3::new(0.0, 1.0, 0.0) - vb.transpose() * (v / (speed * speed)))
+            / (speed * beta.cos().max(1e-6));
+        let sigma = |j: &RowVector3<f64>| (j * p_vv * j.transpose())[(0, 0)].max(0.0).sqrt();
+        Self {
+            airspeed_mps: speed,
+            alpha_rad: w.atan2(u),
+            beta_rad: beta,
+            airspeed_sigma_mps: sigma(&j_v),
+            alpha_sigma_rad: sigma(&j_a),
+            beta_sigma_rad: sigma(&j_b),
+            wind_ned_mps: *wind_ned_mps,
+            wind_sigma_mps: wind_cov.diagonal().map(|x| x.max(0.0).sqrt()),
+            v_body_mps: vb,
+            omega_body_radps: *omega_body_radps,
+            euler: euler_from_quat_ned_body(quat_ned_body),
+            aero_bias: *aero_bias,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
+
+    fn model() -> ModelDynamics {
+        let af = airframes::ultrastick120();
+        let spec = TrimSpec {
+            airspeed_mps: 19.0,
+            bank_rad: 0.0,
+            gamma_rad: 0.0,
+            altitude_m: 300.0,
+        };
+        let m = linear_model(&af, &trim(&af, &spec).expect("19 m/s trims"));
+        ModelDynamics::from_model(&m, "us120").unwrap().0
+    }
+
+    /// A filter away from trim: 30 deg bank, rolling and yawing, with wind and biases set.
+    fn filter(model: &ModelDynamics) -> AirDataFilter {
+        let nav = NavMeasurement {
+            v_ned_mps: Vector3::new(15.0, 9.0, -1.0),
+            quat_ned_body: UnitQuaternion::from_euler_angles(0.5, 0.1, 0.8),
+            omega_body_radps: Vector3::new(0.2, 0.1, 0.3),
+            f_body_mps2: Vector3::zeros(),
+            cov: SMatrix::<f64, 9, 9>::identity() * 1e-4,
+        };
+        let mut f =
+            AirDataFilter::new(AirDataTuning::default(), model, &nav, &nav.omega_body_radps);
+        f.v_body_mps = Vector3::new(18.0, 1.0, 2.0);
+        f.wind_ned_mps = Vector3::new(2.0, -1.0, 0.3);
+        f.att_corr_rad = Vector3::new(1e-3, -2e-3, 3e-3);
+        f.aero_bias = SVector::<f64, 6>::from_column_slice(&[0.1, -0.2, 0.3, 0.01, -0.02, 0.03]);
+        f
+    }
+
+    fn error_between(a: &AirDataFilter, b: &AirDataFilter) -> Vec21 {
+        let mut e = Vec21::zeros();
+        e.fixed_rows_mut::<3>(ix::VEL)
+            .copy_from(&(a.v_body_mps - b.v_body_mps));
+        e.fixed_rows_mut::<3>(ix::RATE)
+            .copy_from(&(a.omega_radps - b.omega_radps));
+        e.fixed_rows_mut::<3>(ix::ATT)
+            .copy_from(&(a.quat_ned_body * b.quat_ned_body.inverse()).scaled_axis());
+        e.fixed_rows_mut::<3>(ix::WIND)
+            .copy_from(&(a.wind_ned_mps - b.wind_ned_mps));
+        e.fixed_rows_mut::<3>(ix::ATT_CORR)
+            .copy_from(&(a.att_corr_rad - b.att_corr_rad));
+        e.fixed_rows_mut::<6>(ix::AERO_FORCE)
+            .copy_from(&(a.aero_bias - b.aero_bias));
+        e
+    }
+
+    /// The transition matrix `exp(F dt)` of (C.1)-(C.7) matches a central difference of the
+    /// nominal time update: inject +-eps along each error direction, propagate one step,
+    /// difference. The nominal update is the midpoint rule while F is taken at the start of
+    /// the step, so they agree to O(dt^2 |dF/dx|): the attitude moves by |omega| dt = 0.008
+    /// rad in a step and rotates the gravity column g |omega| dt = 0.08 m/s^2 per rad, times
+    /// dt: 2e-3. Central differences at eps = 1e-6 are good to 1e-8.
+    #[test]
+    fn transition_matrix_matches_finite_differences_of_the_time_update() {
+        const EPS: f64 = 1e-6;
+        const TOL: f64 = 2e-3;
+        let m = model();
+        let base = filter(&m);
+        let u = m.u_trim + Inputs::new(0.02, -0.01, 0.01, 100.0);
+        let dt = 0.02;
+        let c = base.quat_ned_body.to_rotation_matrix().into_inner();
+        let big_f = base.jacobian(&m, &c);
+        let phi = expm_taylor4(&(big_f * dt));
+        // The block-wise transition is the same matrix, and applies as Phi P Phi'.
+        let transition = Transition::new(
+            big_f.fixed_view::<9, 9>(0, 0).into_owned(),
+            dt,
+            &base.tuning,
+        );
+        assert!((transition.matrix() - phi).abs().max() < 1e-12);
+        let p = base.p + Mat21::from_fn(|i, j| 1e-3 * ((i * 7 + j * 3) % 11) as f64);
+        let p = 0.5 * (p + p.transpose());
+        let mut applied = p;
+        transition.apply(&mut applied);
+        assert!((applied - phi * p * phi.transpose()).abs().max() < 1e-12);
+        for j in 0..ix::N {
+            let mut dx = Vec21::zeros();
+            dx[j] = EPS;
+            let (mut plus, mut minus) = (base.clone(), base.clone());
+            plus.inject(&dx);
+            minus.inject(&(-dx));
+            plus.predict(&m, &u, dt);
+            minus.predict(&m, &u, dt);
+            let column = error_between(&plus, &minus) / (2.0 * EPS);
+            for i in 0..ix::N {
+                assert!(
+                    (column[i] - phi[(i, j)]).abs() < TOL,
+                    "Phi[{i},{j}]: finite difference {} vs {}",
+                    column[i],
+                    phi[(i, j)]
+                );
+            }
+        }
+    }
+
+    /// The innovation of the velocity-and-attitude update falls by exactly `H dx` when the
+    /// filter's state is moved by `dx` (4.19)-(4.23): checked column by column with central
+    /// differences. The same for the specific-force update.
+    #[test]
+    fn measurement_jacobians_match_finite_differences() {
+        const EPS: f64 = 1e-6;
+        let m = model();
+        let base = filter(&m);
+        let u = m.u_trim + Inputs::new(0.02, -0.01, 0.01, 100.0);
+        let nav = NavMeasurement {
+            v_ned_mps: Vector3::new(14.0, 10.0, -1.5),
+            quat_ned_body: UnitQuaternion::from_euler_angles(0.51, 0.11, 0.79),
+            omega_body_radps: Vector3::zeros(),
+            f_body_mps2: Vector3::new(0.5, 0.3, -11.0),
+            cov: SMatrix::<f64, 9, 9>::identity(),
+        };
+        let nav_innovation = |f: &AirDataFilter| -> SVector<f64, 6> {
+            let c = f.quat_ned_body.to_rotation_matrix().into_inner();
+            let mut nu = SVector::<f64, 6>::zeros();
+            nu.fixed_rows_mut::<3>(0)
+                .copy_from(&(nav.v_ned_mps - (c * f.v_body_mps + f.wind_ned_mps)));
+            let rot = (nav.quat_ned_body * f.quat_ned_body.inverse()).scaled_axis();
+            nu.fixed_rows_mut::<3>(3).copy_from(&(rot - f.att_corr_rad));
+            nu
+        };
+        let force_innovation = |f: &AirDataFilter| -> Vector3<f64> {
+            let e = euler_from_quat_ned_body(&f.quat_ned_body);
+            let x_dot = f.rates(&m, &f.v_body_mps, &f.omega_radps, &f.quat_ned_body, &u);
+            nav.f_body_mps2
+                - (x_dot.fixed_rows::<3>(0) - gravity_body_mps2(e.phi_rad, e.theta_rad)
+                    + f.omega_radps.cross(&f.v_body_mps))
+        };
+        // H as the updates build it.
+        let c = base.quat_ned_body.to_rotation_matrix().into_inner();
+        let v_ned_air = c * base.v_body_mps;
+        let mut h_nav = SMatrix::<f64, 6, { ix::N }>::zeros();
+        h_nav.fixed_view_mut::<3, 3>(0, ix::VEL).copy_from(&c);
+        h_nav
+            .fixed_view_mut::<3, 3>(0, ix::ATT)
+            .copy_from(&(-v_ned_air.cross_matrix()));
+        h_nav
+            .fixed_view_mut::<3, 3>(0, ix::WIND)
+            .fill_with_identity();
+        h_nav
+            .fixed_view_mut::<3, 3>(3, ix::ATT)
+            .fill_with_identity();
+        h_nav
+            .fixed_view_mut::<3, 3>(3, ix::ATT_CORR)
+            .fill_with_identity();
+        let mut h_force = SMatrix::<f64, 3, { ix::N }>::zeros();
+        h_force
+            .fixed_view_mut::<3, 3>(0, ix::VEL)
+            .copy_from(&(m.a_vv + base.omega_radps.cross_matrix()));
+        h_force
+            .fixed_view_mut::<3, 3>(0, ix::RATE)
+            .copy_from(&(m.a_vw - base.v_body_mps.cross_matrix()));
+        h_force
+            .fixed_view_mut::<3, 3>(0, ix::AERO_FORCE)
+            .fill_with_identity();
+        for j in 0..ix::N {
+            let mut dx = Vec21::zeros();
+            dx[j] = EPS;
+            let (mut plus, mut minus) = (base.clone(), base.clone());
+            plus.inject(&dx);
+            minus.inject(&(-dx));
+            // nu(x + dx) = nu(x) - H dx
+            let d_nav = -(nav_innovation(&plus) - nav_innovation(&minus)) / (2.0 * EPS);
+            let d_force = -(force_innovation(&plus) - force_innovation(&minus)) / (2.0 * EPS);
+            for i in 0..6 {
+                // The attitude rows: log of a product of rotations is additive to first order
+                // only; at the 0.02 rad separation of this case the second-order term is 1e-2.
+                let tol = if i >= 3 { 2e-2 } else { 1e-6 };
+                assert!(
+                    (d_nav[i] - h_nav[(i, j)]).abs() < tol,
+                    "H_nav[{i},{j}]: {} vs {}",
+                    d_nav[i],
+                    h_nav[(i, j)]
+                );
+            }
+            for i in 0..3 {
+                assert!(
+                    (d_force[i] - h_force[(i, j)]).abs() < 1e-5,
+                    "H_force[{i},{j}]: {} vs {}",
+                    d_force[i],
+                    h_force[(i, j)]
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,360 @@
+//! The identified linear model recast as the air data filter's dynamics (thesis (3.51), (3.52)).
+//!
+//! A model file holds two decoupled axes, `[u w q theta]` and `[v p r phi]`, as perturbations
+//! from a trim. Filter 2 needs them as one 6-DoF system in the air-relative body velocity
+//! `V_B = [u v w]` and the body rates `omega = [p q r]`, with the three changes of thesis
+//! Sec. 3.2.2 that keep it usable far from trim:
+//!
+//! 1. attitude from the nonlinear kinematics (3.16), not `theta_dot = q`, `phi_dot = p`:
+//!    the A rows of `theta` and `phi` are not used;
+//! 2. gravity from the full attitude (3.43): the A entries `X_theta`, `Z_theta`, `Y_phi`,
+//!    which are the small-angle gravity terms, are replaced by
+//!    `g_B(phi, theta) - g_B(phi_trim, theta_trim)`;
+//! 3. aerodynamic bias states `b_Aero` added to the six rows (3.44)-(3.49) (held by the filter).
+//!
+//! $$ \dot V_B = A_{VV}\,\delta V + A_{V\omega}\,\delta\omega + B_V\,\delta U + b_V
+//!    + g_B(\phi,\theta) - g_B(\bar\phi,\bar\theta) + b_{Aero,V} \qquad (3.51) $$
+//!
+//! $$ \dot\omega = A_{\omega V}\,\delta V + A_{\omega\omega}\,\delta\omega + B_\omega\,\delta U
+//!    + b_\omega + b_{Aero,\omega} \qquad (3.52) $$
+//!
+//! with $g_B = g\,[-\sin\theta,\ \cos\theta\sin\phi,\ \cos\theta\cos\phi]$ [m/s^2, body axes],
+//! `delta` meaning minus the trim, and `b_V`, `b_omega` the model file's constant bias rows.
+//! The moment rows' attitude columns (`M_theta`, `L_phi`, `N_phi`) have no physics behind them
+//! (the identifier's Appendix C structure holds them at zero) and are not used either.
+//!
+//! Inputs are packed in a fixed order, `[elevator, aileron, rudder, rpm or thrust]`; an input
+//! the model does not have has a zero column.
+
+use aerofit_core::G0_MPS2;
+use aerofit_model::{Axis, LinearModel, ModelError};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// Number of packed inputs.
+pub const N_INPUTS: usize = 4;
+
+/// Packed input vector `[elevator_rad, aileron_rad, rudder_rad, rpm | thrust_n]`.
+pub type Inputs = SVector<f64, N_INPUTS>;
+
+/// The linear model as 6-DoF dynamics of `[V_B; omega]` (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelDynamics {
+    /// d(V_B_dot)/d(V_B) [1/s]: `[[X_u 0 X_w] [0 Y_v 0] [Z_u 0 Z_w]]` (C.3).
+    pub a_vv: Matrix3<f64>,
+    /// d(V_B_dot)/d(omega) [m/s/rad]: `[[0 X_q 0] [Y_p 0 Y_r] [0 Z_q 0]]` (C.4).
+    pub a_vw: Matrix3<f64>,
+    /// d(omega_dot)/d(V_B) [rad/s/m]: `[[0 L_v 0] [M_u 0 M_w] [0 N_v 0]]` (C.6).
+    pub a_wv: Matrix3<f64>,
+    /// d(omega_dot)/d(omega) [1/s]: `[[L_p 0 L_r] [0 M_q 0] [N_p 0 N_r]]` (C.6).
+    pub a_ww: Matrix3<f64>,
+    /// d([V_B_dot; omega_dot])/d(inputs) (C.9), columns in the packed input order.
+    pub b: SMatrix<f64, 6, N_INPUTS>,
+    /// Constant bias of `[V_B_dot; omega_dot]` from the model file.
+    pub bias: SVector<f64, 6>,
+    /// Trim air-relative body velocity [m/s].
+    pub v_trim_body_mps: Vector3<f64>,
+    /// Trim body rates [rad/s] (zero for a straight-flight trim).
+    pub omega_trim_radps: Vector3<f64>,
+    /// Trim roll attitude [rad].
+    pub phi_trim_rad: f64,
+    /// Trim pitch attitude [rad].
+    pub theta_trim_rad: f64,
+    /// Trim inputs, packed.
+    pub u_trim: Inputs,
+    /// Trim true airspeed [m/s] (the scheduling variable).
+    pub airspeed_trim_mps: f64,
+    /// Airspeed envelope of the identification data [m/s].
+    pub envelope_airspeed_mps: [f64; 2],
+}
+
+/// Which flight-log column each packed input slot reads (None: the model has no such input).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct InputColumns(pub [Option<String>; N_INPUTS]);
+
+/// Specific gravity in body axes, thesis (3.43): `g [-sin(theta), cos(theta) sin(phi),
+/// cos(theta) cos(phi)]` [m/s^2].
+pub fn gravity_body_mps2(phi_rad: f64, theta_rad: f64) -> Vector3<f64> {
+    let (sp, cp) = phi_rad.sin_cos();
+    let (st, ct) = theta_rad.sin_cos();
+    G0_MPS2 * Vector3::new(-st, ct * sp, ct * cp)
+}
+
+/// The packed slot of an input name.
+fn input_slot(name: &str) -> Option<usize> {
+    match name {
+        "elevator_rad" => Some(0),
+        "aileron_rad" => Some(1),
+        "rudder_rad" => Some(2),
+        "rpm" | "thrust_n" => Some(3),
+        _ => None,
+    }
+}
+
+impl ModelDynamics {
+    /// Builds the dynamics from a model with both axes; `source_name` names it in errors.
+    ///
+    /// # Errors
+    /// An axis is absent (the estimator needs both), or a trim value is missing.
+    pub fn from_model(
+        model: &LinearModel,
+        source_name: &str,
+    ) -> Result<(Self, InputColumns), ModelError> {
+        model.check(source_name)?;
+        let lon = model.require_axis(Axis::Longitudinal, source_name)?;
+        let lat = model.require_axis(Axis::Lateral, source_name)?;
+        let trim = |name: &str| {
+            model
+                .trim_value(name)
+                .ok_or_else(|| ModelError::MissingTrim {
+                    source_name: source_name.to_owned(),
+                    names: vec![name.to_owned()],
+                })
+        };
+        // Longitudinal states u=0 w=1 q=2 theta=3; lateral v=0 p=1 r=2 phi=3 (model-file-v1).
+        let (la, ta) = (&lon.a, &lat.a);
+        let a_vv = Matrix3::new(
+            la[0][0], 0.0, la[0][1], //
+            0.0, ta[0][0], 0.0, //
+            la[1][0], 0.0, la[1][1],
+        );
+        let a_vw = Matrix3::new(
+            0.0, la[0][2], 0.0, //
+            ta[0][1], 0.0, ta[0][2], //
+            0.0, la[1][2], 0.0,
+        );
+        let a_wv = Matrix3::new(
+            0.0, ta[1][0], 0.0, //
+            la[2][0], 0.0, la[2][1], //
+            0.0, ta[2][0], 0.0,
+        );
+        let a_ww = Matrix3::new(
+            ta[1][1], 0.0, ta[1][2], //
+            0.0, la[2][2], 0.0, //
+            ta[2][1], 0.0, ta[2][2],
+        );
+        // Rows of [u v w p q r] in each axis's state order.
+        let lon_rows = [(0usize, 0usize), (2, 1), (4, 2)]; // (6-DoF row, axis row)
+        let lat_rows = [(1usize, 0usize), (3, 1), (5, 2)];
+        let mut b = SMatrix::<f64, 6, N_INPUTS>::zeros();
+        let mut bias = SVector::<f64, 6>::zeros();
+        let mut columns: [Option<String>; N_INPUTS] = Default::default();
+        let mut u_trim = Inputs::zeros();
+        for (axis, rows) in [(lon, lon_rows), (lat, lat_rows)] {
+            for (j, name) in axis.inputs.iter().enumerate() {
+                let slot = input_slot(name).ok_or_else(|| ModelError::Parse {
+                    source_name: source_name.to_owned(),
+                    line: 0,
+                    column: 0,
+                    message: format!("input `{name}` is not one model-file-v1 allows"),
+                })?;
+                for &(row6, row_axis) in &rows {
+                    b[(row6, slot)] = axis.b[row_axis][j];
+                }
+                u_trim[slot] = trim(name)?;
+                columns[slot] = Some(name.clone());
+            }
+            for &(row6, row_axis) in &rows {
+                bias[row6] = axis.bias[row_axis];
+            }
+        }
+        Ok((
+            Self {
+                a_vv,
+                a_vw,
+                a_wv,
+                a_ww,
+                b,
+                bias,
+                v_trim_body_mps: Vector3::new(trim("u_mps")?, trim("v_mps")?, trim("w_mps")?),
+                omega_trim_radps: Vector3::new(
+                    trim("p_radps")?,
+                    trim("q_radps")?,
+                    trim("r_radps")?,
+                ),
+                phi_trim_rad: trim("phi_rad")?,
+                theta_trim_rad: trim("theta_rad")?,
+                u_trim,
+                airspeed_trim_mps: trim("airspeed_mps")?,
+                envelope_airspeed_mps: model.envelope.airspeed_mps,
+            },
+            InputColumns(columns),
+        ))
+    }
+
+    /// The 6x6 state matrix of `[V_B; omega]`.
+    pub fn a6(&self) -> SMatrix<f64, 6, 6> {
+        let mut a = SMatrix::<f64, 6, 6>::zeros();
+        a.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.a_vv);
+        a.fixed_view_mut::<3, 3>(0, 3).copy_from(&self.a_vw);
+        a.fixed_view_mut::<3, 3>(3, 0).copy_from(&self.a_wv);
+        a.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.a_ww);
+        a
+    }
+
+    /// `[V_B_dot; omega_dot]` of (3.51), (3.52) without the `b_Aero` states (the filter adds
+    /// them): body velocity [m/s], body rates [rad/s], attitude [rad], packed inputs.
+    pub fn derivative(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+        phi_rad: f64,
+        theta_rad: f64,
+        u: &Inputs,
+    ) -> SVector<f64, 6> {
+        let dv = v_body_mps - self.v_trim_body_mps;
+        let dw = omega_radps - self.omega_trim_radps;
+        let du = u - self.u_trim;
+        let mut x_dot = self.b * du + self.bias;
+        let v_dot = self.a_vv * dv + self.a_vw * dw + gravity_body_mps2(phi_rad, theta_rad)
+            - gravity_body_mps2(self.phi_trim_rad, self.theta_trim_rad);
+        let w_dot = self.a_wv * dv + self.a_ww * dw;
+        for k in 0..3 {
+            x_dot[k] += v_dot[k];
+            x_dot[3 + k] += w_dot[k];
+        }
+        x_dot
+    }
+
+    /// The model at fraction `t` (0..1) of the way from `self` to `other`: every matrix,
+    /// bias and trim value interpolated linearly (used by scheduled sets).
+    pub fn lerp(&self, other: &Self, t: f64) -> Self {
+        let mix = |a: f64, b: f64| a + t * (b - a);
+        Self {
+            a_vv: self.a_vv + (other.a_vv - self.a_vv) * t,
+            a_vw: self.a_vw + (other.a_vw - self.a_vw) * t,
+            a_wv: self.a_wv + (other.a_wv - self.a_wv) * t,
+            a_ww: self.a_ww + (other.a_ww - self.a_ww) * t,
+            b: self.b + (other.b - self.b) * t,
+            bias: self.bias.lerp(&other.bias, t),
+            v_trim_body_mps: self.v_trim_body_mps.lerp(&other.v_trim_body_mps, t),
+            omega_trim_radps: self.omega_trim_radps.lerp(&other.omega_trim_radps, t),
+            phi_trim_rad: mix(self.phi_trim_rad, other.phi_trim_rad),
+            theta_trim_rad: mix(self.theta_trim_rad, other.theta_trim_rad),
+            u_trim: self.u_trim.lerp(&other.u_trim, t),
+            airspeed_trim_mps: mix(self.airspeed_trim_mps, other.airspeed_trim_mps),
+            envelope_airspeed_mps: [
+                mix(
+                    self.envelope_airspeed_mps[0],
+                    other.envelope_airspeed_mps[0],
+                ),
+                mix(
+                    self.envelope_airspeed_mps[1],
+                    other.envelope_airspeed_mps[1],
+                ),
+            ],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
+
+    fn us120_model() -> LinearModel {
+        let af = airframes::ultrastick120();
+        let spec = TrimSpec {
+            airspeed_mps: 19.0,
+            bank_rad: 0.0,
+            gamma_rad: 0.0,
+            altitude_m: 300.0,
+        };
+        linear_model(&af, &trim(&af, &spec).expect("19 m/s trims"))
+    }
+
+    #[test]
+    fn gravity_in_level_flight_points_down_the_body_z_axis() {
+        let g = gravity_body_mps2(0.0, 0.0);
+        assert!((g - Vector3::new(0.0, 0.0, G0_MPS2)).norm() < 1e-12);
+        // 90 deg bank: all of gravity along the right wing.
+        let g = gravity_body_mps2(std::f64::consts::FRAC_PI_2, 0.0);
+        assert!((g - Vector3::new(0.0, G0_MPS2, 0.0)).norm() < 1e-12);
+    }
+
+    /// Near trim the 6-DoF form with nonlinear gravity is the model file's two axes: its
+    /// derivative with respect to every state and input, by central differences, equals the
+    /// model's A and B entries, including the small-angle gravity columns X_theta, Z_theta and
+    /// Y_phi that (3.43) replaces. Central differences of a function that is linear except
+    /// for sin and cos of the angles are exact to O(eps^2) = 1e-10.
+    #[test]
+    fn linearisation_at_trim_reproduces_the_model_file() {
+        let model = us120_model();
+        let (d, _) = ModelDynamics::from_model(&model, "us120").unwrap();
+        let lon = model.longitudinal.as_ref().unwrap();
+        let lat = model.lateral.as_ref().unwrap();
+        let eps = 1e-5;
+        // Full state [u v w p q r phi theta] and packed inputs, at trim.
+        let x0 = [
+            d.v_trim_body_mps.x,
+            d.v_trim_body_mps.y,
+            d.v_trim_body_mps.z,
+            0.0,
+            0.0,
+            0.0,
+            d.phi_trim_rad,
+            d.theta_trim_rad,
+        ];
+        let eval = |x: &[f64; 8], u: &Inputs| {
+            d.derivative(
+                &Vector3::new(x[0], x[1], x[2]),
+                &Vector3::new(x[3], x[4], x[5]),
+                x[6],
+                x[7],
+                u,
+            )
+        };
+        let column = |j: usize| {
+            let (mut xp, mut xm) = (x0, x0);
+            xp[j] += eps;
+            xm[j] -= eps;
+            (eval(&xp, &d.u_trim) - eval(&xm, &d.u_trim)) / (2.0 * eps)
+        };
+        // (6-DoF row, lon or lat, axis row) and (full-state column, axis column).
+        let lon_rows = [(0, 0), (2, 1), (4, 2)];
+        let lat_rows = [(1, 0), (3, 1), (5, 2)];
+        let lon_cols = [(0, 0), (2, 1), (4, 2), (7, 3)];
+        let lat_cols = [(1, 0), (3, 1), (5, 2), (6, 3)];
+        for (rows, cols, axis) in [(lon_rows, lon_cols, lon), (lat_rows, lat_cols, lat)] {
+            for &(col, axis_col) in &cols {
+                let dx = column(col);
+                for &(row, axis_row) in &rows {
+                    let expected = axis.a[axis_row][axis_col];
+                    assert!(
+                        (dx[row] - expected).abs() < 1e-6 * (1.0 + expected.abs()),
+                        "{} A[{axis_row}][{axis_col}]: {} vs {expected}",
+                        axis.states[axis_row],
+                        dx[row]
+                    );
+                }
+            }
+        }
+        // At trim the derivative is the model's bias.
+        let at_trim = eval(&x0, &d.u_trim);
+        assert!((at_trim - d.bias).norm() < 1e-12);
+    }
+
+    #[test]
+    fn an_axis_missing_from_the_model_is_refused_by_name() {
+        let mut model = us120_model();
+        model.lateral = None;
+        let e = ModelDynamics::from_model(&model, "lon-only.json").unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("lon-only.json") && text.contains("lateral"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn interpolation_between_two_models_is_linear_in_every_entry() {
+        let (a, _) = ModelDynamics::from_model(&us120_model(), "a").unwrap();
+        let mut b = a;
+        b.a_vv *= 2.0;
+        b.u_trim[3] += 100.0;
+        b.airspeed_trim_mps += 4.0;
+        let m = a.lerp(&b, 0.25);
+        assert!((m.a_vv - a.a_vv * 1.25).norm() < 1e-12);
+        assert!((m.u_trim[3] - (a.u_trim[3] + 25.0)).abs() < 1e-9);
+        assert!((m.airspeed_trim_mps - (a.airspeed_trim_mps + 1.0)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,184 @@
+//! Error statistics of an estimate against a reference: the `truth_*` columns of a simulated
+//! flight, or else the conventional air data columns.
+//!
+//! This is evaluation, not estimation: [`run_estimator`](crate::run_estimator) never reads these
+//! columns; only this module does, after the fact, row by row, so it streams like the filter.
+//!
+//! The convergence transient is excluded by time: statistics start `settle_s` after Filter 2
+//! starts (default [`DEFAULT_SETTLE_S`]). A fixed time, not a test on the filter's own sigmas,
+//! so that a filter that never converges cannot hide its errors by excluding itself.
+
+use crate::EstimateRow;
+use aerofit_flightlog::{FlightLog, columns as col};
+use serde::Serialize;
+
+/// Seconds after Filter 2 starts that the statistics leave out: the initial uncertainty (5 m/s
+/// of wind) is resolved by the first heading change and the aero-bias states settle in about
+/// a third of their 50 s correlation time.
+pub const DEFAULT_SETTLE_S: f64 = 30.0;
+
+/// Which columns the reference came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceKind {
+    /// `truth_airspeed_mps`, `truth_alpha_rad`, `truth_beta_rad`, `truth_wind_*`.
+    Truth,
+    /// `airspeed_mps`, `alpha_rad`, `beta_rad` (no wind reference).
+    AirData,
+}
+
+/// Reference columns of a flight.
+#[derive(Clone, Copy, Debug)]
+pub struct Reference<'a> {
+    kind: ReferenceKind,
+    airspeed: &'a [f64],
+    alpha: &'a [f64],
+    beta: &'a [f64],
+    wind: Option<[&'a [f64]; 3]>,
+}
+
+impl<'a> Reference<'a> {
+    /// The truth columns if the flight has them, else the air data columns, else `None`.
+    pub fn from_log(log: &'a FlightLog) -> Option<Self> {
+        let get = |n: &str| log.column(n);
+        if let (Some(v), Some(a), Some(b)) = (
+            get(col::TRUTH_AIRSPEED),
+            get(col::TRUTH_ALPHA),
+            get(col::TRUTH_BETA),
+        ) {
+            let wind = match (
+                get(col::TRUTH_WIND_N),
+                get(col::TRUTH_WIND_E),
+                get(col::TRUTH_WIND_D),
+            ) {
+                (Some(n), Some(e), Some(d)) => Some([n, e, d]),
+                _ => None,
+            };
+            return Some(Self {
+                kind: ReferenceKind::Truth,
+                airspeed: v,
+                alpha: a,
+                beta: b,
+                wind,
+            });
+        }
+        match (get(col::AIRSPEED), get(col::ALPHA), get(col::BETA)) {
+            (Some(v), Some(a), Some(b)) => Some(Self {
+                kind: ReferenceKind::AirData,
+                airspeed: v,
+                alpha: a,
+                beta: b,
+                wind: None,
+            }),
+            _ => None,
+        }
+    }
+
+    /// Which columns these are.
+    pub fn kind(&self) -> ReferenceKind {
+        self.kind
+    }
+}
+
+/// Running error statistics of one quantity.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QuantityStats {
+    n: u64,
+    sum_sq: f64,
+    sum: f64,
+    max_abs: f64,
+    inside_3sigma: u64,
+}
+
+impl QuantityStats {
+    fn add(&mut self, error: f64, sigma: f64) {
+        if !error.is_finite() {
+            return;
+        }
+        self.n += 1;
+        self.sum += error;
+        self.sum_sq += error * error;
+        self.max_abs = self.max_abs.max(error.abs());
+        self.inside_3sigma += u64::from(error.abs() <= 3.0 * sigma);
+    }
+
+    /// Samples counted.
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+
+    /// Root mean square error.
+    pub fn rms(&self) -> f64 {
+        (self.sum_sq / self.n.max(1) as f64).sqrt()
+    }
+
+    /// Mean error (bias).
+    pub fn mean(&self) -> f64 {
+        self.sum / self.n.max(1) as f64
+    }
+
+    /// Largest absolute error.
+    pub fn max_abs(&self) -> f64 {
+        self.max_abs
+    }
+
+    /// Fraction of samples with |error| <= 3 sigma (the filter's own sigma).
+    pub fn fraction_inside_3sigma(&self) -> f64 {
+        self.inside_3sigma as f64 / self.n.max(1) as f64
+    }
+}
+
+/// Error statistics of V, alpha, beta and the wind over a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorStats {
+    /// Transient left out after Filter 2 starts [s].
+    pub settle_s: f64,
+    /// First time counted [s] (None until the first row).
+    pub from_time_s: Option<f64>,
+    /// Airspeed error [m/s].
+    pub airspeed: QuantityStats,
+    /// Angle-of-attack error [rad].
+    pub alpha: QuantityStats,
+    /// Sideslip error [rad].
+    pub beta: QuantityStats,
+    /// Wind error N, E, D [m/s] (truth reference only).
+    pub wind: [QuantityStats; 3],
+    start_s: Option<f64>,
+}
+
+impl ErrorStats {
+    /// Empty statistics that leave out `settle_s` after the first row.
+    pub fn new(settle_s: f64) -> Self {
+        Self {
+            settle_s,
+            from_time_s: None,
+            airspeed: QuantityStats::default(),
+            alpha: QuantityStats::default(),
+            beta: QuantityStats::default(),
+            wind: [QuantityStats::default(); 3],
+            start_s: None,
+        }
+    }
+
+    /// Adds one estimator row, compared with the reference at the same flight-log row.
+    pub fn add(&mut self, row: &EstimateRow, reference: &Reference<'_>) {
+        let start = *self.start_s.get_or_insert(row.time_s);
+        if row.time_s < start + self.settle_s {
+            return;
+        }
+        self.from_time_s.get_or_insert(row.time_s);
+        let k = row.row;
+        let a = &row.air;
+        self.airspeed
+            .add(a.airspeed_mps - reference.airspeed[k], a.airspeed_sigma_mps);
+        self.alpha
+            .add(a.alpha_rad - reference.alpha[k], a.alpha_sigma_rad);
+        self.beta
+            .add(a.beta_rad - reference.beta[k], a.beta_sigma_rad);
+        if let Some(w) = reference.wind {
+            for (i, (stats, column)) in self.wind.iter_mut().zip(w).enumerate() {
+                stats.add(a.wind_ned_mps[i] - column[k], a.wind_sigma_mps[i]);
+            }
+        }
+    }
+}

@@ -1,0 +1,358 @@
+//! Tuning of the air data filter (Filter 2): process noise, initial uncertainty, update rate.
+//!
+//! A tuning file is JSON with any subset of these keys over the defaults (or over a
+//! [`Turbulence`] preset); unknown keys are refused, so a typo cannot silently leave a
+//! default in place.
+//!
+//! The defaults are the thesis's flight-test values (4.29), (5.1), (5.2) in SI units, except
+//! where our measurements showed them unable to hold the error inside its 3 sigma. Those were
+//! chosen on simulated tuning flights (Ultra Stick 120 at 19 m/s: doublets, 45 deg turns and
+//! mixed flights with winds and seeds the bundled flights do not use), never on the flights
+//! the tests judge:
+//!
+//! | setting | thesis (5.2) | default | why |
+//! |---|---|---|---|
+//! | `aero_force_bias` | 0.05 m/s^2, 50 s | 0.5 m/s^2, 10 s | in a 45 deg turn the linear model's force error reaches 1.3 m/s^2 within seconds (measured with the true linearisation); the thesis value lets it through and the gate then rejects every update |
+//! | `aero_moment_bias` | 0.05 deg/s^2, 50 s | 0.2 rad/s^2, 10 s | the same in roll reversals |
+//! | `attitude_correlated` | 0.01 deg, 100 s | 0.005 deg, 100 s | with the specific-force update the attitude is held by Filter 1; a looser correlated error lets beta drift |
+//! | specific-force update | (none) | on | `alpha` in turns: 0.2 deg RMS instead of 0.9 |
+//!
+//! Reading of the extracted text: (5.2) gives `sigma_L = sigma_M = sigma_N = 0.05 /sec^2`
+//! with the degree sign lost; (5.1) gives the same states' initial sigma as `0.2 deg/sec^2`,
+//! so both are read as deg/s^2.
+
+use serde::{Deserialize, Serialize};
+
+/// A first-order Gauss-Markov process (thesis (3.47)-(3.49), (3.55)-(3.57)): steady-state
+/// 1-sigma and correlation time. Its white driving noise has spectral density
+/// `q = 2 sigma^2 / tau`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussMarkov {
+    /// Steady-state 1-sigma, in the state's unit.
+    pub std: f64,
+    /// Correlation time [s].
+    pub tau_s: f64,
+}
+
+impl GaussMarkov {
+    /// Spectral density of the driving white noise, `2 sigma^2 / tau` [unit^2/s].
+    pub fn psd(&self) -> f64 {
+        2.0 * self.std * self.std / self.tau_s
+    }
+}
+
+/// Filter 2 tuning. Every field has the thesis default; see the module docs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AirDataTuning {
+    /// Noise of the measured surface positions, per sample [rad] (5.2): sigma_e, a, r = 0.8 deg.
+    pub surface_noise_std_rad: f64,
+    /// Noise of the measured rpm, per sample [rev/min] (5.2): 400 rpm.
+    pub rpm_noise_std: f64,
+    /// Noise of a measured thrust, per sample [N] (used when the model's input is thrust).
+    pub thrust_noise_std_n: f64,
+    /// Pseudo-wind, north and east [m/s] (5.2): 0.05 m/s, 50 s.
+    pub wind_ne: GaussMarkov,
+    /// Pseudo-wind, down [m/s] (5.2): 0.02 m/s, 100 s.
+    pub wind_d: GaussMarkov,
+    /// Correlated attitude error of Filter 1 [rad] ((5.2): 0.01 deg, 100 s; default 0.005 deg).
+    pub attitude_correlated: GaussMarkov,
+    /// Aerodynamic force bias X_b, Y_b, Z_b [m/s^2] ((5.2): 0.05 m/s^2, 50 s; default 0.5,
+    /// 10 s, see the module docs).
+    pub aero_force_bias: GaussMarkov,
+    /// Aerodynamic side-force bias Y_b [m/s^2] (the thesis has one setting for all three
+    /// forces; the side force's model error is the smallest, and holding it tighter lets the
+    /// lateral specific force tell sideslip from a Filter 1 heading error).
+    pub aero_side_force_bias: GaussMarkov,
+    /// Aerodynamic moment bias L_b, M_b, N_b [rad/s^2] ((5.2): 0.05 deg/s^2, 50 s; default
+    /// 0.2 rad/s^2, 10 s).
+    pub aero_moment_bias: GaussMarkov,
+    /// Initial 1-sigma of the body velocity u, v, w [m/s] (4.29): 5, 2, 2.
+    pub init_velocity_std_mps: [f64; 3],
+    /// Initial 1-sigma of the body rates [rad/s] (4.29: the gyro noise), 0.1 deg/s.
+    pub init_rate_std_radps: f64,
+    /// Initial 1-sigma of the pseudo-wind N, E, D [m/s] (4.29): 5, 5, 3.
+    pub init_wind_std_mps: [f64; 3],
+    /// Initial 1-sigma of the correlated attitude error [rad] (4.29): 0.1 deg.
+    pub init_attitude_correlated_std_rad: f64,
+    /// Initial 1-sigma of the force biases [m/s^2] (5.1): 0.1.
+    pub init_aero_force_bias_std_mps2: f64,
+    /// Initial 1-sigma of the moment biases [rad/s^2] (5.1): 0.2 deg/s^2.
+    pub init_aero_moment_bias_std_radps2: f64,
+    /// Shortest time between measurement updates [s]: an update is made at the first Filter 1
+    /// GPS update at least this long after the previous one (the thesis updates at 2.5 Hz).
+    pub update_period_s: f64,
+    /// Innovation gate: chi-square of the 6-dof innovation above which an update is rejected
+    /// (99.99% point of chi-square with 6 dof).
+    pub gate_chi2: f64,
+    /// Innovation gate of the specific-force update (99.99% point of chi-square, 3 dof).
+    pub gate_chi2_force: f64,
+    /// Velocity-and-attitude updates rejected in a row after which the covariance is scaled
+    /// up to fit the innovation and the update applied (see `AirDataFilter::update_nav`).
+    pub recover_after_rejections: u32,
+    /// Also update, with each velocity-and-attitude update, on Filter 1's bias-corrected
+    /// specific force against the model's force rows (an extension of (4.14); see
+    /// `AirDataFilter::update_specific_force`).
+    pub specific_force_measurement: bool,
+    /// 1-sigma of the model's force prediction error in the specific-force update [m/s^2]
+    /// (what `b_Aero` does not follow: the linear model's error from sample to sample).
+    pub specific_force_model_std_mps2: [f64; 3],
+    /// Let the wind's driving noise move the air-relative velocity the opposite way, so that
+    /// a gust leaves the ground velocity continuous (see `AirDataFilter::predict`).
+    pub gust_coupling: bool,
+    /// Filter 2 starts once the aircraft is airborne: ground speed above this fraction of the
+    /// model's lowest trim airspeed (thesis Sec. 4.3 uses 1.2 x stall speed; a trim speed is at
+    /// least 1.3 x stall, so 0.9 x trim is at or above 1.2 x stall), or a climb rate above
+    /// `start_climb_rate_mps`.
+    pub start_speed_fraction_of_trim: f64,
+    /// Climb rate that also counts as airborne [m/s] (thesis Sec. 4.3).
+    pub start_climb_rate_mps: f64,
+}
+
+impl Default for AirDataTuning {
+    fn default() -> Self {
+        Self {
+            surface_noise_std_rad: 0.8f64.to_radians(),
+            rpm_noise_std: 400.0,
+            thrust_noise_std_n: 2.0,
+            wind_ne: GaussMarkov {
+                std: 0.05,
+                tau_s: 50.0,
+            },
+            wind_d: GaussMarkov {
+                std: 0.02,
+                tau_s: 100.0,
+            },
+            attitude_correlated: GaussMarkov {
+                std: 0.005f64.to_radians(),
+                tau_s: 100.0,
+            },
+            aero_force_bias: GaussMarkov {
+                std: 0.5,
+                tau_s: 10.0,
+            },
+            aero_side_force_bias: GaussMarkov {
+                std: 0.5,
+                tau_s: 10.0,
+            },
+            aero_moment_bias: GaussMarkov {
+                std: 0.2,
+                tau_s: 10.0,
+            },
+            init_velocity_std_mps: [5.0, 2.0, 2.0],
+            init_rate_std_radps: 0.1f64.to_radians(),
+            init_wind_std_mps: [5.0, 5.0, 3.0],
+            init_attitude_correlated_std_rad: 0.1f64.to_radians(),
+            init_aero_force_bias_std_mps2: 0.1,
+            init_aero_moment_bias_std_radps2: 0.2f64.to_radians(),
+            update_period_s: 0.4,
+            gate_chi2: 27.86,
+            gate_chi2_force: 21.11,
+            recover_after_rejections: 5,
+            specific_force_measurement: true,
+            specific_force_model_std_mps2: [0.3, 0.3, 0.3],
+            gust_coupling: true,
+            start_speed_fraction_of_trim: 0.9,
+            start_climb_rate_mps: 1.0,
+        }
+    }
+}
+
+/// How rough the air was, as the pilot reports it (MIL-F-8785C levels). It sets how fast the
+/// pseudo-wind may change: in turbulence the wind is not a slowly wandering constant.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Turbulence {
+    /// Calm air: the thesis's slowly wandering wind (5.2).
+    #[default]
+    None,
+    /// Light turbulence (W20 = 15 kt).
+    Light,
+    /// Moderate turbulence (W20 = 30 kt): the light settings with twice the gust intensity.
+    Moderate,
+}
+
+impl Turbulence {
+    /// Parses `none`, `light` or `moderate`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "none" => Some(Self::None),
+            "light" => Some(Self::Light),
+            "moderate" => Some(Self::Moderate),
+            _ => None,
+        }
+    }
+}
+
+impl AirDataTuning {
+    /// The defaults with the wind and model-error settings for `turbulence`.
+    ///
+    /// Light: gusts of about 1 m/s changing within seconds (the Dryden intensities at a few
+    /// hundred metres are 0.5-1 m/s with scale lengths that the aircraft crosses in 10-20 s);
+    /// the values were chosen by a search over simulated tuning flights in light turbulence
+    /// (seeds and winds other than the bundled flights'), for the smallest worst-case RMS
+    /// error with at least 99% of the errors inside 3 sigma. In turbulence the specific-force
+    /// update does not help: the gusts move the force faster than the wind states can follow.
+    pub fn for_turbulence(turbulence: Turbulence) -> Self {
+        let light = Self {
+            wind_ne: GaussMarkov {
+                std: 1.1,
+                tau_s: 4.3,
+            },
+            wind_d: GaussMarkov {
+                std: 1.1,
+                tau_s: 22.6,
+            },
+            aero_force_bias: GaussMarkov {
+                std: 0.7,
+                tau_s: 52.0,
+            },
+            aero_moment_bias: GaussMarkov {
+                std: 0.19,
+                tau_s: 33.0,
+            },
+            attitude_correlated: GaussMarkov {
+                std: 0.02f64.to_radians(),
+                tau_s: 100.0,
+            },
+            specific_force_measurement: false,
+            ..Self::default()
+        };
+        match turbulence {
+            Turbulence::None => Self::default(),
+            Turbulence::Light => light,
+            Turbulence::Moderate => Self {
+                wind_ne: GaussMarkov {
+                    std: 2.0 * light.wind_ne.std,
+                    ..light.wind_ne
+                },
+                wind_d: GaussMarkov {
+                    std: 2.0 * light.wind_d.std,
+                    ..light.wind_d
+                },
+                ..light
+            },
+        }
+    }
+
+    /// Parses a tuning file's text over `base` (any subset of the fields; the rest keep the
+    /// values of `base`).
+    ///
+    /// # Errors
+    /// Not JSON, an unknown key, or a value that is not a positive finite number.
+    pub fn from_json_str_over(text: &str, base: &Self) -> Result<Self, String> {
+        let mut value = serde_json::to_value(base).map_err(|e| e.to_string())?;
+        let patch: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let serde_json::Value::Object(patch) = patch else {
+            return Err("a tuning file is a JSON object".to_owned());
+        };
+        for (key, v) in patch {
+            value[&key] = v;
+        }
+        let t: Self = serde_json::from_value(value).map_err(|e| e.to_string())?;
+        t.check()?;
+        Ok(t)
+    }
+
+    /// Parses a tuning file's text (any subset of the fields; the rest keep their defaults).
+    ///
+    /// # Errors
+    /// Not JSON, an unknown key, or a value that is not a positive finite number.
+    pub fn from_json_str(text: &str) -> Result<Self, String> {
+        Self::from_json_str_over(text, &Self::default())
+    }
+
+    /// Checks every value is finite and positive (the gate and periods too).
+    ///
+    /// # Errors
+    /// The name of the first bad field.
+    pub fn check(&self) -> Result<(), String> {
+        let gm = [
+            ("wind_ne", self.wind_ne),
+            ("wind_d", self.wind_d),
+            ("attitude_correlated", self.attitude_correlated),
+            ("aero_force_bias", self.aero_force_bias),
+            ("aero_side_force_bias", self.aero_side_force_bias),
+            ("aero_moment_bias", self.aero_moment_bias),
+        ];
+        let mut values: Vec<(String, f64)> = vec![
+            ("surface_noise_std_rad".into(), self.surface_noise_std_rad),
+            ("rpm_noise_std".into(), self.rpm_noise_std),
+            ("thrust_noise_std_n".into(), self.thrust_noise_std_n),
+            ("init_rate_std_radps".into(), self.init_rate_std_radps),
+            (
+                "init_attitude_correlated_std_rad".into(),
+                self.init_attitude_correlated_std_rad,
+            ),
+            (
+                "init_aero_force_bias_std_mps2".into(),
+                self.init_aero_force_bias_std_mps2,
+            ),
+            (
+                "init_aero_moment_bias_std_radps2".into(),
+                self.init_aero_moment_bias_std_radps2,
+            ),
+            ("update_period_s".into(), self.update_period_s),
+            ("gate_chi2".into(), self.gate_chi2),
+            ("gate_chi2_force".into(), self.gate_chi2_force),
+            (
+                "recover_after_rejections".into(),
+                f64::from(self.recover_after_rejections),
+            ),
+            (
+                "start_speed_fraction_of_trim".into(),
+                self.start_speed_fraction_of_trim,
+            ),
+            ("start_climb_rate_mps".into(), self.start_climb_rate_mps),
+        ];
+        for (name, g) in gm {
+            values.push((format!("{name}.std"), g.std));
+            values.push((format!("{name}.tau_s"), g.tau_s));
+        }
+        for (k, v) in self.init_velocity_std_mps.iter().enumerate() {
+            values.push((format!("init_velocity_std_mps[{k}]"), *v));
+        }
+        for (k, v) in self.specific_force_model_std_mps2.iter().enumerate() {
+            values.push((format!("specific_force_model_std_mps2[{k}]"), *v));
+        }
+        for (k, v) in self.init_wind_std_mps.iter().enumerate() {
+            values.push((format!("init_wind_std_mps[{k}]"), *v));
+        }
+        match values.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+            Some((name, v)) => Err(format!("`{name}` is {v}; it must be a positive number")),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_partial_file_keeps_the_other_defaults_and_typos_are_refused() {
+        let t = AirDataTuning::from_json_str(r#"{"gate_chi2": 40.0}"#).unwrap();
+        assert_eq!(
+            t,
+            AirDataTuning {
+                gate_chi2: 40.0,
+                ..AirDataTuning::default()
+            }
+        );
+        let e = AirDataTuning::from_json_str(r#"{"gate_chi": 40.0}"#).unwrap_err();
+        assert!(e.contains("gate_chi"), "{e}");
+        let e =
+            AirDataTuning::from_json_str(r#"{"wind_ne": {"std": -1, "tau_s": 5}}"#).unwrap_err();
+        assert!(e.contains("wind_ne.std"), "{e}");
+    }
+
+    #[test]
+    fn gauss_markov_driving_noise_keeps_the_steady_state_variance() {
+        // d(P)/dt = -2 P / tau + q = 0 at P = sigma^2.
+        let g = GaussMarkov {
+            std: 0.3,
+            tau_s: 20.0,
+        };
+        assert!((-2.0 * g.std * g.std / g.tau_s + g.psd()).abs() < 1e-15);
+    }
+}

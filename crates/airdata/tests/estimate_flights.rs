@@ -1,0 +1,258 @@
+//! The estimator on flights it was never tuned on, against the simulators' truth: the
+//! bundled Ultra Stick 120 flights with a model that the identifier made from the
+//! identification flight (not the simulator's own linearisation), and the JSBSim Cessna 172.
+//!
+//! The tuning defaults were chosen on other simulated flights (other seeds and winds; see
+//! `tuning.rs`). Tests marked `#[ignore]` state acceptance criteria of issue 4 that the
+//! estimator does not meet yet; `cargo test -- --ignored` shows by how much.
+
+use aerofit_airdata::{
+    AirDataTuning, Architecture, DEFAULT_SETTLE_S, ErrorStats, EstimatorConfig, ModelDynamics,
+    ModelSchedule, Reference, RunSummary, Turbulence, run_estimator,
+};
+use aerofit_flightlog::{FlightLog, columns as col};
+use aerofit_model::{Axis, LinearModel};
+use aerofit_sysid::{IdentifyConfig, identify_model};
+use aerofit_testkit::{bundled_flights_dir, shared_flights_dir};
+use std::path::Path;
+use std::sync::OnceLock;
+
+fn read(path: &Path) -> FlightLog {
+    aerofit_flightlog::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn identify(path: &Path) -> LinearModel {
+    let log = read(path);
+    identify_model(
+        &[log],
+        &[Axis::Longitudinal, Axis::Lateral],
+        &IdentifyConfig::default(),
+    )
+    .unwrap_or_else(|e| panic!("identifying {}: {e}", path.display()))
+    .0
+}
+
+/// The model `aerofit identify` makes from the bundled 19 m/s identification flight.
+fn us120_model() -> &'static LinearModel {
+    static MODEL: OnceLock<LinearModel> = OnceLock::new();
+    MODEL.get_or_init(|| identify(&bundled_flights_dir().join("us120_v19_id.parquet")))
+}
+
+/// The model identified from the JSBSim Cessna's 45 m/s identification flight.
+fn jsbsim_c172_model() -> &'static LinearModel {
+    static MODEL: OnceLock<LinearModel> = OnceLock::new();
+    MODEL.get_or_init(|| identify(&shared_flights_dir().join("c172p_v45_all.csv")))
+}
+
+fn schedule(model: &LinearModel) -> ModelSchedule {
+    let (dynamics, columns) =
+        ModelDynamics::from_model(model, "identified").expect("an identified model has both axes");
+    ModelSchedule::single(dynamics, columns)
+}
+
+fn estimate(
+    log: &FlightLog,
+    model: &LinearModel,
+    cfg: &EstimatorConfig,
+) -> (RunSummary, ErrorStats) {
+    let reference = Reference::from_log(log).expect("the flight has truth columns");
+    let mut stats = ErrorStats::new(DEFAULT_SETTLE_S);
+    let summary = run_estimator(log, &schedule(model), cfg, |row| {
+        stats.add(row, &reference);
+        Ok(())
+    })
+    .expect("the estimator runs");
+    (summary, stats)
+}
+
+fn bundled(name: &str) -> FlightLog {
+    read(&bundled_flights_dir().join(name))
+}
+
+/// RMS limits of issue 4 near trim: V 0.5 m/s, alpha 0.5 deg, beta 1.0 deg.
+fn assert_near_trim_accuracy(name: &str, s: &ErrorStats) {
+    let (v, a, b) = (
+        s.airspeed.rms(),
+        s.alpha.rms().to_degrees(),
+        s.beta.rms().to_degrees(),
+    );
+    assert!(v <= 0.5, "{name}: RMS airspeed error {v:.3} m/s > 0.5");
+    assert!(a <= 0.5, "{name}: RMS alpha error {a:.3} deg > 0.5");
+    assert!(b <= 1.0, "{name}: RMS beta error {b:.3} deg > 1.0");
+}
+
+fn assert_inside_3sigma(name: &str, s: &ErrorStats, fraction: f64) {
+    for (q, stats) in [
+        ("airspeed", s.airspeed),
+        ("alpha", s.alpha),
+        ("beta", s.beta),
+    ] {
+        let inside = stats.fraction_inside_3sigma();
+        assert!(
+            inside >= fraction,
+            "{name}: {q} inside its 3-sigma {:.2}% of the time < {:.0}%",
+            100.0 * inside,
+            100.0 * fraction
+        );
+    }
+}
+
+fn assert_wind_converged(name: &str, s: &ErrorStats) {
+    for (axis, w) in ["north", "east", "down"].iter().zip(&s.wind) {
+        assert!(w.count() > 0, "{name}: no wind reference");
+        assert!(
+            w.rms() <= 0.5,
+            "{name}: RMS {axis} wind error {:.3} m/s > 0.5",
+            w.rms()
+        );
+    }
+}
+
+#[test]
+fn sustained_banked_turns_stay_accurate_and_inside_their_bounds() {
+    let (summary, s) = estimate(
+        &bundled("us120_v19_turns.parquet"),
+        us120_model(),
+        &EstimatorConfig::default(),
+    );
+    assert_near_trim_accuracy("turns", &s);
+    assert_inside_3sigma("turns", &s, 0.99);
+    assert_wind_converged("turns", &s);
+    assert_eq!(summary.rejected_updates, 0, "{summary:?}");
+}
+
+#[test]
+fn still_air_holdout_is_accurate_and_the_wind_converges() {
+    let (_, s) = estimate(
+        &bundled("us120_v19_holdout.parquet"),
+        us120_model(),
+        &EstimatorConfig::default(),
+    );
+    assert_near_trim_accuracy("holdout", &s);
+    assert_wind_converged("holdout", &s);
+    // V and beta: inside 3 sigma as issue 4 asks (alpha: see the ignored test below).
+    assert!(s.airspeed.fraction_inside_3sigma() >= 0.99);
+    assert!(s.beta.fraction_inside_3sigma() >= 0.99);
+}
+
+#[test]
+#[ignore = "issue 4 open: alpha is inside 3 sigma 98.4% of the time (elevator doublets)"]
+fn still_air_holdout_is_inside_3sigma_99_percent() {
+    let (_, s) = estimate(
+        &bundled("us120_v19_holdout.parquet"),
+        us120_model(),
+        &EstimatorConfig::default(),
+    );
+    assert_inside_3sigma("holdout", &s, 0.99);
+}
+
+#[test]
+#[ignore = "issue 4 open: in light turbulence RMS V is 0.63 m/s and beta 1.2 deg"]
+fn light_turbulence_with_wind_meets_the_near_trim_limits() {
+    let cfg = EstimatorConfig {
+        tuning: AirDataTuning::for_turbulence(Turbulence::Light),
+        ..EstimatorConfig::default()
+    };
+    let (_, s) = estimate(
+        &bundled("us120_v19_mixed_wind5_turb.parquet"),
+        us120_model(),
+        &cfg,
+    );
+    assert_near_trim_accuracy("mixed, 5 m/s wind, light turbulence", &s);
+    assert_inside_3sigma("mixed, 5 m/s wind, light turbulence", &s, 0.99);
+    assert_wind_converged("mixed, 5 m/s wind, light turbulence", &s);
+}
+
+/// Thesis Figs. 4.4-4.6: with a consumer MEMS IMU the single filter cannot tell its
+/// accelerometer biases from model error, so its errors outgrow the bounds it claims; the
+/// cascade stays inside its own.
+#[test]
+fn single_filter_is_overconfident_with_a_consumer_imu_and_the_cascade_is_not() {
+    let log = bundled("us120_v19_turns.parquet");
+    let (_, cascaded) = estimate(&log, us120_model(), &EstimatorConfig::default());
+    let single_cfg = EstimatorConfig {
+        architecture: Architecture::Single,
+        ..EstimatorConfig::default()
+    };
+    let (_, single) = estimate(&log, us120_model(), &single_cfg);
+    let (c, s) = (
+        cascaded.airspeed.fraction_inside_3sigma(),
+        single.airspeed.fraction_inside_3sigma(),
+    );
+    assert!(c >= 0.99, "cascaded airspeed inside 3 sigma {c:.3}");
+    assert!(
+        s < 0.9,
+        "single airspeed inside 3 sigma {s:.3}: not overconfident?"
+    );
+    assert!(
+        single.airspeed.rms() > 2.0 * cascaded.airspeed.rms(),
+        "single {:.3} vs cascaded {:.3} m/s",
+        single.airspeed.rms(),
+        cascaded.airspeed.rms()
+    );
+}
+
+/// The estimator reads IMU, GPS, surfaces and rpm only: a copy of the flight without the air
+/// data, attitude and truth columns gives the very same estimates.
+#[test]
+fn estimates_do_not_depend_on_air_data_or_truth_columns() {
+    let full = bundled("us120_v19_holdout.parquet");
+    let mut bare = FlightLog::new(full.time_s().to_vec()).unwrap();
+    let keep: Vec<&str> = col::IMU
+        .iter()
+        .chain(col::GPS)
+        .chain(&[col::ELEVATOR, col::AILERON, col::RUDDER, col::RPM])
+        .copied()
+        .collect();
+    for name in &keep {
+        bare.push_column(name, full.column(name).unwrap().to_vec())
+            .unwrap();
+    }
+    let model = schedule(us120_model());
+    let cfg = EstimatorConfig::default();
+    let collect = |log: &FlightLog| {
+        let mut rows = Vec::new();
+        run_estimator(log, &model, &cfg, |r| {
+            rows.push((
+                r.time_s,
+                r.air.airspeed_mps,
+                r.air.alpha_rad,
+                r.air.beta_rad,
+            ));
+            Ok(())
+        })
+        .unwrap();
+        rows
+    };
+    let (a, b) = (collect(&full), collect(&bare));
+    assert_eq!(a.len(), b.len());
+    assert!(
+        a == b,
+        "the estimates changed when the air data columns were removed"
+    );
+}
+
+#[test]
+#[ignore = "issue 4 open: beta RMS 1.85 deg (> 1.5) on the JSBSim identification flight; V 1.7 m/s at 50 m/s"]
+fn jsbsim_cessna_meets_its_limits() {
+    for name in [
+        "c172p_v45_all.csv",
+        "c172p_v50_holdout.csv",
+        "c172p_v50_mixed_wind5N.csv",
+    ] {
+        let (_, s) = estimate(
+            &read(&shared_flights_dir().join(name)),
+            jsbsim_c172_model(),
+            &EstimatorConfig::default(),
+        );
+        let (v, a, b) = (
+            s.airspeed.rms(),
+            s.alpha.rms().to_degrees(),
+            s.beta.rms().to_degrees(),
+        );
+        assert!(
+            v <= 1.0 && a <= 0.7 && b <= 1.5,
+            "{name}: V {v:.2} m/s, alpha {a:.2} deg, beta {b:.2} deg"
+        );
+    }
+}

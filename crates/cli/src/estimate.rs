@@ -1,0 +1,298 @@
+//! `aerofit estimate`: a model and a flight in, estimate-v1 rows out.
+
+use crate::exit::{Failure, bad_input, other};
+use aerofit_airdata::{
+    AirDataError, AirDataTuning, Architecture, DEFAULT_SETTLE_S, ErrorStats, EstimateRow,
+    EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats, Reference, RunSummary,
+    Turbulence, run_estimator,
+};
+use aerofit_flightlog::FlightLog;
+use aerofit_model::LinearModel;
+use anyhow::anyhow;
+use serde_json::{Value, json};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// `aerofit estimate` flags (cli-v1, plus `--tuning` and `--settle-s`).
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Model file (aerofit-linear-model).
+    #[arg(long)]
+    model: PathBuf,
+    /// The flight (flight-log-v1 with IMU, GPS, surfaces and rpm).
+    flight: PathBuf,
+    /// Output file (estimate-v1 CSV).
+    #[arg(short = 'o', long = "output")]
+    output: PathBuf,
+    /// Print error statistics against the truth (or air data) columns on stdout, as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Filter architecture: cascaded (INS/GPS filter, then the air data filter; thesis Sec.
+    /// 4.2) or single (one filter with the model and the raw IMU; thesis Sec. 4.1).
+    #[arg(long, default_value = "cascaded")]
+    architecture: String,
+    /// How rough the air was: none, light or moderate (sets how fast the wind may change).
+    #[arg(long, default_value = "none")]
+    turbulence: String,
+    /// Air data filter tuning (JSON, any subset of the keys, over the --turbulence preset).
+    #[arg(long)]
+    tuning: Option<PathBuf>,
+    /// Seconds after the filter starts that `--json` leaves out as the convergence transient.
+    #[arg(long = "settle-s", default_value_t = DEFAULT_SETTLE_S)]
+    settle_s: f64,
+}
+
+/// The estimate-v1 columns, then the health and state columns this build adds.
+pub const COLUMNS: &[&str] = &[
+    "time_s",
+    "airspeed_mps",
+    "alpha_rad",
+    "beta_rad",
+    "airspeed_sigma_mps",
+    "alpha_sigma_rad",
+    "beta_sigma_rad",
+    "wind_n_mps",
+    "wind_e_mps",
+    "wind_d_mps",
+    "wind_n_sigma_mps",
+    "wind_e_sigma_mps",
+    "wind_d_sigma_mps",
+    "u_mps",
+    "v_mps",
+    "w_mps",
+    "phi_rad",
+    "theta_rad",
+    "psi_rad",
+    "nis",
+    "update_accepted",
+    "rejected_updates",
+    "gps_rejected",
+    "out_of_envelope",
+];
+
+/// Reads a model file as a schedule of one model.
+pub fn read_schedule(path: &Path) -> Result<ModelSchedule, Failure> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_input(anyhow!("{name}: cannot read the model file: {e}")))?;
+    let model = LinearModel::from_json_str(&text, &name).map_err(bad_input)?;
+    let (dynamics, columns) = ModelDynamics::from_model(&model, &name).map_err(bad_input)?;
+    Ok(ModelSchedule::single(dynamics, columns))
+}
+
+/// One CSV row (empty cell for a missing value).
+fn csv_row(r: &EstimateRow, out: &mut String) {
+    use std::fmt::Write as _;
+    let a = &r.air;
+    let cells = [
+        r.time_s,
+        a.airspeed_mps,
+        a.alpha_rad,
+        a.beta_rad,
+        a.airspeed_sigma_mps,
+        a.alpha_sigma_rad,
+        a.beta_sigma_rad,
+        a.wind_ned_mps.x,
+        a.wind_ned_mps.y,
+        a.wind_ned_mps.z,
+        a.wind_sigma_mps.x,
+        a.wind_sigma_mps.y,
+        a.wind_sigma_mps.z,
+        a.v_body_mps.x,
+        a.v_body_mps.y,
+        a.v_body_mps.z,
+        a.euler.phi_rad,
+        a.euler.theta_rad,
+        a.euler.psi_rad,
+        r.update.map_or(f64::NAN, |u| u.nis),
+        r.update
+            .map_or(f64::NAN, |u| f64::from(u8::from(u.accepted))),
+        r.rejected_updates as f64,
+        r.gps_rejected as f64,
+        f64::from(u8::from(r.out_of_envelope)),
+    ];
+    out.clear();
+    for (i, v) in cells.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        if v.is_finite() {
+            let _ = write!(out, "{v}");
+        }
+    }
+    out.push('\n');
+}
+
+fn quantity_json(q: &QuantityStats) -> Value {
+    json!({
+        "rms": q.rms(),
+        "max_abs": q.max_abs(),
+        "mean": q.mean(),
+        "inside_3sigma": q.fraction_inside_3sigma(),
+        "samples": q.count(),
+    })
+}
+
+/// The `--json` report.
+pub fn stats_json(
+    flight: &Path,
+    model: &Path,
+    architecture: &str,
+    summary: &RunSummary,
+    stats: Option<(&ErrorStats, &str)>,
+) -> Value {
+    let mut v = json!({
+        "file": flight.display().to_string(),
+        "model": model.display().to_string(),
+        "architecture": architecture,
+        "start_time_s": summary.start_time_s,
+        "rows": summary.rows,
+        "updates": summary.updates,
+        "rejected_updates": summary.rejected_updates,
+        "gps_rejected": summary.gps_rejected,
+        "out_of_envelope_rows": summary.out_of_envelope_rows,
+    });
+    if let Some((s, reference)) = stats {
+        v["reference"] = json!(reference);
+        v["transient"] = json!({
+            "rule": "fixed time after the air data filter starts",
+            "settle_s": s.settle_s,
+            "from_time_s": s.from_time_s,
+        });
+        v["airspeed_mps"] = quantity_json(&s.airspeed);
+        v["alpha_rad"] = quantity_json(&s.alpha);
+        v["beta_rad"] = quantity_json(&s.beta);
+        if s.wind[0].count() > 0 {
+            v["wind_n_mps"] = quantity_json(&s.wind[0]);
+            v["wind_e_mps"] = quantity_json(&s.wind[1]);
+            v["wind_d_mps"] = quantity_json(&s.wind[2]);
+        }
+    }
+    v
+}
+
+fn estimator_failure(e: AirDataError) -> Failure {
+    match e {
+        AirDataError::FlightLog(_)
+        | AirDataError::Model(_)
+        | AirDataError::Tuning { .. }
+        | AirDataError::NoAlignment { .. } => bad_input(e),
+        _ => other(e),
+    }
+}
+
+/// Error statistics of a run and which reference columns they are against.
+pub struct Evaluation {
+    /// The statistics.
+    pub stats: ErrorStats,
+    /// `truth` or `air data`.
+    pub reference: &'static str,
+}
+
+/// Runs the estimator on `log`, writing estimate-v1 rows to `output` atomically and
+/// returning the summary and the error statistics (when the flight has a reference).
+pub fn estimate_to_file(
+    log: &FlightLog,
+    schedule: &ModelSchedule,
+    cfg: &EstimatorConfig,
+    output: &Path,
+    settle_s: f64,
+) -> Result<(RunSummary, Option<Evaluation>), Failure> {
+    let reference = Reference::from_log(log);
+    let mut stats = ErrorStats::new(settle_s);
+    let mut result: Option<Result<RunSummary, AirDataError>> = None;
+    aerofit_flightlog::write_file_atomic(output, |file| {
+        let mut w = std::io::BufWriter::new(file);
+        writeln!(w, "{}", COLUMNS.join(","))?;
+        let mut line = String::with_capacity(512);
+        let run = run_estimator(log, schedule, cfg, |row| {
+            if let Some(r) = &reference {
+                stats.add(row, r);
+            }
+            csv_row(row, &mut line);
+            w.write_all(line.as_bytes())
+                .map_err(|e| AirDataError::Output {
+                    message: format!("writing {}: {e}", output.display()),
+                })
+        });
+        let failed = run.is_err();
+        result = Some(run);
+        if failed {
+            return Err(std::io::Error::other("the estimator failed"));
+        }
+        w.flush()
+    })
+    .map_err(|e| match result.take() {
+        Some(Err(run_error)) => estimator_failure(run_error),
+        _ => other(e),
+    })?;
+    let summary = result
+        .ok_or_else(|| other(anyhow!("the estimator did not run")))?
+        .map_err(estimator_failure)?;
+    let kind = reference.map(|r| match r.kind() {
+        aerofit_airdata::ReferenceKind::Truth => "truth",
+        aerofit_airdata::ReferenceKind::AirData => "air data",
+    });
+    Ok((
+        summary,
+        kind.map(|reference| Evaluation { stats, reference }),
+    ))
+}
+
+/// Runs `aerofit estimate`.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    let architecture = Architecture::from_name(&args.architecture).ok_or_else(|| {
+        bad_input(anyhow!(
+            "--architecture `{}`: expected cascaded or single",
+            args.architecture
+        ))
+    })?;
+    if !(args.settle_s.is_finite() && args.settle_s >= 0.0) {
+        return Err(bad_input(anyhow!(
+            "--settle-s {}: expected a non-negative number of seconds",
+            args.settle_s
+        )));
+    }
+    let turbulence = Turbulence::from_name(&args.turbulence).ok_or_else(|| {
+        bad_input(anyhow!(
+            "--turbulence `{}`: expected none, light or moderate",
+            args.turbulence
+        ))
+    })?;
+    let preset = AirDataTuning::for_turbulence(turbulence);
+    let tuning = match &args.tuning {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| bad_input(anyhow!("{}: cannot read: {e}", p.display())))?;
+            AirDataTuning::from_json_str_over(&text, &preset)
+                .map_err(|e| bad_input(anyhow!("{}: {e}", p.display())))?
+        }
+        None => preset,
+    };
+    let schedule = read_schedule(&args.model)?;
+    let log = aerofit_flightlog::read(&args.flight).map_err(bad_input)?;
+    let cfg = EstimatorConfig {
+        tuning,
+        architecture,
+        ..EstimatorConfig::default()
+    };
+    let (summary, stats) = estimate_to_file(&log, &schedule, &cfg, &args.output, args.settle_s)?;
+    if args.json {
+        let v = stats_json(
+            &args.flight,
+            &args.model,
+            &args.architecture,
+            &summary,
+            stats.as_ref().map(|e| (&e.stats, e.reference)),
+        );
+        println!("{}", serde_json::to_string_pretty(&v).map_err(other)?);
+    }
+    eprintln!(
+        "wrote {} ({} rows; {} updates, {} rejected)",
+        args.output.display(),
+        summary.rows,
+        summary.updates,
+        summary.rejected_updates
+    );
+    Ok(())
+}
