@@ -106,4 +106,12 @@ pub enum ModelError {
         /// `longitudinal` or `lateral`.
         axis: &'static str,
     },
+    /// A model set breaks the rules of model-file-v1.
+    #[error("{source_name}: {message}")]
+    Set {
+        /// The set (or its first model) in the message.
+        source_name: String,
+        /// What is wrong, naming the models.
+        message: String,
+    },
 }

@@ -1,4 +1,5 @@
-//! Linear aircraft models and the versioned model-file JSON (`aerofit-linear-model`).
+//! Linear aircraft models and the versioned model-file JSON (`aerofit-linear-model`, and
+//! `aerofit-model-set` for models at several trims scheduled by airspeed).
 //!
 //! A [`LinearModel`] is what the identifier writes and the estimator reads: per axis,
 //! `x_dot = A x + B u + bias` in perturbations from a trim (model-file-v1). This crate parses
@@ -30,10 +31,12 @@
 
 mod error;
 mod linear;
+mod set;
 mod trim;
 
 pub use error::ModelError;
 pub use linear::{
     Axis, AxisModel, Envelope, FORMAT_LINEAR_MODEL, LinearModel, Provenance, SCHEMA_VERSION,
 };
+pub use set::{FORMAT_MODEL_SET, ModelSet, SCHEDULE_INTERPOLATIONS, SCHEDULE_VARIABLES, Schedule};
 pub use trim::Trim;

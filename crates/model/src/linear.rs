@@ -415,7 +415,7 @@ impl LinearModel {
     }
 }
 
-fn parse_err(e: &serde_json::Error, source_name: &str) -> ModelError {
+pub(crate) fn parse_err(e: &serde_json::Error, source_name: &str) -> ModelError {
     ModelError::Parse {
         source_name: source_name.to_owned(),
         line: e.line(),
