@@ -51,6 +51,12 @@ pub struct ModelDynamics {
     pub b: SMatrix<f64, 6, N_INPUTS>,
     /// Constant bias of `[V_B_dot; omega_dot]` from the model file.
     pub bias: SVector<f64, 6>,
+    /// The constant term of the same dynamics written in full states,
+    /// `x_dot = A x + B U + c + [g_B(phi, theta); 0]`:
+    /// `c = bias - A x_trim - B U_trim - [g_B(phi_trim, theta_trim); 0]`. Blending models
+    /// blends `A`, `B` and `c`, which is exactly blending their predictions: each model keeps
+    /// measuring its perturbation from its own trim.
+    pub offset: SVector<f64, 6>,
     /// Trim air-relative body velocity [m/s].
     pub v_trim_body_mps: Vector3<f64>,
     /// Trim body rates [rad/s] (zero for a straight-flight trim).
@@ -157,28 +163,24 @@ impl ModelDynamics {
                 bias[row6] = axis.bias[row_axis];
             }
         }
-        Ok((
-            Self {
-                a_vv,
-                a_vw,
-                a_wv,
-                a_ww,
-                b,
-                bias,
-                v_trim_body_mps: Vector3::new(trim("u_mps")?, trim("v_mps")?, trim("w_mps")?),
-                omega_trim_radps: Vector3::new(
-                    trim("p_radps")?,
-                    trim("q_radps")?,
-                    trim("r_radps")?,
-                ),
-                phi_trim_rad: trim("phi_rad")?,
-                theta_trim_rad: trim("theta_rad")?,
-                u_trim,
-                airspeed_trim_mps: trim("airspeed_mps")?,
-                envelope_airspeed_mps: model.envelope.airspeed_mps,
-            },
-            InputColumns(columns),
-        ))
+        let mut dynamics = Self {
+            a_vv,
+            a_vw,
+            a_wv,
+            a_ww,
+            b,
+            bias,
+            offset: SVector::zeros(),
+            v_trim_body_mps: Vector3::new(trim("u_mps")?, trim("v_mps")?, trim("w_mps")?),
+            omega_trim_radps: Vector3::new(trim("p_radps")?, trim("q_radps")?, trim("r_radps")?),
+            phi_trim_rad: trim("phi_rad")?,
+            theta_trim_rad: trim("theta_rad")?,
+            u_trim,
+            airspeed_trim_mps: trim("airspeed_mps")?,
+            envelope_airspeed_mps: model.envelope.airspeed_mps,
+        };
+        dynamics.offset = dynamics.full_state_offset();
+        Ok((dynamics, InputColumns(columns)))
     }
 
     /// The 6x6 state matrix of `[V_B; omega]`.
@@ -201,13 +203,11 @@ impl ModelDynamics {
         theta_rad: f64,
         u: &Inputs,
     ) -> SVector<f64, 6> {
-        let dv = v_body_mps - self.v_trim_body_mps;
-        let dw = omega_radps - self.omega_trim_radps;
-        let du = u - self.u_trim;
-        let mut x_dot = self.b * du + self.bias;
-        let v_dot = self.a_vv * dv + self.a_vw * dw + gravity_body_mps2(phi_rad, theta_rad)
-            - gravity_body_mps2(self.phi_trim_rad, self.theta_trim_rad);
-        let w_dot = self.a_wv * dv + self.a_ww * dw;
+        let mut x_dot = self.b * u + self.offset;
+        let v_dot = self.a_vv * v_body_mps
+            + self.a_vw * omega_radps
+            + gravity_body_mps2(phi_rad, theta_rad);
+        let w_dot = self.a_wv * v_body_mps + self.a_ww * omega_radps;
         for k in 0..3 {
             x_dot[k] += v_dot[k];
             x_dot[3 + k] += w_dot[k];
@@ -215,8 +215,27 @@ impl ModelDynamics {
         x_dot
     }
 
-    /// The model at fraction `t` (0..1) of the way from `self` to `other`: every matrix,
-    /// bias and trim value interpolated linearly (used by scheduled sets).
+    /// `c` of [`ModelDynamics::offset`] from the perturbation form.
+    fn full_state_offset(&self) -> SVector<f64, 6> {
+        let mut x_trim = SVector::<f64, 6>::zeros();
+        x_trim
+            .fixed_rows_mut::<3>(0)
+            .copy_from(&self.v_trim_body_mps);
+        x_trim
+            .fixed_rows_mut::<3>(3)
+            .copy_from(&self.omega_trim_radps);
+        let g_trim = gravity_body_mps2(self.phi_trim_rad, self.theta_trim_rad);
+        let mut c = self.bias - self.a6() * x_trim - self.b * self.u_trim;
+        for k in 0..3 {
+            c[k] -= g_trim[k];
+        }
+        c
+    }
+
+    /// The model at fraction `t` (0..1) of the way from `self` to `other` (used by scheduled
+    /// sets): `A`, `B` and the full-state offset interpolated linearly, so that the blend's
+    /// derivative is `(1 - t) f_self + t f_other`; the trim values (which describe the blend,
+    /// for initialisation and reporting) likewise.
     pub fn lerp(&self, other: &Self, t: f64) -> Self {
         let mix = |a: f64, b: f64| a + t * (b - a);
         Self {
@@ -226,6 +245,7 @@ impl ModelDynamics {
             a_ww: self.a_ww + (other.a_ww - self.a_ww) * t,
             b: self.b + (other.b - self.b) * t,
             bias: self.bias.lerp(&other.bias, t),
+            offset: self.offset.lerp(&other.offset, t),
             v_trim_body_mps: self.v_trim_body_mps.lerp(&other.v_trim_body_mps, t),
             omega_trim_radps: self.omega_trim_radps.lerp(&other.omega_trim_radps, t),
             phi_trim_rad: mix(self.phi_trim_rad, other.phi_trim_rad),
@@ -351,9 +371,21 @@ mod tests {
         let mut b = a;
         b.a_vv *= 2.0;
         b.u_trim[3] += 100.0;
+        b.v_trim_body_mps.x += 4.0;
         b.airspeed_trim_mps += 4.0;
+        b.offset = b.full_state_offset();
         let m = a.lerp(&b, 0.25);
         assert!((m.a_vv - a.a_vv * 1.25).norm() < 1e-12);
+        // The blend predicts the weighted mean of the two models' predictions.
+        let (v, w, u) = (
+            Vector3::new(20.0, 0.5, 1.2),
+            Vector3::new(0.1, -0.2, 0.05),
+            a.u_trim + Inputs::new(0.01, 0.0, -0.01, 50.0),
+        );
+        let blend = m.derivative(&v, &w, 0.2, 0.1, &u);
+        let mean =
+            a.derivative(&v, &w, 0.2, 0.1, &u) * 0.75 + b.derivative(&v, &w, 0.2, 0.1, &u) * 0.25;
+        assert!((blend - mean).norm() < 1e-9, "{blend} vs {mean}");
         assert!((m.u_trim[3] - (a.u_trim[3] + 25.0)).abs() < 1e-9);
         assert!((m.airspeed_trim_mps - (a.airspeed_trim_mps + 1.0)).abs() < 1e-12);
     }

@@ -7,7 +7,7 @@
 
 use crate::airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement};
 use crate::dynamics::{InputColumns, Inputs, N_INPUTS};
-use crate::schedule::ModelSchedule;
+use crate::schedule::{ActiveModels, ModelSchedule};
 use crate::single::SingleFilter;
 use crate::{AirDataError, AirDataTuning, ImuGpsRows, Innovation, Ins, InsConfig, InsStream};
 use aerofit_flightlog::FlightLog;
@@ -70,6 +70,8 @@ pub struct EstimateRow {
     pub gps_rejected: u64,
     /// The airspeed estimate lies outside the model's (or model set's) envelope.
     pub out_of_envelope: bool,
+    /// The model(s) of the set in use.
+    pub active: ActiveModels,
 }
 
 /// What a run did, beyond the rows.
@@ -180,7 +182,7 @@ fn run_single(
             // Start on a fix once airborne, levelled and headed as Filter 1 aligns.
             if let Some(fix) = fix.filter(|f| airborne(&f.v_ned_mps, schedule, &cfg.tuning)) {
                 let attitude = Ins::align(cfg.ins.clone(), &fix, &accel).quat_ned_body();
-                let model = scheduler.model_at(fix.v_ned_mps.norm());
+                let model = scheduler.model_at(fix.v_ned_mps.norm(), 0.0);
                 let mut f = SingleFilter::new(
                     cfg.tuning.clone(),
                     cfg.ins.clone(),
@@ -203,12 +205,13 @@ fn run_single(
                     rows.time_s(k),
                     None,
                     schedule,
+                    scheduler.active(),
                 )?;
             }
             continue;
         };
         let dt = rows.time_s(k) - rows.time_s(k - 1);
-        let model = scheduler.model_at(f.estimate().airspeed_mps);
+        let model = scheduler.model_at(f.estimate().airspeed_mps, dt);
         f.predict(&model, &u_mean, dt);
         let imu = f.update_imu(&model, &gyro, &accel, &u_now);
         summary.force_rejected += u64::from(!imu.accepted);
@@ -232,6 +235,7 @@ fn run_single(
             rows.time_s(k),
             update,
             schedule,
+            scheduler.active(),
         )?;
     }
     Ok(summary)
@@ -275,7 +279,7 @@ fn run_cascaded(
             let v = ins.ins().v_ned_mps();
             if airborne(&v, schedule, &cfg.tuning) {
                 let nav = NavMeasurement::from_ins(ins.ins());
-                let model = scheduler.model_at(v.norm());
+                let model = scheduler.model_at(v.norm(), 0.0);
                 let mut f2 = AirDataFilter::new(
                     cfg.tuning.clone(),
                     &model,
@@ -290,12 +294,21 @@ fn run_cascaded(
                 let air = f2.estimate();
                 airspeed_mps = air.airspeed_mps;
                 filter = Some(f2);
-                emit(&mut sink, &mut summary, air, k, t[k], None, schedule)?;
+                emit(
+                    &mut sink,
+                    &mut summary,
+                    air,
+                    k,
+                    t[k],
+                    None,
+                    schedule,
+                    scheduler.active(),
+                )?;
             }
             continue;
         };
         let dt = t[k] - t[k - 1];
-        let model = scheduler.model_at(airspeed_mps);
+        let model = scheduler.model_at(airspeed_mps, dt);
         f2.predict(&model, &u_mean, dt);
         let mut update = None;
         let nav_due = gps.is_some_and(|g| g.accepted)
@@ -320,11 +333,21 @@ fn run_cascaded(
         }
         let air = f2.estimate();
         airspeed_mps = air.airspeed_mps;
-        emit(&mut sink, &mut summary, air, k, t[k], update, schedule)?;
+        emit(
+            &mut sink,
+            &mut summary,
+            air,
+            k,
+            t[k],
+            update,
+            schedule,
+            scheduler.active(),
+        )?;
     }
     Ok(summary)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn emit(
     sink: &mut impl FnMut(&EstimateRow) -> Result<(), AirDataError>,
     summary: &mut RunSummary,
@@ -333,9 +356,9 @@ fn emit(
     time_s: f64,
     update: Option<Innovation>,
     schedule: &ModelSchedule,
+    active: ActiveModels,
 ) -> Result<(), AirDataError> {
-    let [low, high] = schedule.envelope_mps();
-    let out_of_envelope = !(low..=high).contains(&air.airspeed_mps);
+    let out_of_envelope = !schedule.inside_envelope(air.airspeed_mps);
     summary.rows += 1;
     summary.out_of_envelope_rows += u64::from(out_of_envelope);
     sink(&EstimateRow {
@@ -346,5 +369,6 @@ fn emit(
         rejected_updates: summary.rejected_updates,
         gps_rejected: summary.gps_rejected,
         out_of_envelope,
+        active,
     })
 }

@@ -128,8 +128,22 @@ impl QuantityStats {
     }
 }
 
-/// Error statistics of V, alpha, beta and the wind over a run.
+/// Error statistics of V, alpha and beta over the samples whose reference airspeed lies in
+/// `[low, high)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BandStats {
+    /// The airspeed band [m/s].
+    pub airspeed_band_mps: [f64; 2],
+    /// Airspeed error [m/s].
+    pub airspeed: QuantityStats,
+    /// Angle-of-attack error [rad].
+    pub alpha: QuantityStats,
+    /// Sideslip error [rad].
+    pub beta: QuantityStats,
+}
+
+/// Error statistics of V, alpha, beta and the wind over a run.
+#[derive(Clone, Debug, PartialEq)]
 pub struct ErrorStats {
     /// Transient left out after Filter 2 starts [s].
     pub settle_s: f64,
@@ -143,6 +157,8 @@ pub struct ErrorStats {
     pub beta: QuantityStats,
     /// Wind error N, E, D [m/s] (truth reference only).
     pub wind: [QuantityStats; 3],
+    /// The same statistics restricted to airspeed bands.
+    pub bands: Vec<BandStats>,
     start_s: Option<f64>,
 }
 
@@ -156,8 +172,20 @@ impl ErrorStats {
             alpha: QuantityStats::default(),
             beta: QuantityStats::default(),
             wind: [QuantityStats::default(); 3],
+            bands: Vec::new(),
             start_s: None,
         }
+    }
+
+    /// Also keeps statistics of the samples whose reference airspeed is in `[low, high)`.
+    pub fn with_band(mut self, airspeed_band_mps: [f64; 2]) -> Self {
+        self.bands.push(BandStats {
+            airspeed_band_mps,
+            airspeed: QuantityStats::default(),
+            alpha: QuantityStats::default(),
+            beta: QuantityStats::default(),
+        });
+        self
     }
 
     /// Adds one estimator row, compared with the reference at the same flight-log row.
@@ -175,6 +203,18 @@ impl ErrorStats {
             .add(a.alpha_rad - reference.alpha[k], a.alpha_sigma_rad);
         self.beta
             .add(a.beta_rad - reference.beta[k], a.beta_sigma_rad);
+        let v_ref = reference.airspeed[k];
+        for band in &mut self.bands {
+            let [low, high] = band.airspeed_band_mps;
+            if (low..high).contains(&v_ref) {
+                band.airspeed
+                    .add(a.airspeed_mps - v_ref, a.airspeed_sigma_mps);
+                band.alpha
+                    .add(a.alpha_rad - reference.alpha[k], a.alpha_sigma_rad);
+                band.beta
+                    .add(a.beta_rad - reference.beta[k], a.beta_sigma_rad);
+            }
+        }
         if let Some(w) = reference.wind {
             for (i, (stats, column)) in self.wind.iter_mut().zip(w).enumerate() {
                 stats.add(a.wind_ned_mps[i] - column[k], a.wind_sigma_mps[i]);

@@ -40,9 +40,14 @@ pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
 pub use dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
 pub use error::AirDataError;
 pub use estimator::{Architecture, EstimateRow, EstimatorConfig, RunSummary, run_estimator};
-pub use evaluation::{DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind};
+pub use evaluation::{
+    BandStats, DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind,
+};
 pub use ins::{GpsFix, Innovation, Ins, InsConfig, InsEstimate, idx};
 pub use run::{ImuGpsRows, InsStream, InsTrack, run_ins};
-pub use schedule::{ActiveModels, Interpolation, ModelSchedule, ScheduleCursor};
+pub use schedule::{
+    ActiveModels, Interpolation, ModelSchedule, SCHEDULE_SMOOTHING_TAU_S, ScheduleCursor,
+    ScheduleVariable,
+};
 pub use single::{SingleFilter, idx_single};
 pub use tuning::{AirDataTuning, GaussMarkov, Turbulence};

@@ -3,11 +3,24 @@
 //!
 //! Filter 2 carries the full body velocity, not a perturbation from one trim, so changing the
 //! model changes only the derivative: blending or switching never moves the state estimate.
-//! With `linear` interpolation every matrix, bias and trim value (states and inputs) is
-//! interpolated between the two neighbouring trims, so the derivative is continuous in
-//! airspeed; with `nearest` a hysteresis band keeps noise from switching back and forth.
+//! The perturbations are taken from the blended trim (states and inputs alike), so the trim
+//! shift is consistent with the blended matrices. With `linear` interpolation every matrix,
+//! bias and trim value is interpolated between the two neighbouring trims, so the derivative
+//! is continuous in airspeed; with `nearest` a hysteresis band keeps noise from switching
+//! back and forth. The airspeed that schedules is the estimate smoothed over
+//! [`SCHEDULE_SMOOTHING_TAU_S`], so gusts and noise do not make the model chatter.
+//!
+//! The scheduling variable. A linear model's dimensional derivatives scale with dynamic
+//! pressure (forces and moments per control deflection as `q_bar`, damping derivatives as
+//! `q_bar / V`), which argues for `dynamic_pressure_pa`: with it the blend follows how the
+//! derivatives actually change between trims. Airspeed is what model-file-v1 names and what
+//! the pilot flies; both are measured on the bundled sweep flight by the scheduling tests
+//! (see the closing notes of issue 5). Density is not estimated: the flights of one set are
+//! flown at one altitude, so `q_bar` is taken proportional to `V^2`.
 
+use crate::AirDataError;
 use crate::dynamics::{InputColumns, ModelDynamics};
+use aerofit_model::ModelSet;
 
 /// How a set blends its models between two trims.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -18,12 +31,36 @@ pub enum Interpolation {
     Nearest,
 }
 
+/// What the blend between two trims is linear in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScheduleVariable {
+    /// True airspeed.
+    Airspeed,
+    /// Dynamic pressure (taken as proportional to the airspeed squared).
+    DynamicPressure,
+}
+
+impl ScheduleVariable {
+    /// The coordinate the blend is linear in, for airspeed `v_mps`.
+    fn coordinate(self, v_mps: f64) -> f64 {
+        match self {
+            Self::Airspeed => v_mps,
+            Self::DynamicPressure => v_mps * v_mps,
+        }
+    }
+}
+
+/// Time constant of the first-order smoothing of the scheduling airspeed [s]: long against
+/// sample noise and short gusts, short against the tens of seconds a speed change takes.
+pub const SCHEDULE_SMOOTHING_TAU_S: f64 = 1.0;
+
 /// One model or a scheduled set, with the flight-log columns of its inputs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelSchedule {
     /// Models sorted by trim airspeed (at least one).
     models: Vec<ModelDynamics>,
     interpolation: Interpolation,
+    variable: ScheduleVariable,
     columns: InputColumns,
 }
 
@@ -50,29 +87,56 @@ impl ModelSchedule {
         Self {
             models: vec![model],
             interpolation: Interpolation::Linear,
+            variable: ScheduleVariable::Airspeed,
             columns,
         }
     }
 
-    /// A set; `models` must be sorted by trim airspeed with distinct trims and share inputs
-    /// (the model-set reader checks this).
+    /// The schedule of a checked model set (sorted, distinct trims, same inputs).
     ///
-    /// # Panics
-    /// `models` is empty (an invariant the reader guarantees).
-    pub fn set(
-        models: Vec<ModelDynamics>,
-        interpolation: Interpolation,
-        columns: InputColumns,
-    ) -> Self {
-        assert!(
-            !models.is_empty(),
-            "invariant: a model set holds at least one model"
-        );
-        Self {
+    /// # Errors
+    /// A member model cannot drive the estimator (named by its index in `source_name`).
+    pub fn from_set(set: &ModelSet, source_name: &str) -> Result<Self, AirDataError> {
+        let mut models = Vec::with_capacity(set.models.len());
+        let mut columns = None;
+        for (k, m) in set.models.iter().enumerate() {
+            let (dynamics, cols) =
+                ModelDynamics::from_model(m, &format!("{source_name} models[{k}]"))?;
+            models.push(dynamics);
+            columns.get_or_insert(cols);
+        }
+        let columns = columns.ok_or_else(|| {
+            AirDataError::Model(aerofit_model::ModelError::Set {
+                source_name: source_name.to_owned(),
+                message: "a model set holds at least one model".to_owned(),
+            })
+        })?;
+        let interpolation = match set.schedule.interpolation.as_str() {
+            "nearest" => Interpolation::Nearest,
+            _ => Interpolation::Linear,
+        };
+        let variable = match set.schedule.variable.as_str() {
+            "dynamic_pressure_pa" => ScheduleVariable::DynamicPressure,
+            _ => ScheduleVariable::Airspeed,
+        };
+        Ok(Self {
             models,
             interpolation,
+            variable,
             columns,
-        }
+        })
+    }
+
+    /// The same models, blended in `variable`.
+    pub fn with_variable(mut self, variable: ScheduleVariable) -> Self {
+        self.variable = variable;
+        self
+    }
+
+    /// The same models, blended by `interpolation`.
+    pub fn with_interpolation(mut self, interpolation: Interpolation) -> Self {
+        self.interpolation = interpolation;
+        self
     }
 
     /// The input columns every model reads.
@@ -88,6 +152,14 @@ impl ModelSchedule {
     /// Lowest trim airspeed [m/s].
     pub fn lowest_trim_mps(&self) -> f64 {
         self.models[0].airspeed_trim_mps
+    }
+
+    /// Whether `airspeed_mps` lies inside some model's envelope.
+    pub fn inside_envelope(&self, airspeed_mps: f64) -> bool {
+        self.models.iter().any(|m| {
+            let [low, high] = m.envelope_airspeed_mps;
+            (low..=high).contains(&airspeed_mps)
+        })
     }
 
     /// The union of the models' airspeed envelopes [m/s].
@@ -109,6 +181,7 @@ impl ModelSchedule {
     pub fn cursor(&self) -> ScheduleCursor<'_> {
         ScheduleCursor {
             schedule: self,
+            smoothed_mps: None,
             nearest: None,
             active: ActiveModels {
                 lower: 0,
@@ -124,16 +197,28 @@ impl ModelSchedule {
 #[derive(Clone, Debug)]
 pub struct ScheduleCursor<'a> {
     schedule: &'a ModelSchedule,
+    smoothed_mps: Option<f64>,
     nearest: Option<usize>,
     active: ActiveModels,
 }
 
 impl ScheduleCursor<'_> {
-    /// The model for airspeed `airspeed_mps`.
-    pub fn model_at(&mut self, airspeed_mps: f64) -> ModelDynamics {
+    /// The model for the airspeed estimate `airspeed_mps`, `dt_s` after the previous call
+    /// (the estimate is smoothed over [`SCHEDULE_SMOOTHING_TAU_S`] first).
+    pub fn model_at(&mut self, airspeed_mps: f64, dt_s: f64) -> ModelDynamics {
+        let smoothed = match self.smoothed_mps {
+            Some(s) if airspeed_mps.is_finite() => {
+                s + (1.0 - (-dt_s / SCHEDULE_SMOOTHING_TAU_S).exp()) * (airspeed_mps - s)
+            }
+            Some(s) => s,
+            None => airspeed_mps,
+        };
+        self.smoothed_mps = Some(smoothed);
+        let airspeed_mps = smoothed;
         let models = &self.schedule.models;
         let n = models.len();
         let trim = |i: usize| models[i].airspeed_trim_mps;
+        let coordinate = |v: f64| self.schedule.variable.coordinate(v);
         if n == 1 || airspeed_mps <= trim(0) || airspeed_mps >= trim(n - 1) {
             let i = if n == 1 || airspeed_mps <= trim(0) {
                 0
@@ -154,7 +239,8 @@ impl ScheduleCursor<'_> {
             .rev()
             .find(|&j| trim(j) <= airspeed_mps)
             .unwrap_or(0);
-        let t = (airspeed_mps - trim(j)) / (trim(j + 1) - trim(j));
+        let t = (coordinate(airspeed_mps) - coordinate(trim(j)))
+            / (coordinate(trim(j + 1)) - coordinate(trim(j)));
         match self.schedule.interpolation {
             Interpolation::Linear => {
                 self.active = ActiveModels {

@@ -7,7 +7,7 @@ use aerofit_airdata::{
     Turbulence, run_estimator,
 };
 use aerofit_flightlog::FlightLog;
-use aerofit_model::LinearModel;
+use aerofit_model::{LinearModel, ModelSet};
 use anyhow::anyhow;
 use serde_json::{Value, json};
 use std::io::Write;
@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 /// `aerofit estimate` flags (cli-v1, plus `--tuning` and `--settle-s`).
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Model file (aerofit-linear-model).
+    /// Model file (aerofit-linear-model) or model set (aerofit-model-set).
     #[arg(long)]
     model: PathBuf,
     /// The flight (flight-log-v1 with IMU, GPS, surfaces and rpm).
@@ -37,6 +37,10 @@ pub struct Args {
     /// Air data filter tuning (JSON, any subset of the keys, over the --turbulence preset).
     #[arg(long)]
     tuning: Option<PathBuf>,
+    /// Also give `--json` statistics over the samples with the reference airspeed in
+    /// LO:HI m/s (repeatable), e.g. `0:15` for the slow segment of a speed sweep.
+    #[arg(long = "band")]
+    bands: Vec<String>,
     /// Seconds after the filter starts that `--json` leaves out as the convergence transient.
     #[arg(long = "settle-s", default_value_t = DEFAULT_SETTLE_S)]
     settle_s: f64,
@@ -68,13 +72,25 @@ pub const COLUMNS: &[&str] = &[
     "rejected_updates",
     "gps_rejected",
     "out_of_envelope",
+    "model_lower",
+    "model_upper",
+    "model_upper_weight",
+    "beyond_schedule",
 ];
 
-/// Reads a model file as a schedule of one model.
+/// Reads a model file (`aerofit-linear-model`) or a model set (`aerofit-model-set`) as the
+/// estimator's schedule.
 pub fn read_schedule(path: &Path) -> Result<ModelSchedule, Failure> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad_input(anyhow!("{name}: cannot read the model file: {e}")))?;
+    let format = serde_json::from_str::<Value>(&text)
+        .ok()
+        .and_then(|v| v.get("format").and_then(Value::as_str).map(str::to_owned));
+    if format.as_deref() == Some(aerofit_model::FORMAT_MODEL_SET) {
+        let set = ModelSet::from_json_str(&text, &name).map_err(bad_input)?;
+        return ModelSchedule::from_set(&set, &name).map_err(bad_input);
+    }
     let model = LinearModel::from_json_str(&text, &name).map_err(bad_input)?;
     let (dynamics, columns) = ModelDynamics::from_model(&model, &name).map_err(bad_input)?;
     Ok(ModelSchedule::single(dynamics, columns))
@@ -110,6 +126,10 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
         r.rejected_updates as f64,
         r.gps_rejected as f64,
         f64::from(u8::from(r.out_of_envelope)),
+        r.active.lower as f64,
+        r.active.upper as f64,
+        r.active.weight_upper,
+        f64::from(u8::from(r.active.beyond_range)),
     ];
     out.clear();
     for (i, v) in cells.iter().enumerate() {
@@ -162,6 +182,19 @@ pub fn stats_json(
         v["airspeed_mps"] = quantity_json(&s.airspeed);
         v["alpha_rad"] = quantity_json(&s.alpha);
         v["beta_rad"] = quantity_json(&s.beta);
+        v["bands"] = Value::Array(
+            s.bands
+                .iter()
+                .map(|b| {
+                    json!({
+                        "airspeed_band_mps": b.airspeed_band_mps,
+                        "airspeed_mps": quantity_json(&b.airspeed),
+                        "alpha_rad": quantity_json(&b.alpha),
+                        "beta_rad": quantity_json(&b.beta),
+                    })
+                })
+                .collect(),
+        );
         if s.wind[0].count() > 0 {
             v["wind_n_mps"] = quantity_json(&s.wind[0]);
             v["wind_e_mps"] = quantity_json(&s.wind[1]);
@@ -197,9 +230,12 @@ pub fn estimate_to_file(
     cfg: &EstimatorConfig,
     output: &Path,
     settle_s: f64,
+    bands: &[[f64; 2]],
 ) -> Result<(RunSummary, Option<Evaluation>), Failure> {
     let reference = Reference::from_log(log);
-    let mut stats = ErrorStats::new(settle_s);
+    let mut stats = bands
+        .iter()
+        .fold(ErrorStats::new(settle_s), |s, b| s.with_band(*b));
     let mut result: Option<Result<RunSummary, AirDataError>> = None;
     aerofit_flightlog::write_file_atomic(output, |file| {
         let mut w = std::io::BufWriter::new(file);
@@ -239,6 +275,19 @@ pub fn estimate_to_file(
     ))
 }
 
+/// Parses `--band LO:HI`.
+fn parse_band(text: &str) -> Result<[f64; 2], Failure> {
+    let parsed = text.split_once(':').and_then(|(a, b)| {
+        let (a, b) = (a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?);
+        (a.is_finite() && b.is_finite() && a < b).then_some([a, b])
+    });
+    parsed.ok_or_else(|| {
+        bad_input(anyhow!(
+            "--band `{text}`: expected LO:HI in m/s with LO < HI, e.g. 0:15"
+        ))
+    })
+}
+
 /// Runs `aerofit estimate`.
 pub fn run(args: &Args) -> Result<(), Failure> {
     let architecture = Architecture::from_name(&args.architecture).ok_or_else(|| {
@@ -276,7 +325,13 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         architecture,
         ..EstimatorConfig::default()
     };
-    let (summary, stats) = estimate_to_file(&log, &schedule, &cfg, &args.output, args.settle_s)?;
+    let bands = args
+        .bands
+        .iter()
+        .map(|b| parse_band(b))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (summary, stats) =
+        estimate_to_file(&log, &schedule, &cfg, &args.output, args.settle_s, &bands)?;
     if args.json {
         let v = stats_json(
             &args.flight,
