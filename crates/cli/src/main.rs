@@ -9,6 +9,7 @@ mod estimate;
 mod exit;
 mod identify;
 mod provenance;
+mod schedule;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -27,6 +28,8 @@ enum Command {
     Simulate(simulate::Args),
     /// Identify the longitudinal and lateral linear models from flights near one trim.
     Identify(identify::Args),
+    /// Combine models of one aircraft at several trims into a set scheduled by airspeed.
+    Schedule(schedule::Args),
     /// Estimate airspeed, angle of attack, sideslip and wind from IMU, GPS, surfaces and rpm.
     Estimate(estimate::Args),
     /// Run the whole job on the flights bundled in `flights/` and print a summary.
@@ -38,6 +41,7 @@ fn main() {
     let outcome = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Identify(args) => identify::run(&args),
+        Command::Schedule(args) => schedule::run(&args),
         Command::Estimate(args) => estimate::run(&args),
         Command::Demo(args) => demo::run(&args),
     };

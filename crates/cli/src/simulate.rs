@@ -46,6 +46,9 @@ pub struct Args {
     /// Height above sea level [m] (default: the airframe's).
     #[arg(long = "altitude-m")]
     altitude_m: Option<f64>,
+    /// Slowest airspeed of a speed sweep [m/s] (default: the airframe's).
+    #[arg(long = "sweep-min-mps")]
+    sweep_min_mps: Option<f64>,
     /// Output flight log (.csv or .parquet); a sidecar .meta.json is written beside it.
     #[arg(short = 'o', long = "output")]
     output: PathBuf,
@@ -98,6 +101,7 @@ pub fn scenario(args: &Args) -> Result<Scenario, Failure> {
         seed: args.seed,
         imu,
         altitude_m: args.altitude_m,
+        sweep_min_airspeed_mps: args.sweep_min_mps,
         ..Scenario::default()
     })
 }
