@@ -1,16 +1,21 @@
-//! `aerofit demo`: the main job on the bundled flights.
+//! `aerofit demo`: the whole job on the bundled flights.
 //!
-//! Today's pipeline: identify the Ultra Stick 120 at 19 m/s and the Cessna 172 at 45 m/s
-//! from their bundled identification flights, validate each model on its holdout flight,
-//! compare the identified derivatives with the simulator's own linearisation, and write the
-//! models under `--out`. Scheduling and estimation join it as their issues land.
+//! For each aircraft: identify a model at each trim from its identification flight,
+//! validate on the holdout flights, schedule the models into a set, then estimate air data
+//! on the turn, sweep and holdout flights with the single mid-range model and with the set.
+//! Prints two tables (models, estimates) and writes the models, the sets, every estimate
+//! CSV and `summary.json` under `--out`.
 
+use crate::estimate::{Evaluation, estimate_to_file};
 use crate::exit::{Failure, bad_input, other};
 use crate::identify::{build_model, read_flights};
-use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
-use aerofit_model::{Axis, LinearModel};
+use aerofit_airdata::{
+    AirDataTuning, EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats, Turbulence,
+};
+use aerofit_model::{Axis, LinearModel, ModelSet};
 use aerofit_sysid::{IdentifyConfig, validate_axis};
 use anyhow::anyhow;
+use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
 /// `aerofit demo` flags.
@@ -19,41 +24,133 @@ pub struct Args {
     /// Folder for the demo's outputs.
     #[arg(long, default_value = "reports/demo")]
     out: PathBuf,
+    /// Folder for the identified models and sets (default: `<out>/models`). The bundled
+    /// `models/` were written with `--models models`.
+    #[arg(long)]
+    models: Option<PathBuf>,
     /// Folder of the bundled flights.
     #[arg(long, default_value = "flights")]
     flights: PathBuf,
 }
 
-struct Case {
-    aircraft: &'static str,
-    airspeed_mps: f64,
-    id: &'static str,
-    holdout: &'static str,
+/// One aircraft's part of the demo.
+struct Aircraft {
+    name: &'static str,
+    /// Identification flights, one per trim.
+    id_flights: &'static [&'static str],
+    /// Holdout flights and the trim (index into `id_flights`) each validates.
+    holdouts: &'static [(&'static str, usize)],
+    /// The single model the set is compared with (index into `id_flights`).
+    single: usize,
+    /// Whether the set may have gaps between envelopes.
+    allow_gaps: bool,
+    /// Flights to estimate on, with the turbulence each was flown in.
+    estimate: &'static [(&'static str, Turbulence)],
+    /// Airspeed band reported separately on the sweep [m/s].
+    slow_band_mps: [f64; 2],
 }
 
-const CASES: [Case; 2] = [
-    Case {
-        aircraft: "ultrastick120",
-        airspeed_mps: 19.0,
-        id: "us120_v19_id.parquet",
-        holdout: "us120_v19_holdout.parquet",
+const AIRCRAFT: [Aircraft; 2] = [
+    Aircraft {
+        name: "ultrastick120",
+        id_flights: &[
+            "us120_v13_id.parquet",
+            "us120_v16_id.parquet",
+            "us120_v19_id.parquet",
+            "us120_v22_id.parquet",
+        ],
+        holdouts: &[("us120_v19_holdout.parquet", 2)],
+        single: 2,
+        allow_gaps: false,
+        estimate: &[
+            ("us120_sweep_21_13.parquet", Turbulence::None),
+            ("us120_v19_turns.parquet", Turbulence::None),
+            ("us120_v19_holdout.parquet", Turbulence::None),
+            ("us120_v19_mixed_wind5_turb.parquet", Turbulence::Light),
+        ],
+        slow_band_mps: [0.0, 15.0],
     },
-    Case {
-        aircraft: "c172",
-        airspeed_mps: 45.0,
-        id: "c172_v45_id.parquet",
-        holdout: "c172_v45_holdout.parquet",
+    Aircraft {
+        name: "c172",
+        id_flights: &[
+            "c172_v45_id.parquet",
+            "c172_v50_id.parquet",
+            "c172_v55_id.parquet",
+            "c172_v60_id.parquet",
+        ],
+        holdouts: &[
+            ("c172_v45_holdout.parquet", 0),
+            ("c172_v60_holdout.parquet", 3),
+        ],
+        single: 0,
+        allow_gaps: true,
+        estimate: &[
+            ("c172_sweep_60_45.parquet", Turbulence::None),
+            ("c172_v45_holdout.parquet", Turbulence::None),
+            ("c172_v60_holdout.parquet", Turbulence::None),
+        ],
+        slow_band_mps: [0.0, 48.0],
     },
 ];
 
-/// The worst holdout Theil U of an axis.
-fn holdout_theil(model: &LinearModel, axis: Axis, holdout: &Path) -> Result<f64, Failure> {
-    let log = read_flights(&[holdout.to_path_buf()])?.remove(0);
+/// The worst output Theil U of an axis of `model` on `flight`.
+fn theil(model: &LinearModel, axis: Axis, flight: &Path) -> Result<f64, Failure> {
+    let log = read_flights(&[flight.to_path_buf()])?.remove(0);
     let axis_model = model.require_axis(axis, "demo model").map_err(other)?;
     let trim_of = |name: &str| model.trim_value(name);
     let metrics = validate_axis(axis, axis_model, &trim_of, &log, &IdentifyConfig::default())
-        .map_err(|e| other(anyhow!("{e}")))?;
+        .map_err(|e| other(anyhow!("validating on {}: {e}", flight.display())))?;
     Ok(metrics.iter().map(|m| m.theil_u).fold(0.0, f64::max))
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
+    aerofit_flightlog::write_file_atomic(path, |f| std::io::Write::write_all(f, text.as_bytes()))
+        .map_err(other)
+}
+
+fn quantity(q: &QuantityStats, scale: f64) -> Value {
+    json!({"rms": q.rms() * scale, "inside_3sigma": q.fraction_inside_3sigma()})
+}
+
+/// The estimate table's row and its JSON.
+fn estimate_row(flight: &str, model: &str, e: &Evaluation) -> (String, Value) {
+    let s = &e.stats;
+    let deg = 180.0 / std::f64::consts::PI;
+    let inside = s
+        .airspeed
+        .fraction_inside_3sigma()
+        .min(s.alpha.fraction_inside_3sigma())
+        .min(s.beta.fraction_inside_3sigma());
+    let band = s.bands.first();
+    let slow_beta = band.map_or(f64::NAN, |b| b.beta.rms() * deg);
+    let line = format!(
+        "{:<34} {:<10} {:>7.2} {:>8.2} {:>7.2} {:>8.1}% {:>11}",
+        flight,
+        model,
+        s.airspeed.rms(),
+        s.alpha.rms() * deg,
+        s.beta.rms() * deg,
+        100.0 * inside,
+        if band.is_some_and(|b| b.beta.count() > 0) {
+            format!("{slow_beta:.2}")
+        } else {
+            "-".to_owned()
+        }
+    );
+    let value = json!({
+        "flight": flight,
+        "model": model,
+        "airspeed_mps": quantity(&s.airspeed, 1.0),
+        "alpha_deg": quantity(&s.alpha, deg),
+        "beta_deg": quantity(&s.beta, deg),
+        "slow_band": band.map(|b| json!({
+            "airspeed_band_mps": b.airspeed_band_mps,
+            "samples": b.beta.count(),
+            "alpha_deg": quantity(&b.alpha, deg),
+            "beta_deg": quantity(&b.beta, deg),
+        })),
+    });
+    (line, value)
 }
 
 /// Runs `aerofit demo`.
@@ -64,72 +161,177 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             args.flights.display()
         )));
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| other(anyhow!("cannot create {}: {e}", args.out.display())))?;
+    let models_dir = args
+        .models
+        .clone()
+        .unwrap_or_else(|| args.out.join("models"));
+    for dir in [&args.out, &models_dir] {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| other(anyhow!("cannot create {}: {e}", dir.display())))?;
+    }
+    let mut summary = json!({"models": [], "estimates": []});
     println!(
-        "{:<14} {:>5} {:<12} {:>5} {:>9} {:>9}   {:<24} {:>10} {:>10}",
-        "aircraft",
-        "V m/s",
-        "axis",
-        "iter",
-        "id U",
-        "holdout U",
-        "derivative",
-        "identified",
-        "simulator"
+        "{:<14} {:>7} {:>5} {:>9} {:>10}  model file",
+        "aircraft", "trim", "iter", "id U", "holdout U"
     );
-    for case in &CASES {
-        let id_path = args.flights.join(case.id);
-        let flights = read_flights(std::slice::from_ref(&id_path))?;
-        let (model, fits) = build_model(
-            &flights,
-            std::slice::from_ref(&id_path),
-            &[Axis::Longitudinal, Axis::Lateral],
-            &IdentifyConfig::default(),
-            false,
-        )?;
-        let model_path = args
-            .out
-            .join(format!("{}_v{}.json", case.aircraft, case.airspeed_mps));
-        let text = model.to_json_string().map_err(other)?;
-        aerofit_flightlog::write_file_atomic(&model_path, |f| {
-            std::io::Write::write_all(f, text.as_bytes())
-        })
-        .map_err(other)?;
-        let airframe = airframes::by_name(case.aircraft).expect("invariant: demo airframes exist");
-        let point = trim(
-            &airframe,
-            &TrimSpec {
-                airspeed_mps: case.airspeed_mps,
-                bank_rad: 0.0,
-                gamma_rad: 0.0,
-                altitude_m: airframe.default_altitude_m,
-            },
-        )
-        .map_err(other)?;
-        let truth = linear_model(&airframe, &point);
-        for fit in &fits {
-            let (name, i, j) = match fit.axis {
-                Axis::Longitudinal => ("M_de (B[q,elevator])", 2, 0),
-                Axis::Lateral => ("L_da (B[p,aileron])", 1, 0),
-            };
-            let simulator = truth.axis(fit.axis).expect("invariant: both axes").b[i][j];
-            let id_u = fit.metrics.iter().map(|m| m.theil_u).fold(0.0, f64::max);
-            let hold_u = holdout_theil(&model, fit.axis, &args.flights.join(case.holdout))?;
+    let mut estimate_lines = Vec::new();
+    for aircraft in &AIRCRAFT {
+        // Identify at each trim.
+        let mut models = Vec::new();
+        for (k, id) in aircraft.id_flights.iter().enumerate() {
+            let path = args.flights.join(id);
+            let flights = read_flights(std::slice::from_ref(&path))?;
+            let (model, fits) = build_model(
+                &flights,
+                std::slice::from_ref(&path),
+                &[Axis::Longitudinal, Axis::Lateral],
+                &IdentifyConfig::default(),
+                false,
+            )?;
+            let trim = model.trim.get("airspeed_mps").unwrap_or(f64::NAN);
+            let file = format!("{}_v{trim:.0}.json", aircraft.name);
+            write_text(
+                &models_dir.join(&file),
+                &model.to_json_string().map_err(other)?,
+            )?;
+            let id_u = fits
+                .iter()
+                .flat_map(|f| f.metrics.iter().map(|m| m.theil_u))
+                .fold(0.0, f64::max);
+            let iterations = fits.iter().map(|f| f.oe.iterations).max().unwrap_or(0);
+            let mut holdout_u = None;
+            for (holdout, _) in aircraft.holdouts.iter().filter(|(_, i)| *i == k) {
+                let path = args.flights.join(holdout);
+                let u = [Axis::Longitudinal, Axis::Lateral]
+                    .iter()
+                    .map(|&axis| theil(&model, axis, &path))
+                    .collect::<Result<Vec<_>, _>>()?
+                    .into_iter()
+                    .fold(0.0, f64::max);
+                holdout_u = Some(u);
+            }
             println!(
-                "{:<14} {:>5.1} {:<12} {:>5} {:>9.3} {:>9.3}   {:<24} {:>10.3} {:>10.3}",
-                case.aircraft,
-                case.airspeed_mps,
-                fit.axis.key(),
-                fit.oe.iterations,
+                "{:<14} {:>7.1} {:>5} {:>9.3} {:>10}  {}",
+                aircraft.name,
+                trim,
+                iterations,
                 id_u,
-                hold_u,
-                name,
-                fit.b[(i, j)],
-                simulator
+                holdout_u.map_or("-".to_owned(), |u| format!("{u:.3}")),
+                models_dir.join(&file).display()
             );
+            summary["models"]
+                .as_array_mut()
+                .expect("invariant: models is an array")
+                .push(json!({
+                    "aircraft": aircraft.name, "trim_airspeed_mps": trim, "file": file,
+                    "iterations": iterations, "worst_theil_u": id_u, "holdout_worst_theil_u": holdout_u,
+                }));
+            models.push((file, model));
+        }
+        // Schedule.
+        let single_name = models[aircraft.single].0.clone();
+        let single = models[aircraft.single].1.clone();
+        let set =
+            ModelSet::new(models, "airspeed_mps", "linear", aircraft.allow_gaps).map_err(other)?;
+        let set_file = format!("{}_set.json", aircraft.name);
+        write_text(
+            &models_dir.join(&set_file),
+            &set.to_json_string().map_err(other)?,
+        )?;
+        let (dynamics, columns) =
+            ModelDynamics::from_model(&single, &single_name).map_err(other)?;
+        let schedules = [
+            (
+                single_name
+                    .trim_end_matches(".json")
+                    .rsplit('_')
+                    .next()
+                    .unwrap_or("single")
+                    .to_owned(),
+                ModelSchedule::single(dynamics, columns),
+            ),
+            (
+                "set".to_owned(),
+                ModelSchedule::from_set(&set, &set_file).map_err(other)?,
+            ),
+        ];
+        // Estimate.
+        for (flight, turbulence) in aircraft.estimate {
+            let log = read_flights(&[args.flights.join(flight)])?.remove(0);
+            let cfg = EstimatorConfig {
+                tuning: AirDataTuning::for_turbulence(*turbulence),
+                ..EstimatorConfig::default()
+            };
+            for (label, schedule) in &schedules {
+                let csv = args.out.join(format!(
+                    "{}_{}.csv",
+                    flight.trim_end_matches(".parquet"),
+                    if label == "set" { "set" } else { "single" }
+                ));
+                let (_, evaluation) = estimate_to_file(
+                    &log,
+                    schedule,
+                    &cfg,
+                    &csv,
+                    aerofit_airdata::DEFAULT_SETTLE_S,
+                    if flight.contains("sweep") {
+                        std::slice::from_ref(&aircraft.slow_band_mps)
+                    } else {
+                        &[]
+                    },
+                )?;
+                let evaluation = evaluation
+                    .ok_or_else(|| other(anyhow!("{flight}: no truth columns to compare with")))?;
+                let (line, value) = estimate_row(flight, label, &evaluation);
+                estimate_lines.push(line);
+                summary["estimates"]
+                    .as_array_mut()
+                    .expect("invariant: estimates is an array")
+                    .push(value);
+            }
         }
     }
-    println!("models written under {}", args.out.display());
+    println!();
+    println!(
+        "{:<34} {:<10} {:>7} {:>8} {:>7} {:>9} {:>11}",
+        "estimate on", "model", "V m/s", "a deg", "b deg", "in 3 sig", "slow b deg"
+    );
+    for line in &estimate_lines {
+        println!("{line}");
+    }
+    println!(
+        "(RMS errors against the simulator's truth after the first {} s; \"in 3 sig\" is the worst of V, alpha, beta; \"slow\" is the sweep below 15 m/s (Ultra Stick) or 48 m/s (Cessna))",
+        aerofit_airdata::DEFAULT_SETTLE_S
+    );
+    let summary_path = args.out.join("summary.json");
+    write_text(
+        &summary_path,
+        &serde_json::to_string_pretty(&summary).map_err(other)?,
+    )?;
+    println!(
+        "models and sets under {}, estimates and summary.json under {}",
+        models_dir.display(),
+        args.out.display()
+    );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::AIRCRAFT;
+
+    #[test]
+    fn every_demo_flight_is_bundled() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../flights");
+        for a in &AIRCRAFT {
+            let names = a
+                .id_flights
+                .iter()
+                .chain(a.holdouts.iter().map(|(f, _)| f))
+                .chain(a.estimate.iter().map(|(f, _)| f));
+            for name in names {
+                assert!(dir.join(name).is_file(), "{name} is not in flights/");
+            }
+        }
+    }
 }

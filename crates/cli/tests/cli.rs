@@ -218,8 +218,36 @@ fn demo_runs_and_prints_the_summary_table() {
         table.contains("ultrastick120") && table.contains("c172"),
         "{table}"
     );
-    let model = std::fs::read_to_string(dir.join("ultrastick120_v19.json")).expect("model written");
+    // Both tables: the models, and the estimates with the single model and with the set.
+    assert!(
+        table.contains("holdout U") && table.contains("slow b deg"),
+        "{table}"
+    );
+    assert!(
+        table
+            .lines()
+            .any(|l| l.starts_with("us120_sweep_21_13.parquet") && l.contains(" set ")),
+        "{table}"
+    );
+    let model =
+        std::fs::read_to_string(dir.join("models/ultrastick120_v19.json")).expect("model written");
     aerofit_model::LinearModel::from_json_str(&model, "demo").expect("loads");
+    let set = std::fs::read_to_string(dir.join("models/ultrastick120_set.json")).expect("set");
+    let set = aerofit_model::ModelSet::from_json_str(&set, "demo set").expect("loads");
+    assert_eq!(set.models.len(), 4);
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("summary.json")).expect("summary written"),
+    )
+    .expect("json");
+    // The sweep with the set, as the issue asks: alpha <= 0.7 deg, beta <= 1.5 deg.
+    let sweep_set = summary["estimates"]
+        .as_array()
+        .expect("estimates")
+        .iter()
+        .find(|e| e["flight"] == "us120_sweep_21_13.parquet" && e["model"] == "set")
+        .expect("the sweep with the set");
+    assert!(sweep_set["alpha_deg"]["rms"].as_f64().expect("rms") <= 0.7);
+    assert!(sweep_set["beta_deg"]["rms"].as_f64().expect("rms") <= 1.5);
     std::fs::remove_dir_all(&dir).ok();
 }
 
