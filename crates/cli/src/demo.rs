@@ -12,8 +12,8 @@ use crate::identify::{build_model, read_flights};
 use aerofit_airdata::{
     AirDataTuning, EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats, Turbulence,
 };
-use aerofit_model::{Axis, LinearModel, ModelSet};
-use aerofit_sysid::{IdentifyConfig, validate_axis};
+use aerofit_model::{Axis, ModelSet};
+use aerofit_sysid::IdentifyConfig;
 use anyhow::anyhow;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -92,16 +92,6 @@ const AIRCRAFT: [Aircraft; 2] = [
         slow_band_mps: [0.0, 48.0],
     },
 ];
-
-/// The worst output Theil U of an axis of `model` on `flight`.
-fn theil(model: &LinearModel, axis: Axis, flight: &Path) -> Result<f64, Failure> {
-    let log = read_flights(&[flight.to_path_buf()])?.remove(0);
-    let axis_model = model.require_axis(axis, "demo model").map_err(other)?;
-    let trim_of = |name: &str| model.trim_value(name);
-    let metrics = validate_axis(axis, axis_model, &trim_of, &log, &IdentifyConfig::default())
-        .map_err(|e| other(anyhow!("validating on {}: {e}", flight.display())))?;
-    Ok(metrics.iter().map(|m| m.theil_u).fold(0.0, f64::max))
-}
 
 fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
     aerofit_flightlog::write_file_atomic(path, |f| std::io::Write::write_all(f, text.as_bytes()))
@@ -194,6 +184,15 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 &models_dir.join(&file),
                 &model.to_json_string().map_err(other)?,
             )?;
+            crate::identify::write_identification_report(
+                &model,
+                &fits,
+                &flights,
+                std::slice::from_ref(&path),
+                &args
+                    .out
+                    .join(format!("identify_{}_v{trim:.0}.html", aircraft.name)),
+            )?;
             let id_u = fits
                 .iter()
                 .flat_map(|f| f.metrics.iter().map(|m| m.theil_u))
@@ -202,13 +201,29 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             let mut holdout_u = None;
             for (holdout, _) in aircraft.holdouts.iter().filter(|(_, i)| *i == k) {
                 let path = args.flights.join(holdout);
-                let u = [Axis::Longitudinal, Axis::Lateral]
+                let log = crate::identify::with_ins_attitude(
+                    read_flights(std::slice::from_ref(&path))?.remove(0),
+                )?;
+                let results = crate::validate::validate_flight(
+                    &model,
+                    &log,
+                    aerofit_sysid::InitialState::Reestimated,
+                )?;
+                let u = results
                     .iter()
-                    .map(|&axis| theil(&model, axis, &path))
-                    .collect::<Result<Vec<_>, _>>()?
-                    .into_iter()
+                    .flat_map(|(_, v)| v.metrics.iter().map(|m| m.theil_u))
                     .fold(0.0, f64::max);
                 holdout_u = Some(u);
+                let named: Vec<_> = results
+                    .into_iter()
+                    .map(|(axis, v)| (holdout.to_string(), axis, v))
+                    .collect();
+                crate::reports::write(
+                    crate::reports::validation(&model, &named),
+                    &args
+                        .out
+                        .join(format!("validate_{}", holdout.replace(".parquet", ".html"))),
+                )?;
             }
             println!(
                 "{:<14} {:>7.1} {:>5} {:>9.3} {:>10}  {}",
@@ -268,6 +283,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                     flight.trim_end_matches(".parquet"),
                     if label == "set" { "set" } else { "single" }
                 ));
+                let mut trace = crate::reports::EstimateTrace::for_rows(log.len());
                 let (_, evaluation) = estimate_to_file(
                     &log,
                     schedule,
@@ -279,9 +295,30 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                     } else {
                         &[]
                     },
+                    Some(&mut trace),
                 )?;
                 let evaluation = evaluation
                     .ok_or_else(|| other(anyhow!("{flight}: no truth columns to compare with")))?;
+                let names: Vec<String> = schedule
+                    .models()
+                    .iter()
+                    .map(|m| format!("{:.1} m/s", m.airspeed_trim_mps))
+                    .collect();
+                let report = args.out.join(csv.file_name().map_or_else(
+                    || "estimate.html".into(),
+                    |n| n.to_string_lossy().replace(".csv", ".html"),
+                ));
+                crate::reports::write(
+                    crate::reports::estimation(
+                        &args.flights.join(flight),
+                        &log,
+                        &trace,
+                        &names,
+                        &crate::estimate::summary_rows(&evaluation),
+                        aerofit_airdata::DEFAULT_SETTLE_S,
+                    ),
+                    &report,
+                )?;
                 let (line, value) = estimate_row(flight, label, &evaluation);
                 estimate_lines.push(line);
                 summary["estimates"]

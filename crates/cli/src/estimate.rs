@@ -31,6 +31,10 @@ pub struct Args {
     /// 4.2) or single (one filter with the model and the raw IMU; thesis Sec. 4.1).
     #[arg(long, default_value = "cascaded")]
     architecture: String,
+    /// Write an HTML report: estimates against the reference with the 3-sigma bands, error
+    /// histograms, wind, NIS, active models.
+    #[arg(long)]
+    report: Option<PathBuf>,
     /// How rough the air was: none, light or moderate (sets how fast the wind may change).
     #[arg(long, default_value = "none")]
     turbulence: String,
@@ -231,6 +235,7 @@ pub fn estimate_to_file(
     output: &Path,
     settle_s: f64,
     bands: &[[f64; 2]],
+    mut trace: Option<&mut crate::reports::EstimateTrace>,
 ) -> Result<(RunSummary, Option<Evaluation>), Failure> {
     let reference = Reference::from_log(log);
     let mut stats = bands
@@ -244,6 +249,9 @@ pub fn estimate_to_file(
         let run = run_estimator(log, schedule, cfg, |row| {
             if let Some(r) = &reference {
                 stats.add(row, r);
+            }
+            if let Some(t) = trace.as_deref_mut() {
+                t.add(row);
             }
             csv_row(row, &mut line);
             w.write_all(line.as_bytes())
@@ -273,6 +281,34 @@ pub fn estimate_to_file(
         summary,
         kind.map(|reference| Evaluation { stats, reference }),
     ))
+}
+
+/// The report's summary table: per quantity the reference and the error statistics.
+pub fn summary_rows(e: &Evaluation) -> Vec<Vec<String>> {
+    let deg = 180.0 / std::f64::consts::PI;
+    let s = &e.stats;
+    let mut rows = Vec::new();
+    for (name, q, scale, unit) in [
+        ("airspeed", &s.airspeed, 1.0, "m/s"),
+        ("alpha", &s.alpha, deg, "deg"),
+        ("beta", &s.beta, deg, "deg"),
+        ("wind north", &s.wind[0], 1.0, "m/s"),
+        ("wind east", &s.wind[1], 1.0, "m/s"),
+        ("wind down", &s.wind[2], 1.0, "m/s"),
+    ] {
+        if q.count() == 0 {
+            continue;
+        }
+        rows.push(vec![
+            name.to_owned(),
+            e.reference.to_owned(),
+            format!("{:.3} {unit}", q.rms() * scale),
+            format!("{:+.3} {unit}", q.mean() * scale),
+            format!("{:.3} {unit}", q.max_abs() * scale),
+            format!("{:.1}%", 100.0 * q.fraction_inside_3sigma()),
+        ]);
+    }
+    rows
 }
 
 /// Parses `--band LO:HI`.
@@ -330,8 +366,30 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         .iter()
         .map(|b| parse_band(b))
         .collect::<Result<Vec<_>, _>>()?;
-    let (summary, stats) =
-        estimate_to_file(&log, &schedule, &cfg, &args.output, args.settle_s, &bands)?;
+    let mut trace = args
+        .report
+        .as_ref()
+        .map(|_| crate::reports::EstimateTrace::for_rows(log.len()));
+    let (summary, stats) = estimate_to_file(
+        &log,
+        &schedule,
+        &cfg,
+        &args.output,
+        args.settle_s,
+        &bands,
+        trace.as_mut(),
+    )?;
+    if let (Some(path), Some(trace)) = (&args.report, &trace) {
+        let rows = stats.as_ref().map(summary_rows).unwrap_or_default();
+        let names: Vec<String> = (0..schedule.models().len())
+            .map(|k| format!("{:.1} m/s", schedule.models()[k].airspeed_trim_mps))
+            .collect();
+        crate::reports::write(
+            crate::reports::estimation(&args.flight, &log, trace, &names, &rows, args.settle_s),
+            path,
+        )?;
+        eprintln!("wrote {}", path.display());
+    }
     if args.json {
         let v = stats_json(
             &args.flight,

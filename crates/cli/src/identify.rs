@@ -38,6 +38,10 @@ pub struct Args {
     /// (repeatable).
     #[arg(long = "fix")]
     fix: Vec<String>,
+    /// Write an HTML report: parameters with standard errors, correlation heat map, cost
+    /// history, measured against model on each flight.
+    #[arg(long)]
+    report: Option<PathBuf>,
     /// Estimate an entry the default structure (thesis App. C) holds fixed, e.g.
     /// `B[q_radps,rpm]` (repeatable).
     #[arg(long = "free")]
@@ -254,6 +258,36 @@ pub fn build_model(
     Ok((model, fits))
 }
 
+/// The identification report of `model` fitted to `flights`: the overlays are the model
+/// simulated on each flight with each maneuver's initial state and bias re-estimated, as the
+/// fit treated them.
+pub fn write_identification_report(
+    model: &LinearModel,
+    fits: &[AxisFit],
+    flights: &[FlightLog],
+    paths: &[PathBuf],
+    path: &std::path::Path,
+) -> Result<(), Failure> {
+    let mut validations = Vec::new();
+    for (log, p) in flights.iter().zip(paths) {
+        let name = p.file_name().map_or_else(
+            || p.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        for (axis, v) in
+            crate::validate::validate_flight(model, log, aerofit_sysid::InitialState::Reestimated)?
+        {
+            validations.push((name.clone(), axis, v));
+        }
+    }
+    crate::reports::write(
+        crate::reports::identification(model, fits, &validations),
+        path,
+    )?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
+}
+
 /// Parses `--axes`.
 pub fn parse_axes(axes: &[String]) -> Result<Vec<Axis>, Failure> {
     let mut out = Vec::new();
@@ -317,5 +351,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         eprint!("{}", summary_table(fit));
     }
     eprintln!("wrote {}", args.output.display());
+    if let Some(path) = &args.report {
+        write_identification_report(&model, &fits, &flights, &args.flights, path)?;
+    }
     Ok(())
 }

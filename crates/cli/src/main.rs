@@ -9,8 +9,10 @@ mod estimate;
 mod exit;
 mod identify;
 mod provenance;
+mod reports;
 mod schedule;
 mod simulate;
+mod validate;
 
 use clap::{Parser, Subcommand};
 
@@ -28,6 +30,8 @@ enum Command {
     Simulate(simulate::Args),
     /// Identify the longitudinal and lateral linear models from flights near one trim.
     Identify(identify::Args),
+    /// Compare a model's prediction with flights it was not fitted to.
+    Validate(validate::Args),
     /// Combine models of one aircraft at several trims into a set scheduled by airspeed.
     Schedule(schedule::Args),
     /// Estimate airspeed, angle of attack, sideslip and wind from IMU, GPS, surfaces and rpm.
@@ -41,6 +45,7 @@ fn main() {
     let outcome = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Identify(args) => identify::run(&args),
+        Command::Validate(args) => validate::run(&args),
         Command::Schedule(args) => schedule::run(&args),
         Command::Estimate(args) => estimate::run(&args),
         Command::Demo(args) => demo::run(&args),

@@ -492,3 +492,121 @@ fn estimate_refuses_bad_input_with_exit_2_and_no_output() {
     assert!(!csv.exists(), "a refused run leaves no output");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `validate --json` on a model's identification flight and its holdout.
+fn validate_json(model: &Path, flights: &[&str]) -> serde_json::Value {
+    let model = model.to_str().expect("utf-8");
+    let paths: Vec<String> = flights
+        .iter()
+        .map(|f| {
+            workspace_root()
+                .join("flights")
+                .join(f)
+                .to_str()
+                .expect("utf-8")
+                .to_owned()
+        })
+        .collect();
+    let mut args = vec!["validate", "--model", model, "--json"];
+    args.extend(paths.iter().map(String::as_str));
+    let out = aerofit(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    serde_json::from_slice(&out.stdout).expect("--json prints JSON")
+}
+
+#[test]
+fn validate_prints_the_metrics_and_the_holdout_is_predicted_worse() {
+    let model = workspace_root().join("models/ultrastick120_v19.json");
+    let v = validate_json(
+        &model,
+        &["us120_v19_id.parquet", "us120_v19_holdout.parquet"],
+    );
+    let flights = v["flights"].as_array().expect("flights");
+    assert_eq!(flights.len(), 2);
+    let states = [
+        "u_mps",
+        "w_mps",
+        "q_radps",
+        "theta_rad",
+        "v_mps",
+        "p_radps",
+        "r_radps",
+        "phi_rad",
+    ];
+    for f in flights {
+        for s in states {
+            for key in ["rms", "theil_u", "r2", "max_abs", "theil_bias"] {
+                assert!(f["outputs"][s][key].is_number(), "{s}.{key} in {f}");
+            }
+        }
+        assert_eq!(f["outside_envelope"], false);
+        assert_eq!(f["initial_state"], "first_sample");
+    }
+    assert!(
+        v["worst_theil_u"]
+            .as_f64()
+            .is_some_and(|u| u > 0.0 && u < 0.4)
+    );
+    // The model predicts the flight it was fitted to better than one it was not: the
+    // holdout's prediction error is larger on every output (Theil U is not the measure
+    // here: it divides by the excitation, and the holdout's inputs excite more).
+    for s in states {
+        let (id, hold) = (
+            flights[0]["outputs"][s]["rms"].as_f64().expect("rms"),
+            flights[1]["outputs"][s]["rms"].as_f64().expect("rms"),
+        );
+        assert!(
+            hold > id,
+            "{s}: holdout RMS {hold} <= identification RMS {id}"
+        );
+    }
+}
+
+#[test]
+fn validate_exposes_a_wrong_derivative_and_a_flight_outside_the_envelope() {
+    let dir = temp_dir("validate-wrong");
+    let model_path = workspace_root().join("models/ultrastick120_v19.json");
+    let text = std::fs::read_to_string(&model_path).expect("bundled model");
+    let mut model: serde_json::Value = serde_json::from_str(&text).expect("json");
+    // M_de, the pitch control derivative, off by 50%.
+    let m_de = model["longitudinal"]["b"][2][0].as_f64().expect("M_de");
+    model["longitudinal"]["b"][2][0] = serde_json::json!(0.5 * m_de);
+    let wrong = dir.join("wrong.json");
+    std::fs::write(&wrong, model.to_string()).expect("write");
+    let right = validate_json(&model_path, &["us120_v19_holdout.parquet"]);
+    let bad = validate_json(&wrong, &["us120_v19_holdout.parquet"]);
+    let u = |v: &serde_json::Value, s: &str| {
+        v["flights"][0]["outputs"][s]["theil_u"]
+            .as_f64()
+            .expect("U")
+    };
+    assert!(
+        u(&bad, "q_radps") > 0.35,
+        "q: Theil U {}",
+        u(&bad, "q_radps")
+    );
+    assert!(u(&bad, "q_radps") > 2.0 * u(&right, "q_radps"));
+    assert!(u(&bad, "theta_rad") > 0.3);
+    // The lateral axis does not see it.
+    assert!((u(&bad, "p_radps") - u(&right, "p_radps")).abs() < 1e-12);
+    // A 13 m/s flight is outside the 19 m/s model's envelope: flagged, with a warning.
+    let out = aerofit(&[
+        "validate",
+        "--model",
+        model_path.to_str().expect("utf-8"),
+        workspace_root()
+            .join("flights/us120_v13_id.parquet")
+            .to_str()
+            .expect("utf-8"),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("outside the model's envelope"),
+        "{}",
+        stderr(&out)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(v["flights"][0]["outside_envelope"], true);
+    std::fs::remove_dir_all(&dir).ok();
+}

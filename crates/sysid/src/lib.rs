@@ -46,4 +46,4 @@ pub use oe::{
 };
 pub use stats::{OutputMetrics, output_metrics};
 pub use structure::{ExtraOutput, Parameters, Structure};
-pub use validate::validate_axis;
+pub use validate::{InitialState, ManeuverTrace, Validation, validate_axis, validate_axis_traces};

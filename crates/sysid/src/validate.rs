@@ -10,6 +10,38 @@ use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, AxisModel};
 use nalgebra::DMatrix;
 
+/// How a validation starts each maneuver's simulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InitialState {
+    /// The first measured sample is the initial state; the model's own bias.
+    FromData,
+    /// Each maneuver's initial state and bias re-estimated (output error on those alone),
+    /// as identification treats maneuvers; A and B stay the model's.
+    Reestimated,
+}
+
+/// One maneuver of a validation: measured and predicted outputs, perturbations from trim.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ManeuverTrace {
+    /// Sample times [s].
+    pub time_s: Vec<f64>,
+    /// Measured outputs, one vector per state of the axis.
+    pub measured: Vec<Vec<f64>>,
+    /// The model's outputs.
+    pub model: Vec<Vec<f64>>,
+}
+
+/// A model's prediction of a flight, with the metrics of each output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Validation {
+    /// Metrics per output, over all maneuvers.
+    pub metrics: Vec<OutputMetrics>,
+    /// The maneuvers' time histories.
+    pub maneuvers: Vec<ManeuverTrace>,
+    /// How each maneuver was started.
+    pub initial_state: InitialState,
+}
+
 /// Validation of an axis model on a flight: the model simulated from each maneuver's
 /// measured inputs, with only the initial state and bias of each maneuver re-estimated,
 /// against the measured outputs, as perturbations from the model's trim.
@@ -23,6 +55,22 @@ pub fn validate_axis(
     log: &FlightLog,
     cfg: &IdentifyConfig,
 ) -> Result<Vec<OutputMetrics>, IdentifyError> {
+    validate_axis_traces(axis, model, trim_of, log, cfg, InitialState::Reestimated)
+        .map(|v| v.metrics)
+}
+
+/// [`validate_axis`] with the choice of initial state, returning the time histories too.
+///
+/// # Errors
+/// As [`validate_axis`].
+pub fn validate_axis_traces(
+    axis: Axis,
+    model: &AxisModel,
+    trim_of: &dyn Fn(&str) -> Option<f64>,
+    log: &FlightLog,
+    cfg: &IdentifyConfig,
+    initial_state: InitialState,
+) -> Result<Validation, IdentifyError> {
     let (raw, signals) = smoothed_signals(axis, log, cfg)?;
     let windows = maneuver_windows(&raw, cfg);
     let axis_key = axis.key();
@@ -96,21 +144,41 @@ pub fn validate_axis(
             .map(|man| man.z.row(0).transpose())
             .collect(),
     };
-    let fitted = fit_observed(&structure, &start, &maneuvers, &cfg.oe, &mut crate::Silent)
-        .map_err(|source| IdentifyError::Oe {
-            axis: axis_key,
-            source,
-        })?;
+    let params = match initial_state {
+        InitialState::FromData => start,
+        InitialState::Reestimated => {
+            fit_observed(&structure, &start, &maneuvers, &cfg.oe, &mut crate::Silent)
+                .map_err(|source| IdentifyError::Oe {
+                    axis: axis_key,
+                    source,
+                })?
+                .params
+        }
+    };
     let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n];
     let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n];
-    for (k, man) in maneuvers.iter().enumerate() {
-        let y = simulate(&fitted.params, k, man);
+    let mut traces = Vec::with_capacity(maneuvers.len());
+    for (k, (man, w)) in maneuvers.iter().zip(&windows).enumerate() {
+        let y = simulate(&params, k, man);
         for j in 0..n {
             z_all[j].extend(man.z.column(j).iter());
             y_all[j].extend(y.column(j).iter());
         }
+        traces.push(ManeuverTrace {
+            time_s: signals.time_s[w.start..w.end].to_vec(),
+            measured: (0..n)
+                .map(|j| man.z.column(j).iter().copied().collect())
+                .collect(),
+            model: (0..n)
+                .map(|j| y.column(j).iter().copied().collect())
+                .collect(),
+        });
     }
-    Ok((0..n)
-        .map(|j| output_metrics(&model.states[j], &z_all[j], &y_all[j]))
-        .collect())
+    Ok(Validation {
+        metrics: (0..n)
+            .map(|j| output_metrics(&model.states[j], &z_all[j], &y_all[j]))
+            .collect(),
+        maneuvers: traces,
+        initial_state,
+    })
 }
