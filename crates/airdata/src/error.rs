@@ -30,6 +30,18 @@ pub enum AirDataError {
         /// What failed.
         message: String,
     },
+    /// The IMU and the GPS disagree beyond what noise explains.
+    #[error(
+        "{file}: the INS/GPS filter rejected {rejected} of {fixes} GPS fixes: the IMU and GPS columns disagree; is a gyro in deg/s instead of rad/s, an accelerometer in g instead of m/s^2, or an axis flipped?"
+    )]
+    ImuGpsInconsistent {
+        /// The flight.
+        file: String,
+        /// Fixes rejected.
+        rejected: u64,
+        /// Fixes seen.
+        fixes: u64,
+    },
     /// The covariance lost positive definiteness (a numerical failure).
     #[error("the filter covariance is no longer positive definite at t = {time_s:.2} s")]
     CovarianceNotPositiveDefinite {

@@ -91,6 +91,8 @@ pub struct RunSummary {
     pub force_rejected: u64,
     /// GPS fixes Filter 1 rejected.
     pub gps_rejected: u64,
+    /// GPS fixes Filter 1 saw.
+    pub gps_fixes: u64,
     /// Rows with the airspeed outside the envelope.
     pub out_of_envelope_rows: u64,
 }
@@ -144,11 +146,45 @@ pub fn run_estimator(
     cfg.tuning
         .check()
         .map_err(|message| AirDataError::Tuning { message })?;
-    match cfg.architecture {
-        Architecture::Cascaded => run_cascaded(log, schedule, cfg, sink),
-        Architecture::Single => run_single(log, schedule, cfg, sink),
+    // Every column the run needs, checked at once so that all the missing ones are named.
+    let needed: Vec<&str> = aerofit_flightlog::columns::IMU
+        .iter()
+        .chain(aerofit_flightlog::columns::GPS)
+        .copied()
+        .chain(
+            schedule
+                .input_columns()
+                .0
+                .iter()
+                .flatten()
+                .map(String::as_str),
+        )
+        .collect();
+    log.require(&needed)?;
+    let summary = match cfg.architecture {
+        Architecture::Cascaded => run_cascaded(log, schedule, cfg, sink)?,
+        Architecture::Single => run_single(log, schedule, cfg, sink)?,
+    };
+    // An INS that rejects a large share of the GPS fixes is not being fed what the log's
+    // column names promise (a gyro in deg/s, an accelerometer in g): say so rather than
+    // hand over estimates built on it.
+    if summary.gps_fixes >= 20
+        && summary.gps_rejected as f64 > MAX_GPS_REJECTED_FRACTION * summary.gps_fixes as f64
+    {
+        return Err(AirDataError::ImuGpsInconsistent {
+            file: log
+                .source()
+                .map_or_else(|| "<in-memory log>".to_owned(), |p| p.display().to_string()),
+            rejected: summary.gps_rejected,
+            fixes: summary.gps_fixes,
+        });
     }
+    Ok(summary)
 }
+
+/// Share of GPS fixes the INS may reject before the run is refused as inconsistent input.
+/// Healthy flights, including ones with GPS glitches, stay below 2%.
+pub const MAX_GPS_REJECTED_FRACTION: f64 = 0.2;
 
 /// Whether the aircraft counts as airborne (thesis Sec. 4.3): ground speed above the start
 /// fraction of the lowest trim airspeed, or climbing.
@@ -269,6 +305,7 @@ fn run_cascaded(
     let mut airspeed_mps = 0.0;
     for k in (ins.first_row() + 1)..log.len() {
         let gps = ins.step(k)?;
+        summary.gps_fixes += u64::from(gps.is_some());
         if gps.is_some_and(|g| !g.accepted) {
             summary.gps_rejected += 1;
         }

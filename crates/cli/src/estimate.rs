@@ -50,6 +50,11 @@ pub struct Args {
     settle_s: f64,
 }
 
+/// The shortest flight `estimate` takes [s]: the INS aligns, the air data filter starts, and
+/// its statistics leave out a transient of 30 s; below a few tens of seconds there is nothing
+/// to estimate honestly.
+pub const MIN_FLIGHT_S: f64 = 20.0;
+
 /// The estimate-v1 columns, then the health and state columns this build adds.
 pub const COLUMNS: &[&str] = &[
     "time_s",
@@ -213,7 +218,8 @@ fn estimator_failure(e: AirDataError) -> Failure {
         AirDataError::FlightLog(_)
         | AirDataError::Model(_)
         | AirDataError::Tuning { .. }
-        | AirDataError::NoAlignment { .. } => bad_input(e),
+        | AirDataError::NoAlignment { .. }
+        | AirDataError::ImuGpsInconsistent { .. } => bad_input(e),
         _ => other(e),
     }
 }
@@ -356,6 +362,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     };
     let schedule = read_schedule(&args.model)?;
     let log = aerofit_flightlog::read(&args.flight).map_err(bad_input)?;
+    log.require_min_duration(MIN_FLIGHT_S, "estimate")
+        .map_err(bad_input)?;
     let cfg = EstimatorConfig {
         tuning,
         architecture,

@@ -120,13 +120,23 @@ impl Observer for Progress {
     }
 }
 
-/// Reads flights, naming the file in every error.
+/// Reads flights, naming the file in every error; each must span at least
+/// [`MIN_FLIGHT_S`] (a trim segment and one maneuver).
 pub fn read_flights(paths: &[PathBuf]) -> Result<Vec<FlightLog>, Failure> {
     paths
         .iter()
-        .map(|p| aerofit_flightlog::read(p).map_err(bad_input))
+        .map(|p| {
+            let log = aerofit_flightlog::read(p).map_err(bad_input)?;
+            log.require_min_duration(MIN_FLIGHT_S, "this command")
+                .map_err(bad_input)?;
+            Ok(log)
+        })
         .collect()
 }
+
+/// The shortest flight that identification or validation takes [s]: a quiet trim segment
+/// and one maneuver with its response.
+pub const MIN_FLIGHT_S: f64 = 10.0;
 
 /// Gives a flight without `phi_rad` / `theta_rad` the attitude of the INS/GPS filter
 /// (cli-v1: identify needs attitude "either the phi_rad/theta_rad columns or GPS, from which
@@ -217,6 +227,15 @@ pub fn build_model(
     cfg: &IdentifyConfig,
     verbose: bool,
 ) -> Result<(LinearModel, Vec<AxisFit>), Failure> {
+    // Every axis's columns checked before anything is fitted: bad input is reported as such
+    // (exit 2) even when an earlier axis would fail for another reason.
+    for log in flights {
+        let needed: Vec<&str> = axes
+            .iter()
+            .flat_map(|&axis| aerofit_sysid::prepare::required_columns(axis, log))
+            .collect();
+        log.require(&needed).map_err(bad_input)?;
+    }
     let mut fits = Vec::new();
     for &axis in axes {
         let mut progress = Progress { axis: axis.key() };
