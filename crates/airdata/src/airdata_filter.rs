@@ -145,8 +145,10 @@ pub struct AirDataFilter {
     att_corr_rad: Vector3<f64>,
     aero_bias: SVector<f64, 6>,
     p: Mat21,
-    /// Per-sample input noise variances, packed order.
+    /// Per-sample input noise variances, packed order (raised for frozen inputs).
     input_var: SVector<f64, N_INPUTS>,
+    /// The variances of live inputs.
+    nominal_input_var: SVector<f64, N_INPUTS>,
     /// Velocity-and-attitude updates rejected since the last accepted one.
     nav_rejections_in_a_row: u32,
 }
@@ -304,6 +306,7 @@ impl AirDataFilter {
             aero_bias: SVector::zeros(),
             p,
             input_var,
+            nominal_input_var: input_var,
             nav_rejections_in_a_row: 0,
             tuning,
         }
@@ -312,6 +315,20 @@ impl AirDataFilter {
     /// Uses the thrust noise instead of the rpm noise for the fourth input.
     pub fn use_thrust_input(&mut self) {
         self.input_var[3] = self.tuning.thrust_noise_std_n.powi(2);
+        self.nominal_input_var[3] = self.input_var[3];
+    }
+
+    /// Marks a surface input (packed slot 0-2) as frozen or live: a frozen reading says
+    /// nothing of where the surface is, so its noise becomes
+    /// [`FROZEN_INPUT_STD_RAD`](crate::estimator::FROZEN_INPUT_STD_RAD).
+    pub fn set_input_frozen(&mut self, slot: usize, frozen: bool) {
+        if slot < 3 {
+            self.input_var[slot] = if frozen {
+                crate::estimator::FROZEN_INPUT_STD_RAD.powi(2)
+            } else {
+                self.nominal_input_var[slot]
+            };
+        }
     }
 
     /// `[V_B_dot; omega_dot]` including the `b_Aero` states.

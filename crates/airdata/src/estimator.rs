@@ -68,6 +68,15 @@ pub struct EstimateRow {
     pub rejected_updates: u64,
     /// Filter 1 GPS fixes rejected by its gate so far.
     pub gps_rejected: u64,
+    /// IMU samples replaced as spikes so far.
+    pub imu_spikes: u64,
+    /// Time since Filter 1's last accepted GPS fix [s] (grows through an outage).
+    pub gps_age_s: f64,
+    /// Time since the last rpm (or thrust) sample [s] (grows through a dropout).
+    pub rpm_age_s: f64,
+    /// Longest time any surface reading has held exactly the same value [s]: a frozen
+    /// sensor past [`FROZEN_INPUT_S`].
+    pub stuck_input_s: f64,
     /// The airspeed estimate lies outside the model's (or model set's) envelope.
     pub out_of_envelope: bool,
     /// The model(s) of the set in use.
@@ -93,6 +102,8 @@ pub struct RunSummary {
     pub gps_rejected: u64,
     /// GPS fixes Filter 1 saw.
     pub gps_fixes: u64,
+    /// IMU samples replaced as single-sample spikes.
+    pub imu_spikes: u64,
     /// Rows with the airspeed outside the envelope.
     pub out_of_envelope_rows: u64,
 }
@@ -101,6 +112,10 @@ pub struct RunSummary {
 struct InputReader<'a> {
     columns: [Option<&'a [f64]>; N_INPUTS],
     held: Inputs,
+    /// Row of the last sample of the propulsion input (rpm or thrust).
+    last_propulsion_row: Option<usize>,
+    /// Per input, the first row of the current run of identical values.
+    same_since_row: [usize; N_INPUTS],
 }
 
 impl<'a> InputReader<'a> {
@@ -116,7 +131,29 @@ impl<'a> InputReader<'a> {
             }
             c
         });
-        Ok(Self { columns, held })
+        Ok(Self {
+            columns,
+            held,
+            last_propulsion_row: None,
+            same_since_row: [0; N_INPUTS],
+        })
+    }
+
+    /// How long each surface (the dense inputs) has read exactly the same value [s]. A live
+    /// potentiometer's noise never repeats itself for long; a frozen reading does.
+    fn frozen_s(&self, k: usize, time_s: &[f64]) -> [f64; N_INPUTS] {
+        std::array::from_fn(|i| {
+            if i == 3 {
+                0.0
+            } else {
+                time_s[k] - time_s[self.same_since_row[i]]
+            }
+        })
+    }
+
+    /// Time of the last propulsion-input sample seen [s] (the first row's time before any).
+    fn last_sparse_s(&self, time_s: &[f64]) -> f64 {
+        time_s[self.last_propulsion_row.unwrap_or(0)]
     }
 
     /// Inputs at row `k`.
@@ -125,7 +162,14 @@ impl<'a> InputReader<'a> {
             if let Some(c) = c
                 && c[k].is_finite()
             {
+                let same = k > 0 && c[k - 1].to_bits() == c[k].to_bits();
+                if !same {
+                    self.same_since_row[i] = k;
+                }
                 self.held[i] = c[k];
+                if i == 3 {
+                    self.last_propulsion_row = Some(k);
+                }
             }
         }
         self.held
@@ -182,6 +226,19 @@ pub fn run_estimator(
     Ok(summary)
 }
 
+/// A surface reading that has not changed by a single bit for this long is taken as a
+/// frozen sensor [s] (25 samples at 50 Hz; the potentiometers' noise moves every sample):
+/// the filter then treats that input as unknown within [`FROZEN_INPUT_STD_RAD`] and the
+/// output's `stuck_input_s` says for how long.
+pub const FROZEN_INPUT_S: f64 = 0.5;
+
+/// 1-sigma per sample given to a frozen surface reading [rad].
+pub const FROZEN_INPUT_STD_RAD: f64 = 0.05;
+
+/// Time without an accepted GPS fix after which Filter 2 updates on Filter 1's coasting
+/// solution by the clock [s] (a few GPS periods).
+pub const GPS_GAP_S: f64 = 1.0;
+
 /// Share of GPS fixes the INS may reject before the run is refused as inconsistent input.
 /// Healthy flights, including ones with GPS glitches, stay below 2%.
 pub const MAX_GPS_REJECTED_FRACTION: f64 = 0.2;
@@ -208,12 +265,22 @@ fn run_single(
     let mut scheduler = schedule.cursor();
     let mut filter: Option<SingleFilter> = None;
     let mut u_prev = inputs.at(rows.align_row());
+    let mut last_fix_s = f64::NEG_INFINITY;
     for k in rows.align_row()..log.len() {
         let u_now = inputs.at(k);
         let u_mean = (u_prev + u_now) * 0.5;
         u_prev = u_now;
         let (gyro, accel) = rows.imu(k);
         let fix = rows.fix(k);
+        summary.imu_spikes += u64::from(rows.is_spike(k));
+        if fix.is_some() {
+            last_fix_s = rows.time_s(k);
+        }
+        let ages = (
+            rows.time_s(k) - last_fix_s,
+            rows.time_s(k) - inputs.last_sparse_s(log.time_s()),
+        );
+        let frozen = inputs.frozen_s(k, log.time_s());
         let Some(f) = filter.as_mut() else {
             // Start on a fix once airborne, levelled and headed as Filter 1 aligns.
             if let Some(fix) = fix.filter(|f| airborne(&f.v_ned_mps, schedule, &cfg.tuning)) {
@@ -236,12 +303,17 @@ fn run_single(
                 emit(
                     &mut sink,
                     &mut summary,
-                    air,
-                    k,
-                    rows.time_s(k),
-                    None,
                     schedule,
-                    scheduler.active(),
+                    RowReport {
+                        row: k,
+                        time_s: rows.time_s(k),
+                        air,
+                        update: None,
+                        active: scheduler.active(),
+                        gps_age_s: ages.0,
+                        rpm_age_s: ages.1,
+                        stuck_input_s: frozen.iter().copied().fold(0.0, f64::max),
+                    },
                 )?;
             }
             continue;
@@ -266,12 +338,17 @@ fn run_single(
         emit(
             &mut sink,
             &mut summary,
-            air,
-            k,
-            rows.time_s(k),
-            update,
             schedule,
-            scheduler.active(),
+            RowReport {
+                row: k,
+                time_s: rows.time_s(k),
+                air,
+                update,
+                active: scheduler.active(),
+                gps_age_s: ages.0,
+                rpm_age_s: ages.1,
+                stuck_input_s: frozen.iter().copied().fold(0.0, f64::max),
+            },
         )?;
     }
     Ok(summary)
@@ -303,15 +380,22 @@ fn run_cascaded(
     let mut u_prev = inputs.at(ins.first_row());
     let mut scheduler = schedule.cursor();
     let mut airspeed_mps = 0.0;
+    let mut last_gps_s = f64::NEG_INFINITY;
     for k in (ins.first_row() + 1)..log.len() {
         let gps = ins.step(k)?;
         summary.gps_fixes += u64::from(gps.is_some());
+        summary.imu_spikes += u64::from(ins.rows().is_spike(k));
         if gps.is_some_and(|g| !g.accepted) {
             summary.gps_rejected += 1;
         }
         let u_now = inputs.at(k);
         let u_mean = (u_prev + u_now) * 0.5;
         u_prev = u_now;
+        if gps.is_some_and(|g| g.accepted) {
+            last_gps_s = t[k];
+        }
+        let ages = (t[k] - last_gps_s, t[k] - inputs.last_sparse_s(t));
+        let frozen = inputs.frozen_s(k, t);
         let Some(f2) = filter.as_mut() else {
             let v = ins.ins().v_ned_mps();
             if airborne(&v, schedule, &cfg.tuning) {
@@ -334,22 +418,34 @@ fn run_cascaded(
                 emit(
                     &mut sink,
                     &mut summary,
-                    air,
-                    k,
-                    t[k],
-                    None,
                     schedule,
-                    scheduler.active(),
+                    RowReport {
+                        row: k,
+                        time_s: t[k],
+                        air,
+                        update: None,
+                        active: scheduler.active(),
+                        gps_age_s: ages.0,
+                        rpm_age_s: ages.1,
+                        stuck_input_s: frozen.iter().copied().fold(0.0, f64::max),
+                    },
                 )?;
             }
             continue;
         };
         let dt = t[k] - t[k - 1];
         let model = scheduler.model_at(airspeed_mps, dt);
+        for (slot, seconds) in frozen.iter().enumerate() {
+            f2.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
+        }
         f2.predict(&model, &u_mean, dt);
         let mut update = None;
-        let nav_due = gps.is_some_and(|g| g.accepted)
-            && t[k] - last_update_s >= cfg.tuning.update_period_s - 1e-9;
+        // Updates follow Filter 1's accepted GPS fixes; when the fixes stop (an outage, or a
+        // run of rejected ones), Filter 1 coasts on its IMU and its covariance grows, and the
+        // updates go on at the same period on that coasting solution, with that covariance.
+        let period_passed = t[k] - last_update_s >= cfg.tuning.update_period_s - 1e-9;
+        let coasting = t[k] - last_gps_s > GPS_GAP_S;
+        let nav_due = period_passed && (gps.is_some_and(|g| g.accepted) || coasting);
         if nav_due {
             let nav = NavMeasurement::from_ins(ins.ins());
             if cfg.tuning.specific_force_measurement {
@@ -373,39 +469,55 @@ fn run_cascaded(
         emit(
             &mut sink,
             &mut summary,
-            air,
-            k,
-            t[k],
-            update,
             schedule,
-            scheduler.active(),
+            RowReport {
+                row: k,
+                time_s: t[k],
+                air,
+                update,
+                active: scheduler.active(),
+                gps_age_s: ages.0,
+                rpm_age_s: ages.1,
+                stuck_input_s: frozen.iter().copied().fold(0.0, f64::max),
+            },
         )?;
     }
     Ok(summary)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What a row of output says besides the filter's counters.
+struct RowReport {
+    row: usize,
+    time_s: f64,
+    air: AirDataEstimate,
+    update: Option<Innovation>,
+    active: ActiveModels,
+    gps_age_s: f64,
+    rpm_age_s: f64,
+    stuck_input_s: f64,
+}
+
 fn emit(
     sink: &mut impl FnMut(&EstimateRow) -> Result<(), AirDataError>,
     summary: &mut RunSummary,
-    air: AirDataEstimate,
-    row: usize,
-    time_s: f64,
-    update: Option<Innovation>,
     schedule: &ModelSchedule,
-    active: ActiveModels,
+    r: RowReport,
 ) -> Result<(), AirDataError> {
-    let out_of_envelope = !schedule.inside_envelope(air.airspeed_mps);
+    let out_of_envelope = !schedule.inside_envelope(r.air.airspeed_mps);
     summary.rows += 1;
     summary.out_of_envelope_rows += u64::from(out_of_envelope);
     sink(&EstimateRow {
-        row,
-        time_s,
-        air,
-        update,
+        row: r.row,
+        time_s: r.time_s,
+        air: r.air,
+        update: r.update,
         rejected_updates: summary.rejected_updates,
         gps_rejected: summary.gps_rejected,
+        imu_spikes: summary.imu_spikes,
+        gps_age_s: r.gps_age_s,
+        rpm_age_s: r.rpm_age_s,
+        stuck_input_s: r.stuck_input_s,
         out_of_envelope,
-        active,
+        active: r.active,
     })
 }

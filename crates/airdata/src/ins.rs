@@ -1,7 +1,7 @@
 //! Filter 1: the 15-state INS/GPS error-state EKF (thesis Sec. 4.2, eq. (4.13)).
 #![allow(non_snake_case)]
 
-use crate::kalman::joseph_update;
+use crate::kalman::{consistent_scale, joseph_update};
 use aerofit_core::{Euler, G0_MPS2, euler_from_quat_ned_body, quat_ned_body_from_euler};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
@@ -55,6 +55,9 @@ pub struct InsConfig {
     /// Innovation gate: chi-square of the 6-dof GPS innovation above which the fix is
     /// rejected (99.99% for 6 dof is 27.86).
     pub gate_chi2: f64,
+    /// GPS fixes rejected in a row after which the covariance is scaled up to fit the
+    /// innovation and the fix taken (10 at 5 Hz: 2 s).
+    pub recover_after_rejections: u32,
 }
 
 impl Default for InsConfig {
@@ -75,6 +78,7 @@ impl Default for InsConfig {
             init_accel_bias_std_mps2: 0.1,
             init_gyro_bias_std_radps: 0.5f64.to_radians(),
             gate_chi2: 27.86,
+            recover_after_rejections: 10,
         }
     }
 }
@@ -139,6 +143,8 @@ pub struct Ins {
     p: Mat15,
     last_f_body: Vector3<f64>,
     last_omega_body: Vector3<f64>,
+    /// GPS fixes rejected since the last accepted one.
+    rejections_in_a_row: u32,
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -280,6 +286,7 @@ impl Ins {
             p,
             last_f_body: *f_body_mps2,
             last_omega_body: Vector3::zeros(),
+            rejections_in_a_row: 0,
             cfg,
         }
     }
@@ -355,7 +362,24 @@ impl Ins {
             c.gps_vel_std_d_mps.powi(2),
         ]);
         let R = SMatrix::<f64, 6, 6>::from_diagonal(&r_diag);
-        let (dx, innovation) = joseph_update(&mut self.p, &nu, &H, &R, self.cfg.gate_chi2);
+        let (mut dx, mut innovation) = joseph_update(&mut self.p, &nu, &H, &R, self.cfg.gate_chi2);
+        if dx.is_some() {
+            self.rejections_in_a_row = 0;
+        } else {
+            // A filter knocked off by a glitch it let through (an IMU fault) would otherwise
+            // reject every later fix: after `recover_after_rejections` in a row, grow P until
+            // the innovation is as likely as its degrees of freedom say, and take the fix.
+            self.rejections_in_a_row += 1;
+            if self.rejections_in_a_row >= self.cfg.recover_after_rejections {
+                let hph = H * self.p * H.transpose();
+                if let Some(scale) = consistent_scale(&nu, &hph, &R) {
+                    self.p *= scale;
+                    (dx, innovation) = joseph_update(&mut self.p, &nu, &H, &R, f64::INFINITY);
+                    innovation.inflated = true;
+                    self.rejections_in_a_row = 0;
+                }
+            }
+        }
         if let Some(dx) = dx {
             self.inject(&dx);
         }

@@ -39,7 +39,10 @@ mod tuning;
 pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
 pub use dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
 pub use error::AirDataError;
-pub use estimator::{Architecture, EstimateRow, EstimatorConfig, RunSummary, run_estimator};
+pub use estimator::{
+    Architecture, EstimateRow, EstimatorConfig, FROZEN_INPUT_S, FROZEN_INPUT_STD_RAD, GPS_GAP_S,
+    MAX_GPS_REJECTED_FRACTION, RunSummary, run_estimator,
+};
 pub use evaluation::{
     BandStats, DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind,
 };

@@ -20,6 +20,15 @@ pub struct InsTrack {
     pub origin: GeodeticOrigin,
 }
 
+/// A gyro sample further than this from both its neighbours (which agree) is a spike
+/// [rad/s]: 2 rad/s in 20 ms is 100 rad/s^2, several times what a small aircraft's controls
+/// can command.
+pub const GYRO_SPIKE_RADPS: f64 = 2.0;
+
+/// An accelerometer sample further than this from both its neighbours is a spike [m/s^2]
+/// (3 g in one sample and back).
+pub const ACCEL_SPIKE_MPS2: f64 = 30.0;
+
 /// Speed the alignment waits for, so that the GPS course gives the heading [m/s].
 const ALIGN_MIN_SPEED_MPS: f64 = 5.0;
 
@@ -90,10 +99,41 @@ impl<'a> ImuGpsRows<'a> {
         self.time_s[k]
     }
 
-    /// Gyro and accelerometer samples of row `k`.
+    /// Gyro and accelerometer samples of row `k`, with a spike (see [`ImuGpsRows::is_spike`])
+    /// replaced by the mean of its two neighbours.
     pub fn imu(&self, k: usize) -> (Vector3<f64>, Vector3<f64>) {
-        let at = |c: &[&[f64]; 3]| Vector3::new(c[0][k], c[1][k], c[2][k]);
-        (at(&self.gyro), at(&self.accel))
+        let raw = |c: &[&[f64]; 3], k: usize| Vector3::new(c[0][k], c[1][k], c[2][k]);
+        let clean = |c: &[&[f64]; 3], limit: f64| {
+            if self.spike_in(c, k, limit) {
+                (raw(c, k - 1) + raw(c, k + 1)) * 0.5
+            } else {
+                raw(c, k)
+            }
+        };
+        (
+            clean(&self.gyro, GYRO_SPIKE_RADPS),
+            clean(&self.accel, ACCEL_SPIKE_MPS2),
+        )
+    }
+
+    /// Whether row `k` of the gyros or accelerometers is a single-sample spike: it differs
+    /// from both neighbours by more than an aircraft can change in one sample
+    /// ([`GYRO_SPIKE_RADPS`], [`ACCEL_SPIKE_MPS2`]) while the neighbours agree with each other.
+    pub fn is_spike(&self, k: usize) -> bool {
+        self.spike_in(&self.gyro, k, GYRO_SPIKE_RADPS)
+            || self.spike_in(&self.accel, k, ACCEL_SPIKE_MPS2)
+    }
+
+    fn spike_in(&self, c: &[&[f64]; 3], k: usize, limit: f64) -> bool {
+        if k == 0 || k + 1 >= self.time_s.len() {
+            return false;
+        }
+        c.iter().any(|axis| {
+            let (before, x, after) = (axis[k - 1], axis[k], axis[k + 1]);
+            (x - before).abs() > limit
+                && (x - after).abs() > limit
+                && (after - before).abs() < 0.5 * limit
+        })
     }
 
     /// Gyro and accelerometer means over `[t_{k-1}, t_k]`: the logged values are samples,
@@ -148,6 +188,11 @@ impl<'a> InsStream<'a> {
     /// Geodetic origin of the NED frame.
     pub fn origin(&self) -> GeodeticOrigin {
         self.rows.origin()
+    }
+
+    /// The log's IMU and GPS rows.
+    pub fn rows(&self) -> &ImuGpsRows<'a> {
+        &self.rows
     }
 
     /// The filter.

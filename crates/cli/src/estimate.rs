@@ -50,6 +50,22 @@ pub struct Args {
     settle_s: f64,
 }
 
+/// Refuses a model of another aircraft than the flight's (when the flight's sidecar names it).
+pub fn check_aircraft(log: &FlightLog, model_aircraft: &str, model: &Path) -> Result<(), Failure> {
+    if let Some(flight_aircraft) = log.meta().and_then(|m| m.aircraft.as_deref())
+        && flight_aircraft != model_aircraft
+    {
+        let flight = log
+            .source()
+            .map_or_else(|| "the flight".to_owned(), |p| p.display().to_string());
+        return Err(bad_input(anyhow!(
+            "{}: the model is of aircraft `{model_aircraft}` but {flight} was flown by `{flight_aircraft}`",
+            model.display()
+        )));
+    }
+    Ok(())
+}
+
 /// The shortest flight `estimate` takes [s]: the INS aligns, the air data filter starts, and
 /// its statistics leave out a transient of 30 s; below a few tens of seconds there is nothing
 /// to estimate honestly.
@@ -76,10 +92,20 @@ pub const COLUMNS: &[&str] = &[
     "phi_rad",
     "theta_rad",
     "psi_rad",
+    "aero_bias_x_mps2",
+    "aero_bias_y_mps2",
+    "aero_bias_z_mps2",
+    "aero_bias_l_radps2",
+    "aero_bias_m_radps2",
+    "aero_bias_n_radps2",
     "nis",
     "update_accepted",
     "rejected_updates",
     "gps_rejected",
+    "gps_age_s",
+    "imu_spikes",
+    "rpm_age_s",
+    "stuck_input_s",
     "out_of_envelope",
     "model_lower",
     "model_upper",
@@ -88,8 +114,8 @@ pub const COLUMNS: &[&str] = &[
 ];
 
 /// Reads a model file (`aerofit-linear-model`) or a model set (`aerofit-model-set`) as the
-/// estimator's schedule.
-pub fn read_schedule(path: &Path) -> Result<ModelSchedule, Failure> {
+/// estimator's schedule, with the aircraft it is of.
+pub fn read_schedule(path: &Path) -> Result<(ModelSchedule, String), Failure> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad_input(anyhow!("{name}: cannot read the model file: {e}")))?;
@@ -98,11 +124,12 @@ pub fn read_schedule(path: &Path) -> Result<ModelSchedule, Failure> {
         .and_then(|v| v.get("format").and_then(Value::as_str).map(str::to_owned));
     if format.as_deref() == Some(aerofit_model::FORMAT_MODEL_SET) {
         let set = ModelSet::from_json_str(&text, &name).map_err(bad_input)?;
-        return ModelSchedule::from_set(&set, &name).map_err(bad_input);
+        let schedule = ModelSchedule::from_set(&set, &name).map_err(bad_input)?;
+        return Ok((schedule, set.aircraft));
     }
     let model = LinearModel::from_json_str(&text, &name).map_err(bad_input)?;
     let (dynamics, columns) = ModelDynamics::from_model(&model, &name).map_err(bad_input)?;
-    Ok(ModelSchedule::single(dynamics, columns))
+    Ok((ModelSchedule::single(dynamics, columns), model.aircraft))
 }
 
 /// One CSV row (empty cell for a missing value).
@@ -129,11 +156,21 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
         a.euler.phi_rad,
         a.euler.theta_rad,
         a.euler.psi_rad,
+        a.aero_bias[0],
+        a.aero_bias[1],
+        a.aero_bias[2],
+        a.aero_bias[3],
+        a.aero_bias[4],
+        a.aero_bias[5],
         r.update.map_or(f64::NAN, |u| u.nis),
         r.update
             .map_or(f64::NAN, |u| f64::from(u8::from(u.accepted))),
         r.rejected_updates as f64,
         r.gps_rejected as f64,
+        r.gps_age_s,
+        r.imu_spikes as f64,
+        r.rpm_age_s,
+        r.stuck_input_s,
         f64::from(u8::from(r.out_of_envelope)),
         r.active.lower as f64,
         r.active.upper as f64,
@@ -360,10 +397,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         }
         None => preset,
     };
-    let schedule = read_schedule(&args.model)?;
+    let (schedule, aircraft) = read_schedule(&args.model)?;
     let log = aerofit_flightlog::read(&args.flight).map_err(bad_input)?;
     log.require_min_duration(MIN_FLIGHT_S, "estimate")
         .map_err(bad_input)?;
+    check_aircraft(&log, &aircraft, &args.model)?;
     let cfg = EstimatorConfig {
         tuning,
         architecture,

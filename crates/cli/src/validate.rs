@@ -110,6 +110,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let mut report_results = Vec::new();
     let mut worst = 0.0f64;
     let [low, high] = model.envelope.airspeed_mps;
+    for log in &flights {
+        crate::estimate::check_aircraft(log, &model.aircraft, &args.model)?;
+    }
     for (path, log) in args.flights.iter().zip(&flights) {
         let results = validate_flight(&model, log, initial)?;
         let trim_mps = median_airspeed_mps(log);

@@ -312,6 +312,14 @@ fn bad_model_files_and_sets_are_refused() {
         assert!(err.contains(needle), "{needle:?} not in {err}");
         assert!(!set.exists());
     }
+    // A model of another aircraft than the one that flew.
+    let c172 = root().join("models/c172_v45.json");
+    refused(
+        &dir,
+        &flight,
+        &c172,
+        &["c172_v45.json", "c172", "ultrastick120"],
+    );
     // A set file with mixed aircraft, written by hand, refused by estimate.
     let set = serde_json::json!({
         "format": "aerofit-model-set", "schema_version": 1, "aircraft": "ultrastick120",
