@@ -94,12 +94,27 @@ pub enum IdentifyError {
         /// Largest interval [s].
         max_s: f64,
     },
-    /// The output-error iteration failed.
-    #[error("{axis}: {source}")]
+    /// The output-error iteration failed. The message is the axis; what failed is the
+    /// error's source, which `{:#}` (and every error report) prints after it.
+    #[error("{axis}")]
     Oe {
         /// `longitudinal` or `lateral`.
         axis: &'static str,
         /// What failed.
         source: OeError,
+    },
+    /// Two inputs of an axis moved together over the maneuvers.
+    #[error(
+        "{axis}: {first} and {second} moved together (correlation {correlation:+.3} over the maneuvers): their effects cannot be told apart; fly a maneuver on each alone"
+    )]
+    CollinearInputs {
+        /// `longitudinal` or `lateral`.
+        axis: &'static str,
+        /// One input.
+        first: String,
+        /// The other.
+        second: String,
+        /// Their correlation.
+        correlation: f64,
     },
 }

@@ -33,6 +33,9 @@ pub struct IdentifyConfig {
     pub min_surface_rms_rad: f64,
     /// Smallest RMS rpm perturbation [rev/min].
     pub min_rpm_rms: f64,
+    /// Largest correlation two inputs of an axis may have over the maneuvers before they
+    /// are refused as moved together.
+    pub max_input_correlation: f64,
     /// Width of the centred moving average applied twice (a zero-phase triangular filter)
     /// to the measured inputs [samples]; 1 turns it off. Output error treats the inputs as
     /// exact, and potentiometer noise of 0.7 deg (the thesis's surface sensor) is as large as
@@ -110,6 +113,7 @@ impl Default for IdentifyConfig {
             windows_s: Vec::new(),
             min_surface_rms_rad: 0.2f64.to_radians(),
             min_rpm_rms: 10.0,
+            max_input_correlation: 0.95,
             input_smoothing_samples: 5,
             accel_outputs: false,
             fixed: Vec::new(),
@@ -502,6 +506,31 @@ pub fn identify_axis(
                 unit,
                 advice,
             });
+        }
+    }
+    // Two inputs moved together cannot be told apart: refuse before the fit finds a singular
+    // information matrix (rank-deficient B columns), naming the pair.
+    for i in 0..inputs.len() {
+        for j in (i + 1)..inputs.len() {
+            let (mut sij, mut sii, mut sjj) = (0.0, 0.0, 0.0);
+            for man in &maneuvers {
+                let (ui, uj) = (man.u.column(i), man.u.column(j));
+                let (mi, mj) = (ui.mean(), uj.mean());
+                for (a, b) in ui.iter().zip(uj.iter()) {
+                    sij += (a - mi) * (b - mj);
+                    sii += (a - mi) * (a - mi);
+                    sjj += (b - mj) * (b - mj);
+                }
+            }
+            let correlation = sij / (sii * sjj).sqrt().max(f64::MIN_POSITIVE);
+            if correlation.abs() > cfg.max_input_correlation {
+                return Err(IdentifyError::CollinearInputs {
+                    axis: axis_key,
+                    first: inputs[i].to_owned(),
+                    second: inputs[j].to_owned(),
+                    correlation,
+                });
+            }
         }
     }
     // Trim names: air data, the axis states, its inputs.
