@@ -1,0 +1,146 @@
+//! Property tests: malformed flight logs never make the reader panic, and what it accepts
+//! holds what the format promises. (These are also the short, CI-sized run of the fuzz
+//! target in `crates/flightlog/fuzz`; see its README for the long runs.)
+
+use aerofit_flightlog::{FlightLog, columns as col};
+use proptest::prelude::*;
+
+/// A small valid log: 12 rows of a few dense columns and a sparse rpm.
+fn valid_csv() -> String {
+    let mut s = String::from("time_s,gyro_x_radps,accel_z_mps2,elevator_rad,rpm\n");
+    for k in 0..12 {
+        let rpm = if k % 5 == 0 { "2700.5" } else { "" };
+        s.push_str(&format!(
+            "{:.2},{:.4},{:.3},{:.4},{rpm}\n",
+            0.02 * k as f64,
+            0.01 * (k as f64).sin(),
+            -9.8 + 0.01 * k as f64,
+            -0.05 + 0.001 * k as f64
+        ));
+    }
+    s
+}
+
+#[derive(Clone, Debug)]
+enum Edit {
+    Flip(usize, u8),
+    Delete(usize, usize),
+    Insert(usize, String),
+    Truncate(usize),
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Flip(i, b)),
+        (any::<usize>(), 1usize..20).prop_map(|(i, n)| Edit::Delete(i, n)),
+        (
+            any::<usize>(),
+            prop_oneof![
+                Just(",".to_owned()),
+                Just("\n".to_owned()),
+                Just("NaN".to_owned()),
+                Just("inf".to_owned()),
+                Just("-1e400".to_owned()),
+                Just("\"".to_owned()),
+                Just("time_s".to_owned()),
+                "[ -~]{0,12}",
+            ]
+        )
+            .prop_map(|(i, s)| Edit::Insert(i, s)),
+        any::<usize>().prop_map(Edit::Truncate),
+    ]
+}
+
+fn apply(mut bytes: Vec<u8>, edits: &[Edit]) -> Vec<u8> {
+    for e in edits {
+        let n = bytes.len().max(1);
+        match e {
+            Edit::Flip(i, b) => {
+                if !bytes.is_empty() {
+                    let at = i % n;
+                    bytes[at] = *b;
+                }
+            }
+            Edit::Delete(i, len) => {
+                let at = i % n;
+                let end = (at + len).min(bytes.len());
+                if at < end {
+                    bytes.drain(at..end);
+                }
+            }
+            Edit::Insert(i, s) => {
+                let at = (i % n).min(bytes.len());
+                bytes.splice(at..at, s.bytes());
+            }
+            Edit::Truncate(i) => bytes.truncate(i % n),
+        }
+    }
+    bytes
+}
+
+/// What an accepted log must hold: strictly increasing finite time, finite dense columns.
+fn check_accepted(log: &FlightLog) {
+    let t = log.time_s();
+    assert!(t.iter().all(|x| x.is_finite()));
+    assert!(t.windows(2).all(|w| w[1] > w[0]));
+    for name in log.column_names() {
+        if name == col::TIME_S {
+            continue;
+        }
+        // An all-empty sparse column is listed but counts as absent (flight-log-v1).
+        let Some(values) = log.column(name) else {
+            assert!(
+                col::is_sparse(name),
+                "dense column {name} listed but absent"
+            );
+            continue;
+        };
+        if !col::is_sparse(name) {
+            assert!(
+                values.iter().all(|v| v.is_finite()),
+                "{name} holds a non-finite value"
+            );
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    #[test]
+    fn malformed_csv_never_panics(edits in proptest::collection::vec(edit(), 1..6)) {
+        let bytes = apply(valid_csv().into_bytes(), &edits);
+        let dir = std::env::temp_dir().join(format!("aerofit-prop-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("case.csv");
+        std::fs::write(&path, &bytes).expect("write");
+        if let Ok(log) = aerofit_flightlog::read(&path) {
+            check_accepted(&log);
+        }
+    }
+
+    #[test]
+    fn random_bytes_as_parquet_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let dir = std::env::temp_dir().join(format!("aerofit-propq-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("case.parquet");
+        // Half the cases start with the Parquet magic, so the reader gets past the header.
+        let mut data = if bytes.len() % 2 == 0 { b"PAR1".to_vec() } else { Vec::new() };
+        data.extend(&bytes);
+        std::fs::write(&path, &data).expect("write");
+        if let Ok(log) = aerofit_flightlog::read(&path) {
+            check_accepted(&log);
+        }
+    }
+}
+
+#[test]
+fn the_unedited_log_reads() {
+    let dir = std::env::temp_dir().join(format!("aerofit-prop-ok-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("ok.csv");
+    std::fs::write(&path, valid_csv()).expect("write");
+    let log = aerofit_flightlog::read(&path).expect("the valid base case reads");
+    assert_eq!(log.len(), 12);
+    check_accepted(&log);
+}
