@@ -28,11 +28,11 @@
 //! true Gauss-Markov states (they decay in both).
 #![allow(non_snake_case)]
 
-use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
+use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS};
 use crate::kalman::{consistent_scale, joseph_update};
 use crate::tuning::AirDataTuning;
 use crate::{Innovation, idx as idx1};
-use aerofit_core::{Euler, G0_MPS2, euler_from_quat_ned_body};
+use aerofit_core::{Euler, euler_from_quat_ned_body};
 use nalgebra::{Matrix3, RowVector3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Error-state layout of Filter 2.
@@ -165,32 +165,6 @@ fn expm_taylor4(m: &Mat21) -> Mat21 {
 }
 
 type Dyn9 = SMatrix<f64, 9, 9>;
-
-/// The dynamic block of F (C.2)-(C.7): `[dV_B, d_omega, eps]` among themselves,
-///
-/// $$ F_{dd} = \begin{bmatrix} A_{VV} & A_{V\omega} & C_{BN}[g_N\times] \\
-///    A_{\omega V} & A_{\omega\omega} & 0 \\ 0 & C_{NB} & 0 \end{bmatrix} $$
-///
-/// Gravity in body axes is `g_B = C_body_ned g_N`, and with `C_true' = C' (I - [eps x])`,
-/// `d(g_B)/d(eps) = C_body_ned [g_N x]` (C.5); the NED attitude error is driven by the
-/// body-rate error, `eps_dot = C_ned_body d_omega` (C.7).
-fn dynamic_jacobian(model: &ModelDynamics, c_ned_body: &Matrix3<f64>) -> Dyn9 {
-    let mut f = Dyn9::zeros();
-    f.fixed_view_mut::<3, 3>(ix::VEL, ix::VEL)
-        .copy_from(&model.a_vv);
-    f.fixed_view_mut::<3, 3>(ix::VEL, ix::RATE)
-        .copy_from(&model.a_vw);
-    f.fixed_view_mut::<3, 3>(ix::RATE, ix::VEL)
-        .copy_from(&model.a_wv);
-    f.fixed_view_mut::<3, 3>(ix::RATE, ix::RATE)
-        .copy_from(&model.a_ww);
-    let g_ned = Vector3::new(0.0, 0.0, G0_MPS2);
-    f.fixed_view_mut::<3, 3>(ix::VEL, ix::ATT)
-        .copy_from(&(c_ned_body.transpose() * g_ned.cross_matrix()));
-    f.fixed_view_mut::<3, 3>(ix::ATT, ix::RATE)
-        .copy_from(c_ned_body);
-    f
-}
 
 /// `Phi = exp(F dt)` of Filter 2, by blocks. F couples only the dynamic states
 /// `d = [dV_B, d_omega, eps]` (9) among themselves and to the aero biases (through
@@ -331,19 +305,6 @@ impl AirDataFilter {
         }
     }
 
-    /// `[V_B_dot; omega_dot]` including the `b_Aero` states.
-    fn rates(
-        &self,
-        model: &ModelDynamics,
-        v: &Vector3<f64>,
-        w: &Vector3<f64>,
-        q: &UnitQuaternion<f64>,
-        u: &Inputs,
-    ) -> SVector<f64, 6> {
-        let e = euler_from_quat_ned_body(q);
-        model.derivative(v, w, e.phi_rad, e.theta_rad, u) + self.aero_bias
-    }
-
     /// Time update over `dt_s` with the measured inputs `u` (held over the step).
     ///
     /// State: second-order Runge-Kutta (midpoint) of (3.51), (3.52) with the attitude
@@ -353,23 +314,14 @@ impl AirDataFilter {
     pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
         // Jacobian at the start of the step.
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
-        let f_dd = dynamic_jacobian(model, &c);
+        let f_dd = model.dynamic_jacobian(&c);
         // Nominal state, midpoint rule.
-        let k1 = self.rates(
-            model,
-            &self.v_body_mps,
-            &self.omega_radps,
-            &self.quat_ned_body,
+        (self.v_body_mps, self.omega_radps, self.quat_ned_body) = model.midpoint_step(
+            (&self.v_body_mps, &self.omega_radps, &self.quat_ned_body),
             u,
+            &self.aero_bias,
+            dt_s,
         );
-        let half = 0.5 * dt_s;
-        let v_mid = self.v_body_mps + k1.fixed_rows::<3>(0) * half;
-        let w_mid = self.omega_radps + k1.fixed_rows::<3>(3) * half;
-        let q_mid = self.quat_ned_body * UnitQuaternion::from_scaled_axis(self.omega_radps * half);
-        let k2 = self.rates(model, &v_mid, &w_mid, &q_mid, u);
-        self.v_body_mps += k2.fixed_rows::<3>(0) * dt_s;
-        self.omega_radps += k2.fixed_rows::<3>(3) * dt_s;
-        self.quat_ned_body *= UnitQuaternion::from_scaled_axis(w_mid * dt_s);
         let decay = (-dt_s / self.tuning.attitude_correlated.tau_s).exp();
         self.att_corr_rad *= decay;
         // The vertical wind has no sustained mean (no lasting up- or downdraught at the
@@ -437,7 +389,7 @@ impl AirDataFilter {
     fn jacobian(&self, model: &ModelDynamics, c_ned_body: &Matrix3<f64>) -> Mat21 {
         let mut f = Mat21::zeros();
         f.fixed_view_mut::<9, 9>(0, 0)
-            .copy_from(&dynamic_jacobian(model, c_ned_body));
+            .copy_from(&model.dynamic_jacobian(c_ned_body));
         for k in 0..3 {
             f[(ix::ATT_CORR + k, ix::ATT_CORR + k)] = -1.0 / self.tuning.attitude_correlated.tau_s;
             f[(ix::VEL + k, ix::AERO_FORCE + k)] = 1.0;
@@ -514,22 +466,18 @@ impl AirDataFilter {
         nav: &NavMeasurement,
         u: &Inputs,
     ) -> Innovation {
-        let e = euler_from_quat_ned_body(&self.quat_ned_body);
-        let x_dot = self.rates(
-            model,
+        let f_pred = model.specific_force(
             &self.v_body_mps,
             &self.omega_radps,
             &self.quat_ned_body,
             u,
+            &self.aero_bias,
         );
-        let f_pred = x_dot.fixed_rows::<3>(0) - gravity_body_mps2(e.phi_rad, e.theta_rad)
-            + self.omega_radps.cross(&self.v_body_mps);
         let nu = nav.f_body_mps2 - f_pred;
+        let (d_vel, d_rate) = model.specific_force_jacobian(&self.v_body_mps, &self.omega_radps);
         let mut H = SMatrix::<f64, 3, { ix::N }>::zeros();
-        H.fixed_view_mut::<3, 3>(0, ix::VEL)
-            .copy_from(&(model.a_vv + self.omega_radps.cross_matrix()));
-        H.fixed_view_mut::<3, 3>(0, ix::RATE)
-            .copy_from(&(model.a_vw - self.v_body_mps.cross_matrix()));
+        H.fixed_view_mut::<3, 3>(0, ix::VEL).copy_from(&d_vel);
+        H.fixed_view_mut::<3, 3>(0, ix::RATE).copy_from(&d_rate);
         H.fixed_view_mut::<3, 3>(0, ix::AERO_FORCE)
             .fill_with_identity();
         let b_v = model.b.fixed_rows::<3>(0);
@@ -644,6 +592,7 @@ impl AirDataEstimate {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gravity_body_mps2;
     use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
 
     fn model() -> ModelDynamics {
@@ -769,7 +718,13 @@ mod tests {
         };
         let force_innovation = |f: &AirDataFilter| -> Vector3<f64> {
             let e = euler_from_quat_ned_body(&f.quat_ned_body);
-            let x_dot = f.rates(&m, &f.v_body_mps, &f.omega_radps, &f.quat_ned_body, &u);
+            let x_dot = m.rates_at(
+                &f.v_body_mps,
+                &f.omega_radps,
+                &f.quat_ned_body,
+                &u,
+                &f.aero_bias,
+            );
             nav.f_body_mps2
                 - (x_dot.fixed_rows::<3>(0) - gravity_body_mps2(e.phi_rad, e.theta_rad)
                     + f.omega_radps.cross(&f.v_body_mps))

@@ -27,8 +27,9 @@
 //! the model does not have has a zero column.
 
 use aerofit_core::G0_MPS2;
+use aerofit_core::euler_from_quat_ned_body;
 use aerofit_model::{Axis, LinearModel, ModelError};
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Number of packed inputs.
 pub const N_INPUTS: usize = 4;
@@ -181,6 +182,93 @@ impl ModelDynamics {
         };
         dynamics.offset = dynamics.full_state_offset();
         Ok((dynamics, InputColumns(columns)))
+    }
+
+    /// `[V_B_dot; omega_dot]` at a quaternion attitude, with `extra` (the aero-bias states,
+    /// or zero) added to the six rows.
+    pub fn rates_at(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+        quat_ned_body: &UnitQuaternion<f64>,
+        u: &Inputs,
+        extra: &SVector<f64, 6>,
+    ) -> SVector<f64, 6> {
+        let e = euler_from_quat_ned_body(quat_ned_body);
+        self.derivative(v_body_mps, omega_radps, e.phi_rad, e.theta_rad, u) + extra
+    }
+
+    /// One step of the nominal state over `dt_s` by the midpoint rule: body velocity and
+    /// rates by (3.51), (3.52), attitude by the kinematics (3.16) as a quaternion, the inputs
+    /// held over the step. Returns the new `(V_B, omega, attitude)`.
+    pub fn midpoint_step(
+        &self,
+        state: (&Vector3<f64>, &Vector3<f64>, &UnitQuaternion<f64>),
+        u: &Inputs,
+        extra: &SVector<f64, 6>,
+        dt_s: f64,
+    ) -> (Vector3<f64>, Vector3<f64>, UnitQuaternion<f64>) {
+        let (v, w, q) = state;
+        let k1 = self.rates_at(v, w, q, u, extra);
+        let half = 0.5 * dt_s;
+        let v_mid = v + k1.fixed_rows::<3>(0) * half;
+        let w_mid = w + k1.fixed_rows::<3>(3) * half;
+        let q_mid = q * UnitQuaternion::from_scaled_axis(w * half);
+        let k2 = self.rates_at(&v_mid, &w_mid, &q_mid, u, extra);
+        (
+            v + k2.fixed_rows::<3>(0) * dt_s,
+            w + k2.fixed_rows::<3>(3) * dt_s,
+            q * UnitQuaternion::from_scaled_axis(w_mid * dt_s),
+        )
+    }
+
+    /// The specific force the model predicts [m/s^2, body]: what an accelerometer at the
+    /// centre of gravity reads, `f = V_B_dot - g_B + omega x V_B` (gravity is not felt).
+    pub fn specific_force(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+        quat_ned_body: &UnitQuaternion<f64>,
+        u: &Inputs,
+        extra: &SVector<f64, 6>,
+    ) -> Vector3<f64> {
+        let e = euler_from_quat_ned_body(quat_ned_body);
+        let x_dot = self.rates_at(v_body_mps, omega_radps, quat_ned_body, u, extra);
+        x_dot.fixed_rows::<3>(0) - gravity_body_mps2(e.phi_rad, e.theta_rad)
+            + omega_radps.cross(v_body_mps)
+    }
+
+    /// d(specific force)/d([V_B, omega]) (3x6): `[A_VV + [omega x], A_Vw - [V_B x]]`.
+    pub fn specific_force_jacobian(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+    ) -> (Matrix3<f64>, Matrix3<f64>) {
+        (
+            self.a_vv + omega_radps.cross_matrix(),
+            self.a_vw - v_body_mps.cross_matrix(),
+        )
+    }
+
+    /// The dynamic block of the error-state Jacobian, `[dV_B, d_omega, eps]` (C.2)-(C.7):
+    ///
+    /// $$ F_{dd} = \begin{bmatrix} A_{VV} & A_{V\omega} & C_{BN}[g_N\times] \\
+    ///    A_{\omega V} & A_{\omega\omega} & 0 \\ 0 & C_{NB} & 0 \end{bmatrix} $$
+    ///
+    /// Gravity in body axes is `g_B = C_body_ned g_N`, and with the NED attitude error
+    /// `C_true = (I + [eps x]) C_hat`, `d(g_B)/d(eps) = C_body_ned [g_N x]` (C.5); the attitude
+    /// error is driven by the body-rate error, `eps_dot = C_ned_body d_omega` (C.7).
+    pub fn dynamic_jacobian(&self, c_ned_body: &Matrix3<f64>) -> SMatrix<f64, 9, 9> {
+        let mut f = SMatrix::<f64, 9, 9>::zeros();
+        f.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.a_vv);
+        f.fixed_view_mut::<3, 3>(0, 3).copy_from(&self.a_vw);
+        f.fixed_view_mut::<3, 3>(3, 0).copy_from(&self.a_wv);
+        f.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.a_ww);
+        let g_ned = Vector3::new(0.0, 0.0, G0_MPS2);
+        f.fixed_view_mut::<3, 3>(0, 6)
+            .copy_from(&(c_ned_body.transpose() * g_ned.cross_matrix()));
+        f.fixed_view_mut::<3, 3>(6, 3).copy_from(c_ned_body);
+        f
     }
 
     /// The 6x6 state matrix of `[V_B; omega]`.

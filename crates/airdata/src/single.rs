@@ -18,10 +18,9 @@
 #![allow(non_snake_case)]
 
 use crate::airdata_filter::AirDataEstimate;
-use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
+use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS};
 use crate::kalman::joseph_update;
 use crate::{AirDataTuning, Innovation, InsConfig};
-use aerofit_core::{G0_MPS2, euler_from_quat_ned_body};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Error-state layout of the single filter.
@@ -109,49 +108,19 @@ impl SingleFilter {
         self.input_var[3] = self.tuning.thrust_noise_std_n.powi(2);
     }
 
-    fn rates(
-        model: &ModelDynamics,
-        v: &Vector3<f64>,
-        w: &Vector3<f64>,
-        q: &UnitQuaternion<f64>,
-        u: &Inputs,
-    ) -> SVector<f64, 6> {
-        let e = euler_from_quat_ned_body(q);
-        model.derivative(v, w, e.phi_rad, e.theta_rad, u)
-    }
-
     /// Time update over `dt_s` (midpoint rule; `Phi = exp(F dt)` to fourth order).
     pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
         let mut f = Mat18::zeros();
-        f.fixed_view_mut::<3, 3>(ix::VEL, ix::VEL)
-            .copy_from(&model.a_vv);
-        f.fixed_view_mut::<3, 3>(ix::VEL, ix::RATE)
-            .copy_from(&model.a_vw);
-        f.fixed_view_mut::<3, 3>(ix::RATE, ix::VEL)
-            .copy_from(&model.a_wv);
-        f.fixed_view_mut::<3, 3>(ix::RATE, ix::RATE)
-            .copy_from(&model.a_ww);
-        let g_ned = Vector3::new(0.0, 0.0, G0_MPS2);
-        f.fixed_view_mut::<3, 3>(ix::VEL, ix::ATT)
-            .copy_from(&(c.transpose() * g_ned.cross_matrix()));
-        f.fixed_view_mut::<3, 3>(ix::ATT, ix::RATE).copy_from(&c);
+        f.fixed_view_mut::<9, 9>(ix::VEL, ix::VEL)
+            .copy_from(&model.dynamic_jacobian(&c));
         f[(ix::WIND + 2, ix::WIND + 2)] = -1.0 / self.tuning.wind_d.tau_s;
-        let k1 = Self::rates(
-            model,
-            &self.v_body_mps,
-            &self.omega_radps,
-            &self.quat_ned_body,
+        (self.v_body_mps, self.omega_radps, self.quat_ned_body) = model.midpoint_step(
+            (&self.v_body_mps, &self.omega_radps, &self.quat_ned_body),
             u,
+            &SVector::zeros(),
+            dt_s,
         );
-        let half = 0.5 * dt_s;
-        let v_mid = self.v_body_mps + k1.fixed_rows::<3>(0) * half;
-        let w_mid = self.omega_radps + k1.fixed_rows::<3>(3) * half;
-        let q_mid = self.quat_ned_body * UnitQuaternion::from_scaled_axis(self.omega_radps * half);
-        let k2 = Self::rates(model, &v_mid, &w_mid, &q_mid, u);
-        self.v_body_mps += k2.fixed_rows::<3>(0) * dt_s;
-        self.omega_radps += k2.fixed_rows::<3>(3) * dt_s;
-        self.quat_ned_body *= UnitQuaternion::from_scaled_axis(w_mid * dt_s);
         self.wind_ned_mps.z *= (-dt_s / self.tuning.wind_d.tau_s).exp();
         let fdt = f * dt_s;
         let fdt2 = fdt * fdt;
@@ -199,16 +168,13 @@ impl SingleFilter {
         accel_mps2: &Vector3<f64>,
         u: &Inputs,
     ) -> Innovation {
-        let e = euler_from_quat_ned_body(&self.quat_ned_body);
-        let x_dot = Self::rates(
-            model,
+        let f_pred = model.specific_force(
             &self.v_body_mps,
             &self.omega_radps,
             &self.quat_ned_body,
             u,
+            &SVector::zeros(),
         );
-        let f_pred = x_dot.fixed_rows::<3>(0) - gravity_body_mps2(e.phi_rad, e.theta_rad)
-            + self.omega_radps.cross(&self.v_body_mps);
         let mut nu = SVector::<f64, 6>::zeros();
         nu.fixed_rows_mut::<3>(0)
             .copy_from(&(gyro_radps - (self.omega_radps + self.gyro_bias_radps)));
@@ -218,10 +184,9 @@ impl SingleFilter {
         H.fixed_view_mut::<3, 3>(0, ix::RATE).fill_with_identity();
         H.fixed_view_mut::<3, 3>(0, ix::GYRO_BIAS)
             .fill_with_identity();
-        H.fixed_view_mut::<3, 3>(3, ix::VEL)
-            .copy_from(&(model.a_vv + self.omega_radps.cross_matrix()));
-        H.fixed_view_mut::<3, 3>(3, ix::RATE)
-            .copy_from(&(model.a_vw - self.v_body_mps.cross_matrix()));
+        let (d_vel, d_rate) = model.specific_force_jacobian(&self.v_body_mps, &self.omega_radps);
+        H.fixed_view_mut::<3, 3>(3, ix::VEL).copy_from(&d_vel);
+        H.fixed_view_mut::<3, 3>(3, ix::RATE).copy_from(&d_rate);
         H.fixed_view_mut::<3, 3>(3, ix::ACC_BIAS)
             .fill_with_identity();
         let b_v = model.b.fixed_rows::<3>(0);
