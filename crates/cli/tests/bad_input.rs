@@ -2,25 +2,10 @@
 //! file (and the row and column where there is one), no panic, and no output file left
 //! behind; an existing output file is left untouched.
 
+mod common;
+use common::{aerofit, root, temp_dir};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn aerofit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_aerofit"))
-        .args(args)
-        .output()
-        .expect("the aerofit binary runs")
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("aerofit-bad-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
 
 /// The first 60 s of the bundled turns flight as CSV text.
 fn good_csv(dir: &Path) -> String {

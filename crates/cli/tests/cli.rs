@@ -1,33 +1,14 @@
 //! The `aerofit` binary end to end: what a user types, what lands on disk, exit statuses.
 
+mod common;
+use common::{aerofit, root, stderr, temp_dir};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn aerofit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_aerofit"))
-        .args(args)
-        .output()
-        .expect("the aerofit binary runs")
-}
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("aerofit-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 /// The bundled 19 m/s identification flight without the named columns, written to `dir`.
 fn bundled_without(dir: &Path, drop: &[&str], file: &str) -> PathBuf {
-    let log = aerofit_flightlog::read(&workspace_root().join("flights/us120_v19_id.parquet"))
-        .expect("bundled");
+    let log =
+        aerofit_flightlog::read(&root().join("flights/us120_v19_id.parquet")).expect("bundled");
     let mut cut = aerofit_flightlog::FlightLog::new(log.time_s().to_vec()).expect("time");
     for name in log.column_names() {
         if name != "time_s" && !drop.contains(&name) {
@@ -159,8 +140,8 @@ fn a_failed_simulation_leaves_an_existing_file_intact() {
 
 /// Every `sim ...` line of flights/generate.sh, as argument lists.
 fn generate_script_invocations() -> Vec<Vec<String>> {
-    let script = std::fs::read_to_string(workspace_root().join("flights/generate.sh"))
-        .expect("flights/generate.sh");
+    let script =
+        std::fs::read_to_string(root().join("flights/generate.sh")).expect("flights/generate.sh");
     script
         .lines()
         .filter_map(|l| l.strip_prefix("sim "))
@@ -181,7 +162,7 @@ fn bundled_flights_regenerate_bit_for_bit() {
             .iter()
             .position(|a| a == "-o")
             .expect("-o in every line");
-        let bundled = workspace_root().join(&args[o + 1]);
+        let bundled = root().join(&args[o + 1]);
         let fresh = dir.join(bundled.file_name().expect("file name"));
         args[o + 1] = fresh.to_string_lossy().into_owned();
         let mut full = vec!["simulate".to_owned()];
@@ -204,7 +185,7 @@ fn bundled_flights_regenerate_bit_for_bit() {
 #[test]
 fn demo_runs_and_prints_the_summary_table() {
     let dir = temp_dir("demo");
-    let flights = workspace_root().join("flights");
+    let flights = root().join("flights");
     let out = aerofit(&[
         "demo",
         "--out",
@@ -255,7 +236,7 @@ fn demo_runs_and_prints_the_summary_table() {
 fn identify_writes_a_model_that_loads_and_names_its_inputs() {
     let dir = temp_dir("identify");
     let model_path = dir.join("m.json");
-    let flight = workspace_root().join("flights/us120_v19_id.parquet");
+    let flight = root().join("flights/us120_v19_id.parquet");
     let out = aerofit(&[
         "identify",
         flight.to_str().expect("utf-8 path"),
@@ -293,7 +274,7 @@ fn identify_refuses_flights_it_cannot_use() {
     let model_path = dir.join("m.json");
     let m = model_path.to_str().expect("utf-8 path");
     // A turns flight has no doublets: no maneuver to fit (exit 1, not a usage error).
-    let turns = workspace_root().join("flights/us120_v19_turns.parquet");
+    let turns = root().join("flights/us120_v19_turns.parquet");
     let out = aerofit(&[
         "identify",
         turns.to_str().expect("utf-8"),
@@ -317,7 +298,7 @@ fn identify_refuses_flights_it_cannot_use() {
 fn identify_holds_fixed_entries_and_estimates_freed_ones() {
     let dir = temp_dir("identify-fix");
     let model_path = dir.join("m.json");
-    let flight = workspace_root().join("flights/us120_v19_id.parquet");
+    let flight = root().join("flights/us120_v19_id.parquet");
     let out = aerofit(&[
         "identify",
         flight.to_str().expect("utf-8 path"),
@@ -389,7 +370,7 @@ fn identify_uses_ins_attitude_when_the_flight_has_none() {
 /// Identifies the bundled 19 m/s model into `dir` (what a user runs first).
 fn identified_model(dir: &Path) -> PathBuf {
     let model = dir.join("us19.json");
-    let flight = workspace_root().join("flights/us120_v19_id.parquet");
+    let flight = root().join("flights/us120_v19_id.parquet");
     let out = aerofit(&[
         "identify",
         flight.to_str().expect("utf-8 path"),
@@ -405,7 +386,7 @@ fn estimate_writes_estimate_v1_rows_and_json_statistics() {
     let dir = temp_dir("estimate");
     let model = identified_model(&dir);
     let csv = dir.join("est.csv");
-    let flight = workspace_root().join("flights/us120_v19_turns.parquet");
+    let flight = root().join("flights/us120_v19_turns.parquet");
     let out = aerofit(&[
         "estimate",
         "--model",
@@ -446,7 +427,7 @@ fn estimate_writes_estimate_v1_rows_and_json_statistics() {
 fn estimate_refuses_bad_input_with_exit_2_and_no_output() {
     let dir = temp_dir("estimate-bad");
     let model = identified_model(&dir);
-    let flight = workspace_root().join("flights/us120_v19_turns.parquet");
+    let flight = root().join("flights/us120_v19_turns.parquet");
     let csv = dir.join("est.csv");
     let run = |extra: &[&str], flight: &Path, model: &Path| {
         let mut args = vec![
@@ -499,7 +480,7 @@ fn validate_json(model: &Path, flights: &[&str]) -> serde_json::Value {
     let paths: Vec<String> = flights
         .iter()
         .map(|f| {
-            workspace_root()
+            root()
                 .join("flights")
                 .join(f)
                 .to_str()
@@ -516,7 +497,7 @@ fn validate_json(model: &Path, flights: &[&str]) -> serde_json::Value {
 
 #[test]
 fn validate_prints_the_metrics_and_the_holdout_is_predicted_worse() {
-    let model = workspace_root().join("models/ultrastick120_v19.json");
+    let model = root().join("models/ultrastick120_v19.json");
     let v = validate_json(
         &model,
         &["us120_v19_id.parquet", "us120_v19_holdout.parquet"],
@@ -565,7 +546,7 @@ fn validate_prints_the_metrics_and_the_holdout_is_predicted_worse() {
 #[test]
 fn validate_exposes_a_wrong_derivative_and_a_flight_outside_the_envelope() {
     let dir = temp_dir("validate-wrong");
-    let model_path = workspace_root().join("models/ultrastick120_v19.json");
+    let model_path = root().join("models/ultrastick120_v19.json");
     let text = std::fs::read_to_string(&model_path).expect("bundled model");
     let mut model: serde_json::Value = serde_json::from_str(&text).expect("json");
     // M_de, the pitch control derivative, off by 50%.
@@ -594,7 +575,7 @@ fn validate_exposes_a_wrong_derivative_and_a_flight_outside_the_envelope() {
         "validate",
         "--model",
         model_path.to_str().expect("utf-8"),
-        workspace_root()
+        root()
             .join("flights/us120_v13_id.parquet")
             .to_str()
             .expect("utf-8"),

@@ -1,19 +1,11 @@
 //! Identification failure modes (issue 7): each a specific message and exit 1, or a usable
 //! model whose warnings say what is weak; never NaN in a written model.
 
+mod common;
+use common::{aerofit, root};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn aerofit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_aerofit"))
-        .args(args)
-        .output()
-        .expect("the aerofit binary runs")
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use std::process::Output;
 
 /// The bundled 19 m/s identification flight with `edit` applied to its columns, written to
 /// `dir/name`.

@@ -3,19 +3,11 @@
 //! installs Debian's package; `AEROFIT_CHROMIUM` may point elsewhere). Screenshots of each
 //! page are left in `target/report-screenshots/` for people to look at.
 
+mod common;
+use common::{aerofit, root};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn aerofit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_aerofit"))
-        .args(args)
-        .output()
-        .expect("the aerofit binary runs")
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use std::process::Command;
 
 fn chromium() -> PathBuf {
     let candidate = std::env::var_os("AEROFIT_CHROMIUM")

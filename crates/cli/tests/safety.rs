@@ -1,18 +1,10 @@
 //! Data safety and determinism (issue 7): the same inputs give byte-identical outputs, with
 //! one thread or several; a run killed mid-write leaves the old output intact.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::{root, temp_dir};
+
 use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("aerofit-safety-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
 
 fn aerofit_with(args: &[&str], threads: &str) -> Output {
     Command::new(env!("CARGO_BIN_EXE_aerofit"))
