@@ -4,8 +4,10 @@
 //! and corrects it with GPS position and velocity. Filter 2, [`AirDataFilter`], propagates the
 //! identified linear model ([`ModelDynamics`]) with the measured surfaces and rpm and takes
 //! Filter 1's velocity and attitude, with their covariance as R, as its measurement.
-//! [`run_estimator`] runs both over a flight log, streaming rows. This crate never reads air
-//! data or truth columns: only IMU, GPS, surfaces and rpm.
+//! [`run_estimator`] runs both over a flight log, streaming rows, with one model or a set
+//! scheduled by airspeed ([`ModelSchedule`]); [`SingleFilter`] is the thesis's single-filter
+//! alternative (Sec. 4.1). The estimator never reads air data or truth columns: only IMU,
+//! GPS, surfaces and rpm ([`ErrorStats`] reads truth afterwards, to evaluate).
 //! Filter 1 is *not* a navigation-grade INS: flat, non-rotating earth (Earth rate, 7.3e-5
 //! rad/s, is below a consumer gyro's noise), no lever arms.
 //!
@@ -17,9 +19,14 @@
 //! | (4.16)-(4.27) Filter 1 GPS update, error reset | [`Ins::update_gps`] |
 //! | (4.14), (4.18) Filter 2's measurement and R | [`NavMeasurement::from_ins`] |
 //! | (3.51), (3.52), (3.43) model dynamics, nonlinear gravity | [`ModelDynamics::derivative`] |
-//! | (3.16) nonlinear attitude kinematics, (C.1)-(C.9) covariance | [`AirDataFilter::predict`] |
+//! | (3.16) nonlinear attitude kinematics | [`ModelDynamics::midpoint_step`] |
+//! | (C.2)-(C.7) dynamic block of the Jacobian | [`ModelDynamics::dynamic_jacobian`] |
+//! | (C.1), (C.8), (C.9) transition and input noise, (3.29) covariance | [`AirDataFilter::predict`] |
 //! | (3.46)-(3.49), (3.55)-(3.57) Gauss-Markov states, (5.1), (5.2) defaults | [`AirDataTuning`] |
-//! | (4.19)-(4.27) Filter 2 update, error reset | [`AirDataFilter::update`] |
+//! | (4.19)-(4.27) Filter 2 update, error reset | [`AirDataFilter::update_nav`] |
+//! | specific force against the model's force rows (extension) | [`AirDataFilter::update_specific_force`] |
+//! | (4.1)-(4.3) single-filter architecture | [`SingleFilter`] |
+//! | Sec. 6.2 model scheduling | [`ModelSchedule`], [`ModelDynamics::lerp`] |
 //! | (4.28), (4.29) initialisation | [`AirDataFilter::new`] |
 //! | Sec. 4.3 airborne detection | [`run_estimator`] |
 #![deny(missing_docs)]
