@@ -1,9 +1,9 @@
 //! Filter 2: the model-aided air data EKF (thesis Sec. 4.2, eqs. (4.15)-(4.29), App. C).
 //!
-//! Nominal state (4.15) with (3.50): air-relative body velocity `V_B` [m/s, body], body rates
-//! `omega` [rad/s, body], attitude `C_ned_body`, pseudo-wind `W_N` [m/s, NED], the correlated
-//! attitude error of Filter 1 `b_att` [rad, NED small angles] and the aerodynamic biases
-//! `b_Aero = [X_b Y_b Z_b | L_b M_b N_b]` [m/s^2 | rad/s^2].
+//! Nominal state (4.15) with (3.50): air-relative body velocity `V_B` \[m/s, body\], body rates
+//! `omega` \[rad/s, body\], attitude `C_ned_body`, pseudo-wind `W_N` \[m/s, NED\], the correlated
+//! attitude error of Filter 1 `b_att` \[rad, NED small angles\] and the aerodynamic biases
+//! `b_Aero = [X_b Y_b Z_b | L_b M_b N_b]` \[m/s^2 | rad/s^2\].
 //!
 //! Error state (21): `[dV_B, d_omega, eps, dW_N, d_b_att, d_b_Aero]`, with the attitude error a
 //! small rotation in NED, `C_true = (I + [eps x]) C_hat`, the same convention as Filter 1.
@@ -37,19 +37,19 @@ use nalgebra::{Matrix3, RowVector3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Error-state layout of Filter 2.
 pub mod idx2 {
-    /// Body velocity error [m/s] (3).
+    /// Body velocity error \[m/s\] (3).
     pub const VEL: usize = 0;
-    /// Body rate error [rad/s] (3).
+    /// Body rate error \[rad/s\] (3).
     pub const RATE: usize = 3;
-    /// Attitude error, small rotation in NED [rad] (3).
+    /// Attitude error, small rotation in NED \[rad\] (3).
     pub const ATT: usize = 6;
-    /// Pseudo-wind error, NED [m/s] (3).
+    /// Pseudo-wind error, NED \[m/s\] (3).
     pub const WIND: usize = 9;
-    /// Correlated attitude error of Filter 1 [rad] (3).
+    /// Correlated attitude error of Filter 1 \[rad\] (3).
     pub const ATT_CORR: usize = 12;
-    /// Aerodynamic force bias [m/s^2] (3).
+    /// Aerodynamic force bias \[m/s^2\] (3).
     pub const AERO_FORCE: usize = 15;
-    /// Aerodynamic moment bias [rad/s^2] (3).
+    /// Aerodynamic moment bias \[rad/s^2\] (3).
     pub const AERO_MOMENT: usize = 18;
     /// Number of error states.
     pub const N: usize = 21;
@@ -64,13 +64,13 @@ type Mat21 = SMatrix<f64, { ix::N }, { ix::N }>;
 /// Filter 2 starts from (4.28).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NavMeasurement {
-    /// Ground velocity, NED [m/s].
+    /// Ground velocity, NED \[m/s\].
     pub v_ned_mps: Vector3<f64>,
     /// Attitude.
     pub quat_ned_body: UnitQuaternion<f64>,
-    /// Body rates, gyro minus Filter 1's bias estimate [rad/s].
+    /// Body rates, gyro minus Filter 1's bias estimate \[rad/s\].
     pub omega_body_radps: Vector3<f64>,
-    /// Specific force, accelerometer minus Filter 1's bias estimate [m/s^2, body].
+    /// Specific force, accelerometer minus Filter 1's bias estimate \[m/s^2, body\].
     pub f_body_mps2: Vector3<f64>,
     /// Covariance of [velocity error (NED); attitude error (NED small angles); specific-force
     /// error] (9x9). The first 6x6 block is thesis (4.18), P1 rows and columns 4-9.
@@ -108,29 +108,29 @@ impl NavMeasurement {
 /// The air data solution at one instant, with 1-sigma from the filter's own covariance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AirDataEstimate {
-    /// True airspeed [m/s].
+    /// True airspeed \[m/s\].
     pub airspeed_mps: f64,
-    /// Angle of attack [rad].
+    /// Angle of attack \[rad\].
     pub alpha_rad: f64,
-    /// Sideslip [rad].
+    /// Sideslip \[rad\].
     pub beta_rad: f64,
-    /// 1-sigma of the airspeed [m/s].
+    /// 1-sigma of the airspeed \[m/s\].
     pub airspeed_sigma_mps: f64,
-    /// 1-sigma of alpha [rad].
+    /// 1-sigma of alpha \[rad\].
     pub alpha_sigma_rad: f64,
-    /// 1-sigma of beta [rad].
+    /// 1-sigma of beta \[rad\].
     pub beta_sigma_rad: f64,
-    /// Pseudo-wind (air-mass velocity), NED [m/s].
+    /// Pseudo-wind (air-mass velocity), NED \[m/s\].
     pub wind_ned_mps: Vector3<f64>,
-    /// 1-sigma of the pseudo-wind [m/s].
+    /// 1-sigma of the pseudo-wind \[m/s\].
     pub wind_sigma_mps: Vector3<f64>,
-    /// Air-relative body velocity [m/s].
+    /// Air-relative body velocity \[m/s\].
     pub v_body_mps: Vector3<f64>,
-    /// Body rates [rad/s].
+    /// Body rates \[rad/s\].
     pub omega_body_radps: Vector3<f64>,
     /// Attitude.
     pub euler: Euler,
-    /// Aerodynamic biases `[X_b Y_b Z_b L_b M_b N_b]` [m/s^2, rad/s^2].
+    /// Aerodynamic biases `[X_b Y_b Z_b L_b M_b N_b]` \[m/s^2, rad/s^2\].
     pub aero_bias: SVector<f64, 6>,
 }
 

@@ -18,7 +18,7 @@
 //! $$ \dot\omega = A_{\omega V}\,\delta V + A_{\omega\omega}\,\delta\omega + B_\omega\,\delta U
 //!    + b_\omega + b_{Aero,\omega} \qquad (3.52) $$
 //!
-//! with $g_B = g\,[-\sin\theta,\ \cos\theta\sin\phi,\ \cos\theta\cos\phi]$ [m/s^2, body axes],
+//! with $g_B = g\,\[-\sin\theta,\ \cos\theta\sin\phi,\ \cos\theta\cos\phi\]$ \[m/s^2, body axes\],
 //! `delta` meaning minus the trim, and `b_V`, `b_omega` the model file's constant bias rows.
 //! The moment rows' attitude columns (`M_theta`, `L_phi`, `N_phi`) have no physics behind them
 //! (the identifier's Appendix C structure holds them at zero) and are not used either.
@@ -40,15 +40,15 @@ pub type Inputs = SVector<f64, N_INPUTS>;
 /// The linear model as 6-DoF dynamics of `[V_B; omega]` (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModelDynamics {
-    /// d(V_B_dot)/d(V_B) [1/s]: `[[X_u 0 X_w] [0 Y_v 0] [Z_u 0 Z_w]]` (C.3).
+    /// d(V_B_dot)/d(V_B) \[1/s\]: `[[X_u 0 X_w] [0 Y_v 0] [Z_u 0 Z_w]]` (C.3).
     pub a_vv: Matrix3<f64>,
-    /// d(V_B_dot)/d(omega) [m/s/rad]: `[[0 X_q 0] [Y_p 0 Y_r] [0 Z_q 0]]` (C.4).
+    /// d(V_B_dot)/d(omega) \[m/s/rad\]: `[[0 X_q 0] [Y_p 0 Y_r] [0 Z_q 0]]` (C.4).
     pub a_vw: Matrix3<f64>,
-    /// d(omega_dot)/d(V_B) [rad/s/m]: `[[0 L_v 0] [M_u 0 M_w] [0 N_v 0]]` (C.6).
+    /// d(omega_dot)/d(V_B) \[rad/s/m\]: `[[0 L_v 0] [M_u 0 M_w] [0 N_v 0]]` (C.6).
     pub a_wv: Matrix3<f64>,
-    /// d(omega_dot)/d(omega) [1/s]: `[[L_p 0 L_r] [0 M_q 0] [N_p 0 N_r]]` (C.6).
+    /// d(omega_dot)/d(omega) \[1/s\]: `[[L_p 0 L_r] [0 M_q 0] [N_p 0 N_r]]` (C.6).
     pub a_ww: Matrix3<f64>,
-    /// d([V_B_dot; omega_dot])/d(inputs) (C.9), columns in the packed input order.
+    /// d(\[V_B_dot; omega_dot\])/d(inputs) (C.9), columns in the packed input order.
     pub b: SMatrix<f64, 6, N_INPUTS>,
     /// Constant bias of `[V_B_dot; omega_dot]` from the model file.
     pub bias: SVector<f64, 6>,
@@ -58,19 +58,19 @@ pub struct ModelDynamics {
     /// blends `A`, `B` and `c`, which is exactly blending their predictions: each model keeps
     /// measuring its perturbation from its own trim.
     pub offset: SVector<f64, 6>,
-    /// Trim air-relative body velocity [m/s].
+    /// Trim air-relative body velocity \[m/s\].
     pub v_trim_body_mps: Vector3<f64>,
-    /// Trim body rates [rad/s] (zero for a straight-flight trim).
+    /// Trim body rates \[rad/s\] (zero for a straight-flight trim).
     pub omega_trim_radps: Vector3<f64>,
-    /// Trim roll attitude [rad].
+    /// Trim roll attitude \[rad\].
     pub phi_trim_rad: f64,
-    /// Trim pitch attitude [rad].
+    /// Trim pitch attitude \[rad\].
     pub theta_trim_rad: f64,
     /// Trim inputs, packed.
     pub u_trim: Inputs,
-    /// Trim true airspeed [m/s] (the scheduling variable).
+    /// Trim true airspeed \[m/s\] (the scheduling variable).
     pub airspeed_trim_mps: f64,
-    /// Airspeed envelope of the identification data [m/s].
+    /// Airspeed envelope of the identification data \[m/s\].
     pub envelope_airspeed_mps: [f64; 2],
 }
 
@@ -222,7 +222,7 @@ impl ModelDynamics {
         )
     }
 
-    /// The specific force the model predicts [m/s^2, body]: what an accelerometer at the
+    /// The specific force the model predicts \[m/s^2, body\]: what an accelerometer at the
     /// centre of gravity reads, `f = V_B_dot - g_B + omega x V_B` (gravity is not felt).
     pub fn specific_force(
         &self,
@@ -238,7 +238,7 @@ impl ModelDynamics {
             + omega_radps.cross(v_body_mps)
     }
 
-    /// d(specific force)/d([V_B, omega]) (3x6): `[A_VV + [omega x], A_Vw - [V_B x]]`.
+    /// d(specific force)/d(\[V_B, omega\]) (3x6): `[A_VV + [omega x], A_Vw - [V_B x]]`.
     pub fn specific_force_jacobian(
         &self,
         v_body_mps: &Vector3<f64>,
@@ -282,7 +282,7 @@ impl ModelDynamics {
     }
 
     /// `[V_B_dot; omega_dot]` of (3.51), (3.52) without the `b_Aero` states (the filter adds
-    /// them): body velocity [m/s], body rates [rad/s], attitude [rad], packed inputs.
+    /// them): body velocity \[m/s\], body rates \[rad/s\], attitude \[rad\], packed inputs.
     pub fn derivative(
         &self,
         v_body_mps: &Vector3<f64>,

@@ -58,7 +58,7 @@ pub struct EstimatorConfig {
 pub struct EstimateRow {
     /// Flight-log row.
     pub row: usize,
-    /// Time [s].
+    /// Time \[s\].
     pub time_s: f64,
     /// The air data solution after this row's update, if any.
     pub air: AirDataEstimate,
@@ -70,11 +70,11 @@ pub struct EstimateRow {
     pub gps_rejected: u64,
     /// IMU samples replaced as spikes so far.
     pub imu_spikes: u64,
-    /// Time since Filter 1's last accepted GPS fix [s] (grows through an outage).
+    /// Time since Filter 1's last accepted GPS fix \[s\] (grows through an outage).
     pub gps_age_s: f64,
-    /// Time since the last rpm (or thrust) sample [s] (grows through a dropout).
+    /// Time since the last rpm (or thrust) sample \[s\] (grows through a dropout).
     pub rpm_age_s: f64,
-    /// Longest time any surface reading has held exactly the same value [s]: a frozen
+    /// Longest time any surface reading has held exactly the same value \[s\]: a frozen
     /// sensor past [`FROZEN_INPUT_S`].
     pub stuck_input_s: f64,
     /// The airspeed estimate lies outside the model's (or model set's) envelope.
@@ -86,7 +86,7 @@ pub struct EstimateRow {
 /// What a run did, beyond the rows.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RunSummary {
-    /// Time Filter 2 started [s] (airborne detection), if it did.
+    /// Time Filter 2 started \[s\] (airborne detection), if it did.
     pub start_time_s: Option<f64>,
     /// Rows written.
     pub rows: u64,
@@ -139,7 +139,7 @@ impl<'a> InputReader<'a> {
         })
     }
 
-    /// How long each surface (the dense inputs) has read exactly the same value [s]. A live
+    /// How long each surface (the dense inputs) has read exactly the same value \[s\]. A live
     /// potentiometer's noise never repeats itself for long; a frozen reading does.
     fn frozen_s(&self, k: usize, time_s: &[f64]) -> [f64; N_INPUTS] {
         std::array::from_fn(|i| {
@@ -151,7 +151,7 @@ impl<'a> InputReader<'a> {
         })
     }
 
-    /// Time of the last propulsion-input sample seen [s] (the first row's time before any).
+    /// Time of the last propulsion-input sample seen \[s\] (the first row's time before any).
     fn last_sparse_s(&self, time_s: &[f64]) -> f64 {
         time_s[self.last_propulsion_row.unwrap_or(0)]
     }
@@ -227,16 +227,16 @@ pub fn run_estimator(
 }
 
 /// A surface reading that has not changed by a single bit for this long is taken as a
-/// frozen sensor [s] (25 samples at 50 Hz; the potentiometers' noise moves every sample):
+/// frozen sensor \[s\] (25 samples at 50 Hz; the potentiometers' noise moves every sample):
 /// the filter then treats that input as unknown within [`FROZEN_INPUT_STD_RAD`] and the
 /// output's `stuck_input_s` says for how long.
 pub const FROZEN_INPUT_S: f64 = 0.5;
 
-/// 1-sigma per sample given to a frozen surface reading [rad].
+/// 1-sigma per sample given to a frozen surface reading \[rad\].
 pub const FROZEN_INPUT_STD_RAD: f64 = 0.05;
 
 /// Time without an accepted GPS fix after which Filter 2 updates on Filter 1's coasting
-/// solution by the clock [s] (a few GPS periods).
+/// solution by the clock \[s\] (a few GPS periods).
 pub const GPS_GAP_S: f64 = 1.0;
 
 /// Share of GPS fixes the INS may reject before the run is refused as inconsistent input.

@@ -132,30 +132,30 @@ impl QuantityStats {
 /// `[low, high)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BandStats {
-    /// The airspeed band [m/s].
+    /// The airspeed band \[m/s\].
     pub airspeed_band_mps: [f64; 2],
-    /// Airspeed error [m/s].
+    /// Airspeed error \[m/s\].
     pub airspeed: QuantityStats,
-    /// Angle-of-attack error [rad].
+    /// Angle-of-attack error \[rad\].
     pub alpha: QuantityStats,
-    /// Sideslip error [rad].
+    /// Sideslip error \[rad\].
     pub beta: QuantityStats,
 }
 
 /// Error statistics of V, alpha, beta and the wind over a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ErrorStats {
-    /// Transient left out after Filter 2 starts [s].
+    /// Transient left out after Filter 2 starts \[s\].
     pub settle_s: f64,
-    /// First time counted [s] (None until the first row).
+    /// First time counted \[s\] (None until the first row).
     pub from_time_s: Option<f64>,
-    /// Airspeed error [m/s].
+    /// Airspeed error \[m/s\].
     pub airspeed: QuantityStats,
-    /// Angle-of-attack error [rad].
+    /// Angle-of-attack error \[rad\].
     pub alpha: QuantityStats,
-    /// Sideslip error [rad].
+    /// Sideslip error \[rad\].
     pub beta: QuantityStats,
-    /// Wind error N, E, D [m/s] (truth reference only).
+    /// Wind error N, E, D \[m/s\] (truth reference only).
     pub wind: [QuantityStats; 3],
     /// The same statistics restricted to airspeed bands.
     pub bands: Vec<BandStats>,

@@ -7,15 +7,15 @@ use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Error-state layout: named indices, never magic numbers.
 pub mod idx {
-    /// Position error, NED [m] (3).
+    /// Position error, NED \[m\] (3).
     pub const POS: usize = 0;
-    /// Velocity error, NED [m/s] (3).
+    /// Velocity error, NED \[m/s\] (3).
     pub const VEL: usize = 3;
-    /// Attitude error, small rotation in NED [rad] (3).
+    /// Attitude error, small rotation in NED \[rad\] (3).
     pub const ATT: usize = 6;
-    /// Accelerometer bias error, body [m/s^2] (3).
+    /// Accelerometer bias error, body \[m/s^2\] (3).
     pub const ACC_BIAS: usize = 9;
-    /// Gyro bias error, body [rad/s] (3).
+    /// Gyro bias error, body \[rad/s\] (3).
     pub const GYRO_BIAS: usize = 12;
     /// Number of error states.
     pub const N: usize = 15;
@@ -28,29 +28,29 @@ type Mat15 = SMatrix<f64, { idx::N }, { idx::N }>;
 /// ADIS16405 class and a 5 Hz GPS, as the thesis flew).
 #[derive(Clone, Debug, PartialEq)]
 pub struct InsConfig {
-    /// Accelerometer white noise per sample [m/s^2].
+    /// Accelerometer white noise per sample \[m/s^2\].
     pub accel_noise_std_mps2: f64,
-    /// Gyro white noise per sample [rad/s].
+    /// Gyro white noise per sample \[rad/s\].
     pub gyro_noise_std_radps: f64,
-    /// Accelerometer bias random-walk rate [m/s^2 / sqrt(s)].
+    /// Accelerometer bias random-walk rate \[m/s^2 / sqrt(s)\].
     pub accel_bias_walk_mps2_rtsec: f64,
-    /// Gyro bias random-walk rate [rad/s / sqrt(s)].
+    /// Gyro bias random-walk rate \[rad/s / sqrt(s)\].
     pub gyro_bias_walk_radps_rtsec: f64,
-    /// GPS horizontal position 1-sigma [m] (covers its slowly wandering error).
+    /// GPS horizontal position 1-sigma \[m\] (covers its slowly wandering error).
     pub gps_pos_std_ne_m: f64,
-    /// GPS vertical position 1-sigma [m].
+    /// GPS vertical position 1-sigma \[m\].
     pub gps_pos_std_d_m: f64,
-    /// GPS horizontal velocity 1-sigma [m/s].
+    /// GPS horizontal velocity 1-sigma \[m/s\].
     pub gps_vel_std_ne_mps: f64,
-    /// GPS vertical velocity 1-sigma [m/s].
+    /// GPS vertical velocity 1-sigma \[m/s\].
     pub gps_vel_std_d_mps: f64,
-    /// Initial roll and pitch 1-sigma [rad] (accelerometer leveling in flight).
+    /// Initial roll and pitch 1-sigma \[rad\] (accelerometer leveling in flight).
     pub init_tilt_std_rad: f64,
-    /// Initial heading 1-sigma [rad] (GPS course; sideslip and crab unknown).
+    /// Initial heading 1-sigma \[rad\] (GPS course; sideslip and crab unknown).
     pub init_heading_std_rad: f64,
-    /// Initial accelerometer bias 1-sigma [m/s^2].
+    /// Initial accelerometer bias 1-sigma \[m/s^2\].
     pub init_accel_bias_std_mps2: f64,
-    /// Initial gyro bias 1-sigma [rad/s].
+    /// Initial gyro bias 1-sigma \[rad/s\].
     pub init_gyro_bias_std_radps: f64,
     /// Innovation gate: chi-square of the 6-dof GPS innovation above which the fix is
     /// rejected (99.99% for 6 dof is 27.86).
@@ -86,9 +86,9 @@ impl Default for InsConfig {
 /// A GPS fix in the local NED frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpsFix {
-    /// Position, NED [m].
+    /// Position, NED \[m\].
     pub pos_ned_m: Vector3<f64>,
-    /// Velocity, NED [m/s].
+    /// Velocity, NED \[m/s\].
     pub v_ned_mps: Vector3<f64>,
 }
 
@@ -107,26 +107,26 @@ pub struct Innovation {
 /// The INS solution at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InsEstimate {
-    /// Position, NED [m].
+    /// Position, NED \[m\].
     pub pos_ned_m: Vector3<f64>,
-    /// Velocity, NED [m/s].
+    /// Velocity, NED \[m/s\].
     pub v_ned_mps: Vector3<f64>,
     /// Attitude.
     pub euler: Euler,
-    /// Accelerometer bias estimate [m/s^2].
+    /// Accelerometer bias estimate \[m/s^2\].
     pub accel_bias_mps2: Vector3<f64>,
-    /// Gyro bias estimate [rad/s].
+    /// Gyro bias estimate \[rad/s\].
     pub gyro_bias_radps: Vector3<f64>,
-    /// Bias-corrected body rates [rad/s].
+    /// Bias-corrected body rates \[rad/s\].
     pub omega_body_radps: Vector3<f64>,
-    /// Bias-corrected specific force [m/s^2].
+    /// Bias-corrected specific force \[m/s^2\].
     pub f_body_mps2: Vector3<f64>,
     /// 1-sigma of velocity (NED) and attitude error (NED small angles).
     pub v_std_mps: Vector3<f64>,
-    /// 1-sigma of the attitude error (NED small angles) [rad].
+    /// 1-sigma of the attitude error (NED small angles) \[rad\].
     pub att_std_rad: Vector3<f64>,
-    /// Covariance of [velocity error (NED); Euler angle errors (phi, theta, psi)] (6x6),
-    /// the measurement covariance Filter 2 takes [thesis (4.18)].
+    /// Covariance of \[velocity error (NED); Euler angle errors (phi, theta, psi)\] (6x6),
+    /// the measurement covariance Filter 2 takes \[thesis (4.18)\].
     pub v_att_cov: SMatrix<f64, 6, 6>,
 }
 
@@ -231,7 +231,7 @@ impl SparseTransition {
 impl Ins {
     /// Aligns on a GPS fix and an accelerometer sample: position and velocity from GPS,
     /// roll and pitch from the specific force (leveling, assuming unaccelerated flight),
-    /// heading from the GPS course [thesis Sec. 4.3].
+    /// heading from the GPS course \[thesis Sec. 4.3\].
     ///
     /// $$ \phi = \operatorname{atan2}(-f_y, -f_z),\quad \theta = \operatorname{atan2}(f_x, \sqrt{f_y^2+f_z^2}),\quad
     ///    \psi = \operatorname{atan2}(v_E, v_N) $$
@@ -291,7 +291,7 @@ impl Ins {
         }
     }
 
-    /// Mechanises one IMU sample over `dt_s` and propagates the covariance [thesis (4.13)].
+    /// Mechanises one IMU sample over `dt_s` and propagates the covariance \[thesis (4.13)\].
     ///
     /// Nominal: $q \leftarrow q\otimes\exp(\tfrac12\omega\Delta t)$,
     /// $v \leftarrow v + (C_{ned,body} f + g)\Delta t$, $p \leftarrow p + v\Delta t$, with
@@ -339,7 +339,7 @@ impl Ins {
     }
 
     /// GPS position and velocity update with chi-square gating, Joseph form and error reset
-    /// [thesis (4.16)-(4.27)].
+    /// \[thesis (4.16)-(4.27)\].
     ///
     /// $$ \nu = z - h(\hat x),\ S = HPH^\top + R,\ K = PH^\top S^{-1},\
     ///    P = (I-KH)P(I-KH)^\top + KRK^\top $$
@@ -386,7 +386,7 @@ impl Ins {
         innovation
     }
 
-    /// Error reset [thesis (4.27)]: fold the error estimate into the nominal state. The
+    /// Error reset \[thesis (4.27)\]: fold the error estimate into the nominal state. The
     /// covariance reset Jacobian is the identity to first order for a global attitude error.
     fn inject(&mut self, dx: &Vec15) {
         self.pos_ned_m += dx.fixed_rows::<3>(idx::POS);
@@ -402,7 +402,7 @@ impl Ins {
         &self.cfg
     }
 
-    /// Velocity, NED [m/s].
+    /// Velocity, NED \[m/s\].
     pub fn v_ned_mps(&self) -> Vector3<f64> {
         self.v_ned_mps
     }
@@ -412,12 +412,12 @@ impl Ins {
         self.quat_ned_body
     }
 
-    /// Bias-corrected body rates of the last IMU sample [rad/s].
+    /// Bias-corrected body rates of the last IMU sample \[rad/s\].
     pub fn omega_body_radps(&self) -> Vector3<f64> {
         self.last_omega_body
     }
 
-    /// Bias-corrected specific force of the last IMU sample [m/s^2, body].
+    /// Bias-corrected specific force of the last IMU sample \[m/s^2, body\].
     pub fn f_body_mps2(&self) -> Vector3<f64> {
         self.last_f_body
     }

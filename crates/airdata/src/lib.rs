@@ -54,7 +54,7 @@ pub use evaluation::{
     BandStats, DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind,
 };
 pub use ins::{GpsFix, Innovation, Ins, InsConfig, InsEstimate, idx};
-pub use run::{ImuGpsRows, InsStream, InsTrack, run_ins};
+pub use run::{ACCEL_SPIKE_MPS2, GYRO_SPIKE_RADPS, ImuGpsRows, InsStream, InsTrack, run_ins};
 pub use schedule::{
     ActiveModels, Interpolation, ModelSchedule, SCHEDULE_SMOOTHING_TAU_S, ScheduleCursor,
     ScheduleVariable,

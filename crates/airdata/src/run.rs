@@ -8,28 +8,28 @@ use nalgebra::Vector3;
 /// The INS solution over a flight, from the alignment on.
 #[derive(Clone, Debug)]
 pub struct InsTrack {
-    /// Sample times [s] of the estimates.
+    /// Sample times \[s\] of the estimates.
     pub time_s: Vec<f64>,
     /// Index in the flight log of each estimate.
     pub row: Vec<usize>,
     /// The solution at each sample (after that sample's GPS update, if any).
     pub estimates: Vec<InsEstimate>,
-    /// Each GPS update: (time [s], innovation record).
+    /// Each GPS update: (time \[s\], innovation record).
     pub gps_updates: Vec<(f64, Innovation)>,
     /// Geodetic origin of the NED frame (the first GPS fix).
     pub origin: GeodeticOrigin,
 }
 
 /// A gyro sample further than this from both its neighbours (which agree) is a spike
-/// [rad/s]: 2 rad/s in 20 ms is 100 rad/s^2, several times what a small aircraft's controls
+/// \[rad/s\]: 2 rad/s in 20 ms is 100 rad/s^2, several times what a small aircraft's controls
 /// can command.
 pub const GYRO_SPIKE_RADPS: f64 = 2.0;
 
-/// An accelerometer sample further than this from both its neighbours is a spike [m/s^2]
+/// An accelerometer sample further than this from both its neighbours is a spike \[m/s^2\]
 /// (3 g in one sample and back).
 pub const ACCEL_SPIKE_MPS2: f64 = 30.0;
 
-/// Speed the alignment waits for, so that the GPS course gives the heading [m/s].
+/// Speed the alignment waits for, so that the GPS course gives the heading \[m/s\].
 const ALIGN_MIN_SPEED_MPS: f64 = 5.0;
 
 /// A flight log's IMU and GPS columns, read row by row, with the NED origin (the first fix)
@@ -94,7 +94,7 @@ impl<'a> ImuGpsRows<'a> {
         self.origin
     }
 
-    /// Time of row `k` [s].
+    /// Time of row `k` \[s\].
     pub fn time_s(&self, k: usize) -> f64 {
         self.time_s[k]
     }

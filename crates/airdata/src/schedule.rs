@@ -50,7 +50,7 @@ impl ScheduleVariable {
     }
 }
 
-/// Time constant of the first-order smoothing of the scheduling airspeed [s]: long against
+/// Time constant of the first-order smoothing of the scheduling airspeed \[s\]: long against
 /// sample noise and short gusts, short against the tens of seconds a speed change takes.
 pub const SCHEDULE_SMOOTHING_TAU_S: f64 = 1.0;
 
@@ -149,7 +149,7 @@ impl ModelSchedule {
         &self.models
     }
 
-    /// Lowest trim airspeed [m/s].
+    /// Lowest trim airspeed \[m/s\].
     pub fn lowest_trim_mps(&self) -> f64 {
         self.models[0].airspeed_trim_mps
     }
@@ -162,7 +162,7 @@ impl ModelSchedule {
         })
     }
 
-    /// The union of the models' airspeed envelopes [m/s].
+    /// The union of the models' airspeed envelopes \[m/s\].
     pub fn envelope_mps(&self) -> [f64; 2] {
         let low = self
             .models

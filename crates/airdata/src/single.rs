@@ -7,8 +7,8 @@
 //! biases cannot be told apart from model error (4.12), the estimate goes biased, and its
 //! covariance does not know it.
 //!
-//! State (4.1): `V_B` [m/s], `omega` [rad/s], attitude (NED small-angle error), wind
-//! `W_N` [m/s], accelerometer bias `b_a` [m/s^2], gyro bias `b_g` [rad/s]: 18 error states.
+//! State (4.1): `V_B` \[m/s\], `omega` \[rad/s\], attitude (NED small-angle error), wind
+//! `W_N` \[m/s\], accelerometer bias `b_a` \[m/s^2\], gyro bias `b_g` \[rad/s\]: 18 error states.
 //! - Time update: the same model dynamics as Filter 2 (3.51), (3.52), (3.43), (3.16), with the
 //!   model's force and moment error as white process noise (the `aero_*_bias` settings'
 //!   driving noise), wind as in Filter 2, sensor biases as random walks.
@@ -25,17 +25,17 @@ use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Error-state layout of the single filter.
 pub mod idx_single {
-    /// Body velocity error [m/s] (3).
+    /// Body velocity error \[m/s\] (3).
     pub const VEL: usize = 0;
-    /// Body rate error [rad/s] (3).
+    /// Body rate error \[rad/s\] (3).
     pub const RATE: usize = 3;
-    /// Attitude error, small rotation in NED [rad] (3).
+    /// Attitude error, small rotation in NED \[rad\] (3).
     pub const ATT: usize = 6;
-    /// Wind error, NED [m/s] (3).
+    /// Wind error, NED \[m/s\] (3).
     pub const WIND: usize = 9;
-    /// Accelerometer bias error [m/s^2] (3).
+    /// Accelerometer bias error \[m/s^2\] (3).
     pub const ACC_BIAS: usize = 12;
-    /// Gyro bias error [rad/s] (3).
+    /// Gyro bias error \[rad/s\] (3).
     pub const GYRO_BIAS: usize = 15;
     /// Number of error states.
     pub const N: usize = 18;

@@ -31,12 +31,12 @@ use serde::{Deserialize, Serialize};
 pub struct GaussMarkov {
     /// Steady-state 1-sigma, in the state's unit.
     pub std: f64,
-    /// Correlation time [s].
+    /// Correlation time \[s\].
     pub tau_s: f64,
 }
 
 impl GaussMarkov {
-    /// Spectral density of the driving white noise, `2 sigma^2 / tau` [unit^2/s].
+    /// Spectral density of the driving white noise, `2 sigma^2 / tau` \[unit^2/s\].
     pub fn psd(&self) -> f64 {
         2.0 * self.std * self.std / self.tau_s
     }
@@ -46,41 +46,41 @@ impl GaussMarkov {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AirDataTuning {
-    /// Noise of the measured surface positions, per sample [rad] (5.2): sigma_e, a, r = 0.8 deg.
+    /// Noise of the measured surface positions, per sample \[rad\] (5.2): sigma_e, a, r = 0.8 deg.
     pub surface_noise_std_rad: f64,
-    /// Noise of the measured rpm, per sample [rev/min] (5.2): 400 rpm.
+    /// Noise of the measured rpm, per sample \[rev/min\] (5.2): 400 rpm.
     pub rpm_noise_std: f64,
-    /// Noise of a measured thrust, per sample [N] (used when the model's input is thrust).
+    /// Noise of a measured thrust, per sample \[N\] (used when the model's input is thrust).
     pub thrust_noise_std_n: f64,
-    /// Pseudo-wind, north and east [m/s] (5.2): 0.05 m/s, 50 s.
+    /// Pseudo-wind, north and east \[m/s\] (5.2): 0.05 m/s, 50 s.
     pub wind_ne: GaussMarkov,
-    /// Pseudo-wind, down [m/s] (5.2): 0.02 m/s, 100 s.
+    /// Pseudo-wind, down \[m/s\] (5.2): 0.02 m/s, 100 s.
     pub wind_d: GaussMarkov,
-    /// Correlated attitude error of Filter 1 [rad] ((5.2): 0.01 deg, 100 s; default 0.005 deg).
+    /// Correlated attitude error of Filter 1 \[rad\] ((5.2): 0.01 deg, 100 s; default 0.005 deg).
     pub attitude_correlated: GaussMarkov,
-    /// Aerodynamic force bias X_b, Y_b, Z_b [m/s^2] ((5.2): 0.05 m/s^2, 50 s; default 0.5,
+    /// Aerodynamic force bias X_b, Y_b, Z_b \[m/s^2\] ((5.2): 0.05 m/s^2, 50 s; default 0.5,
     /// 10 s, see the module docs).
     pub aero_force_bias: GaussMarkov,
-    /// Aerodynamic side-force bias Y_b [m/s^2] (the thesis has one setting for all three
+    /// Aerodynamic side-force bias Y_b \[m/s^2\] (the thesis has one setting for all three
     /// forces; the side force's model error is the smallest, and holding it tighter lets the
     /// lateral specific force tell sideslip from a Filter 1 heading error).
     pub aero_side_force_bias: GaussMarkov,
-    /// Aerodynamic moment bias L_b, M_b, N_b [rad/s^2] ((5.2): 0.05 deg/s^2, 50 s; default
+    /// Aerodynamic moment bias L_b, M_b, N_b \[rad/s^2\] ((5.2): 0.05 deg/s^2, 50 s; default
     /// 0.2 rad/s^2, 10 s).
     pub aero_moment_bias: GaussMarkov,
-    /// Initial 1-sigma of the body velocity u, v, w [m/s] (4.29): 5, 2, 2.
+    /// Initial 1-sigma of the body velocity u, v, w \[m/s\] (4.29): 5, 2, 2.
     pub init_velocity_std_mps: [f64; 3],
-    /// Initial 1-sigma of the body rates [rad/s] (4.29: the gyro noise), 0.1 deg/s.
+    /// Initial 1-sigma of the body rates \[rad/s\] (4.29: the gyro noise), 0.1 deg/s.
     pub init_rate_std_radps: f64,
-    /// Initial 1-sigma of the pseudo-wind N, E, D [m/s] (4.29): 5, 5, 3.
+    /// Initial 1-sigma of the pseudo-wind N, E, D \[m/s\] (4.29): 5, 5, 3.
     pub init_wind_std_mps: [f64; 3],
-    /// Initial 1-sigma of the correlated attitude error [rad] (4.29): 0.1 deg.
+    /// Initial 1-sigma of the correlated attitude error \[rad\] (4.29): 0.1 deg.
     pub init_attitude_correlated_std_rad: f64,
-    /// Initial 1-sigma of the force biases [m/s^2] (5.1): 0.1.
+    /// Initial 1-sigma of the force biases \[m/s^2\] (5.1): 0.1.
     pub init_aero_force_bias_std_mps2: f64,
-    /// Initial 1-sigma of the moment biases [rad/s^2] (5.1): 0.2 deg/s^2.
+    /// Initial 1-sigma of the moment biases \[rad/s^2\] (5.1): 0.2 deg/s^2.
     pub init_aero_moment_bias_std_radps2: f64,
-    /// Shortest time between measurement updates [s]: an update is made at the first Filter 1
+    /// Shortest time between measurement updates \[s\]: an update is made at the first Filter 1
     /// GPS update at least this long after the previous one (the thesis updates at 2.5 Hz).
     pub update_period_s: f64,
     /// Innovation gate: chi-square of the 6-dof innovation above which an update is rejected
@@ -95,7 +95,7 @@ pub struct AirDataTuning {
     /// specific force against the model's force rows (an extension of (4.14); see
     /// `AirDataFilter::update_specific_force`).
     pub specific_force_measurement: bool,
-    /// 1-sigma of the model's force prediction error in the specific-force update [m/s^2]
+    /// 1-sigma of the model's force prediction error in the specific-force update \[m/s^2\]
     /// (what `b_Aero` does not follow: the linear model's error from sample to sample).
     pub specific_force_model_std_mps2: [f64; 3],
     /// Let the wind's driving noise move the air-relative velocity the opposite way, so that
@@ -106,7 +106,7 @@ pub struct AirDataTuning {
     /// least 1.3 x stall, so 0.9 x trim is at or above 1.2 x stall), or a climb rate above
     /// `start_climb_rate_mps`.
     pub start_speed_fraction_of_trim: f64,
-    /// Climb rate that also counts as airborne [m/s] (thesis Sec. 4.3).
+    /// Climb rate that also counts as airborne \[m/s\] (thesis Sec. 4.3).
     pub start_climb_rate_mps: f64,
 }
 
