@@ -38,21 +38,33 @@ pub(crate) fn coloured_residual_std(
     let mut middle = DMatrix::zeros(n_theta, n_theta);
     for (k, man) in maneuvers.iter().enumerate() {
         let local = Propagator::local(structure, k);
-        let mut residuals: Vec<DVector<f64>> = Vec::with_capacity(man.z.nrows());
-        let mut sens: Vec<DMatrix<f64>> = Vec::with_capacity(man.z.nrows());
-        prop.run(structure, p, k, man, &mut |_, v, s| {
-            residuals.push(v.clone());
-            sens.push(s.clone());
-        })?;
-        let len = residuals.len();
         let n_local = local.len();
+        let expected = man.z.nrows();
+        // Residuals and, per output, its sensitivity rows, filled in place as the pass runs
+        // (no copy of a matrix per sample).
+        let mut residual_rows: Vec<Vec<f64>> = vec![Vec::with_capacity(expected); n];
+        let mut sens_rows: Vec<DMatrix<f64>> = vec![DMatrix::zeros(expected, n_local); n];
+        let mut t = 0usize;
+        prop.run(structure, p, k, man, &mut |_, v, s| {
+            if t < expected {
+                for i in 0..n {
+                    residual_rows[i].push(v[i]);
+                    for c in 0..n_local {
+                        sens_rows[i][(t, c)] = s[(i, c)];
+                    }
+                }
+            }
+            t += 1;
+        })?;
+        let len = t.min(expected);
         for i in 0..n {
             // Autocovariance of output i's residual within the maneuver, to the first lag
             // where it is no longer positive.
-            let mean = residuals.iter().map(|v| v[i]).sum::<f64>() / len as f64;
+            let res = &residual_rows[i];
+            let mean = res.iter().sum::<f64>() / len as f64;
             let autocov = |lag: usize| {
                 (0..len - lag)
-                    .map(|t| (residuals[t][i] - mean) * (residuals[t + lag][i] - mean))
+                    .map(|t| (res[t] - mean) * (res[t + lag] - mean))
                     .sum::<f64>()
                     / len as f64
             };
@@ -66,7 +78,11 @@ pub(crate) fn coloured_residual_std(
             }
             // sum_t sum_tau c(tau) a_t b_{t+tau}^T = A^T B~ with B~ the rows filtered by the
             // symmetric FIR c(|tau|): one matrix product instead of one per lag.
-            let rows = DMatrix::from_fn(len, n_local, |t, c| sens[t][(i, c)]);
+            let rows = if len == expected {
+                std::mem::replace(&mut sens_rows[i], DMatrix::zeros(0, 0))
+            } else {
+                sens_rows[i].rows(0, len).into_owned()
+            };
             let mut filtered = &rows * lags[0];
             for (lag, &c) in lags.iter().enumerate().skip(1) {
                 let span = len - lag;
@@ -85,9 +101,8 @@ pub(crate) fn coloured_residual_std(
                     }
                 }
             }
-            let rows_t = rows.transpose();
-            let block = &rows_t * filtered;
-            let gram = &rows_t * &rows;
+            let block = rows.tr_mul(&filtered);
+            let gram = rows.tr_mul(&rows);
             let w = 1.0 / (r[i] * r[i]);
             for (ai, &ga) in local.iter().enumerate() {
                 for (bi, &gb) in local.iter().enumerate() {
