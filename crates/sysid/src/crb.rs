@@ -101,8 +101,11 @@ pub(crate) fn coloured_residual_std(
                     }
                 }
             }
-            let block = rows.tr_mul(&filtered);
-            let gram = rows.tr_mul(&rows);
+            // Explicit transpose: the products then go through the blocked GEMM, several
+            // times faster here than `tr_mul`'s dot products.
+            let rows_t = rows.transpose();
+            let block = &rows_t * filtered;
+            let gram = &rows_t * &rows;
             let w = 1.0 / (r[i] * r[i]);
             for (ai, &ga) in local.iter().enumerate() {
                 for (bi, &gb) in local.iter().enumerate() {
