@@ -187,6 +187,10 @@ fn bad_flight_logs_are_refused_naming_file_row_and_column() {
     refused(&dir, &p, &model(), &["noise.csv"]);
     let p = write("noise.parquet", &noise);
     refused(&dir, &p, &model(), &["noise.parquet"]);
+    // A Parquet file the fuzzer found to make polars panic.
+    let corrupt = root().join("crates/flightlog/tests/fixtures/fuzz_corrupt_page.parquet");
+    let p = write("corrupt.parquet", &std::fs::read(corrupt).expect("fixture"));
+    refused(&dir, &p, &model(), &["corrupt.parquet", "corrupt"]);
     let cut = &good[..good.len() - 40];
     let p = write("truncated.csv", cut.as_bytes());
     refused(&dir, &p, &model(), &["truncated.csv", "fields"]);

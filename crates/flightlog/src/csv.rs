@@ -193,17 +193,19 @@ pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
     };
     let layout = scan(file, text)?;
 
-    let df = CsvReadOptions::default()
-        .with_has_header(true)
-        .with_infer_schema_length(Some(0)) // every column as String: cells are parsed below
-        .with_parse_options(CsvParseOptions::default().with_missing_is_null(true))
-        .into_reader_with_file_handle(Cursor::new(bytes.as_slice()))
-        .finish()
-        .map_err(|source| FlightLogError::Polars {
-            file: file.to_path_buf(),
-            action: "tokenising CSV",
-            source,
-        })?;
+    let df = crate::panic_guard::guarded(file, "tokenising CSV", || {
+        CsvReadOptions::default()
+            .with_has_header(true)
+            .with_infer_schema_length(Some(0)) // every column as String: cells are parsed below
+            .with_parse_options(CsvParseOptions::default().with_missing_is_null(true))
+            .into_reader_with_file_handle(Cursor::new(bytes.as_slice()))
+            .finish()
+            .map_err(|source| FlightLogError::Polars {
+                file: file.to_path_buf(),
+                action: "tokenising CSV",
+                source,
+            })
+    })?;
     if df.width() != layout.names.len() || df.height() < layout.n_rows {
         return Err(FlightLogError::Polars {
             file: file.to_path_buf(),

@@ -39,6 +39,17 @@ pub enum FlightLogError {
         source: PolarsError,
     },
 
+    /// The file is corrupt in a way the decoder could not report as an error (it panicked).
+    #[error("{}: {action}: the file is corrupt ({detail})", .file.display())]
+    Corrupt {
+        /// The file being read.
+        file: PathBuf,
+        /// What was being done.
+        action: &'static str,
+        /// What the decoder said.
+        detail: String,
+    },
+
     /// The file name does not end in `.csv` or `.parquet`.
     #[error(
         "{}: unsupported file type (expected a .csv or .parquet extension)",
@@ -319,6 +330,7 @@ impl FlightLogError {
         match self {
             E::Io { file, .. }
             | E::Polars { file, .. }
+            | E::Corrupt { file, .. }
             | E::UnsupportedExtension { file }
             | E::EmptyFile { file }
             | E::NoRows { file }

@@ -64,6 +64,7 @@ mod io;
 mod log;
 mod mapping;
 mod meta;
+mod panic_guard;
 mod parquet;
 
 pub use atomic::write_file_atomic;

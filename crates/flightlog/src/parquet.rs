@@ -30,9 +30,11 @@ pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
             source,
         }
     };
-    let df = ParquetReader::new(Cursor::new(bytes))
-        .finish()
-        .map_err(polars_err("reading Parquet"))?;
+    let df = crate::panic_guard::guarded(file, "reading Parquet", || {
+        ParquetReader::new(Cursor::new(bytes))
+            .finish()
+            .map_err(polars_err("reading Parquet"))
+    })?;
     if df.width() == 0 {
         return Err(FlightLogError::EmptyFile {
             file: file.to_path_buf(),

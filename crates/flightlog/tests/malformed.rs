@@ -144,3 +144,17 @@ fn the_unedited_log_reads() {
     assert_eq!(log.len(), 12);
     check_accepted(&log);
 }
+
+/// Found by the `read_parquet` fuzz target: a Parquet file whose page runs past its buffer
+/// made polars panic in a worker thread. It is a typed error now, and nothing is printed.
+#[test]
+fn a_parquet_file_that_made_polars_panic_is_a_corrupt_file_error() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/fuzz_corrupt_page.parquet");
+    match aerofit_flightlog::read(&path) {
+        Err(aerofit_flightlog::FlightLogError::Corrupt { action, .. }) => {
+            assert_eq!(action, "reading Parquet");
+        }
+        other => panic!("expected a corrupt-file error, got {other:?}"),
+    }
+}
