@@ -264,6 +264,7 @@ fn run_single(
     let mut summary = RunSummary::default();
     let mut scheduler = schedule.cursor();
     let mut filter: Option<SingleFilter> = None;
+    let mut airspeed_mps = 0.0;
     let mut u_prev = inputs.at(rows.align_row());
     let mut last_fix_s = f64::NEG_INFINITY;
     for k in rows.align_row()..log.len() {
@@ -276,11 +277,13 @@ fn run_single(
         if fix.is_some() {
             last_fix_s = rows.time_s(k);
         }
-        let ages = (
-            rows.time_s(k) - last_fix_s,
-            rows.time_s(k) - inputs.last_sparse_s(log.time_s()),
-        );
-        let frozen = inputs.frozen_s(k, log.time_s());
+        let ctx = RowContext {
+            row: k,
+            time_s: rows.time_s(k),
+            gps_age_s: rows.time_s(k) - last_fix_s,
+            rpm_age_s: rows.time_s(k) - inputs.last_sparse_s(log.time_s()),
+            frozen_s: inputs.frozen_s(k, log.time_s()),
+        };
         let Some(f) = filter.as_mut() else {
             // Start on a fix once airborne, levelled and headed as Filter 1 aligns.
             if let Some(fix) = fix.filter(|f| airborne(&f.v_ned_mps, schedule, &cfg.tuning)) {
@@ -299,27 +302,22 @@ fn run_single(
                 }
                 summary.start_time_s = Some(rows.time_s(k));
                 let air = f.estimate();
+                airspeed_mps = air.airspeed_mps;
                 filter = Some(f);
                 emit(
                     &mut sink,
                     &mut summary,
                     schedule,
-                    RowReport {
-                        row: k,
-                        time_s: rows.time_s(k),
-                        air,
-                        update: None,
-                        active: scheduler.active(),
-                        gps_age_s: ages.0,
-                        rpm_age_s: ages.1,
-                        stuck_input_s: frozen.iter().copied().fold(0.0, f64::max),
-                    },
+                    &ctx,
+                    air,
+                    None,
+                    scheduler.active(),
                 )?;
             }
             continue;
         };
         let dt = rows.time_s(k) - rows.time_s(k - 1);
-        let model = scheduler.model_at(f.estimate().airspeed_mps, dt);
+        let model = scheduler.model_at(airspeed_mps, dt);
         f.predict(&model, &u_mean, dt);
         let imu = f.update_imu(&model, &gyro, &accel, &u_now);
         summary.force_rejected += u64::from(!imu.accepted);
@@ -335,20 +333,15 @@ fn run_single(
             });
         }
         let air = f.estimate();
+        airspeed_mps = air.airspeed_mps;
         emit(
             &mut sink,
             &mut summary,
             schedule,
-            RowReport {
-                row: k,
-                time_s: rows.time_s(k),
-                air,
-                update,
-                active: scheduler.active(),
-                gps_age_s: ages.0,
-                rpm_age_s: ages.1,
-                stuck_input_s: frozen.iter().copied().fold(0.0, f64::max),
-            },
+            &ctx,
+            air,
+            update,
+            scheduler.active(),
         )?;
     }
     Ok(summary)
@@ -394,8 +387,13 @@ fn run_cascaded(
         if gps.is_some_and(|g| g.accepted) {
             last_gps_s = t[k];
         }
-        let ages = (t[k] - last_gps_s, t[k] - inputs.last_sparse_s(t));
-        let frozen = inputs.frozen_s(k, t);
+        let ctx = RowContext {
+            row: k,
+            time_s: t[k],
+            gps_age_s: t[k] - last_gps_s,
+            rpm_age_s: t[k] - inputs.last_sparse_s(t),
+            frozen_s: inputs.frozen_s(k, t),
+        };
         let Some(f2) = filter.as_mut() else {
             let v = ins.ins().v_ned_mps();
             if airborne(&v, schedule, &cfg.tuning) {
@@ -419,23 +417,17 @@ fn run_cascaded(
                     &mut sink,
                     &mut summary,
                     schedule,
-                    RowReport {
-                        row: k,
-                        time_s: t[k],
-                        air,
-                        update: None,
-                        active: scheduler.active(),
-                        gps_age_s: ages.0,
-                        rpm_age_s: ages.1,
-                        stuck_input_s: frozen.iter().copied().fold(0.0, f64::max),
-                    },
+                    &ctx,
+                    air,
+                    None,
+                    scheduler.active(),
                 )?;
             }
             continue;
         };
         let dt = t[k] - t[k - 1];
         let model = scheduler.model_at(airspeed_mps, dt);
-        for (slot, seconds) in frozen.iter().enumerate() {
+        for (slot, seconds) in ctx.frozen_s.iter().enumerate() {
             f2.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
         }
         f2.predict(&model, &u_mean, dt);
@@ -470,54 +462,50 @@ fn run_cascaded(
             &mut sink,
             &mut summary,
             schedule,
-            RowReport {
-                row: k,
-                time_s: t[k],
-                air,
-                update,
-                active: scheduler.active(),
-                gps_age_s: ages.0,
-                rpm_age_s: ages.1,
-                stuck_input_s: frozen.iter().copied().fold(0.0, f64::max),
-            },
+            &ctx,
+            air,
+            update,
+            scheduler.active(),
         )?;
     }
     Ok(summary)
 }
 
-/// What a row of output says besides the filter's counters.
-struct RowReport {
+/// What is known of a row before the filter runs on it: where it is, and the health of its
+/// inputs.
+struct RowContext {
     row: usize,
     time_s: f64,
-    air: AirDataEstimate,
-    update: Option<Innovation>,
-    active: ActiveModels,
     gps_age_s: f64,
     rpm_age_s: f64,
-    stuck_input_s: f64,
+    /// How long each surface has read the same value [s].
+    frozen_s: [f64; N_INPUTS],
 }
 
 fn emit(
     sink: &mut impl FnMut(&EstimateRow) -> Result<(), AirDataError>,
     summary: &mut RunSummary,
     schedule: &ModelSchedule,
-    r: RowReport,
+    ctx: &RowContext,
+    air: AirDataEstimate,
+    update: Option<Innovation>,
+    active: ActiveModels,
 ) -> Result<(), AirDataError> {
-    let out_of_envelope = !schedule.inside_envelope(r.air.airspeed_mps);
+    let out_of_envelope = !schedule.inside_envelope(air.airspeed_mps);
     summary.rows += 1;
     summary.out_of_envelope_rows += u64::from(out_of_envelope);
     sink(&EstimateRow {
-        row: r.row,
-        time_s: r.time_s,
-        air: r.air,
-        update: r.update,
+        row: ctx.row,
+        time_s: ctx.time_s,
+        air,
+        update,
         rejected_updates: summary.rejected_updates,
         gps_rejected: summary.gps_rejected,
         imu_spikes: summary.imu_spikes,
-        gps_age_s: r.gps_age_s,
-        rpm_age_s: r.rpm_age_s,
-        stuck_input_s: r.stuck_input_s,
+        gps_age_s: ctx.gps_age_s,
+        rpm_age_s: ctx.rpm_age_s,
+        stuck_input_s: ctx.frozen_s.iter().copied().fold(0.0, f64::max),
         out_of_envelope,
-        active: r.active,
+        active,
     })
 }
