@@ -32,12 +32,7 @@ fn main() {
         &[600.0, 7200.0]
     };
     let af = airframes::ultrastick120();
-    let spec = TrimSpec {
-        airspeed_mps: 19.0,
-        bank_rad: 0.0,
-        gamma_rad: 0.0,
-        altitude_m: 300.0,
-    };
+    let spec = TrimSpec::straight_and_level(19.0, 300.0);
     let model = linear_model(&af, &trim(&af, &spec).expect("trims"));
     let (dynamics, columns) = ModelDynamics::from_model(&model, "us120").expect("model");
     let schedule = ModelSchedule::single(dynamics, columns);

@@ -597,12 +597,7 @@ mod tests {
 
     fn model() -> ModelDynamics {
         let af = airframes::ultrastick120();
-        let spec = TrimSpec {
-            airspeed_mps: 19.0,
-            bank_rad: 0.0,
-            gamma_rad: 0.0,
-            altitude_m: 300.0,
-        };
+        let spec = TrimSpec::straight_and_level(19.0, 300.0);
         let m = linear_model(&af, &trim(&af, &spec).expect("19 m/s trims"));
         ModelDynamics::from_model(&m, "us120").unwrap().0
     }

@@ -361,12 +361,7 @@ mod tests {
 
     fn us120_model() -> LinearModel {
         let af = airframes::ultrastick120();
-        let spec = TrimSpec {
-            airspeed_mps: 19.0,
-            bank_rad: 0.0,
-            gamma_rad: 0.0,
-            altitude_m: 300.0,
-        };
+        let spec = TrimSpec::straight_and_level(19.0, 300.0);
         linear_model(&af, &trim(&af, &spec).expect("19 m/s trims"))
     }
 

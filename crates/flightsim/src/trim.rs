@@ -20,6 +20,18 @@ pub struct TrimSpec {
     pub altitude_m: f64,
 }
 
+impl TrimSpec {
+    /// Straight and level flight at `airspeed_mps` and `altitude_m`.
+    pub fn straight_and_level(airspeed_mps: f64, altitude_m: f64) -> Self {
+        Self {
+            airspeed_mps,
+            bank_rad: 0.0,
+            gamma_rad: 0.0,
+            altitude_m,
+        }
+    }
+}
+
 /// A trimmed flight condition.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrimPoint {
