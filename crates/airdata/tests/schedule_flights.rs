@@ -11,6 +11,22 @@ use aerofit_model::{Axis, LinearModel, ModelSet};
 use aerofit_sysid::{IdentifyConfig, identify_model};
 use aerofit_testkit::bundled_flights_dir;
 
+/// The bundled Ultra Stick identification flights, one per trim (13-22 m/s).
+const ULTRA_STICK_TRIMS: [&str; 4] = [
+    "us120_v13_id.parquet",
+    "us120_v16_id.parquet",
+    "us120_v19_id.parquet",
+    "us120_v22_id.parquet",
+];
+
+/// The bundled Cessna identification flights, one per trim (45-60 m/s).
+const CESSNA_TRIMS: [&str; 4] = [
+    "c172_v45_id.parquet",
+    "c172_v50_id.parquet",
+    "c172_v55_id.parquet",
+    "c172_v60_id.parquet",
+];
+
 fn read(name: &str) -> FlightLog {
     let path = bundled_flights_dir().join(name);
     aerofit_flightlog::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
@@ -29,6 +45,18 @@ fn identify(name: &str) -> LinearModel {
 fn set_of(names: &[&str], allow_gaps: bool) -> ModelSet {
     let models = names.iter().map(|n| (n.to_string(), identify(n))).collect();
     ModelSet::new(models, "airspeed_mps", "linear", allow_gaps).expect("a consistent set")
+}
+
+/// The Ultra Stick set, identified once for all the tests.
+fn ultra_stick_set() -> &'static ModelSet {
+    static SET: std::sync::OnceLock<ModelSet> = std::sync::OnceLock::new();
+    SET.get_or_init(|| set_of(&ULTRA_STICK_TRIMS, false))
+}
+
+/// The Cessna set (its envelopes leave gaps, so it allows them), identified once.
+fn cessna_set() -> &'static ModelSet {
+    static SET: std::sync::OnceLock<ModelSet> = std::sync::OnceLock::new();
+    SET.get_or_init(|| set_of(&CESSNA_TRIMS, true))
 }
 
 fn single(model: &LinearModel) -> ModelSchedule {
@@ -62,19 +90,13 @@ fn deg(rad: f64) -> f64 {
 /// Issue 5 on the Ultra Stick sweep (21 -> 13 m/s with 45 deg turns, thesis Flight 26).
 #[test]
 fn ultra_stick_sweep_set_fixes_the_single_model_degradation() {
-    let names = [
-        "us120_v13_id.parquet",
-        "us120_v16_id.parquet",
-        "us120_v19_id.parquet",
-        "us120_v22_id.parquet",
-    ];
-    let set = set_of(&names, false);
+    let set = ultra_stick_set();
     let log = read("us120_sweep_21_13.parquet");
     let slow = [0.0, 15.0];
     let (one, _) = run(&log, &single(&set.models[2]), slow);
     let (blend, _) = run(
         &log,
-        &ModelSchedule::from_set(&set, "set").expect("set"),
+        &ModelSchedule::from_set(set, "set").expect("set"),
         slow,
     );
     let (one_slow, blend_slow) = (&one.bands[0], &blend.bands[0]);
@@ -121,16 +143,10 @@ fn ultra_stick_sweep_set_fixes_the_single_model_degradation() {
 /// airspeed estimate shows no step where the nearest model changes.
 #[test]
 fn blending_variable_and_switching_on_the_sweep() {
-    let names = [
-        "us120_v13_id.parquet",
-        "us120_v16_id.parquet",
-        "us120_v19_id.parquet",
-        "us120_v22_id.parquet",
-    ];
-    let set = set_of(&names, false);
+    let set = ultra_stick_set();
     let log = read("us120_sweep_21_13.parquet");
     let slow = [0.0, 15.0];
-    let base = ModelSchedule::from_set(&set, "set").expect("set");
+    let base = ModelSchedule::from_set(set, "set").expect("set");
     let (by_v, _) = run(&log, &base, slow);
     let (by_q, _) = run(
         &log,
@@ -171,19 +187,13 @@ fn blending_variable_and_switching_on_the_sweep() {
 /// Their envelopes (about +-2 m/s around each trim) leave gaps, so the set allows them.
 #[test]
 fn cessna_sweep_set_meets_the_limits() {
-    let names = [
-        "c172_v45_id.parquet",
-        "c172_v50_id.parquet",
-        "c172_v55_id.parquet",
-        "c172_v60_id.parquet",
-    ];
-    let set = set_of(&names, true);
+    let set = cessna_set();
     let log = read("c172_sweep_60_45.parquet");
     let slow = [0.0, 48.0];
     let (one, _) = run(&log, &single(&set.models[0]), slow);
     let (blend, _) = run(
         &log,
-        &ModelSchedule::from_set(&set, "set").expect("set"),
+        &ModelSchedule::from_set(set, "set").expect("set"),
         slow,
     );
     assert!(deg(blend.alpha.rms()) <= 0.7 && deg(blend.beta.rms()) <= 1.5);
@@ -207,14 +217,8 @@ fn cessna_sweep_set_meets_the_limits() {
 #[test]
 #[ignore = "issue 5 open: on the C172 holdouts alpha is inside 3 sigma 92% (45 m/s) and V 86% (60 m/s)"]
 fn cessna_holdouts_with_the_set_are_inside_3sigma() {
-    let names = [
-        "c172_v45_id.parquet",
-        "c172_v50_id.parquet",
-        "c172_v55_id.parquet",
-        "c172_v60_id.parquet",
-    ];
-    let set = set_of(&names, true);
-    let schedule = ModelSchedule::from_set(&set, "set").expect("set");
+    let set = cessna_set();
+    let schedule = ModelSchedule::from_set(set, "set").expect("set");
     for flight in ["c172_v45_holdout.parquet", "c172_v60_holdout.parquet"] {
         let (s, _) = run(&read(flight), &schedule, [0.0, 0.0]);
         for (q, stats) in [("V", s.airspeed), ("alpha", s.alpha), ("beta", s.beta)] {
