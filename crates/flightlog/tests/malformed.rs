@@ -78,7 +78,9 @@ fn apply(mut bytes: Vec<u8>, edits: &[Edit]) -> Vec<u8> {
     bytes
 }
 
-/// What an accepted log must hold: strictly increasing finite time, finite dense columns.
+/// What an accepted log must hold: strictly increasing finite time; a dense column may hold
+/// NaN or infinity after reading (flight-log-v1: refused by `require`, which a command calls
+/// on the columns it uses), so `require` must refuse exactly those.
 fn check_accepted(log: &FlightLog) {
     let t = log.time_s();
     assert!(t.iter().all(|x| x.is_finite()));
@@ -95,10 +97,10 @@ fn check_accepted(log: &FlightLog) {
             );
             continue;
         };
-        if !col::is_sparse(name) {
+        if !col::is_sparse(name) && log.require(&[name]).is_ok() {
             assert!(
                 values.iter().all(|v| v.is_finite()),
-                "{name} holds a non-finite value"
+                "require accepted {name} holding a non-finite value"
             );
         }
     }
@@ -146,15 +148,20 @@ fn the_unedited_log_reads() {
 }
 
 /// Found by the `read_parquet` fuzz target: a Parquet file whose page runs past its buffer
-/// made polars panic in a worker thread. It is a typed error now, and nothing is printed.
+/// made polars panic in a worker thread. The decoder runs on a thread pool, so which page
+/// fails first varies: the file comes back as a panic turned into `Corrupt`, or as polars's
+/// own error; never a panic, always an error from reading it.
 #[test]
-fn a_parquet_file_that_made_polars_panic_is_a_corrupt_file_error() {
+fn a_parquet_file_that_made_polars_panic_is_a_read_error() {
+    use aerofit_flightlog::FlightLogError;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/fuzz_corrupt_page.parquet");
-    match aerofit_flightlog::read(&path) {
-        Err(aerofit_flightlog::FlightLogError::Corrupt { action, .. }) => {
-            assert_eq!(action, "reading Parquet");
+    for _ in 0..8 {
+        match aerofit_flightlog::read(&path) {
+            Err(FlightLogError::Corrupt { action, .. } | FlightLogError::Polars { action, .. }) => {
+                assert_eq!(action, "reading Parquet");
+            }
+            other => panic!("expected an error reading the Parquet file, got {other:?}"),
         }
-        other => panic!("expected a corrupt-file error, got {other:?}"),
     }
 }
