@@ -2,10 +2,8 @@
 //! for coloured residuals.
 #![allow(non_snake_case)]
 
-use crate::OeError;
-use crate::oe::Maneuver;
-use crate::sensitivity::Propagator;
-use crate::{Parameters, Structure};
+use crate::sensitivity::{Evaluation, Propagator, transposed_view};
+use crate::{OeError, Structure};
 use nalgebra::{DMatrix, DVector};
 
 /// Longest residual-autocorrelation lag used by the coloured-residual correction [samples].
@@ -20,47 +18,42 @@ pub(crate) const MAX_CORRELATION_LAG: usize = 100;
 /// each maneuver. Plain Cramer-Rao bounds assume white residuals and understate the real
 /// scatter 2-5 times when modelling error colours them.
 ///
+/// Works from the evaluation's own weighted pass (sensitivities and residuals times
+/// R^-1/2), so M and the middle term come from the same parameters and R with no second
+/// simulation: with both sides weighted, the weighted autocovariance carries the remaining
+/// R^-1 R^-1.
+///
 /// # References
 /// Morelli & Klein, "Accuracy of aerodynamic model parameters estimated from flight test
 /// data", J. Guidance 20(1), 1997; Klein & Morelli 2006, §6.4.
 pub(crate) fn coloured_residual_std(
     structure: &Structure,
-    p: &Parameters,
-    maneuvers: &[Maneuver],
-    r: &DVector<f64>,
+    evaluation: &Evaluation,
     cutoff: f64,
-) -> Result<(DMatrix<f64>, DVector<f64>), String> {
+) -> DVector<f64> {
     let n = structure.n_out();
-    let n_theta = structure.n_theta(maneuvers.len());
-    let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
-    // The same sensitivity pass gives M (3.40) and the coloured middle term.
-    let mut information = DMatrix::zeros(n_theta, n_theta);
+    let information = &evaluation.information;
+    let n_theta = information.nrows();
     let mut middle = DMatrix::zeros(n_theta, n_theta);
-    for (k, man) in maneuvers.iter().enumerate() {
+    for (k, pass) in evaluation.passes.iter().enumerate() {
         let local = Propagator::local(structure, k);
         let n_local = local.len();
-        let expected = man.z.nrows();
-        // Residuals and, per output, its sensitivity rows, filled in place as the pass runs
-        // (no copy of a matrix per sample).
-        let mut residual_rows: Vec<Vec<f64>> = vec![Vec::with_capacity(expected); n];
-        let mut sens_rows: Vec<DMatrix<f64>> = vec![DMatrix::zeros(expected, n_local); n];
-        let mut t = 0usize;
-        prop.run(structure, p, k, man, &mut |_, v, s| {
-            if t < expected {
-                for i in 0..n {
-                    residual_rows[i].push(v[i]);
-                    for c in 0..n_local {
-                        sens_rows[i][(t, c)] = s[(i, c)];
-                    }
-                }
-            }
-            t += 1;
-        })?;
-        let len = t.min(expected);
+        let len = pass.residual.len() / n;
         for i in 0..n {
-            // Autocovariance of output i's residual within the maneuver, to the first lag
-            // where it is no longer positive.
-            let res = &residual_rows[i];
+            // Output i's weighted residual and sensitivity columns, gathered contiguously.
+            let res: Vec<f64> = (0..len).map(|t| pass.residual[t * n + i]).collect();
+            let mut rows = DMatrix::zeros(n_local, len);
+            for (dst, src) in rows.as_mut_slice().chunks_exact_mut(n_local).zip(
+                pass.rows_t
+                    .as_slice()
+                    .chunks_exact(n_local)
+                    .skip(i)
+                    .step_by(n),
+            ) {
+                dst.copy_from_slice(src);
+            }
+            // Autocovariance of the residual within the maneuver, to the first lag where it
+            // is no longer positive.
             let mean = res.iter().sum::<f64>() / len as f64;
             let autocov = |lag: usize| {
                 (0..len - lag)
@@ -76,53 +69,38 @@ pub(crate) fn coloured_residual_std(
                 }
                 lags.push(c);
             }
-            // sum_t sum_tau c(tau) a_t b_{t+tau}^T = A^T B~ with B~ the rows filtered by the
-            // symmetric FIR c(|tau|): one matrix product instead of one per lag.
-            let rows = if len == expected {
-                std::mem::replace(&mut sens_rows[i], DMatrix::zeros(0, 0))
-            } else {
-                sens_rows[i].rows(0, len).into_owned()
-            };
-            let mut filtered = &rows * lags[0];
+            // sum_t sum_s c(|t - s|) a_t a_s^T = c(0) A A^T + L + L^T with
+            // L = sum_t a_t f_t^T, f_t = sum_{tau >= 1} c(tau) a_{t + tau}: one one-sided FIR
+            // and two matrix products instead of a product per lag. In column-major storage
+            // a shift of `lag` samples is a shift of `lag n_local` entries, so each lag is one
+            // contiguous multiply-add.
+            let mut ahead = DMatrix::zeros(n_local, len);
+            let src = rows.as_slice();
+            let dst = ahead.as_mut_slice();
             for (lag, &c) in lags.iter().enumerate().skip(1) {
-                let span = len - lag;
-                // Column-major storage: run down each column on the raw slices.
-                let src_all = rows.as_slice();
-                for (dst, src) in filtered
-                    .as_mut_slice()
-                    .chunks_exact_mut(len)
-                    .zip(src_all.chunks_exact(len))
-                {
-                    for (d, s) in dst[..span].iter_mut().zip(&src[lag..]) {
-                        *d += c * s;
-                    }
-                    for (d, s) in dst[lag..].iter_mut().zip(&src[..span]) {
-                        *d += c * s;
-                    }
+                let shift = lag * n_local;
+                for (d, s) in dst[..src.len() - shift].iter_mut().zip(&src[shift..]) {
+                    *d += c * s;
                 }
             }
-            // Explicit transpose: the products then go through the blocked GEMM, several
-            // times faster here than `tr_mul`'s dot products.
-            let rows_t = rows.transpose();
-            let block = &rows_t * filtered;
-            let gram = &rows_t * &rows;
-            let w = 1.0 / (r[i] * r[i]);
+            let one_sided = &rows * transposed_view(&ahead);
+            let gram = &rows * transposed_view(&rows);
+            let block = gram * lags[0] + &one_sided + one_sided.transpose();
             for (ai, &ga) in local.iter().enumerate() {
                 for (bi, &gb) in local.iter().enumerate() {
-                    middle[(ga, gb)] += w * block[(ai, bi)];
-                    information[(ga, gb)] += gram[(ai, bi)] / r[i];
+                    middle[(ga, gb)] += block[(ai, bi)];
                 }
             }
         }
     }
     let (m_inv, _) = pseudo_inverse_blocked(
-        &information,
+        information,
         structure.n_shared(),
         structure.n_per_maneuver(),
         cutoff,
     );
     let cov = &m_inv * middle * &m_inv;
-    Ok((information, cov.diagonal().map(|v| v.max(0.0).sqrt())))
+    cov.diagonal().map(|v| v.max(0.0).sqrt())
 }
 
 /// M scaled to unit diagonal, D^-1 M D^-1 with D = sqrt(diag M), so that the singular-value

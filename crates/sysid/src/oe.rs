@@ -2,7 +2,7 @@
 #![allow(non_snake_case)]
 
 use crate::crb::{coloured_residual_std, crb_std, pseudo_inverse_blocked, singular};
-use crate::sensitivity::{cost, evaluate, residual_covariance};
+use crate::sensitivity::{Evaluation, cost, evaluate, residual_covariance};
 pub use crate::sensitivity::{simulate, simulate_outputs};
 use crate::{OeError, Parameters, Structure};
 use nalgebra::{DMatrix, DVector};
@@ -105,7 +105,7 @@ pub struct OeResult {
     /// (3.38) is N n / 2 once R is re-estimated from the same residuals (3.42), so it cannot
     /// show progress; ln det R falls as the fit improves.)
     pub cost_history: Vec<f64>,
-    /// Iterations run.
+    /// Gauss-Newton steps taken (the evaluation after the last one confirmed convergence).
     pub iterations: usize,
     /// Why it stopped.
     pub stop_reason: StopReason,
@@ -129,8 +129,11 @@ const LM_MU_MAX: f64 = 1e3;
 /// sensitivity recursion; a step that raises the cost is halved up to 10 times, then damped
 /// (Levenberg-Marquardt, mu from 1e-3 to 1e3) before the fit is declared converged. R is
 /// re-estimated from the residuals after every step, $R = \mathrm{diag}(\frac1N\sum v v^\top)$
-/// (3.42), and the fit stops when the relative cost change, every parameter change relative
-/// to its standard error and the relative change of R are all below their tolerances.
+/// (3.42), and the fit stops when the last step's relative cost change and relative change
+/// of R are below their tolerances and the Gauss-Newton step from the current parameters
+/// would move none of them by more than its tolerance in standard errors. The result (its
+/// parameters, M, and both kinds of standard error) is that of the one evaluation that
+/// passed the test; [`OeResult::iterations`] counts the steps taken.
 ///
 /// # Errors
 /// [`OeError::Data`] for inconsistent data, [`OeError::Diverged`] when the model blows up in
@@ -159,7 +162,6 @@ pub fn fit_observed(
     check_data(structure, initial, maneuvers)?;
     let fitted = Fitted {
         structure,
-        maneuvers,
         cutoff: config.svd_cutoff,
         names: structure.names(maneuvers.len()),
     };
@@ -172,8 +174,13 @@ pub fn fit_observed(
         .map_err(|why| OeError::Diverged { iteration: 0, why })?;
     let mut cost_history = Vec::new();
     let mut last_rel_change = f64::INFINITY;
+    let mut last_r_change = f64::INFINITY;
     let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
-    for iteration in 1..=config.max_iterations {
+    let ml_cost = |r: &DVector<f64>| 0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>();
+    // Evaluation k is at the parameters after k - 1 accepted steps; the last one allowed
+    // only confirms convergence.
+    for evaluation in 1..=config.max_iterations + 1 {
+        let iteration = evaluation;
         let ev = evaluate(structure, &p, maneuvers, &r)
             .map_err(|why| OeError::Diverged { iteration, why })?;
         // (3.41), with one inverse serving the step and the standard errors.
@@ -183,10 +190,29 @@ pub fn fit_observed(
             structure.n_per_maneuver(),
             config.svd_cutoff,
         );
-        let mut step = &m_inv * &ev.gradient;
-        let crb_std = m_inv.diagonal().map(|v| v.max(0.0).sqrt());
         if rank < theta.len() {
             return Err(singular(&ev.information, rank, &names, config.svd_cutoff));
+        }
+        let mut step = &m_inv * &ev.gradient;
+        let crb_std = m_inv.diagonal().map(|v| v.max(0.0).sqrt());
+        let step_over_std = |step: &DVector<f64>| {
+            step.iter()
+                .zip(crb_std.iter())
+                .map(|(d, s)| d.abs() / s.max(f64::MIN_POSITIVE))
+                .fold(0.0, f64::max)
+        };
+        // Converged when the last step changed the cost and R by less than their
+        // tolerances and the Gauss-Newton step from here moves no parameter by more than
+        // `step_over_std_tol` of its standard error: the parameters, M and the standard
+        // errors are then those of this very evaluation.
+        if last_rel_change < config.cost_rel_tol
+            && last_r_change < config.r_rel_tol
+            && step_over_std(&step) < config.step_over_std_tol
+        {
+            return Ok(fitted.finish(p, theta, r, cost_history, evaluation - 1, &ev));
+        }
+        if evaluation > config.max_iterations {
+            break;
         }
         // Step halving until the cost falls (same R for the comparison), then
         // Levenberg-Marquardt damping (M + mu diag M) when halving does not help.
@@ -227,8 +253,8 @@ pub fn fit_observed(
         }
         let Some((new_theta, new_p, rss)) = accepted else {
             // No descent along the Gauss-Newton direction: at the minimum to rounding.
-            cost_history.push(0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>());
-            return fitted.finish(p, theta, r, cost_history, iteration);
+            cost_history.push(ml_cost(&r));
+            return Ok(fitted.finish(p, theta, r, cost_history, evaluation - 1, &ev));
         };
         let gradient_scaled = ev
             .gradient
@@ -236,41 +262,31 @@ pub fn fit_observed(
             .zip(crb_std.iter())
             .map(|(g, s)| (g * s).abs())
             .fold(0.0, f64::max);
-        let max_step_over_std = step
-            .iter()
-            .zip(crb_std.iter())
-            .map(|(d, s)| d.abs() / s.max(f64::MIN_POSITIVE))
-            .fold(0.0, f64::max);
+        let max_step_over_std = step_over_std(&step);
         theta = new_theta;
         p = new_p;
         // (3.42) from the accepted step's residuals.
         let r_new = (rss / n_total as f64).map(|x| x.max(R_FLOOR));
-        let r_change = (0..n)
+        last_r_change = (0..n)
             .map(|i| ((r_new[i] - r[i]) / r[i]).abs())
             .fold(0.0, f64::max);
         r = r_new;
         // With R re-estimated from the residuals, J = N n / 2 whatever the fit, so the cost
         // that measures progress is the maximum-likelihood one, (N/2) ln det R (Klein &
         // Morelli 2006, eq. 6.26), which the relaxation of R and theta drives down.
-        let ml_cost = 0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>();
+        let cost_now = ml_cost(&r);
         last_rel_change = cost_history.last().map_or(f64::INFINITY, |&c: &f64| {
-            (c - ml_cost).abs() / c.abs().max(1.0)
+            (c - cost_now).abs() / c.abs().max(1.0)
         });
-        cost_history.push(ml_cost);
+        cost_history.push(cost_now);
         observer.iteration(&IterationReport {
             iteration,
-            cost: ml_cost,
+            cost: cost_now,
             max_step_over_std,
             relative_cost_change: last_rel_change,
-            r_change,
+            r_change: last_r_change,
             gradient_scaled,
         });
-        if last_rel_change < config.cost_rel_tol
-            && max_step_over_std < config.step_over_std_tol
-            && r_change < config.r_rel_tol
-        {
-            return fitted.finish(p, theta, r, cost_history, iteration);
-        }
     }
     Err(OeError::NotConverged {
         iterations: config.max_iterations,
@@ -281,14 +297,13 @@ pub fn fit_observed(
 
 struct Fitted<'a> {
     structure: &'a Structure,
-    maneuvers: &'a [Maneuver],
     cutoff: f64,
     names: Vec<String>,
 }
 
 impl Fitted<'_> {
-    /// The result at the converged parameters: M and both kinds of standard error from one
-    /// final sensitivity pass with the final R.
+    /// The result at the converged parameters: M and both kinds of standard error from the
+    /// evaluation at those parameters and the final R.
     fn finish(
         &self,
         params: Parameters,
@@ -296,16 +311,13 @@ impl Fitted<'_> {
         r_hat: DVector<f64>,
         cost_history: Vec<f64>,
         iterations: usize,
-    ) -> Result<OeResult, OeError> {
+        evaluation: &Evaluation,
+    ) -> OeResult {
         let theta_names = self.names.clone();
-        let (information, theta_std) =
-            coloured_residual_std(self.structure, &params, self.maneuvers, &r_hat, self.cutoff)
-                .map_err(|why| OeError::Diverged {
-                    iteration: iterations,
-                    why,
-                })?;
+        let theta_std = coloured_residual_std(self.structure, evaluation, self.cutoff);
+        let information = evaluation.information.clone();
         let theta_std_white = crb_std(&information, self.cutoff);
-        Ok(OeResult {
+        OeResult {
             params,
             theta,
             theta_std,
@@ -316,7 +328,7 @@ impl Fitted<'_> {
             iterations,
             stop_reason: StopReason::Converged,
             information,
-        })
+        }
     }
 }
 

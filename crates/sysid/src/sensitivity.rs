@@ -4,7 +4,7 @@
 use crate::discretise::{Discrete, discretise};
 use crate::oe::{Maneuver, R_FLOOR};
 use crate::{Parameters, Structure};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dyn};
 use rayon::prelude::*;
 
 /// Model outputs y (N x n) of maneuver `k` under `p`.
@@ -115,9 +115,19 @@ pub(crate) struct Evaluation {
     pub(crate) cost: f64,
     pub(crate) information: DMatrix<f64>,
     pub(crate) gradient: DVector<f64>,
+    /// Each maneuver's weighted sensitivities and residuals, kept so that the
+    /// coloured-residual standard errors at these parameters need no second pass.
+    pub(crate) passes: Vec<WeightedPass>,
 }
 
-/// Cost only (for step acceptance).
+/// One maneuver's sensitivity pass, weighted by R^-1/2: column `t n + i` of `rows_t` is
+/// R_ii^-1/2 dy_i(t)/dtheta over the maneuver's local parameters
+/// ([`Propagator::local`]), and `residual[t n + i]` = R_ii^-1/2 v_i(t).
+pub(crate) struct WeightedPass {
+    pub(crate) rows_t: DMatrix<f64>,
+    pub(crate) residual: DVector<f64>,
+}
+
 /// The cost J under `r`, and the residual sum of squares per output (from which R is
 /// re-estimated without simulating again).
 pub(crate) fn cost(
@@ -144,12 +154,10 @@ pub(crate) fn cost(
     }
 }
 
-#[allow(clippy::too_many_lines)]
-/// A per-sample callback: (sample, residual v, S = dy/dtheta).
-pub(crate) type Visit<'a> = dyn FnMut(usize, &DVector<f64>, &DMatrix<f64>) + 'a;
-
 /// Fixed-size copies of the sensitivity recursion for four states and up to two inputs.
 pub(crate) struct Fast4 {
+    /// Count of free A entries (the shared parameters before the B entries).
+    n_a: usize,
     phi: nalgebra::Matrix4<f64>,
     d_phi: Vec<nalgebra::Matrix4<f64>>,
     d_gamma: Vec<nalgebra::Matrix4x2<f64>>,
@@ -216,15 +224,19 @@ impl Propagator {
     }
 
     /// Runs maneuver `k`, calling `visit(sample, residual v, S)` with S = dy/dtheta (n x
-    /// local) at every sample.
-    pub(crate) fn run(
+    /// local) at every sample. (Generic rather than `dyn`, so that the visitor is inlined
+    /// into the sample loop.)
+    pub(crate) fn run<F>(
         &self,
         structure: &Structure,
         p: &Parameters,
         k: usize,
         man: &Maneuver,
-        visit: &mut Visit<'_>,
-    ) -> Result<(), String> {
+        visit: &mut F,
+    ) -> Result<(), String>
+    where
+        F: FnMut(usize, &DVector<f64>, &DMatrix<f64>),
+    {
         let n = structure.n();
         let m_in = structure.m();
         let n_shared = structure.n_shared();
@@ -247,6 +259,7 @@ impl Propagator {
             })
             .collect();
         let fast4 = (n == 4 && m_in <= 2).then(|| Fast4 {
+            n_a: structure.free_a.len(),
             phi: nalgebra::Matrix4::from_fn(|i, j| self.d0.phi[(i, j)]),
             d_phi: self
                 .blocks
@@ -346,18 +359,19 @@ impl Propagator {
                 // unrolls, instead of the general routines' dispatch.
                 let x4 = nalgebra::Vector4::new(x[0], x[1], x[2], x[3]);
                 let u2 = nalgebra::Vector2::new(u[0], if m_in > 1 { u[1] } else { 0.0 });
-                for c in 0..n_local {
-                    let s4 = nalgebra::Vector4::new(
-                        sens[(0, c)],
-                        sens[(1, c)],
-                        sens[(2, c)],
-                        sens[(3, c)],
-                    );
+                // Column-major n x n_local: column c is the four values at 4c.
+                let columns = sens.as_slice().chunks_exact(4);
+                let next_columns = next_sens.as_mut_slice().chunks_exact_mut(4);
+                for (c, (s, dst)) in columns.zip(next_columns).enumerate() {
+                    let s4 = nalgebra::Vector4::new(s[0], s[1], s[2], s[3]);
                     let mut next = fast.phi * s4 + fast.constant[c];
-                    if c < n_shared {
+                    if c < fast.n_a {
                         next += fast.d_phi[c] * x4 + fast.d_gamma[c] * u2;
+                    } else if c < n_shared {
+                        // B entries leave Phi unchanged: only dGamma u.
+                        next += fast.d_gamma[c] * u2;
                     }
-                    next_sens.column_mut(c).copy_from(&next);
+                    dst.copy_from_slice(next.as_slice());
                 }
             } else {
                 next_sens.gemm(1.0, &self.d0.phi, &sens, 0.0);
@@ -385,11 +399,12 @@ impl Propagator {
     }
 }
 
-/// One maneuver's share of the cost, M and the gradient.
+/// One maneuver's share of the cost, M and the gradient, and its weighted pass.
 pub(crate) struct ManeuverSums {
     cost: f64,
     information: DMatrix<f64>,
     gradient: DVector<f64>,
+    pass: WeightedPass,
 }
 
 pub(crate) fn evaluate(
@@ -403,6 +418,7 @@ pub(crate) fn evaluate(
     let n_local = structure.n_shared() + structure.n_per_maneuver();
     let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
     let r_inv = r.map(|x| 1.0 / x);
+    let w_sqrt = r_inv.map(f64::sqrt);
     // Maneuvers are independent given theta: each is run on its own thread (rayon), and
     // the per-maneuver sums are added in maneuver order, so the result does not depend on
     // the number of threads.
@@ -417,36 +433,47 @@ pub(crate) fn evaluate(
             let mut rows_t = DMatrix::zeros(n_local, len * n);
             let mut residual = DVector::zeros(len * n);
             let mut cost = 0.0;
+            let block = n * n_local;
             prop.run(structure, p, k, man, &mut |step, v, sens| {
+                // This sample's n columns of rows_t are one contiguous n_local x n block:
+                // the weighted transpose of S (column-major n x n_local).
+                let dst = &mut rows_t.as_mut_slice()[step * block..(step + 1) * block];
+                let src = sens.as_slice();
                 for i in 0..n {
+                    let w = w_sqrt[i];
                     cost += 0.5 * v[i] * v[i] * r_inv[i];
-                    let w = r_inv[i].sqrt();
                     residual[step * n + i] = w * v[i];
-                    let mut col = rows_t.column_mut(step * n + i);
-                    for c in 0..n_local {
-                        col[c] = w * sens[(i, c)];
+                    for (d, s) in dst[i * n_local..(i + 1) * n_local]
+                        .iter_mut()
+                        .zip(src.iter().skip(i).step_by(n))
+                    {
+                        *d = w * s;
                     }
                 }
             })?;
-            let m_local = &rows_t * rows_t.transpose();
+            let m_local = &rows_t * transposed_view(&rows_t);
             let gradient = &rows_t * &residual;
             Ok(ManeuverSums {
                 cost,
                 information: m_local,
                 gradient,
+                pass: WeightedPass { rows_t, residual },
             })
         })
         .collect();
     let mut information = DMatrix::zeros(n_theta, n_theta);
     let mut gradient = DVector::zeros(n_theta);
     let mut cost = 0.0;
+    let mut passes = Vec::with_capacity(maneuvers.len());
     for (k, result) in per_maneuver.into_iter().enumerate() {
         let ManeuverSums {
             cost: c,
             information: m_local,
             gradient: g_local,
+            pass,
         } = result?;
         cost += c;
+        passes.push(pass);
         let local = Propagator::local(structure, k);
         for (a_idx, &ga) in local.iter().enumerate() {
             gradient[ga] += g_local[a_idx];
@@ -459,7 +486,14 @@ pub(crate) fn evaluate(
         cost,
         information,
         gradient,
+        passes,
     })
+}
+
+/// The transpose of `m` as a view of its own storage (row stride 1 becomes column stride),
+/// so that a product with it goes through the blocked GEMM without copying `m`.
+pub(crate) fn transposed_view(m: &DMatrix<f64>) -> nalgebra::DMatrixView<'_, f64, Dyn, Dyn> {
+    nalgebra::DMatrixView::from_slice_with_strides(m.as_slice(), m.ncols(), m.nrows(), m.nrows(), 1)
 }
 
 /// R = diag(1/N sum v v') over all maneuvers (3.42), floored to avoid a zero weight.
