@@ -1,5 +1,6 @@
 //! Identification speed: both axes of a 120 s, 50 Hz flight (the bundled Ultra Stick
-//! 19 m/s identification flight, first 120 s). Run `cargo bench -p aerofit-sysid -- --quick`.
+//! 19 m/s identification flight, first 120 s), on one core: the fit runs in a one-thread
+//! rayon pool. Run `cargo bench -p aerofit-sysid -- --quick`. Target (issue 3): <= 50 ms.
 
 use aerofit_model::Axis;
 use aerofit_sysid::{IdentifyConfig, Silent, identify_axis};
@@ -14,11 +15,19 @@ fn bench_identify(c: &mut Criterion) {
         .expect("120 s");
     let flights = [log];
     let cfg = IdentifyConfig::default();
-    c.bench_function("identify_both_axes_120s_50hz", |b| {
+    let one_core = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a one-thread pool");
+    c.bench_function("identify_both_axes_120s_50hz_one_core", |b| {
         b.iter(|| {
-            for axis in [Axis::Longitudinal, Axis::Lateral] {
-                black_box(identify_axis(axis, &flights, &cfg, &mut Silent).expect("identifies"));
-            }
+            one_core.install(|| {
+                for axis in [Axis::Longitudinal, Axis::Lateral] {
+                    black_box(
+                        identify_axis(axis, &flights, &cfg, &mut Silent).expect("identifies"),
+                    );
+                }
+            })
         })
     });
 }
