@@ -150,6 +150,10 @@ fn recovers_known_model_with_honest_standard_errors() {
         stds.push(result.theta_std.rows(0, n_shared).into_owned());
     }
     let fraction = inside as f64 / total as f64;
+    eprintln!(
+        "{inside} of {total} entries ({:.1}%) within 3 sigma of the truth; at most {max_iterations} iterations",
+        100.0 * fraction
+    );
     assert!(
         fraction >= 0.95,
         "only {:.1}% of entries within 3 sigma of the truth",
@@ -165,6 +169,10 @@ fn recovers_known_model_with_honest_standard_errors() {
             .sqrt();
         let reported = stds.iter().map(|s| s[j]).sum::<f64>() / seeds as f64;
         let ratio = scatter / reported;
+        eprintln!(
+            "{}: seed-to-seed scatter / reported std = {ratio:.2}",
+            names[j]
+        );
         assert!(
             (1.0 / 1.5..=1.5).contains(&ratio),
             "{}: scatter {scatter:.3e} vs reported {reported:.3e} (ratio {ratio:.2})",
