@@ -39,7 +39,8 @@ pub enum FlightLogError {
         source: PolarsError,
     },
 
-    /// The file is corrupt in a way the decoder could not report as an error (it panicked).
+    /// The file is corrupt in a way the decoder could not report as an error (it panicked),
+    /// or its Parquet footer declares lengths that do not fit in the file.
     #[error("{}: {action}: the file is corrupt ({detail})", .file.display())]
     Corrupt {
         /// The file being read.

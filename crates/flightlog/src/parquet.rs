@@ -30,6 +30,13 @@ pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
             source,
         }
     };
+    // Lengths the footer declares are checked against the bytes it has before polars
+    // reserves memory for them (a bad one aborted the process; see `parquet_footer`).
+    crate::parquet_footer::check(&bytes).map_err(|detail| FlightLogError::Corrupt {
+        file: file.to_path_buf(),
+        action: "checking the Parquet footer",
+        detail,
+    })?;
     let df = crate::panic_guard::guarded(file, "reading Parquet", || {
         ParquetReader::new(Cursor::new(bytes))
             .finish()

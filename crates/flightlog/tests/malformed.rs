@@ -165,3 +165,20 @@ fn a_parquet_file_that_made_polars_panic_is_a_read_error() {
         }
     }
 }
+
+/// Fuzzing found a 69 kB Parquet file whose footer declares a list of ~4e9 elements; polars
+/// reserved 17 GB for it and the process aborted where memory is limited (under the fuzzer's
+/// RSS limit, or `ulimit -v`). The footer check refuses it before polars sees it.
+#[test]
+fn a_parquet_footer_declaring_more_than_the_file_holds_is_refused_before_decoding() {
+    use aerofit_flightlog::FlightLogError;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/fuzz_oom_declared_size.parquet");
+    match aerofit_flightlog::read(&path) {
+        Err(FlightLogError::Corrupt { action, detail, .. }) => {
+            assert_eq!(action, "checking the Parquet footer");
+            assert!(detail.contains("declares 4008065270 elements"), "{detail}");
+        }
+        other => panic!("expected the footer check to refuse it, got {other:?}"),
+    }
+}

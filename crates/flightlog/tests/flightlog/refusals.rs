@@ -471,7 +471,17 @@ fn garbage_parquet_is_an_error() {
         b"PAR1 this is not parquet PAR1",
     ))
     .expect_err("junk");
-    assert!(matches!(e, FlightLogError::Polars { .. }), "{e:?}");
+    // Its footer length (the four bytes before the closing magic) runs past the file.
+    assert!(
+        matches!(
+            e,
+            FlightLogError::Corrupt {
+                action: "checking the Parquet footer",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
 }
 
 proptest! {
