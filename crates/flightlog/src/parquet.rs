@@ -34,7 +34,7 @@ pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
     // reserves memory for them (a bad one aborted the process; see `parquet_footer`).
     crate::parquet_footer::check(&bytes).map_err(|detail| FlightLogError::Corrupt {
         file: file.to_path_buf(),
-        action: "checking the Parquet footer",
+        action: "checking the Parquet declared sizes",
         detail,
     })?;
     let df = crate::panic_guard::guarded(file, "reading Parquet", || {

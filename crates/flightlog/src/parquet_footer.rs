@@ -1,17 +1,24 @@
-//! A bounds check of a Parquet file's footer before polars decodes it.
+//! A bounds check of a Parquet file's declared sizes before polars decodes it.
 //!
-//! The footer is a Thrift compact-protocol `FileMetaData` struct. Its lists, maps and byte
-//! strings carry their own lengths, and the decoder reserves memory for what they declare:
-//! fuzzing found a 69 kB file whose footer declares a list of ~17 GB, on which the process
-//! aborts for want of memory instead of returning an error. This module walks the footer's
-//! Thrift encoding without interpreting it and refuses any length that cannot fit in the
-//! bytes that remain (every list element takes at least one byte, a string its length),
-//! and nesting deeper than any Parquet footer uses. A footer that passes can declare no
-//! more than its own size, so decoding it cannot ask for more memory than the file holds.
+//! A Parquet file describes itself in Thrift compact-protocol structures: the footer
+//! (`FileMetaData`) and a header before every page. Their lists, maps, byte strings, page
+//! sizes and value counts carry their own lengths, and the decoder reserves memory for what
+//! they declare. Fuzzing found small files (under 150 kB) that declare a ~4e9-element list
+//! in the footer, and a 2.3 GB string in a page header, on which the process aborts for want
+//! of memory instead of returning an error. So before polars sees the file:
 //!
-//! Reference: Apache Thrift, "Thrift Compact protocol encoding" (thrift/doc/specs/
-//! thrift-compact-protocol.md); Apache Parquet, "File format" (footer layout:
-//! `<FileMetaData> <4-byte little-endian length> PAR1`).
+//! - the footer and every page header are walked without interpreting them, and any list,
+//!   map or string that cannot fit in the bytes that remain is refused (every element takes
+//!   at least one byte, a string its length), as is nesting deeper than Parquet uses;
+//! - every column chunk must lie inside the file, every page inside its chunk;
+//! - what decoding would hold, declared rows x columns x 8 bytes, each page's uncompressed
+//!   size and each page's value count x 8 bytes, must stay within a budget of
+//!   max(256 MiB, 64 x the file's size). Flight data (noisy floats) compresses far less
+//!   than 64:1, so a real log is never refused; a few-kB file cannot claim gigabytes.
+//!
+//! References: Apache Thrift, "Thrift Compact protocol encoding"
+//! (thrift/doc/specs/thrift-compact-protocol.md); Apache Parquet, "File format" and
+//! `parquet.thrift` (the field numbers used below).
 
 /// Deepest struct/container nesting accepted. Parquet's footer nests about six deep
 /// (FileMetaData > RowGroup > ColumnChunk > ColumnMetaData > Statistics / key-value lists).
@@ -20,31 +27,163 @@ const MAX_DEPTH: usize = 32;
 /// The magic bytes that open and close a Parquet file.
 const MAGIC: &[u8; 4] = b"PAR1";
 
-/// Checks the footer of the Parquet file held in `bytes`. `Err` says what is wrong, for a
-/// [`crate::FlightLogError::Corrupt`].
+/// Smallest decode budget [bytes], whatever the file's size.
+const MIN_DECODE_BUDGET: u64 = 256 << 20;
+/// Decode budget per byte of file.
+const DECODE_BUDGET_PER_BYTE: u64 = 64;
+
+/// Checks the declared sizes of the Parquet file held in `bytes` (see the module docs).
+/// `Err` says what is wrong, for a [`crate::FlightLogError::Corrupt`].
 pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
     if bytes.len() < 12 || &bytes[..4] != MAGIC || &bytes[bytes.len() - 4..] != MAGIC {
         return Err("not a Parquet file (no PAR1 magic at both ends)".to_owned());
     }
     let length_at = bytes.len() - 8;
-    let declared = u32::from_le_bytes(
-        bytes[length_at..length_at + 4]
-            .try_into()
-            .map_err(|_| "footer length unreadable".to_owned())?,
-    ) as usize;
+    let mut length = [0u8; 4];
+    length.copy_from_slice(&bytes[length_at..length_at + 4]);
+    let declared = u32::from_le_bytes(length) as usize;
     if declared > length_at - 4 {
         return Err(format!(
             "the footer declares {declared} bytes but the file has {} before it",
             length_at - 4
         ));
     }
-    let footer = &bytes[length_at - declared..length_at];
-    let mut reader = Reader {
-        bytes: footer,
+    let footer = Reader {
+        bytes: &bytes[length_at - declared..length_at],
         at: 0,
-    };
-    reader.skip_struct(0)?;
+    }
+    .read_struct(0)?;
+    let budget = MIN_DECODE_BUDGET.max(DECODE_BUDGET_PER_BYTE.saturating_mul(bytes.len() as u64));
+    check_row_groups(bytes, &footer, budget)
+}
+
+/// `FileMetaData.row_groups` (field 4): each group's rows, and each column chunk's pages.
+fn check_row_groups(bytes: &[u8], footer: &Struct, budget: u64) -> Result<(), String> {
+    let mut decoded: u64 = 0;
+    for (g, group) in footer.list(4).iter().enumerate() {
+        let Node::Struct(group) = group else {
+            return Err(format!("row group {g} is not a struct"));
+        };
+        let rows = group.int(3).unwrap_or(0);
+        let columns = group.list(1);
+        let rows =
+            u64::try_from(rows).map_err(|_| format!("row group {g} declares {rows} rows"))?;
+        decoded = decoded.saturating_add(rows.saturating_mul(columns.len() as u64 * 8));
+        if decoded > budget {
+            return Err(format!(
+                "row group {g} brings the declared table to {decoded} bytes decoded ({rows} rows x {} columns), more than {budget} for a file of {} bytes",
+                columns.len(),
+                bytes.len()
+            ));
+        }
+        for (c, chunk) in columns.iter().enumerate() {
+            let meta = match chunk {
+                Node::Struct(chunk) => chunk.get(3),
+                _ => None,
+            };
+            let Some(Node::Struct(meta)) = meta else {
+                return Err(format!("row group {g} column {c} has no column metadata"));
+            };
+            check_chunk(bytes, meta, budget)
+                .map_err(|why| format!("row group {g} column {c}: {why}"))?;
+        }
+    }
     Ok(())
+}
+
+/// One column chunk (`ColumnMetaData`: 5 num_values, 7 total_compressed_size,
+/// 9 data_page_offset, 11 dictionary_page_offset): its pages, up to its value count.
+fn check_chunk(bytes: &[u8], meta: &Struct, budget: u64) -> Result<(), String> {
+    let field = |id: i16| meta.int(id);
+    let num_values = field(5).unwrap_or(0);
+    let compressed = field(7).unwrap_or(0);
+    let data_offset = field(9).unwrap_or(0);
+    let start = match field(11) {
+        Some(dict) if dict > 0 && dict < data_offset => dict,
+        _ => data_offset,
+    };
+    let (Ok(start), Ok(compressed)) = (usize::try_from(start), usize::try_from(compressed)) else {
+        return Err(format!("offset {start} or size {compressed} is negative"));
+    };
+    let end = start
+        .checked_add(compressed)
+        .filter(|&e| e <= bytes.len())
+        .ok_or_else(|| {
+            format!(
+                "chunk {start}..{} runs past the file's {} bytes",
+                start.saturating_add(compressed),
+                bytes.len()
+            )
+        })?;
+    let mut at = start;
+    let mut seen_values: i64 = 0;
+    while at < end && seen_values < num_values {
+        let mut reader = Reader {
+            bytes: &bytes[at..end],
+            at: 0,
+        };
+        let header = reader.read_struct(0)?;
+        at += reader.at;
+        // PageHeader: 2 uncompressed_page_size, 3 compressed_page_size; 5 data page, 7
+        // dictionary page, 8 data page v2 headers, each with num_values as field 1.
+        let uncompressed = header.int(2).unwrap_or(0);
+        let page_size = header.int(3).unwrap_or(0);
+        let page_values = [5, 7, 8]
+            .iter()
+            .find_map(|&id| match header.get(id) {
+                Some(Node::Struct(h)) => h.int(1),
+                _ => None,
+            })
+            .unwrap_or(0);
+        let within =
+            |v: i64, per: u64| u64::try_from(v).is_ok_and(|v| v.saturating_mul(per) <= budget);
+        if !within(uncompressed, 1) || !within(page_values, 8) {
+            return Err(format!(
+                "a page declares {uncompressed} bytes uncompressed and {page_values} values, more than the decode budget of {budget} bytes"
+            ));
+        }
+        let page_size = usize::try_from(page_size)
+            .ok()
+            .filter(|&p| p <= end - at)
+            .ok_or_else(|| format!("a page of {page_size} bytes runs past its chunk"))?;
+        at += page_size;
+        if header.get(7).is_none() {
+            seen_values = seen_values.saturating_add(page_values);
+        }
+    }
+    Ok(())
+}
+
+/// A decoded Thrift value, as much of it as the checks need.
+enum Node {
+    Int(i64),
+    Struct(Struct),
+    List(Vec<Node>),
+    /// Strings, doubles, maps: length-checked and skipped.
+    Other,
+}
+
+/// A struct's fields by id.
+struct Struct(Vec<(i16, Node)>);
+
+impl Struct {
+    fn get(&self, id: i16) -> Option<&Node> {
+        self.0.iter().find(|(i, _)| *i == id).map(|(_, n)| n)
+    }
+
+    fn int(&self, id: i16) -> Option<i64> {
+        match self.get(id) {
+            Some(Node::Int(v)) => Some(*v),
+            _ => None,
+        }
+    }
+
+    fn list(&self, id: i16) -> &[Node] {
+        match self.get(id) {
+            Some(Node::List(v)) => v,
+            _ => &[],
+        }
+    }
 }
 
 /// Compact-protocol type codes.
@@ -78,7 +217,7 @@ impl Reader<'_> {
         let b = *self
             .bytes
             .get(self.at)
-            .ok_or_else(|| format!("footer ends inside a value at byte {}", self.at))?;
+            .ok_or_else(|| format!("header ends inside a value at byte {}", self.at))?;
         self.at += 1;
         Ok(b)
     }
@@ -86,7 +225,7 @@ impl Reader<'_> {
     fn skip_bytes(&mut self, n: usize) -> Result<(), String> {
         if n > self.remaining() {
             return Err(format!(
-                "footer declares {n} bytes at byte {} but holds {} more",
+                "header declares {n} bytes at byte {} but holds {} more",
                 self.at,
                 self.remaining()
             ));
@@ -108,6 +247,12 @@ impl Reader<'_> {
         Err(format!("varint longer than 64 bits at byte {}", self.at))
     }
 
+    /// A zigzag-encoded signed varint (Thrift's i16, i32, i64).
+    fn zigzag(&mut self) -> Result<i64, String> {
+        let n = self.varint()?;
+        Ok((n >> 1) as i64 ^ -((n & 1) as i64))
+    }
+
     /// A declared element count, refused when `count` elements of at least `min_size` bytes
     /// each cannot fit in what remains.
     fn count(&mut self, count: u64, min_size: usize) -> Result<usize, String> {
@@ -116,32 +261,40 @@ impl Reader<'_> {
             .filter(|&c| c.saturating_mul(min_size) <= self.remaining());
         fits.ok_or_else(|| {
             format!(
-                "footer declares {count} elements at byte {} but holds {} bytes more",
+                "header declares {count} elements at byte {} but holds {} bytes more",
                 self.at,
                 self.remaining()
             )
         })
     }
 
-    fn skip_struct(&mut self, depth: usize) -> Result<(), String> {
+    fn read_struct(&mut self, depth: usize) -> Result<Struct, String> {
         if depth > MAX_DEPTH {
-            return Err(format!("footer nests deeper than {MAX_DEPTH} levels"));
+            return Err(format!("header nests deeper than {MAX_DEPTH} levels"));
         }
+        let mut fields = Vec::new();
+        let mut last_id: i16 = 0;
         loop {
             let header = self.byte()?;
             let kind = header & 0x0f;
             if kind == 0 {
-                return Ok(());
+                return Ok(Struct(fields));
             }
-            if header >> 4 == 0 {
+            let delta = header >> 4;
+            let id = if delta == 0 {
                 // Long form: the field id follows as a zigzag varint.
-                self.varint()?;
-            }
-            match kind {
+                i16::try_from(self.zigzag()?).map_err(|_| "field id out of range".to_owned())?
+            } else {
+                last_id.wrapping_add(i16::from(delta))
+            };
+            last_id = id;
+            let value = match kind {
                 // A struct field's booleans live in the header.
-                code::BOOL_TRUE | code::BOOL_FALSE => {}
-                _ => self.skip_value(kind, depth)?,
-            }
+                code::BOOL_TRUE => Node::Int(1),
+                code::BOOL_FALSE => Node::Int(0),
+                _ => self.read_value(kind, depth)?,
+            };
+            fields.push((id, value));
         }
     }
 
@@ -154,16 +307,18 @@ impl Reader<'_> {
         }
     }
 
-    fn skip_value(&mut self, kind: u8, depth: usize) -> Result<(), String> {
+    fn read_value(&mut self, kind: u8, depth: usize) -> Result<Node, String> {
         match kind {
-            code::BOOL_TRUE | code::BOOL_FALSE | code::BYTE => self.skip_bytes(1),
-            code::I16 | code::I32 | code::I64 => self.varint().map(|_| ()),
-            code::DOUBLE => self.skip_bytes(8),
-            code::UUID => self.skip_bytes(16),
+            code::BOOL_TRUE | code::BOOL_FALSE | code::BYTE => {
+                self.skip_bytes(1).map(|()| Node::Other)
+            }
+            code::I16 | code::I32 | code::I64 => self.zigzag().map(Node::Int),
+            code::DOUBLE => self.skip_bytes(8).map(|()| Node::Other),
+            code::UUID => self.skip_bytes(16).map(|()| Node::Other),
             code::BINARY => {
                 let declared = self.varint()?;
                 let n = self.count(declared, 1)?;
-                self.skip_bytes(n)
+                self.skip_bytes(n).map(|()| Node::Other)
             }
             code::LIST | code::SET => {
                 let header = self.byte()?;
@@ -171,28 +326,29 @@ impl Reader<'_> {
                 let short = u64::from(header >> 4);
                 let declared = if short == 15 { self.varint()? } else { short };
                 let n = self.count(declared, Self::min_size(element))?;
+                let mut items = Vec::with_capacity(n);
                 for _ in 0..n {
-                    self.skip_value(element, depth + 1)?;
+                    items.push(self.read_value(element, depth + 1)?);
                 }
-                Ok(())
+                Ok(Node::List(items))
             }
             code::MAP => {
                 let declared = self.varint()?;
                 if declared == 0 {
-                    return Ok(());
+                    return Ok(Node::Other);
                 }
                 let types = self.byte()?;
                 let (key, value) = (types >> 4, types & 0x0f);
                 let n = self.count(declared, Self::min_size(key) + Self::min_size(value))?;
                 for _ in 0..n {
-                    self.skip_value(key, depth + 1)?;
-                    self.skip_value(value, depth + 1)?;
+                    self.read_value(key, depth + 1)?;
+                    self.read_value(value, depth + 1)?;
                 }
-                Ok(())
+                Ok(Node::Other)
             }
-            code::STRUCT => self.skip_struct(depth + 1),
+            code::STRUCT => self.read_struct(depth + 1).map(Node::Struct),
             other => Err(format!(
-                "footer has unknown Thrift type {other} at byte {}",
+                "header has unknown Thrift type {other} at byte {}",
                 self.at
             )),
         }
@@ -262,5 +418,15 @@ mod tests {
     fn refuses_a_truncated_footer() {
         let err = check(&file_with_footer(&[0x15])).expect_err("refused");
         assert!(err.contains("ends inside a value"), "{err}");
+    }
+
+    #[test]
+    fn refuses_a_row_group_declaring_more_rows_than_the_budget() {
+        // row_groups (field 4): [ { columns (1): [ {} ], num_rows (3): 2^40 } ].
+        let m = [
+            0x49, 0x1c, 0x19, 0x1c, 0x00, 0x26, 0x80, 0x80, 0x80, 0x80, 0x80, 0x40, 0x00, 0x00,
+        ];
+        let err = check(&file_with_footer(&m)).expect_err("refused");
+        assert!(err.contains("more than 268435456"), "{err}");
     }
 }

@@ -148,21 +148,19 @@ fn the_unedited_log_reads() {
 }
 
 /// Found by the `read_parquet` fuzz target: a Parquet file whose page runs past its buffer
-/// made polars panic in a worker thread. The decoder runs on a thread pool, so which page
-/// fails first varies: the file comes back as a panic turned into `Corrupt`, or as polars's
-/// own error; never a panic, always an error from reading it.
+/// made polars panic in a worker thread (caught as `Corrupt` since). The walk of its page
+/// headers now refuses it before polars decodes anything, the same way every run.
 #[test]
 fn a_parquet_file_that_made_polars_panic_is_a_read_error() {
     use aerofit_flightlog::FlightLogError;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/fuzz_corrupt_page.parquet");
-    for _ in 0..8 {
-        match aerofit_flightlog::read(&path) {
-            Err(FlightLogError::Corrupt { action, .. } | FlightLogError::Polars { action, .. }) => {
-                assert_eq!(action, "reading Parquet");
-            }
-            other => panic!("expected an error reading the Parquet file, got {other:?}"),
+    match aerofit_flightlog::read(&path) {
+        Err(FlightLogError::Corrupt { action, detail, .. }) => {
+            assert_eq!(action, "checking the Parquet declared sizes");
+            assert!(detail.starts_with("row group 0 column 4"), "{detail}");
         }
+        other => panic!("expected the size check to refuse it, got {other:?}"),
     }
 }
 
@@ -176,9 +174,26 @@ fn a_parquet_footer_declaring_more_than_the_file_holds_is_refused_before_decodin
         .join("tests/fixtures/fuzz_oom_declared_size.parquet");
     match aerofit_flightlog::read(&path) {
         Err(FlightLogError::Corrupt { action, detail, .. }) => {
-            assert_eq!(action, "checking the Parquet footer");
+            assert_eq!(action, "checking the Parquet declared sizes");
             assert!(detail.contains("declares 4008065270 elements"), "{detail}");
         }
         other => panic!("expected the footer check to refuse it, got {other:?}"),
+    }
+}
+
+/// Fuzzing found a Parquet file whose page header declares a 2.3 GB string (the page's
+/// statistics): polars reserved it and the process aborted under the fuzzer's 2 GB limit.
+/// The walk of the page headers refuses it before polars decodes.
+#[test]
+fn a_parquet_page_header_declaring_more_than_its_chunk_holds_is_refused_before_decoding() {
+    use aerofit_flightlog::FlightLogError;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/fuzz_oom_page_header.parquet");
+    match aerofit_flightlog::read(&path) {
+        Err(FlightLogError::Corrupt { action, detail, .. }) => {
+            assert_eq!(action, "checking the Parquet declared sizes");
+            assert!(detail.contains("header declares"), "{detail}");
+        }
+        other => panic!("expected the size check to refuse it, got {other:?}"),
     }
 }

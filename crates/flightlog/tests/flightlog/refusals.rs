@@ -476,7 +476,7 @@ fn garbage_parquet_is_an_error() {
         matches!(
             e,
             FlightLogError::Corrupt {
-                action: "checking the Parquet footer",
+                action: "checking the Parquet declared sizes",
                 ..
             }
         ),
