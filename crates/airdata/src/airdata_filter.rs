@@ -28,7 +28,8 @@
 //! true Gauss-Markov states (they decay in both).
 #![allow(non_snake_case)]
 
-use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS};
+use crate::dynamics::{Inputs, ModelDynamics};
+use crate::input_noise::InputNoise;
 use crate::kalman::{consistent_scale, joseph_update};
 use crate::tuning::AirDataTuning;
 use crate::{Innovation, idx as idx1};
@@ -145,10 +146,8 @@ pub struct AirDataFilter {
     att_corr_rad: Vector3<f64>,
     aero_bias: SVector<f64, 6>,
     p: Mat21,
-    /// Per-sample input noise variances, packed order (raised for frozen inputs).
-    input_var: SVector<f64, N_INPUTS>,
-    /// The variances of live inputs.
-    nominal_input_var: SVector<f64, N_INPUTS>,
+    /// Per-sample input noise (raised for frozen inputs).
+    input_noise: InputNoise,
     /// Velocity-and-attitude updates rejected since the last accepted one.
     nav_rejections_in_a_row: u32,
 }
@@ -269,8 +268,7 @@ impl AirDataFilter {
             p[(ix::AERO_MOMENT + k, ix::AERO_MOMENT + k)] =
                 t.init_aero_moment_bias_std_radps2.powi(2);
         }
-        let s = t.surface_noise_std_rad.powi(2);
-        let input_var = SVector::<f64, N_INPUTS>::new(s, s, s, t.rpm_noise_std.powi(2));
+        let input_noise = InputNoise::new(t);
         Self {
             v_body_mps,
             omega_radps: *omega_body_radps,
@@ -279,8 +277,7 @@ impl AirDataFilter {
             att_corr_rad: Vector3::zeros(),
             aero_bias: SVector::zeros(),
             p,
-            input_var,
-            nominal_input_var: input_var,
+            input_noise,
             nav_rejections_in_a_row: 0,
             tuning,
         }
@@ -288,21 +285,14 @@ impl AirDataFilter {
 
     /// Uses the thrust noise instead of the rpm noise for the fourth input.
     pub fn use_thrust_input(&mut self) {
-        self.input_var[3] = self.tuning.thrust_noise_std_n.powi(2);
-        self.nominal_input_var[3] = self.input_var[3];
+        self.input_noise.use_thrust(&self.tuning);
     }
 
     /// Marks a surface input (packed slot 0-2) as frozen or live: a frozen reading says
     /// nothing of where the surface is, so its noise becomes
     /// [`FROZEN_INPUT_STD_RAD`](crate::estimator::FROZEN_INPUT_STD_RAD).
     pub fn set_input_frozen(&mut self, slot: usize, frozen: bool) {
-        if slot < 3 {
-            self.input_var[slot] = if frozen {
-                crate::estimator::FROZEN_INPUT_STD_RAD.powi(2)
-            } else {
-                self.nominal_input_var[slot]
-            };
-        }
+        self.input_noise.set_frozen(slot, frozen);
     }
 
     /// Time update over `dt_s` with the measured inputs `u` (held over the step).
@@ -374,9 +364,7 @@ impl AirDataFilter {
         let gamma = (Dyn9::identity() + transition.f_dd * (0.5 * dt_s)).fixed_columns::<6>(0)
             * model.b
             * dt_s;
-        let input_noise = gamma
-            * SMatrix::<f64, N_INPUTS, N_INPUTS>::from_diagonal(&self.input_var)
-            * gamma.transpose();
+        let input_noise = gamma * self.input_noise.covariance() * gamma.transpose();
         let mut dd = self.p.fixed_view_mut::<9, 9>(0, 0);
         dd += input_noise;
         self.p = 0.5 * (self.p + self.p.transpose());
@@ -483,9 +471,7 @@ impl AirDataFilter {
         let b_v = model.b.fixed_rows::<3>(0);
         let cov = nav.cov.fixed_view::<3, 3>(6, 6);
         let R = 0.5 * (cov + cov.transpose())
-            + b_v
-                * SMatrix::<f64, N_INPUTS, N_INPUTS>::from_diagonal(&self.input_var)
-                * b_v.transpose()
+            + b_v * self.input_noise.covariance() * b_v.transpose()
             + Matrix3::from_diagonal(
                 &Vector3::from(self.tuning.specific_force_model_std_mps2).map(|s| s * s),
             );

@@ -318,6 +318,9 @@ fn run_single(
         };
         let dt = rows.time_s(k) - rows.time_s(k - 1);
         let model = scheduler.model_at(airspeed_mps, dt);
+        for (slot, seconds) in ctx.frozen_s.iter().enumerate() {
+            f.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
+        }
         f.predict(&model, &u_mean, dt);
         let imu = f.update_imu(&model, &gyro, &accel, &u_now);
         summary.force_rejected += u64::from(!imu.accepted);

@@ -36,6 +36,7 @@ mod dynamics;
 mod error;
 mod estimator;
 mod evaluation;
+mod input_noise;
 mod ins;
 mod kalman;
 mod run;

@@ -19,6 +19,7 @@
 
 use crate::airdata_filter::AirDataEstimate;
 use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS};
+use crate::input_noise::InputNoise;
 use crate::kalman::joseph_update;
 use crate::{AirDataTuning, Innovation, InsConfig};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
@@ -57,7 +58,8 @@ pub struct SingleFilter {
     accel_bias_mps2: Vector3<f64>,
     gyro_bias_radps: Vector3<f64>,
     p: Mat18,
-    input_var: SVector<f64, N_INPUTS>,
+    /// Per-sample input noise (raised for frozen inputs).
+    input_noise: InputNoise,
 }
 
 impl SingleFilter {
@@ -88,7 +90,6 @@ impl SingleFilter {
             p[(ix::ACC_BIAS + k, ix::ACC_BIAS + k)] = ins.init_accel_bias_std_mps2.powi(2);
             p[(ix::GYRO_BIAS + k, ix::GYRO_BIAS + k)] = ins.init_gyro_bias_std_radps.powi(2);
         }
-        let s = t.surface_noise_std_rad.powi(2);
         Self {
             v_body_mps: v_trim * (speed / v_trim.norm().max(1e-9)),
             omega_radps: *gyro_radps,
@@ -97,7 +98,7 @@ impl SingleFilter {
             accel_bias_mps2: Vector3::zeros(),
             gyro_bias_radps: Vector3::zeros(),
             p,
-            input_var: SVector::<f64, N_INPUTS>::new(s, s, s, t.rpm_noise_std.powi(2)),
+            input_noise: InputNoise::new(t),
             tuning,
             ins,
         }
@@ -105,7 +106,18 @@ impl SingleFilter {
 
     /// Uses the thrust noise instead of the rpm noise for the fourth input.
     pub fn use_thrust_input(&mut self) {
-        self.input_var[3] = self.tuning.thrust_noise_std_n.powi(2);
+        self.input_noise.use_thrust(&self.tuning);
+    }
+
+    /// Marks a surface input (packed slot 0-2) as frozen or live, as
+    /// [`AirDataFilter::set_input_frozen`](crate::AirDataFilter::set_input_frozen) does.
+    pub fn set_input_frozen(&mut self, slot: usize, frozen: bool) {
+        self.input_noise.set_frozen(slot, frozen);
+    }
+
+    /// The error-state covariance (order of [`idx_single`]).
+    pub fn covariance(&self) -> &Mat18 {
+        &self.p
     }
 
     /// Time update over `dt_s` (midpoint rule; `Phi = exp(F dt)` to fourth order).
@@ -154,9 +166,7 @@ impl SingleFilter {
         let half_q = gqg * (0.5 * dt_s);
         self.p = phi * (self.p + half_q) * phi.transpose()
             + half_q
-            + gamma
-                * SMatrix::<f64, N_INPUTS, N_INPUTS>::from_diagonal(&self.input_var)
-                * gamma.transpose();
+            + gamma * self.input_noise.covariance() * gamma.transpose();
         self.p = 0.5 * (self.p + self.p.transpose());
     }
 
@@ -197,9 +207,7 @@ impl SingleFilter {
         R.fixed_view_mut::<3, 3>(3, 3).copy_from(
             &(Matrix3::identity() * self.ins.accel_noise_std_mps2.powi(2)
                 + Matrix3::from_diagonal(&force_model)
-                + b_v
-                    * SMatrix::<f64, N_INPUTS, N_INPUTS>::from_diagonal(&self.input_var)
-                    * b_v.transpose()),
+                + b_v * self.input_noise.covariance() * b_v.transpose()),
         );
         self.apply(&nu, &H, &R, self.tuning.gate_chi2)
     }
@@ -262,5 +270,59 @@ impl SingleFilter {
             &self.quat_ned_body,
             &SVector::zeros(),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
+
+    /// A frozen elevator reading enters one time update as the wide frozen-input noise: the
+    /// pitch-rate variance grows by (M_de dt)^2 (sigma_frozen^2 - sigma_live^2) more than with
+    /// a live reading (to first order in dt; dt = 2 ms keeps the F dt / 2 term of Gamma
+    /// below 1%).
+    #[test]
+    fn a_frozen_surface_widens_the_time_update_by_its_control_derivative() {
+        let af = airframes::ultrastick120();
+        let spec = TrimSpec::straight_and_level(19.0, 300.0);
+        let linear = linear_model(&af, &trim(&af, &spec).expect("19 m/s trims"));
+        let (model, columns) = ModelDynamics::from_model(&linear, "us120").expect("model");
+        let slot = columns
+            .0
+            .iter()
+            .position(|c| c.as_deref() == Some("elevator_rad"))
+            .expect("an elevator input");
+        let start = || {
+            SingleFilter::new(
+                AirDataTuning::default(),
+                InsConfig::default(),
+                &model,
+                UnitQuaternion::identity(),
+                &Vector3::new(19.0, 0.0, 0.0),
+                &Vector3::zeros(),
+            )
+        };
+        let (mut live, mut frozen) = (start(), start());
+        frozen.set_input_frozen(slot, true);
+        let dt_s = 0.002;
+        let u = model.u_trim;
+        live.predict(&model, &u, dt_s);
+        frozen.predict(&model, &u, dt_s);
+        let q = ix::RATE + 1;
+        let grew = frozen.covariance()[(q, q)] - live.covariance()[(q, q)];
+        let sigma_live = AirDataTuning::default().surface_noise_std_rad;
+        let expected = (model.b[(4, slot)] * dt_s).powi(2)
+            * (crate::estimator::FROZEN_INPUT_STD_RAD.powi(2) - sigma_live.powi(2));
+        assert!(
+            (grew - expected).abs() <= 0.02 * expected,
+            "pitch-rate variance grew {grew:.4e} more, expected {expected:.4e}"
+        );
+        // And the other surfaces' slots are untouched.
+        let r = ix::RATE;
+        assert!(
+            (frozen.covariance()[(r, r)] - live.covariance()[(r, r)]).abs()
+                <= 1e-3 * live.covariance()[(r, r)]
+        );
     }
 }
