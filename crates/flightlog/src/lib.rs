@@ -66,7 +66,7 @@ mod mapping;
 mod meta;
 mod panic_guard;
 mod parquet;
-mod parquet_footer;
+mod parquet_sizes;
 
 pub use atomic::write_file_atomic;
 pub use checks::{

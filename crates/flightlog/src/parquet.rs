@@ -30,9 +30,10 @@ pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
             source,
         }
     };
-    // Lengths the footer declares are checked against the bytes it has before polars
-    // reserves memory for them (a bad one aborted the process; see `parquet_footer`).
-    crate::parquet_footer::check(&bytes).map_err(|detail| FlightLogError::Corrupt {
+    // The sizes the footer and the page headers declare are checked against the file
+    // before polars reserves memory for them (bad ones aborted the process; see
+    // `parquet_sizes`).
+    crate::parquet_sizes::check(&bytes).map_err(|detail| FlightLogError::Corrupt {
         file: file.to_path_buf(),
         action: "checking the Parquet declared sizes",
         detail,
