@@ -1,16 +1,17 @@
-//! CSV: polars tokenises, this module checks the layout and parses every cell itself, so that
-//! each refusal names file, row and column.
+//! CSV: one streaming pass over the file, record by record, that checks the layout and
+//! parses every cell itself, so that each refusal names file, row and column, and memory
+//! holds the parsed columns and one record, never the file's text (a 2-hour flight's CSV is
+//! a quarter of a gigabyte).
 //!
-//! Polars pads a short row with nulls exactly as it reads a row of empty trailing cells, and
-//! renames a duplicated header name to `NAME_duplicated_0`. Neither can be told apart from
-//! its output, so a cheap structural pre-scan (quote-aware field count per record, the raw
-//! header names) runs first.
+//! (Polars tokenised the cells before; it pads a short row with nulls exactly as it reads a
+//! row of empty trailing cells and renames a duplicated header name to `NAME_duplicated_0`,
+//! so a structural pre-scan of the whole text had to run first anyway, and its string frame
+//! tripled the memory a read took.)
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
-use std::io::{Cursor, Write as _};
+use std::io::{BufRead, BufReader, Read, Write as _};
 use std::path::Path;
-
-use polars::prelude::{CsvParseOptions, CsvReadOptions, SerReader};
 
 use crate::atomic::write_file_atomic;
 use crate::error::{FlightLogError, io_err};
@@ -25,13 +26,6 @@ pub(crate) struct RawTable {
 
 /// Separators that, found in a one-field header, mean the file is not comma separated.
 const OTHER_SEPARATORS: [char; 3] = [';', '\t', '|'];
-
-/// Header names and the number of data records, from a quote-aware scan of the text.
-#[derive(Debug)]
-struct Layout {
-    names: Vec<String>,
-    n_rows: usize,
-}
 
 /// Splits one record (no line terminator) into raw fields, honouring `"` quoting.
 fn split_record(record: &str) -> Vec<String> {
@@ -54,50 +48,116 @@ fn split_record(record: &str) -> Vec<String> {
     fields
 }
 
-/// Iterates over records: yields `(text, n_fields)` for each `\n`-terminated (or final)
-/// record, with a trailing `\r` removed. Newlines inside quotes do not end a record.
-fn records(text: &str) -> impl Iterator<Item = (&str, usize)> {
-    let bytes = text.as_bytes();
-    let mut pos = 0usize;
+/// Parses one cell: empty (or blank) is `NaN`, otherwise a Rust `f64` literal (which includes
+/// `NaN` and `inf`, refused later by [`FlightLog::require`]).
+fn parse_cell(text: Option<&str>) -> Result<f64, ()> {
+    let t = text.map(str::trim).unwrap_or("");
+    if t.is_empty() {
+        return Ok(f64::NAN);
+    }
+    t.parse::<f64>().map_err(|_| ())
+}
+
+/// The fields of one record (no line terminator), honouring `"` quoting: unquoted fields
+/// borrow the record, quoted ones are unescaped.
+fn fields(record: &str) -> impl Iterator<Item = Cow<'_, str>> {
+    let mut rest = Some(record);
     std::iter::from_fn(move || {
-        if pos >= bytes.len() {
-            return None;
-        }
-        let start = pos;
+        let text = rest?;
+        let bytes = text.as_bytes();
         let mut in_quotes = false;
-        let mut n_fields = 1usize;
+        let mut quoted = false;
         let mut end = bytes.len();
-        let mut next = bytes.len();
-        for (k, &b) in bytes[start..].iter().enumerate() {
-            let i = start + k;
+        for (i, &b) in bytes.iter().enumerate() {
             match b {
-                b'"' => in_quotes = !in_quotes,
-                b',' if !in_quotes => n_fields += 1,
-                b'\n' if !in_quotes => {
+                b'"' => {
+                    in_quotes = !in_quotes;
+                    quoted = true;
+                }
+                b',' if !in_quotes => {
                     end = i;
-                    next = i + 1;
                     break;
                 }
                 _ => {}
             }
         }
-        pos = next;
-        let mut rec = &text[start..end];
-        if let Some(r) = rec.strip_suffix('\r') {
-            rec = r;
-        }
-        Some((rec, n_fields))
+        let field = &text[..end];
+        rest = (end < bytes.len()).then(|| &text[end + 1..]);
+        Some(if quoted {
+            Cow::Owned(split_record(field).concat())
+        } else {
+            Cow::Borrowed(field)
+        })
     })
 }
 
-fn scan(file: &Path, text: &str) -> Result<Layout, FlightLogError> {
-    let mut recs = records(text);
-    let Some((header, _)) = recs.next() else {
-        return Err(FlightLogError::EmptyFile {
-            file: file.to_path_buf(),
-        });
-    };
-    let names = split_record(header);
+/// Reads a file's records one at a time: `\n`-terminated (a trailing `\r` dropped), a
+/// newline inside quotes not ending one, with the file's first line number of each.
+struct Records<R> {
+    reader: R,
+    bytes: Vec<u8>,
+    /// Lines read so far.
+    lines: usize,
+    file: std::path::PathBuf,
+}
+
+impl<R: BufRead> Records<R> {
+    /// The next record's text and the 1-based line it starts on, or `None` at the end.
+    fn next_record(&mut self) -> Result<Option<(&str, usize)>, FlightLogError> {
+        self.bytes.clear();
+        let first_line = self.lines + 1;
+        let mut in_quotes = false;
+        loop {
+            let start = self.bytes.len();
+            let n = self
+                .reader
+                .read_until(b'\n', &mut self.bytes)
+                .map_err(|e| io_err(&self.file, "reading", e))?;
+            if n == 0 {
+                if self.bytes.is_empty() {
+                    return Ok(None);
+                }
+                break;
+            }
+            self.lines += 1;
+            in_quotes ^= self.bytes[start..].iter().filter(|&&b| b == b'"').count() % 2 == 1;
+            if !in_quotes || !self.bytes.ends_with(b"\n") {
+                break;
+            }
+        }
+        if self.bytes.ends_with(b"\n") {
+            self.bytes.pop();
+        }
+        if self.bytes.ends_with(b"\r") {
+            self.bytes.pop();
+        }
+        match std::str::from_utf8(&self.bytes) {
+            Ok(text) => Ok(Some((text, first_line))),
+            Err(e) => Err(FlightLogError::NotText {
+                file: self.file.clone(),
+                line: first_line
+                    + self.bytes[..e.valid_up_to()]
+                        .iter()
+                        .filter(|b| **b == b'\n')
+                        .count(),
+            }),
+        }
+    }
+
+    /// Whether everything left in the file is whitespace.
+    fn rest_is_whitespace(&mut self) -> Result<bool, FlightLogError> {
+        let mut rest = Vec::new();
+        (&mut self.reader)
+            .take(1 << 20)
+            .read_to_end(&mut rest)
+            .map_err(|e| io_err(&self.file, "reading", e))?;
+        Ok(rest.iter().all(u8::is_ascii_whitespace))
+    }
+}
+
+/// Checks the header's names: one field holding another separator means the file is not
+/// comma separated; names must be non-empty and distinct.
+fn check_header(file: &Path, names: &[String]) -> Result<(), FlightLogError> {
     if names.len() == 1
         && let Some(found) = OTHER_SEPARATORS.into_iter().find(|c| names[0].contains(*c))
     {
@@ -121,13 +181,53 @@ fn scan(file: &Path, text: &str) -> Result<Layout, FlightLogError> {
             });
         }
     }
+    Ok(())
+}
+
+/// Reads a CSV file into a [`RawTable`] (all layout and cell checks, none on time), in one
+/// pass: the first problem in reading order (row, then column) is the one reported.
+pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
+    let handle = std::fs::File::open(file).map_err(|e| io_err(file, "reading", e))?;
+    read_from(file, handle)
+}
+
+/// [`read_raw`] of `source`, with `file` the name the errors give.
+fn read_from(file: &Path, source: impl Read) -> Result<RawTable, FlightLogError> {
+    let mut reader = BufReader::with_capacity(1 << 16, source);
+    let head = reader.fill_buf().map_err(|e| io_err(file, "reading", e))?;
+    if head.starts_with(b"\xEF\xBB\xBF") {
+        reader.consume(3);
+    }
+    let mut records = Records {
+        reader,
+        bytes: Vec::with_capacity(1024),
+        lines: 0,
+        file: file.to_path_buf(),
+    };
+    let empty = || FlightLogError::EmptyFile {
+        file: file.to_path_buf(),
+    };
+    let names: Vec<String> = match records.next_record()? {
+        None => return Err(empty()),
+        Some((header, _)) => {
+            let blank = header.trim().is_empty();
+            let names = split_record(header);
+            if blank && records.rest_is_whitespace()? {
+                return Err(empty());
+            }
+            names
+        }
+    };
+    check_header(file, &names)?;
+    let width = names.len();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); width];
     // Blank lines are tolerated at the end of the file only; in the middle they would
     // shift every later row number, so they are refused like any short row.
-    let mut n_rows = 0usize;
     let mut pending_blank: Option<usize> = None;
-    for (row0, (rec, n_fields)) in recs.enumerate() {
-        let row = row0 + 1;
-        if rec.is_empty() {
+    let mut row = 0usize;
+    while let Some((record, _)) = records.next_record()? {
+        row += 1;
+        if record.is_empty() {
             pending_blank.get_or_insert(row);
             continue;
         }
@@ -135,129 +235,45 @@ fn scan(file: &Path, text: &str) -> Result<Layout, FlightLogError> {
             return Err(FlightLogError::RaggedRow {
                 file: file.to_path_buf(),
                 row: blank,
-                expected: names.len(),
+                expected: width,
                 found: 0,
             });
         }
-        if n_fields != names.len() {
+        let mut n_fields = 0usize;
+        let mut bad: Option<(usize, String)> = None;
+        for (j, field) in fields(record).enumerate() {
+            n_fields += 1;
+            if j >= width || bad.is_some() {
+                continue;
+            }
+            match parse_cell(Some(&field)) {
+                Ok(v) => columns[j].push(v),
+                Err(()) => bad = Some((j, field.into_owned())),
+            }
+        }
+        if n_fields != width {
             return Err(FlightLogError::RaggedRow {
                 file: file.to_path_buf(),
                 row,
-                expected: names.len(),
+                expected: width,
                 found: n_fields,
             });
         }
-        n_rows = row;
+        if let Some((j, text)) = bad {
+            return Err(FlightLogError::NonNumeric {
+                file: file.to_path_buf(),
+                row,
+                column: names[j].clone(),
+                text,
+            });
+        }
     }
-    if n_rows == 0 {
+    if columns[0].is_empty() {
         return Err(FlightLogError::NoRows {
             file: file.to_path_buf(),
         });
     }
-    Ok(Layout { names, n_rows })
-}
-
-/// Parses one cell: empty (or blank) is `NaN`, otherwise a Rust `f64` literal (which includes
-/// `NaN` and `inf`, refused later by [`FlightLog::require`]).
-fn parse_cell(text: Option<&str>) -> Result<f64, ()> {
-    let t = text.map(str::trim).unwrap_or("");
-    if t.is_empty() {
-        return Ok(f64::NAN);
-    }
-    t.parse::<f64>().map_err(|_| ())
-}
-
-/// Reads a CSV file into a [`RawTable`] (all layout and cell checks, none on time).
-pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
-    let mut bytes = std::fs::read(file).map_err(|e| io_err(file, "reading", e))?;
-    if bytes.starts_with(b"\xEF\xBB\xBF") {
-        bytes.drain(..3);
-    }
-    if bytes.iter().all(u8::is_ascii_whitespace) {
-        return Err(FlightLogError::EmptyFile {
-            file: file.to_path_buf(),
-        });
-    }
-    let text = match std::str::from_utf8(&bytes) {
-        Ok(t) => t,
-        Err(e) => {
-            let line = 1 + bytes[..e.valid_up_to()]
-                .iter()
-                .filter(|b| **b == b'\n')
-                .count();
-            return Err(FlightLogError::NotText {
-                file: file.to_path_buf(),
-                line,
-            });
-        }
-    };
-    let layout = scan(file, text)?;
-
-    let df = crate::panic_guard::guarded(file, "tokenising CSV", || {
-        CsvReadOptions::default()
-            .with_has_header(true)
-            .with_infer_schema_length(Some(0)) // every column as String: cells are parsed below
-            .with_parse_options(CsvParseOptions::default().with_missing_is_null(true))
-            .into_reader_with_file_handle(Cursor::new(bytes.as_slice()))
-            .finish()
-            .map_err(|source| FlightLogError::Polars {
-                file: file.to_path_buf(),
-                action: "tokenising CSV",
-                source,
-            })
-    })?;
-    if df.width() != layout.names.len() || df.height() < layout.n_rows {
-        return Err(FlightLogError::Polars {
-            file: file.to_path_buf(),
-            action: "tokenising CSV",
-            source: polars::prelude::PolarsError::ComputeError(
-                format!(
-                    "polars read {} columns x {} rows, the layout scan found {} x {}",
-                    df.width(),
-                    df.height(),
-                    layout.names.len(),
-                    layout.n_rows
-                )
-                .into(),
-            ),
-        });
-    }
-
-    // Parse column by column; report the first bad cell in reading order (row, then column).
-    let mut columns = Vec::with_capacity(layout.names.len());
-    let mut first_bad: Option<(usize, usize, String)> = None;
-    for (j, col) in df.columns().iter().enumerate() {
-        let ca = col.str().map_err(|source| FlightLogError::Polars {
-            file: file.to_path_buf(),
-            action: "reading CSV cells as text",
-            source,
-        })?;
-        let mut values = Vec::with_capacity(layout.n_rows);
-        for (i, cell) in ca.iter().take(layout.n_rows).enumerate() {
-            match parse_cell(cell) {
-                Ok(v) => values.push(v),
-                Err(()) => {
-                    if first_bad.as_ref().is_none_or(|(r, _, _)| i < *r) {
-                        first_bad = Some((i, j, cell.unwrap_or("").to_string()));
-                    }
-                    break;
-                }
-            }
-        }
-        columns.push(values);
-    }
-    if let Some((i, j, text)) = first_bad {
-        return Err(FlightLogError::NonNumeric {
-            file: file.to_path_buf(),
-            row: i + 1,
-            column: layout.names[j].clone(),
-            text,
-        });
-    }
-    Ok(RawTable {
-        names: layout.names,
-        columns,
-    })
+    Ok(RawTable { names, columns })
 }
 
 /// Appends `x` so that parsing the text gives back the identical `f64` bits (NaN aside).
@@ -388,18 +404,37 @@ mod tests {
             split_record(r#"a,"b,c","d""e",f"#),
             vec!["a", "b,c", "d\"e", "f"]
         );
-        let r: Vec<(&str, usize)> = records("a,b\r\n1,\"x\ny\"\n\n3,4").collect();
-        assert_eq!(r, vec![("a,b", 2), ("1,\"x\ny\"", 2), ("", 1), ("3,4", 2)]);
+        let quoted: Vec<String> = fields(r#"a,"b,c","d""e",,f"#)
+            .map(Cow::into_owned)
+            .collect();
+        assert_eq!(quoted, vec!["a", "b,c", "d\"e", "", "f"]);
+        let mut r = Records {
+            reader: BufReader::new("a,b\r\n1,\"x\ny\"\n\n3,4".as_bytes()),
+            bytes: Vec::new(),
+            lines: 0,
+            file: "t.csv".into(),
+        };
+        let mut all = Vec::new();
+        while let Some((text, line)) = r.next_record().expect("text") {
+            all.push((text.to_owned(), line));
+        }
+        let expected = [("a,b", 1), ("1,\"x\ny\"", 2), ("", 4), ("3,4", 5)];
+        assert_eq!(
+            all,
+            expected.map(|(t, l)| (t.to_owned(), l)).to_vec(),
+            "a quoted newline stays in its record"
+        );
     }
 
     #[test]
-    fn scan_layout() {
+    fn layout() {
         let f = Path::new("t.csv");
-        let l = scan(f, "time_s,a\n0,1\n1,2\n\n\n").expect("trailing blanks ok");
-        assert_eq!(l.names, vec!["time_s", "a"]);
-        assert_eq!(l.n_rows, 2);
+        let read = |text: &str| read_from(f, text.as_bytes());
+        let t = read("time_s,a\n0,1\n1,2\n\n\n").expect("trailing blanks ok");
+        assert_eq!(t.names, vec!["time_s", "a"]);
+        assert_eq!(t.columns, vec![vec![0.0, 1.0], vec![1.0, 2.0]]);
         assert!(matches!(
-            scan(f, "time_s,a\n0,1\n\n1,2\n"),
+            read("time_s,a\n0,1\n\n1,2\n"),
             Err(FlightLogError::RaggedRow {
                 row: 2,
                 found: 0,
@@ -407,13 +442,37 @@ mod tests {
             })
         ));
         assert!(matches!(
-            scan(f, "time_s;a\n0;1\n"),
+            read("time_s;a\n0;1\n"),
             Err(FlightLogError::WrongDelimiter { found: ';', .. })
         ));
         assert!(matches!(
-            scan(f, "time_s,a,\n0,1,\n"),
+            read("time_s,a,\n0,1,\n"),
             Err(FlightLogError::InvalidColumnName { .. })
         ));
+        assert!(matches!(
+            read("  \n\n "),
+            Err(FlightLogError::EmptyFile { .. })
+        ));
+        assert!(matches!(
+            read("time_s,a\n"),
+            Err(FlightLogError::NoRows { .. })
+        ));
+        assert!(matches!(
+            read("time_s,a\n0,1\n1,x\n"),
+            Err(FlightLogError::NonNumeric { row: 2, ref column, ref text, .. })
+                if column == "a" && text == "x"
+        ));
+        assert!(matches!(
+            read("time_s,a\n0,1\n1\n"),
+            Err(FlightLogError::RaggedRow { row: 2, found: 1, expected: 2, .. })
+        ));
+        assert!(matches!(
+            read_from(f, &b"time_s,a\n0,1\n1,\xff\n"[..]),
+            Err(FlightLogError::NotText { line: 3, .. })
+        ));
+        let quoted = read("\u{feff}\"time_s\",\"a b\"\r\n0,\" 1.5 \"\r\n").expect("quoted cells");
+        assert_eq!(quoted.names, vec!["time_s", "a b"]);
+        assert_eq!(quoted.columns[1], vec![1.5]);
     }
 
     #[test]
