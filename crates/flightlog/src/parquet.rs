@@ -55,7 +55,10 @@ pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
     }
     let mut names = Vec::with_capacity(df.width());
     let mut columns = Vec::with_capacity(df.width());
-    for col in df.columns() {
+    // Column by column, each polars column dropped once copied, so that the frame and the
+    // copy are not both held whole.
+    for col in df.into_columns() {
+        let col = &col;
         let name = col.name().to_string();
         let dtype = col.dtype();
         let values = if dtype.is_null() {
