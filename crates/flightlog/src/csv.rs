@@ -464,7 +464,12 @@ mod tests {
         ));
         assert!(matches!(
             read("time_s,a\n0,1\n1\n"),
-            Err(FlightLogError::RaggedRow { row: 2, found: 1, expected: 2, .. })
+            Err(FlightLogError::RaggedRow {
+                row: 2,
+                found: 1,
+                expected: 2,
+                ..
+            })
         ));
         assert!(matches!(
             read_from(f, &b"time_s,a\n0,1\n1,\xff\n"[..]),

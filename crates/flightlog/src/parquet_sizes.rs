@@ -52,7 +52,7 @@ pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
         bytes: &bytes[length_at - declared..length_at],
         at: 0,
     }
-    .read_struct(0)?;
+    .read_struct(Kind::FileMetaData, 0)?;
     let budget = MIN_DECODE_BUDGET.max(DECODE_BUDGET_PER_BYTE.saturating_mul(bytes.len() as u64));
     check_row_groups(bytes, &footer, budget)
 }
@@ -122,7 +122,7 @@ fn check_chunk(bytes: &[u8], meta: &Struct, budget: u64) -> Result<(), String> {
             bytes: &bytes[at..end],
             at: 0,
         };
-        let header = reader.read_struct(0)?;
+        let header = reader.read_struct(Kind::PageHeader, 0)?;
         at += reader.at;
         // PageHeader: 2 uncompressed_page_size, 3 compressed_page_size; 5 data page, 7
         // dictionary page, 8 data page v2 headers, each with num_values as field 1.
@@ -152,6 +152,115 @@ fn check_chunk(bytes: &[u8], meta: &Struct, budget: u64) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The Parquet structs whose fields the decoder reads by field id (`parquet.thrift`). The
+/// decoder takes a known field id as its declared type whatever type the bytes say, so a
+/// field of the wrong type would be read as something else than this walk read: each known
+/// field's type is checked against the schema, and a mismatch refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    FileMetaData,
+    SchemaElement,
+    LogicalType,
+    DecimalType,
+    TimeType,
+    TimeUnit,
+    IntType,
+    RowGroup,
+    SortingColumn,
+    ColumnChunk,
+    ColumnMetaData,
+    Statistics,
+    PageEncodingStats,
+    KeyValue,
+    ColumnOrder,
+    PageHeader,
+    DataPageHeader,
+    DictionaryPageHeader,
+    DataPageHeaderV2,
+    /// A struct whose fields are not checked (empty marker structs, encryption metadata).
+    Any,
+}
+
+/// What a known field holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Expect {
+    /// i8, i16, i32 or i64 (all varints but i8).
+    Int,
+    Bool,
+    Binary,
+    Struct(Kind),
+    ListOfInt,
+    ListOfBinary,
+    ListOf(Kind),
+}
+
+/// The type of field `id` of struct `kind`, per `parquet.thrift` (None: unknown, skipped).
+fn expected(kind: Kind, id: i16) -> Option<Expect> {
+    use Expect::{Binary, Bool, Int, ListOf, ListOfBinary, ListOfInt, Struct};
+    Some(match (kind, id) {
+        (Kind::FileMetaData, 1 | 3) => Int,
+        (Kind::FileMetaData, 2) => ListOf(Kind::SchemaElement),
+        (Kind::FileMetaData, 4) => ListOf(Kind::RowGroup),
+        (Kind::FileMetaData, 5) => ListOf(Kind::KeyValue),
+        (Kind::FileMetaData, 6 | 9) => Binary,
+        (Kind::FileMetaData, 7) => ListOf(Kind::ColumnOrder),
+        (Kind::FileMetaData, 8) => Struct(Kind::Any),
+        (Kind::SchemaElement, 1 | 2 | 3 | 5 | 6 | 7 | 8 | 9) => Int,
+        (Kind::SchemaElement, 4) => Binary,
+        (Kind::SchemaElement, 10) => Struct(Kind::LogicalType),
+        (Kind::LogicalType, 5) => Struct(Kind::DecimalType),
+        (Kind::LogicalType, 7 | 8) => Struct(Kind::TimeType),
+        (Kind::LogicalType, 10) => Struct(Kind::IntType),
+        (Kind::LogicalType, 1..=17) => Struct(Kind::Any),
+        (Kind::DecimalType, 1 | 2) | (Kind::IntType, 1) => Int,
+        (Kind::TimeType, 1) | (Kind::IntType, 2) => Bool,
+        (Kind::TimeType, 2) => Struct(Kind::TimeUnit),
+        (Kind::TimeUnit, 1..=3) | (Kind::ColumnOrder, 1) => Struct(Kind::Any),
+        (Kind::RowGroup, 1) => ListOf(Kind::ColumnChunk),
+        (Kind::RowGroup, 2 | 3 | 5 | 6 | 7) => Int,
+        (Kind::RowGroup, 4) => ListOf(Kind::SortingColumn),
+        (Kind::SortingColumn, 1) => Int,
+        (Kind::SortingColumn, 2 | 3) => Bool,
+        (Kind::ColumnChunk, 1 | 9) => Binary,
+        (Kind::ColumnChunk, 2 | 4 | 5 | 6 | 7) => Int,
+        (Kind::ColumnChunk, 3) => Struct(Kind::ColumnMetaData),
+        (Kind::ColumnChunk, 8) => Struct(Kind::Any),
+        (Kind::ColumnMetaData, 1 | 4 | 5 | 6 | 7 | 9 | 10 | 11 | 14 | 15) => Int,
+        (Kind::ColumnMetaData, 2) => ListOfInt,
+        (Kind::ColumnMetaData, 3) => ListOfBinary,
+        (Kind::ColumnMetaData, 8) => ListOf(Kind::KeyValue),
+        (Kind::ColumnMetaData, 12) => Struct(Kind::Statistics),
+        (Kind::ColumnMetaData, 13) => ListOf(Kind::PageEncodingStats),
+        (Kind::ColumnMetaData, 16) => Struct(Kind::Any),
+        (Kind::Statistics, 1 | 2 | 5 | 6) | (Kind::KeyValue, 1 | 2) => Binary,
+        (Kind::Statistics, 3 | 4) | (Kind::PageEncodingStats, 1..=3) => Int,
+        (Kind::Statistics, 7 | 8) => Bool,
+        (Kind::PageHeader, 1..=4) => Int,
+        (Kind::PageHeader, 5) => Struct(Kind::DataPageHeader),
+        (Kind::PageHeader, 6) => Struct(Kind::Any),
+        (Kind::PageHeader, 7) => Struct(Kind::DictionaryPageHeader),
+        (Kind::PageHeader, 8) => Struct(Kind::DataPageHeaderV2),
+        (Kind::DataPageHeader, 1..=4) | (Kind::DictionaryPageHeader, 1 | 2) => Int,
+        (Kind::DataPageHeader, 5) | (Kind::DataPageHeaderV2, 8) => Struct(Kind::Statistics),
+        (Kind::DictionaryPageHeader, 3) | (Kind::DataPageHeaderV2, 7) => Bool,
+        (Kind::DataPageHeaderV2, 1..=6) => Int,
+        _ => return None,
+    })
+}
+
+/// Whether wire type `wire` (a struct field's, so booleans are 1 or 2) carries `expect`.
+fn wire_matches(expect: Expect, wire: u8) -> bool {
+    match expect {
+        Expect::Int => matches!(wire, code::BYTE | code::I16 | code::I32 | code::I64),
+        Expect::Bool => matches!(wire, code::BOOL_TRUE | code::BOOL_FALSE),
+        Expect::Binary => wire == code::BINARY,
+        Expect::Struct(_) => wire == code::STRUCT,
+        Expect::ListOfInt | Expect::ListOfBinary | Expect::ListOf(_) => {
+            matches!(wire, code::LIST | code::SET)
+        }
+    }
 }
 
 /// A decoded Thrift value, as much of it as the checks need.
@@ -268,7 +377,7 @@ impl Reader<'_> {
         })
     }
 
-    fn read_struct(&mut self, depth: usize) -> Result<Struct, String> {
+    fn read_struct(&mut self, kind: Kind, depth: usize) -> Result<Struct, String> {
         if depth > MAX_DEPTH {
             return Err(format!("header nests deeper than {MAX_DEPTH} levels"));
         }
@@ -276,8 +385,8 @@ impl Reader<'_> {
         let mut last_id: i16 = 0;
         loop {
             let header = self.byte()?;
-            let kind = header & 0x0f;
-            if kind == 0 {
+            let wire = header & 0x0f;
+            if wire == 0 {
                 return Ok(Struct(fields));
             }
             let delta = header >> 4;
@@ -288,11 +397,24 @@ impl Reader<'_> {
                 last_id.wrapping_add(i16::from(delta))
             };
             last_id = id;
-            let value = match kind {
+            let expect = if kind == Kind::Any {
+                None
+            } else {
+                expected(kind, id)
+            };
+            if let Some(e) = expect
+                && !wire_matches(e, wire)
+            {
+                return Err(format!(
+                    "{kind:?} field {id} has Thrift type {wire} at byte {}, not the {e:?} it holds",
+                    self.at
+                ));
+            }
+            let value = match wire {
                 // A struct field's booleans live in the header.
                 code::BOOL_TRUE => Node::Int(1),
                 code::BOOL_FALSE => Node::Int(0),
-                _ => self.read_value(kind, depth)?,
+                _ => self.read_value(wire, expect, depth)?,
             };
             fields.push((id, value));
         }
@@ -307,7 +429,13 @@ impl Reader<'_> {
         }
     }
 
-    fn read_value(&mut self, kind: u8, depth: usize) -> Result<Node, String> {
+    /// One value of wire type `kind`; `expect` is what the schema says it holds, when known.
+    fn read_value(
+        &mut self,
+        kind: u8,
+        expect: Option<Expect>,
+        depth: usize,
+    ) -> Result<Node, String> {
         match kind {
             code::BOOL_TRUE | code::BOOL_FALSE | code::BYTE => {
                 self.skip_bytes(1).map(|()| Node::Other)
@@ -325,10 +453,26 @@ impl Reader<'_> {
                 let element = header & 0x0f;
                 let short = u64::from(header >> 4);
                 let declared = if short == 15 { self.varint()? } else { short };
+                let element_expect = match expect {
+                    Some(Expect::ListOfInt) => Some(Expect::Int),
+                    Some(Expect::ListOfBinary) => Some(Expect::Binary),
+                    Some(Expect::ListOf(k)) => Some(Expect::Struct(k)),
+                    _ => None,
+                };
+                // Inside a list a boolean is a byte of its own (1 or 2), so the match is
+                // the struct-field one.
+                if let Some(e) = element_expect
+                    && !wire_matches(e, element)
+                {
+                    return Err(format!(
+                        "a list of {e:?} has elements of Thrift type {element} at byte {}",
+                        self.at
+                    ));
+                }
                 let n = self.count(declared, Self::min_size(element))?;
                 let mut items = Vec::with_capacity(n);
                 for _ in 0..n {
-                    items.push(self.read_value(element, depth + 1)?);
+                    items.push(self.read_value(element, element_expect, depth + 1)?);
                 }
                 Ok(Node::List(items))
             }
@@ -341,12 +485,18 @@ impl Reader<'_> {
                 let (key, value) = (types >> 4, types & 0x0f);
                 let n = self.count(declared, Self::min_size(key) + Self::min_size(value))?;
                 for _ in 0..n {
-                    self.read_value(key, depth + 1)?;
-                    self.read_value(value, depth + 1)?;
+                    self.read_value(key, None, depth + 1)?;
+                    self.read_value(value, None, depth + 1)?;
                 }
                 Ok(Node::Other)
             }
-            code::STRUCT => self.read_struct(depth + 1).map(Node::Struct),
+            code::STRUCT => {
+                let kind = match expect {
+                    Some(Expect::Struct(k)) => k,
+                    _ => Kind::Any,
+                };
+                self.read_struct(kind, depth + 1).map(Node::Struct)
+            }
             other => Err(format!(
                 "header has unknown Thrift type {other} at byte {}",
                 self.at
@@ -370,10 +520,11 @@ mod tests {
 
     #[test]
     fn accepts_a_struct_of_every_scalar_type_and_containers() {
-        // Field 1 i32 = 5, field 2 binary "ab", field 3 list<i64> [1, 2], field 4 bool true,
-        // field 5 struct { field 1 double }, field 6 map<binary, i32> {"k": 3}, stop.
+        // Fields the schema does not know (ids 11-16, skipped by their wire types): i32 = 5,
+        // binary "ab", list<i64> [1, 2], bool true, struct { field 1 double },
+        // map<binary, i32> {"k": 3}, stop.
         let mut m = vec![
-            0x15, 0x0a, 0x18, 0x02, b'a', b'b', 0x19, 0x26, 0x02, 0x04, 0x11,
+            0xb5, 0x0a, 0x18, 0x02, b'a', b'b', 0x19, 0x26, 0x02, 0x04, 0x11,
         ];
         m.extend_from_slice(&[0x1c, 0x17]);
         m.extend_from_slice(&1.5f64.to_le_bytes());
@@ -384,15 +535,16 @@ mod tests {
 
     #[test]
     fn refuses_a_list_longer_than_the_footer() {
-        // Field 1: list<struct> declaring 2^34 elements (long-form count) in a few bytes.
-        let m = [0x19, 0xfc, 0x80, 0x80, 0x80, 0x80, 0x40, 0x00, 0x00];
+        // Field 4 (row_groups): list<struct> declaring 2^34 elements (long-form count).
+        let m = [0x49, 0xfc, 0x80, 0x80, 0x80, 0x80, 0x40, 0x00, 0x00];
         let err = check(&file_with_footer(&m)).expect_err("refused");
         assert!(err.contains("declares 17179869184 elements"), "{err}");
     }
 
     #[test]
     fn refuses_a_string_longer_than_the_footer() {
-        let m = [0x18, 0xff, 0xff, 0x03, b'x', 0x00];
+        // Field 6 (created_by): a string declaring 65535 bytes.
+        let m = [0x68, 0xff, 0xff, 0x03, b'x', 0x00];
         let err = check(&file_with_footer(&m)).expect_err("refused");
         assert!(err.contains("declares 65535 elements"), "{err}");
     }
@@ -408,10 +560,24 @@ mod tests {
 
     #[test]
     fn refuses_nesting_without_end() {
-        let mut m = vec![0x1c; 100];
+        // An unknown struct field (id 11) holding struct fields 100 deep.
+        let mut m = vec![0xbc];
+        m.extend_from_slice(&[0x1c; 100]);
         m.push(0x00);
         let err = check(&file_with_footer(&m)).expect_err("refused");
         assert!(err.contains("deeper than"), "{err}");
+    }
+
+    /// The decoder reads a known field as its schema type whatever the wire says: field 2
+    /// (the schema list) sent as an i32 would be read as a list header, so it is refused.
+    #[test]
+    fn refuses_a_known_field_of_the_wrong_type() {
+        let m = [0x25, 0x02, 0x00];
+        let err = check(&file_with_footer(&m)).expect_err("refused");
+        assert!(
+            err.contains("FileMetaData field 2 has Thrift type 5"),
+            "{err}"
+        );
     }
 
     #[test]

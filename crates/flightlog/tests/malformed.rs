@@ -164,36 +164,40 @@ fn a_parquet_file_that_made_polars_panic_is_a_read_error() {
     }
 }
 
-/// Fuzzing found a 69 kB Parquet file whose footer declares a list of ~4e9 elements; polars
-/// reserved 17 GB for it and the process aborted where memory is limited (under the fuzzer's
-/// RSS limit, or `ulimit -v`). The footer check refuses it before polars sees it.
+/// Parquet files the `read_parquet` fuzz target made abort the process for want of memory:
+/// polars reserved what a field declared, 17 GB for a footer list, 2.3 GB for a page
+/// header's statistics string, 86 GB for a schema list. Each time the field had another
+/// Thrift type than its schema gives, which the decoder does not check (it reads a known
+/// field id as its schema type); the size check walks the same structures with the schema
+/// and refuses them before polars decodes anything. (Its length bounds are tested on
+/// synthetic footers in `parquet_sizes`.)
 #[test]
-fn a_parquet_footer_declaring_more_than_the_file_holds_is_refused_before_decoding() {
+fn parquet_files_that_exhausted_memory_are_refused_before_decoding() {
     use aerofit_flightlog::FlightLogError;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/fuzz_oom_declared_size.parquet");
-    match aerofit_flightlog::read(&path) {
-        Err(FlightLogError::Corrupt { action, detail, .. }) => {
-            assert_eq!(action, "checking the Parquet declared sizes");
-            assert!(detail.contains("declares 4008065270 elements"), "{detail}");
+    let cases = [
+        (
+            "fuzz_oom_declared_size.parquet",
+            "FileMetaData field 4 has Thrift type 6",
+        ),
+        (
+            "fuzz_oom_page_header.parquet",
+            "row group 0 column 8: PageHeader field 4 has Thrift type 13",
+        ),
+        (
+            "fuzz_oom_field_type.parquet",
+            "FileMetaData field 2 has Thrift type 7",
+        ),
+    ];
+    for (name, expected) in cases {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures")
+            .join(name);
+        match aerofit_flightlog::read(&path) {
+            Err(FlightLogError::Corrupt { action, detail, .. }) => {
+                assert_eq!(action, "checking the Parquet declared sizes", "{name}");
+                assert!(detail.contains(expected), "{name}: {detail}");
+            }
+            other => panic!("{name}: expected the size check to refuse it, got {other:?}"),
         }
-        other => panic!("expected the footer check to refuse it, got {other:?}"),
-    }
-}
-
-/// Fuzzing found a Parquet file whose page header declares a 2.3 GB string (the page's
-/// statistics): polars reserved it and the process aborted under the fuzzer's 2 GB limit.
-/// The walk of the page headers refuses it before polars decodes.
-#[test]
-fn a_parquet_page_header_declaring_more_than_its_chunk_holds_is_refused_before_decoding() {
-    use aerofit_flightlog::FlightLogError;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/fuzz_oom_page_header.parquet");
-    match aerofit_flightlog::read(&path) {
-        Err(FlightLogError::Corrupt { action, detail, .. }) => {
-            assert_eq!(action, "checking the Parquet declared sizes");
-            assert!(detail.contains("header declares"), "{detail}");
-        }
-        other => panic!("expected the size check to refuse it, got {other:?}"),
     }
 }
