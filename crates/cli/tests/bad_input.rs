@@ -190,9 +190,14 @@ fn bad_flight_logs_are_refused_naming_file_row_and_column() {
     // A Parquet file the fuzzer found to make polars panic.
     let corrupt = root().join("crates/flightlog/tests/fixtures/fuzz_corrupt_page.parquet");
     let p = write("corrupt.parquet", &std::fs::read(corrupt).expect("fixture"));
-    // (Polars reports it as an error or panics, by which page its pool decodes first; both
-    // end as this refusal.)
-    refused(&dir, &p, &model(), &["corrupt.parquet", "reading Parquet"]);
+    // (The size check refuses it before polars decodes: its page header is not what the
+    // Parquet schema says.)
+    refused(
+        &dir,
+        &p,
+        &model(),
+        &["corrupt.parquet", "checking the Parquet declared sizes"],
+    );
     let cut = &good[..good.len() - 40];
     let p = write("truncated.csv", cut.as_bytes());
     refused(&dir, &p, &model(), &["truncated.csv", "fields"]);
