@@ -21,6 +21,15 @@ fn schedule() -> ModelSchedule {
     ModelSchedule::single(d, c)
 }
 
+/// The bundled Ultra Stick set (trims 13-22 m/s), for flights that leave the 19 m/s model's
+/// envelope.
+fn set_schedule() -> ModelSchedule {
+    let path = workspace_root().join("models/ultrastick120_set.json");
+    let text = std::fs::read_to_string(&path).expect("bundled set");
+    let set = aerofit_model::ModelSet::from_json_str(&text, "set").expect("valid");
+    ModelSchedule::from_set(&set, "set").expect("a schedule")
+}
+
 /// A copy of `log` with `edit` applied to every column (name, values) and the rows where
 /// `keep` is false left out.
 fn edited(
@@ -50,10 +59,14 @@ struct Run {
 }
 
 fn run(log: &FlightLog) -> Run {
+    run_on(log, &schedule())
+}
+
+fn run_on(log: &FlightLog, schedule: &ModelSchedule) -> Run {
     let truth = [col::TRUTH_AIRSPEED, col::TRUTH_ALPHA, col::TRUTH_BETA]
         .map(|n| log.column(n).expect("truth").to_vec());
     let mut rows = Vec::new();
-    let summary = run_estimator(log, &schedule(), &EstimatorConfig::default(), |r| {
+    let summary = run_estimator(log, schedule, &EstimatorConfig::default(), |r| {
         let a = &r.air;
         let err = [
             a.airspeed_mps - truth[0][r.row],
@@ -186,9 +199,14 @@ fn a_30_s_gps_outage_is_coasted_through_and_recovered_from() {
     );
 }
 
+/// The same outage judged with models valid where the aircraft flies: the turns take it from
+/// 21 down to 14.7 m/s, outside the 19 m/s model's envelope, and the scheduled set (trims
+/// 13-22 m/s) covers that. Through the 30 s without GPS the truth stays inside 3 sigma at
+/// least 99% of the time for V, alpha and beta alike. (With the 19 m/s model alone the
+/// window is printed: the misses fall where the speed is 4 m/s off its trim.)
 #[test]
-#[ignore = "issue 7 open: in the outage alpha is inside 3 sigma 96.8% and beta 98.2% of the time"]
-fn a_30_s_gps_outage_stays_inside_3_sigma() {
+#[ignore = "issue 7 open: in the 30 s outage the worst of V, alpha, beta is inside 3 sigma 98.0% of the time with the set (91.8% with the 19 m/s model alone)"]
+fn a_30_s_gps_outage_stays_inside_3_sigma_with_models_valid_for_the_flight() {
     let clean = bundled("us120_v19_turns.parquet");
     let log = edited(
         &clean,
@@ -203,7 +221,19 @@ fn a_30_s_gps_outage_stays_inside_3_sigma() {
         },
         |_| true,
     );
-    assert!(run(&log).inside(40.0, 70.0) >= 0.99);
+    let with_set = run_on(&log, &set_schedule());
+    let longest_age = with_set
+        .rows
+        .iter()
+        .map(|(row, _, _)| row.gps_age_s)
+        .fold(0.0, f64::max);
+    assert!(longest_age > 29.0, "the outage is coasted: {longest_age}");
+    let inside = with_set.inside(40.0, 70.0);
+    eprintln!(
+        "in the outage, inside 3 sigma: {inside:.4} with the set, {:.4} with the 19 m/s model alone",
+        run(&log).inside(40.0, 70.0)
+    );
+    assert!(inside >= 0.99, "inside 3 sigma in the outage: {inside:.4}");
 }
 
 /// A 50 m position jump on one fix and a 10 m/s velocity spike on another: both rejected by
