@@ -3,13 +3,17 @@
 //! A Parquet file describes itself in Thrift compact-protocol structures: the footer
 //! (`FileMetaData`) and a header before every page. Their lists, maps, byte strings, page
 //! sizes and value counts carry their own lengths, and the decoder reserves memory for what
-//! they declare. Fuzzing found small files (under 150 kB) that declare a ~4e9-element list
-//! in the footer, and a 2.3 GB string in a page header, on which the process aborts for want
-//! of memory instead of returning an error. So before polars sees the file:
+//! they declare. Fuzzing found small files (12-150 kB) on which polars reserved 17 GB,
+//! 2.3 GB and 86 GB and the process aborted for want of memory instead of returning an
+//! error. Each time a known field came as another Thrift type than its schema gives: the
+//! decoder reads a known field id as its schema type whatever the bytes say, so it took
+//! other bytes for a list or string length. So before polars sees the file:
 //!
-//! - the footer and every page header are walked without interpreting them, and any list,
-//!   map or string that cannot fit in the bytes that remain is refused (every element takes
-//!   at least one byte, a string its length), as is nesting deeper than Parquet uses;
+//! - the footer and every page header are walked with the `parquet.thrift` schema of the
+//!   structs the decoder reads (`expected`); a known field of the wrong type is refused,
+//!   and so is any list, map or string that cannot fit in the bytes that remain (every
+//!   element takes at least one byte, a string its length), and nesting deeper than
+//!   Parquet uses;
 //! - every column chunk must lie inside the file, every page inside its chunk;
 //! - what decoding would hold, declared rows x columns x 8 bytes, each page's uncompressed
 //!   size and each page's value count x 8 bytes, must stay within a budget of
