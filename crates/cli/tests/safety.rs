@@ -96,9 +96,23 @@ fn an_interrupted_run_leaves_the_old_output_intact() {
     );
     let target = dir.join("estimate.csv");
     let model = root().join("models/ultrastick120_v19.json");
+    // A shell starts background jobs with SIGINT ignored, and children inherit that; so that
+    // the test means the same however it is launched, the run gets SIGINT's default action
+    // back through GNU env where that is available.
+    let reset_sigint = Command::new("env")
+        .args(["--default-signal=INT", "true"])
+        .status()
+        .is_ok_and(|s| s.success());
     for signal in ["-KILL", "-INT"] {
         std::fs::write(&target, "old estimate\n").expect("write");
-        let mut child = Command::new(env!("CARGO_BIN_EXE_aerofit"))
+        let mut command = if reset_sigint {
+            let mut c = Command::new("env");
+            c.args(["--default-signal=INT", env!("CARGO_BIN_EXE_aerofit")]);
+            c
+        } else {
+            Command::new(env!("CARGO_BIN_EXE_aerofit"))
+        };
+        let mut child = command
             .args([
                 "estimate",
                 "--model",
