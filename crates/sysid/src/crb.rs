@@ -19,9 +19,9 @@ pub(crate) const MAX_CORRELATION_LAG: usize = 100;
 /// scatter 2-5 times when modelling error colours them.
 ///
 /// Works from the evaluation's own weighted pass (sensitivities and residuals times
-/// R^-1/2), so M and the middle term come from the same parameters and R with no second
-/// simulation: with both sides weighted, the weighted autocovariance carries the remaining
-/// R^-1 R^-1.
+/// R^-1/2) and the inverse of its M that the iteration already formed (`m_inv`), so M and
+/// the middle term come from the same parameters and R with no second simulation: with
+/// both sides weighted, the weighted autocovariance carries the remaining R^-1 R^-1.
 ///
 /// # References
 /// Morelli & Klein, "Accuracy of aerodynamic model parameters estimated from flight test
@@ -29,11 +29,10 @@ pub(crate) const MAX_CORRELATION_LAG: usize = 100;
 pub(crate) fn coloured_residual_std(
     structure: &Structure,
     evaluation: &Evaluation,
-    cutoff: f64,
+    m_inv: &DMatrix<f64>,
 ) -> DVector<f64> {
     let n = structure.n_out();
-    let information = &evaluation.information;
-    let n_theta = information.nrows();
+    let n_theta = evaluation.information.nrows();
     let mut middle = DMatrix::zeros(n_theta, n_theta);
     for (k, pass) in evaluation.passes.iter().enumerate() {
         let local = Propagator::local(structure, k);
@@ -93,13 +92,7 @@ pub(crate) fn coloured_residual_std(
             }
         }
     }
-    let (m_inv, _) = pseudo_inverse_blocked(
-        information,
-        structure.n_shared(),
-        structure.n_per_maneuver(),
-        cutoff,
-    );
-    let cov = &m_inv * middle * &m_inv;
+    let cov = m_inv * middle * m_inv;
     cov.diagonal().map(|v| v.max(0.0).sqrt())
 }
 

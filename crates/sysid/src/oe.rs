@@ -177,10 +177,9 @@ pub fn fit_observed(
     let mut last_r_change = f64::INFINITY;
     let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
     let ml_cost = |r: &DVector<f64>| 0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>();
-    // Evaluation k is at the parameters after k - 1 accepted steps; the last one allowed
-    // only confirms convergence.
-    for evaluation in 1..=config.max_iterations + 1 {
-        let iteration = evaluation;
+    // Evaluation `iteration` is at the parameters after `iteration - 1` accepted steps; the
+    // last one allowed only confirms convergence.
+    for iteration in 1..=config.max_iterations + 1 {
         let ev = evaluate(structure, &p, maneuvers, &r)
             .map_err(|why| OeError::Diverged { iteration, why })?;
         // (3.41), with one inverse serving the step and the standard errors.
@@ -209,9 +208,9 @@ pub fn fit_observed(
             && last_r_change < config.r_rel_tol
             && step_over_std(&step) < config.step_over_std_tol
         {
-            return Ok(fitted.finish(p, theta, r, cost_history, evaluation - 1, &ev));
+            return Ok(fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv));
         }
-        if evaluation > config.max_iterations {
+        if iteration > config.max_iterations {
             break;
         }
         // Step halving until the cost falls (same R for the comparison), then
@@ -254,7 +253,7 @@ pub fn fit_observed(
         let Some((new_theta, new_p, rss)) = accepted else {
             // No descent along the Gauss-Newton direction: at the minimum to rounding.
             cost_history.push(ml_cost(&r));
-            return Ok(fitted.finish(p, theta, r, cost_history, evaluation - 1, &ev));
+            return Ok(fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv));
         };
         let gradient_scaled = ev
             .gradient
@@ -303,18 +302,21 @@ struct Fitted<'a> {
 
 impl Fitted<'_> {
     /// The result at the converged parameters: M and both kinds of standard error from the
-    /// evaluation at those parameters and the final R.
+    /// evaluation at those parameters and the final R, and the inverse of that M the
+    /// iteration formed.
     fn finish(
         &self,
         params: Parameters,
-        theta: DVector<f64>,
         r_hat: DVector<f64>,
         cost_history: Vec<f64>,
         iterations: usize,
         evaluation: &Evaluation,
+        m_inv: &DMatrix<f64>,
     ) -> OeResult {
         let theta_names = self.names.clone();
-        let theta_std = coloured_residual_std(self.structure, evaluation, self.cutoff);
+        // theta is what the parameters pack to (the iteration unpacked them from it).
+        let theta = self.structure.pack(&params);
+        let theta_std = coloured_residual_std(self.structure, evaluation, m_inv);
         let information = evaluation.information.clone();
         let theta_std_white = crb_std(&information, self.cutoff);
         OeResult {
