@@ -29,23 +29,26 @@ const OTHER_SEPARATORS: [char; 3] = [';', '\t', '|'];
 
 /// Splits one record (no line terminator) into raw fields, honouring `"` quoting.
 fn split_record(record: &str) -> Vec<String> {
-    let mut fields = Vec::new();
-    let mut field = String::new();
+    fields(record).map(Cow::into_owned).collect()
+}
+
+/// One field's text without its quoting: a `"` opens or closes a quoted run, and `""`
+/// inside one is a literal quote.
+fn unquote(field: &str) -> String {
+    let mut text = String::with_capacity(field.len());
     let mut in_quotes = false;
-    let mut chars = record.chars().peekable();
+    let mut chars = field.chars().peekable();
     while let Some(ch) = chars.next() {
         match ch {
             '"' if in_quotes && chars.peek() == Some(&'"') => {
-                field.push('"');
+                text.push('"');
                 chars.next();
             }
             '"' => in_quotes = !in_quotes,
-            ',' if !in_quotes => fields.push(std::mem::take(&mut field)),
-            _ => field.push(ch),
+            _ => text.push(ch),
         }
     }
-    fields.push(field);
-    fields
+    text
 }
 
 /// Parses one cell: empty (or blank) is `NaN`, otherwise a Rust `f64` literal (which includes
@@ -84,7 +87,7 @@ fn fields(record: &str) -> impl Iterator<Item = Cow<'_, str>> {
         let field = &text[..end];
         rest = (end < bytes.len()).then(|| &text[end + 1..]);
         Some(if quoted {
-            Cow::Owned(split_record(field).concat())
+            Cow::Owned(unquote(field))
         } else {
             Cow::Borrowed(field)
         })
