@@ -233,7 +233,7 @@ impl ModelDynamics {
         extra: &SVector<f64, 6>,
     ) -> Vector3<f64> {
         let e = euler_from_quat_ned_body(quat_ned_body);
-        let x_dot = self.rates_at(v_body_mps, omega_radps, quat_ned_body, u, extra);
+        let x_dot = self.derivative(v_body_mps, omega_radps, e.phi_rad, e.theta_rad, u) + extra;
         x_dot.fixed_rows::<3>(0) - gravity_body_mps2(e.phi_rad, e.theta_rad)
             + omega_radps.cross(v_body_mps)
     }
