@@ -128,7 +128,7 @@ impl FlightLog {
                 if bad {
                     return Err(FlightLogError::NonFinite {
                         file: self.file_label(),
-                        row: i + 1,
+                        row: self.file_row(i),
                         column: (*name).to_string(),
                     });
                 }
@@ -143,7 +143,7 @@ impl FlightLog {
                 if let Some((limit, hint)) = crossed {
                     return Err(FlightLogError::PhysicalRange {
                         file: self.file_label(),
-                        row: i + 1,
+                        row: self.file_row(i),
                         column: (*name).to_string(),
                         value: v,
                         limit,

@@ -190,93 +190,139 @@ fn check_header(file: &Path, names: &[String]) -> Result<(), FlightLogError> {
 /// Reads a CSV file into a [`RawTable`] (all layout and cell checks, none on time), in one
 /// pass: the first problem in reading order (row, then column) is the one reported.
 pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
-    let handle = std::fs::File::open(file).map_err(|e| io_err(file, "reading", e))?;
-    read_from(file, handle)
+    let mut rows = CsvRows::open(file)?;
+    rows.next_rows(usize::MAX)?
+        .ok_or_else(|| FlightLogError::NoRows {
+            file: file.to_path_buf(),
+        })
 }
 
-/// [`read_raw`] of `source`, with `file` the name the errors give.
-fn read_from(file: &Path, source: impl Read) -> Result<RawTable, FlightLogError> {
-    let mut reader = BufReader::with_capacity(1 << 16, source);
-    let head = reader.fill_buf().map_err(|e| io_err(file, "reading", e))?;
-    if head.starts_with(b"\xEF\xBB\xBF") {
-        reader.consume(3);
+/// A CSV file read a number of rows at a time: the header on opening, then
+/// [`CsvRows::next_rows`] (memory holds one record and the rows asked for).
+pub(crate) struct CsvRows {
+    records: Records<BufReader<Box<dyn Read + Send>>>,
+    names: Vec<String>,
+    /// Data rows read so far.
+    row: usize,
+    /// The first of a run of blank lines, refused unless only blank lines follow.
+    pending_blank: Option<usize>,
+}
+
+impl CsvRows {
+    /// Opens `file` and reads its header.
+    pub(crate) fn open(file: &Path) -> Result<Self, FlightLogError> {
+        let handle = std::fs::File::open(file).map_err(|e| io_err(file, "reading", e))?;
+        Self::from_reader(file, Box::new(handle))
     }
-    let mut records = Records {
-        reader,
-        bytes: Vec::with_capacity(1024),
-        lines: 0,
-        file: file.to_path_buf(),
-    };
-    let empty = || FlightLogError::EmptyFile {
-        file: file.to_path_buf(),
-    };
-    let names: Vec<String> = match records.next_record()? {
-        None => return Err(empty()),
-        Some((header, _)) => {
-            let blank = header.trim().is_empty();
-            let names = split_record(header);
-            if blank && records.rest_is_whitespace()? {
-                return Err(empty());
+
+    /// As [`CsvRows::open`] on `source`, with `file` the name the errors give.
+    fn from_reader(file: &Path, source: Box<dyn Read + Send>) -> Result<Self, FlightLogError> {
+        let mut reader = BufReader::with_capacity(1 << 16, source);
+        let head = reader.fill_buf().map_err(|e| io_err(file, "reading", e))?;
+        if head.starts_with(b"\xEF\xBB\xBF") {
+            reader.consume(3);
+        }
+        let mut records = Records {
+            reader,
+            bytes: Vec::with_capacity(1024),
+            lines: 0,
+            file: file.to_path_buf(),
+        };
+        let empty = || FlightLogError::EmptyFile {
+            file: file.to_path_buf(),
+        };
+        let names: Vec<String> = match records.next_record()? {
+            None => return Err(empty()),
+            Some((header, _)) => {
+                let blank = header.trim().is_empty();
+                let names = split_record(header);
+                if blank && records.rest_is_whitespace()? {
+                    return Err(empty());
+                }
+                names
             }
-            names
-        }
-    };
-    check_header(file, &names)?;
-    let width = names.len();
-    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); width];
-    // Blank lines are tolerated at the end of the file only; in the middle they would
-    // shift every later row number, so they are refused like any short row.
-    let mut pending_blank: Option<usize> = None;
-    let mut row = 0usize;
-    while let Some((record, _)) = records.next_record()? {
-        row += 1;
-        if record.is_empty() {
-            pending_blank.get_or_insert(row);
-            continue;
-        }
-        if let Some(blank) = pending_blank.take() {
-            return Err(FlightLogError::RaggedRow {
-                file: file.to_path_buf(),
-                row: blank,
-                expected: width,
-                found: 0,
-            });
-        }
-        let mut n_fields = 0usize;
-        let mut bad: Option<(usize, String)> = None;
-        for (j, field) in fields(record).enumerate() {
-            n_fields += 1;
-            if j >= width || bad.is_some() {
+        };
+        check_header(file, &names)?;
+        Ok(Self {
+            records,
+            names,
+            row: 0,
+            pending_blank: None,
+        })
+    }
+
+    /// The header's names.
+    pub(crate) fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Up to `max_rows` more rows, or `None` at the end of the file.
+    pub(crate) fn next_rows(
+        &mut self,
+        max_rows: usize,
+    ) -> Result<Option<RawTable>, FlightLogError> {
+        let file = self.records.file.clone();
+        let width = self.names.len();
+        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); width];
+        let mut taken = 0usize;
+        // Blank lines are tolerated at the end of the file only; in the middle they would
+        // shift every later row number, so they are refused like any short row.
+        while taken < max_rows {
+            let Some((record, _)) = self.records.next_record()? else {
+                break;
+            };
+            self.row += 1;
+            let row = self.row;
+            if record.is_empty() {
+                self.pending_blank.get_or_insert(row);
                 continue;
             }
-            match parse_cell(Some(&field)) {
-                Ok(v) => columns[j].push(v),
-                Err(()) => bad = Some((j, field.into_owned())),
+            if let Some(blank) = self.pending_blank.take() {
+                return Err(FlightLogError::RaggedRow {
+                    file,
+                    row: blank,
+                    expected: width,
+                    found: 0,
+                });
             }
+            let mut n_fields = 0usize;
+            let mut bad: Option<(usize, String)> = None;
+            for (j, field) in fields(record).enumerate() {
+                n_fields += 1;
+                if j >= width || bad.is_some() {
+                    continue;
+                }
+                match parse_cell(Some(&field)) {
+                    Ok(v) => columns[j].push(v),
+                    Err(()) => bad = Some((j, field.into_owned())),
+                }
+            }
+            if n_fields != width {
+                return Err(FlightLogError::RaggedRow {
+                    file,
+                    row,
+                    expected: width,
+                    found: n_fields,
+                });
+            }
+            if let Some((j, text)) = bad {
+                return Err(FlightLogError::NonNumeric {
+                    file,
+                    row,
+                    column: self.names[j].clone(),
+                    text,
+                });
+            }
+            taken += 1;
         }
-        if n_fields != width {
-            return Err(FlightLogError::RaggedRow {
-                file: file.to_path_buf(),
-                row,
-                expected: width,
-                found: n_fields,
-            });
+        if taken == 0 {
+            return Ok(None);
         }
-        if let Some((j, text)) = bad {
-            return Err(FlightLogError::NonNumeric {
-                file: file.to_path_buf(),
-                row,
-                column: names[j].clone(),
-                text,
-            });
-        }
+        Ok(Some(RawTable {
+            names: self.names.clone(),
+            columns,
+        }))
     }
-    if columns[0].is_empty() {
-        return Err(FlightLogError::NoRows {
-            file: file.to_path_buf(),
-        });
-    }
-    Ok(RawTable { names, columns })
 }
 
 /// Appends `x` so that parsing the text gives back the identical `f64` bits (NaN aside).
@@ -427,6 +473,36 @@ mod tests {
             expected.map(|(t, l)| (t.to_owned(), l)).to_vec(),
             "a quoted newline stays in its record"
         );
+    }
+
+    /// The whole table of `bytes`, as [`read_raw`] reads a file.
+    fn read_from(f: &Path, bytes: &[u8]) -> Result<RawTable, FlightLogError> {
+        CsvRows::from_reader(f, Box::new(std::io::Cursor::new(bytes.to_vec())))?
+            .next_rows(usize::MAX)?
+            .ok_or_else(|| FlightLogError::NoRows {
+                file: f.to_path_buf(),
+            })
+    }
+
+    #[test]
+    fn rows_come_in_chunks_numbered_in_the_file() {
+        let f = Path::new("t.csv");
+        let text = b"time_s,a\n0,1\n1,2\n2,3\n3,x\n";
+        let mut rows =
+            CsvRows::from_reader(f, Box::new(std::io::Cursor::new(text.to_vec()))).expect("header");
+        assert_eq!(rows.names(), ["time_s", "a"]);
+        let first = rows.next_rows(2).expect("rows 1-2").expect("some");
+        assert_eq!(first.columns, vec![vec![0.0, 1.0], vec![1.0, 2.0]]);
+        // The bad cell is in the second chunk; its row is the file's fourth.
+        assert!(matches!(
+            rows.next_rows(2),
+            Err(FlightLogError::NonNumeric { row: 4, .. })
+        ));
+        let mut rows =
+            CsvRows::from_reader(f, Box::new(std::io::Cursor::new(b"time_s\n0\n\n".to_vec())))
+                .expect("header");
+        assert!(rows.next_rows(1).expect("row").is_some());
+        assert!(rows.next_rows(1).expect("the end").is_none());
     }
 
     #[test]

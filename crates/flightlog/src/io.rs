@@ -1,13 +1,13 @@
 //! `read`, `read_mapped`, `write`: dispatch on the file extension, sidecar handling.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use crate::csv::{self, RawTable};
+use crate::csv::{self, CsvRows, RawTable};
 use crate::error::FlightLogError;
 use crate::log::FlightLog;
 use crate::mapping::ColumnMapping;
-use crate::meta::{read_sidecar, write_sidecar};
-use crate::parquet;
+use crate::meta::{Meta, read_sidecar, write_sidecar};
+use crate::parquet::{self, ParquetRows};
 
 /// The two storage formats of flight-log-v1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -72,6 +72,191 @@ pub fn read_mapped(path: &Path, mapping: &ColumnMapping) -> Result<FlightLog, Fl
     let raw = read_raw(path)?;
     let mapped = mapping.apply(path, raw)?;
     finish(path, mapped)
+}
+
+/// A flight log read a chunk of rows at a time, so that a command that streams (the
+/// estimator) holds one chunk, not the flight.
+///
+/// Each chunk is a [`FlightLog`] with the file's checks on its rows (layout, cells, time
+/// strictly increasing across chunks too) and errors that number rows in the file
+/// ([`FlightLog::first_row`]); [`FlightLog::require`] on a chunk checks that chunk's values.
+/// What only the whole file can tell is asked at its end: a sparse column empty in every row
+/// ([`LogChunks::never_sampled`]) and the duration ([`LogChunks::duration_s`]).
+#[derive(Debug)]
+pub struct LogChunks {
+    file: PathBuf,
+    rows: Rows,
+    names: Vec<String>,
+    meta: Option<Meta>,
+    rows_per_chunk: usize,
+    next_row: usize,
+    first_time_s: Option<f64>,
+    last_time_s: Option<f64>,
+    /// Per column (file order), whether any row read so far had a value.
+    sampled: Vec<bool>,
+    failed: bool,
+}
+
+enum Rows {
+    Csv(CsvRows),
+    Parquet(ParquetRows),
+}
+
+impl std::fmt::Debug for Rows {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Csv(_) => "Csv",
+            Self::Parquet(_) => "Parquet",
+        })
+    }
+}
+
+impl LogChunks {
+    /// Opens a flight log (`.csv` or `.parquet` by extension) and its sidecar, to be read
+    /// `rows_per_chunk` rows at a time (at least one).
+    ///
+    /// # Errors
+    /// As [`read`], for the header (or schema) and the sidecar; the rows' errors come with
+    /// the chunks.
+    pub fn open(path: &Path, rows_per_chunk: usize) -> Result<Self, FlightLogError> {
+        let rows = match format_of(path)? {
+            Format::Csv => Rows::Csv(CsvRows::open(path)?),
+            Format::Parquet => Rows::Parquet(ParquetRows::open(path)?),
+        };
+        let names = match &rows {
+            Rows::Csv(r) => r.names().to_vec(),
+            Rows::Parquet(r) => r.names().to_vec(),
+        };
+        Ok(Self {
+            file: path.to_path_buf(),
+            rows,
+            sampled: vec![false; names.len()],
+            names,
+            meta: read_sidecar(path)?,
+            rows_per_chunk: rows_per_chunk.max(1),
+            next_row: 0,
+            first_time_s: None,
+            last_time_s: None,
+            failed: false,
+        })
+    }
+
+    /// The file.
+    pub fn source(&self) -> &Path {
+        &self.file
+    }
+
+    /// The sidecar metadata, if there is a sidecar.
+    pub fn meta(&self) -> Option<&Meta> {
+        self.meta.as_ref()
+    }
+
+    /// The column names, in file order.
+    pub fn column_names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Checks that every one of `names` is a column of the file, naming all missing ones at
+    /// once (the header's answer; a sparse column that turns out empty in every row is told
+    /// at the end by [`LogChunks::never_sampled`]).
+    ///
+    /// # Errors
+    /// [`FlightLogError::MissingColumns`].
+    pub fn require_names(&self, names: &[&str]) -> Result<(), FlightLogError> {
+        let mut missing: Vec<String> = Vec::new();
+        for name in names {
+            if !self.names.iter().any(|n| n == name) && !missing.iter().any(|m| m == name) {
+                missing.push((*name).to_owned());
+            }
+        }
+        if missing.is_empty() {
+            Ok(())
+        } else {
+            Err(FlightLogError::MissingColumns {
+                file: self.file.clone(),
+                names: missing,
+            })
+        }
+    }
+
+    /// The next chunk of rows, `None` at the end of the file (and after an error).
+    ///
+    /// # Errors
+    /// As [`read`], naming the file's row.
+    pub fn next_chunk(&mut self) -> Result<Option<FlightLog>, FlightLogError> {
+        if self.failed {
+            return Ok(None);
+        }
+        let chunk = self.read_chunk();
+        self.failed = chunk.is_err();
+        chunk
+    }
+
+    fn read_chunk(&mut self) -> Result<Option<FlightLog>, FlightLogError> {
+        let raw = match &mut self.rows {
+            Rows::Csv(r) => r.next_rows(self.rows_per_chunk)?,
+            Rows::Parquet(r) => r.next_rows(self.rows_per_chunk)?,
+        };
+        let Some(raw) = raw else {
+            if self.next_row == 0 {
+                return Err(FlightLogError::NoRows {
+                    file: self.file.clone(),
+                });
+            }
+            return Ok(None);
+        };
+        for (seen, values) in self.sampled.iter_mut().zip(&raw.columns) {
+            *seen = *seen || values.iter().any(|v| !v.is_nan());
+        }
+        let log = FlightLog::from_chunk(
+            &self.file,
+            raw.names,
+            raw.columns,
+            Some((self.next_row, self.last_time_s)),
+        )?;
+        let t = log.time_s();
+        self.first_time_s.get_or_insert(t[0]);
+        self.last_time_s = Some(t[t.len() - 1]);
+        self.next_row += log.len();
+        Ok(Some(log))
+    }
+
+    /// Rows read so far.
+    pub fn rows_read(&self) -> usize {
+        self.next_row
+    }
+
+    /// Last minus first time of the rows read so far \[s\] (0 before two rows).
+    pub fn duration_s(&self) -> f64 {
+        match (self.first_time_s, self.last_time_s) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
+    }
+
+    /// Of `names`, the sparse columns ([`crate::columns::is_sparse`]) with no value in any
+    /// row read so far: at the end of the file, the ones the spec counts as absent.
+    pub fn never_sampled(&self, names: &[&str]) -> Vec<String> {
+        names
+            .iter()
+            .filter(|n| crate::columns::is_sparse(n))
+            .filter(|n| {
+                self.names
+                    .iter()
+                    .zip(&self.sampled)
+                    .any(|(name, seen)| name == *n && !seen)
+            })
+            .map(|n| (*n).to_owned())
+            .collect()
+    }
+}
+
+impl Iterator for LogChunks {
+    type Item = Result<FlightLog, FlightLogError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        self.next_chunk().transpose()
+    }
 }
 
 /// Writes a log, `.csv` or `.parquet` by extension, atomically (see

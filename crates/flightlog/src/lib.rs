@@ -74,7 +74,7 @@ pub use checks::{
     THROTTLE_RANGE,
 };
 pub use error::{FlightLogError, IN_MEMORY};
-pub use io::{read, read_mapped, write};
+pub use io::{LogChunks, read, read_mapped, write};
 pub use log::{FlightLog, Resample, SparseSeries};
 pub use mapping::{CUSTOM_PREFIX, ColumnMap, ColumnMapping};
 pub use meta::{Meta, sidecar_path};

@@ -13,12 +13,20 @@ use crate::meta::Meta;
 ///
 /// Invariants, kept by every constructor: `time_s` is non-empty, finite and strictly increasing,
 /// every column has the same length, and names are unique and non-empty.
+///
+/// A log can also be one chunk of a longer file, as [`crate::LogChunks`] reads it: then its
+/// errors number rows in the file ([`FlightLog::first_row`]), and a sparse column empty in
+/// every row of the chunk is still present (the file may have samples elsewhere).
 #[derive(Clone, Debug)]
 pub struct FlightLog {
     names: Vec<String>,
     columns: Vec<Vec<f64>>,
     source: Option<PathBuf>,
     meta: Option<Meta>,
+    /// 0-based row of the file this log's first row is.
+    first_row: usize,
+    /// Whether this is a chunk of a longer file.
+    chunk: bool,
 }
 
 /// The samples of one column at the rows where it is not empty (a sparse column's real samples).
@@ -42,29 +50,40 @@ pub enum Resample {
     Linear,
 }
 
-/// Checks a time base: non-empty, finite, strictly increasing. `file` labels the errors.
-pub(crate) fn check_time(file: &Path, time_s: &[f64]) -> Result<(), FlightLogError> {
+/// Checks a time base: non-empty, finite, strictly increasing, and after `previous_s` (the
+/// last time of the file's rows before these). `file` labels the errors; the rows are the
+/// file's from 0-based `first_row` on.
+pub(crate) fn check_time(
+    file: &Path,
+    time_s: &[f64],
+    first_row: usize,
+    previous_s: Option<f64>,
+) -> Result<(), FlightLogError> {
     if time_s.is_empty() {
         return Err(FlightLogError::NoRows {
             file: file.to_path_buf(),
         });
     }
-    for (i, t) in time_s.iter().enumerate() {
+    let mut previous = previous_s;
+    for (i, &t) in time_s.iter().enumerate() {
         if !t.is_finite() {
             return Err(FlightLogError::NonFinite {
                 file: file.to_path_buf(),
-                row: i + 1,
+                row: first_row + i + 1,
                 column: TIME_S.to_string(),
             });
         }
-        if i > 0 && *t <= time_s[i - 1] {
+        if let Some(before) = previous
+            && t <= before
+        {
             return Err(FlightLogError::TimeNotIncreasing {
                 file: file.to_path_buf(),
-                row: i + 1,
-                previous_s: time_s[i - 1],
-                time_s: *t,
+                row: first_row + i + 1,
+                previous_s: before,
+                time_s: t,
             });
         }
+        previous = Some(t);
     }
     Ok(())
 }
@@ -76,12 +95,14 @@ impl FlightLog {
     /// [`FlightLogError::NoRows`] if `time_s` is empty, [`FlightLogError::NonFinite`] for a NaN
     /// or infinite time, [`FlightLogError::TimeNotIncreasing`] where time does not increase.
     pub fn new(time_s: Vec<f64>) -> Result<Self, FlightLogError> {
-        check_time(Path::new(IN_MEMORY), &time_s)?;
+        check_time(Path::new(IN_MEMORY), &time_s, 0, None)?;
         Ok(Self {
             names: vec![TIME_S.to_string()],
             columns: vec![time_s],
             source: None,
             meta: None,
+            first_row: 0,
+            chunk: false,
         })
     }
 
@@ -91,6 +112,18 @@ impl FlightLog {
         names: Vec<String>,
         columns: Vec<Vec<f64>>,
     ) -> Result<Self, FlightLogError> {
+        Self::from_chunk(file, names, columns, None)
+    }
+
+    /// As [`FlightLog::from_columns`], for rows of `file` that are one chunk of it: `chunk`
+    /// gives the file's 0-based row of the first one and the time of the row before it.
+    pub(crate) fn from_chunk(
+        file: &Path,
+        names: Vec<String>,
+        columns: Vec<Vec<f64>>,
+        chunk: Option<(usize, Option<f64>)>,
+    ) -> Result<Self, FlightLogError> {
+        let (first_row, previous_s) = chunk.unwrap_or((0, None));
         let Some(i_time) = names.iter().position(|n| n == TIME_S) else {
             return Err(FlightLogError::MissingColumns {
                 file: file.to_path_buf(),
@@ -101,17 +134,30 @@ impl FlightLog {
         let mut columns = columns;
         let time_name = names.remove(i_time);
         let time = columns.remove(i_time);
-        check_time(file, &time)?;
+        check_time(file, &time, first_row, previous_s)?;
         let mut log = Self {
             names: vec![time_name],
             columns: vec![time],
             source: Some(file.to_path_buf()),
             meta: None,
+            first_row,
+            chunk: chunk.is_some(),
         };
         for (name, values) in names.into_iter().zip(columns) {
             log.push_column(&name, values)?;
         }
         Ok(log)
+    }
+
+    /// The file's 0-based row of this log's first row: 0 for a whole log, where the chunk
+    /// starts for one chunk of a file ([`crate::LogChunks`]).
+    pub fn first_row(&self) -> usize {
+        self.first_row
+    }
+
+    /// The 1-based row of the file that row `i` of this log is, as errors number rows.
+    pub(crate) fn file_row(&self, i: usize) -> usize {
+        self.first_row + i + 1
     }
 
     /// The path used to label errors: the source file, or [`IN_MEMORY`].
@@ -174,10 +220,12 @@ impl FlightLog {
     }
 
     /// The column's values, or `None` if it is absent, or if it is a sparse column
-    /// ([`columns::is_sparse`]) that is empty in every row (the spec counts that as absent).
+    /// ([`columns::is_sparse`]) that is empty in every row (the spec counts that as absent;
+    /// not in a chunk of a longer file, whose other rows may have samples: there the reader of
+    /// the chunks tells an all-empty column at the end of the file).
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         let values = &self.columns[self.index(name)?];
-        if columns::is_sparse(name) && values.iter().all(|v| v.is_nan()) {
+        if !self.chunk && columns::is_sparse(name) && values.iter().all(|v| v.is_nan()) {
             return None;
         }
         Some(values)
@@ -270,7 +318,7 @@ impl FlightLog {
         if let Some(k) = s.values.iter().position(|v| v.is_infinite()) {
             return Err(FlightLogError::NonFinite {
                 file: self.file_label(),
-                row: s.row[k] + 1,
+                row: self.file_row(s.row[k]),
                 column: name.to_string(),
             });
         }
@@ -324,6 +372,8 @@ impl FlightLog {
                 .collect(),
             source: self.source.clone(),
             meta: self.meta.clone(),
+            first_row: self.first_row + start,
+            chunk: self.chunk,
         })
     }
 

@@ -15,6 +15,8 @@
 //!   element takes at least one byte, a string its length), and nesting deeper than
 //!   Parquet uses;
 //! - every column chunk must lie inside the file, every page inside its chunk;
+//! - the walk reads the file piece by piece (the footer, then one page header at a time),
+//!   so the check itself holds no more than those;
 //! - what decoding would hold, declared rows x columns x 8 bytes, each page's uncompressed
 //!   size and each page's value count x 8 bytes, must stay within a budget of
 //!   max(256 MiB, 64 x the file's size). Flight data (noisy floats) compresses far less
@@ -36,33 +38,104 @@ const MIN_DECODE_BUDGET: u64 = 256 << 20;
 /// Decode budget per byte of file.
 const DECODE_BUDGET_PER_BYTE: u64 = 64;
 
+/// Largest page header read [bytes]: Parquet writes tens of bytes (a few kB with long
+/// statistics); a header that does not end within this is refused.
+const MAX_PAGE_HEADER: usize = 16 << 20;
+
+/// First read of a page header [bytes], doubled while the header runs past it.
+const PAGE_HEADER_READ: usize = 1 << 10;
+
+/// Random access to a file's bytes: held in memory, or read piece by piece from the file so
+/// that the check holds the footer and one page header at a time, never the file.
+pub(crate) trait ByteSource {
+    /// Length of the file [bytes].
+    fn len(&self) -> u64;
+    /// The `n` bytes from `at` (the caller keeps `at + n <= len`).
+    fn read(&mut self, at: u64, n: usize) -> Result<Vec<u8>, String>;
+}
+
+impl ByteSource for &[u8] {
+    fn len(&self) -> u64 {
+        <[u8]>::len(self) as u64
+    }
+
+    fn read(&mut self, at: u64, n: usize) -> Result<Vec<u8>, String> {
+        let at = usize::try_from(at).map_err(|_| format!("offset {at} out of range"))?;
+        self.get(at..at.saturating_add(n))
+            .map(<[u8]>::to_vec)
+            .ok_or_else(|| format!("bytes {at}..{} past the end", at.saturating_add(n)))
+    }
+}
+
+/// A file read with `Seek` and `Read`.
+pub(crate) struct FileSource<F> {
+    file: F,
+    len: u64,
+}
+
+impl<F: std::io::Read + std::io::Seek> FileSource<F> {
+    /// `file`, of `len` bytes.
+    pub(crate) fn new(file: F, len: u64) -> Self {
+        Self { file, len }
+    }
+}
+
+impl<F: std::io::Read + std::io::Seek> ByteSource for FileSource<F> {
+    fn len(&self) -> u64 {
+        self.len
+    }
+
+    fn read(&mut self, at: u64, n: usize) -> Result<Vec<u8>, String> {
+        let mut buf = vec![0u8; n];
+        self.file
+            .seek(std::io::SeekFrom::Start(at))
+            .and_then(|_| self.file.read_exact(&mut buf))
+            .map_err(|e| format!("reading bytes {at}..{}: {e}", at.saturating_add(n as u64)))?;
+        Ok(buf)
+    }
+}
+
 /// Checks the declared sizes of the Parquet file held in `bytes` (see the module docs).
 /// `Err` says what is wrong, for a [`crate::FlightLogError::Corrupt`].
+#[cfg(test)]
 pub(crate) fn check(bytes: &[u8]) -> Result<(), String> {
-    if bytes.len() < 12 || &bytes[..4] != MAGIC || &bytes[bytes.len() - 4..] != MAGIC {
+    check_source(&mut { bytes })
+}
+
+/// Checks the declared sizes of the Parquet file `source` reads (see the module docs).
+/// `Err` says what is wrong, for a [`crate::FlightLogError::Corrupt`].
+pub(crate) fn check_source(source: &mut impl ByteSource) -> Result<(), String> {
+    let file_len = source.len();
+    if file_len < 12 || source.read(0, 4)? != *MAGIC || source.read(file_len - 4, 4)? != *MAGIC {
         return Err("not a Parquet file (no PAR1 magic at both ends)".to_owned());
     }
-    let length_at = bytes.len() - 8;
+    let length_at = file_len - 8;
     let mut length = [0u8; 4];
-    length.copy_from_slice(&bytes[length_at..length_at + 4]);
-    let declared = u32::from_le_bytes(length) as usize;
+    length.copy_from_slice(&source.read(length_at, 4)?);
+    let declared = u64::from(u32::from_le_bytes(length));
     if declared > length_at - 4 {
         return Err(format!(
             "the footer declares {declared} bytes but the file has {} before it",
             length_at - 4
         ));
     }
+    // `declared` fits in u32, so in usize.
+    let footer_bytes = source.read(length_at - declared, declared as usize)?;
     let footer = Reader {
-        bytes: &bytes[length_at - declared..length_at],
+        bytes: &footer_bytes,
         at: 0,
     }
     .read_struct(Kind::FileMetaData, 0)?;
-    let budget = MIN_DECODE_BUDGET.max(DECODE_BUDGET_PER_BYTE.saturating_mul(bytes.len() as u64));
-    check_row_groups(bytes, &footer, budget)
+    let budget = MIN_DECODE_BUDGET.max(DECODE_BUDGET_PER_BYTE.saturating_mul(file_len));
+    check_row_groups(source, &footer, budget)
 }
 
 /// `FileMetaData.row_groups` (field 4): each group's rows, and each column chunk's pages.
-fn check_row_groups(bytes: &[u8], footer: &Struct, budget: u64) -> Result<(), String> {
+fn check_row_groups(
+    source: &mut impl ByteSource,
+    footer: &Struct,
+    budget: u64,
+) -> Result<(), String> {
     let mut decoded: u64 = 0;
     for (g, group) in footer.list(4).iter().enumerate() {
         let Node::Struct(group) = group else {
@@ -77,7 +150,7 @@ fn check_row_groups(bytes: &[u8], footer: &Struct, budget: u64) -> Result<(), St
             return Err(format!(
                 "row group {g} brings the declared table to {decoded} bytes decoded ({rows} rows x {} columns), more than {budget} for a file of {} bytes",
                 columns.len(),
-                bytes.len()
+                source.len()
             ));
         }
         for (c, chunk) in columns.iter().enumerate() {
@@ -88,16 +161,46 @@ fn check_row_groups(bytes: &[u8], footer: &Struct, budget: u64) -> Result<(), St
             let Some(Node::Struct(meta)) = meta else {
                 return Err(format!("row group {g} column {c} has no column metadata"));
             };
-            check_chunk(bytes, meta, budget)
+            check_chunk(source, meta, budget)
                 .map_err(|why| format!("row group {g} column {c}: {why}"))?;
         }
     }
     Ok(())
 }
 
+/// The page header at `at` of a chunk ending at `end`, and its length: read in a window that
+/// doubles while the header runs past it, up to the chunk's end or [`MAX_PAGE_HEADER`].
+fn page_header_at(
+    source: &mut impl ByteSource,
+    at: u64,
+    end: u64,
+) -> Result<(Struct, usize), String> {
+    let left = end - at;
+    let mut window = PAGE_HEADER_READ;
+    loop {
+        let n = usize::try_from(left).map_or(window, |left| left.min(window));
+        let bytes = source.read(at, n)?;
+        let mut reader = Reader {
+            bytes: &bytes,
+            at: 0,
+        };
+        match reader.read_struct(Kind::PageHeader, 0) {
+            Ok(header) => return Ok((header, reader.at)),
+            Err(why) if (n as u64) == left || n >= MAX_PAGE_HEADER => {
+                return Err(if n >= MAX_PAGE_HEADER {
+                    format!("a page header runs past {MAX_PAGE_HEADER} bytes ({why})")
+                } else {
+                    why
+                });
+            }
+            Err(_) => window = window.saturating_mul(2),
+        }
+    }
+}
+
 /// One column chunk (`ColumnMetaData`: 5 num_values, 7 total_compressed_size,
 /// 9 data_page_offset, 11 dictionary_page_offset): its pages, up to its value count.
-fn check_chunk(bytes: &[u8], meta: &Struct, budget: u64) -> Result<(), String> {
+fn check_chunk(source: &mut impl ByteSource, meta: &Struct, budget: u64) -> Result<(), String> {
     let field = |id: i16| meta.int(id);
     let num_values = field(5).unwrap_or(0);
     let compressed = field(7).unwrap_or(0);
@@ -106,28 +209,24 @@ fn check_chunk(bytes: &[u8], meta: &Struct, budget: u64) -> Result<(), String> {
         Some(dict) if dict > 0 && dict < data_offset => dict,
         _ => data_offset,
     };
-    let (Ok(start), Ok(compressed)) = (usize::try_from(start), usize::try_from(compressed)) else {
+    let (Ok(start), Ok(compressed)) = (u64::try_from(start), u64::try_from(compressed)) else {
         return Err(format!("offset {start} or size {compressed} is negative"));
     };
+    let file_len = source.len();
     let end = start
         .checked_add(compressed)
-        .filter(|&e| e <= bytes.len())
+        .filter(|&e| e <= file_len)
         .ok_or_else(|| {
             format!(
-                "chunk {start}..{} runs past the file's {} bytes",
+                "chunk {start}..{} runs past the file's {file_len} bytes",
                 start.saturating_add(compressed),
-                bytes.len()
             )
         })?;
     let mut at = start;
     let mut seen_values: i64 = 0;
     while at < end && seen_values < num_values {
-        let mut reader = Reader {
-            bytes: &bytes[at..end],
-            at: 0,
-        };
-        let header = reader.read_struct(Kind::PageHeader, 0)?;
-        at += reader.at;
+        let (header, header_len) = page_header_at(source, at, end)?;
+        at += header_len as u64;
         // PageHeader: 2 uncompressed_page_size, 3 compressed_page_size; 5 data page, 7
         // dictionary page, 8 data page v2 headers, each with num_values as field 1.
         let uncompressed = header.int(2).unwrap_or(0);
@@ -146,7 +245,7 @@ fn check_chunk(bytes: &[u8], meta: &Struct, budget: u64) -> Result<(), String> {
                 "a page declares {uncompressed} bytes uncompressed and {page_values} values, more than the decode budget of {budget} bytes"
             ));
         }
-        let page_size = usize::try_from(page_size)
+        let page_size = u64::try_from(page_size)
             .ok()
             .filter(|&p| p <= end - at)
             .ok_or_else(|| format!("a page of {page_size} bytes runs past its chunk"))?;
