@@ -7,11 +7,16 @@
 
 use crate::airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement};
 use crate::dynamics::{InputColumns, Inputs, N_INPUTS};
-use crate::schedule::{ActiveModels, ModelSchedule};
+use crate::run::{
+    ALIGN_MIN_SPEED_MPS, CleanRow, InsStep, InsStream, Lookahead, NedFrame, SensorColumns,
+    SensorRow,
+};
+use crate::schedule::{ActiveModels, ModelSchedule, ScheduleCursor};
 use crate::single::SingleFilter;
-use crate::{AirDataError, AirDataTuning, ImuGpsRows, Innovation, Ins, InsConfig, InsStream};
-use aerofit_flightlog::FlightLog;
+use crate::{AirDataError, AirDataTuning, GpsFix, Innovation, Ins, InsConfig};
+use aerofit_flightlog::{FlightLog, FlightLogError, IN_MEMORY};
 use nalgebra::Vector3;
+use std::path::PathBuf;
 
 /// Which filter structure estimates the air data.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -108,71 +113,88 @@ pub struct RunSummary {
     pub out_of_envelope_rows: u64,
 }
 
-/// The model's input columns, with sparse ones (rpm) held between samples.
-struct InputReader<'a> {
-    columns: [Option<&'a [f64]>; N_INPUTS],
+/// The model's inputs row by row: sparse ones (rpm) held between samples, and how long each
+/// surface has read exactly the same value.
+#[derive(Clone, Debug)]
+struct InputTracker {
+    /// Which slots the model has.
+    present: [bool; N_INPUTS],
+    /// Whether each slot has had a sample.
+    seen: [bool; N_INPUTS],
+    /// The last sample of each slot (zero before the first).
     held: Inputs,
-    /// Row of the last sample of the propulsion input (rpm or thrust).
-    last_propulsion_row: Option<usize>,
-    /// Per input, the first row of the current run of identical values.
-    same_since_row: [usize; N_INPUTS],
+    /// The previous row's raw values (bit-compared for a frozen reading).
+    previous: Option<Inputs>,
+    /// Per slot, the time the current run of identical values started \[s\].
+    same_since_s: [f64; N_INPUTS],
+    /// Time of the last propulsion-input (rpm or thrust) sample \[s\].
+    last_propulsion_s: Option<f64>,
+    /// Time of the flight's first row \[s\].
+    first_time_s: Option<f64>,
 }
 
-impl<'a> InputReader<'a> {
-    fn new(log: &'a FlightLog, names: &InputColumns) -> Result<Self, AirDataError> {
-        let needed: Vec<&str> = names.0.iter().flatten().map(String::as_str).collect();
-        log.require(&needed)?;
-        let mut held = Inputs::zeros();
-        let columns = std::array::from_fn(|i| {
-            let c = names.0[i].as_deref().and_then(|n| log.column(n));
-            // Before a sparse column's first sample, hold that first sample.
-            if let Some(first) = c.and_then(|c| c.iter().copied().find(|v| v.is_finite())) {
-                held[i] = first;
+impl InputTracker {
+    fn new(columns: &InputColumns) -> Self {
+        Self {
+            present: std::array::from_fn(|i| columns.0[i].is_some()),
+            seen: [false; N_INPUTS],
+            held: Inputs::zeros(),
+            previous: None,
+            same_since_s: [0.0; N_INPUTS],
+            last_propulsion_s: None,
+            first_time_s: None,
+        }
+    }
+
+    /// Takes row `raw`'s inputs at `time_s` and returns the inputs in force.
+    fn update(&mut self, time_s: f64, raw: &Inputs) -> Inputs {
+        if self.first_time_s.is_none() {
+            self.first_time_s = Some(time_s);
+            self.same_since_s = [time_s; N_INPUTS];
+        }
+        for i in 0..N_INPUTS {
+            let v = raw[i];
+            if !(self.present[i] && v.is_finite()) {
+                continue;
             }
-            c
-        });
-        Ok(Self {
-            columns,
-            held,
-            last_propulsion_row: None,
-            same_since_row: [0; N_INPUTS],
-        })
+            let same = self.previous.is_some_and(|p| p[i].to_bits() == v.to_bits());
+            if !same {
+                self.same_since_s[i] = time_s;
+            }
+            self.held[i] = v;
+            self.seen[i] = true;
+            if i == 3 {
+                self.last_propulsion_s = Some(time_s);
+            }
+        }
+        self.previous = Some(*raw);
+        self.held
+    }
+
+    /// Whether every input the model has has had a sample.
+    fn all_seen(&self) -> bool {
+        (0..N_INPUTS).all(|i| self.seen[i] || !self.present[i])
     }
 
     /// How long each surface (the dense inputs) has read exactly the same value \[s\]. A live
     /// potentiometer's noise never repeats itself for long; a frozen reading does.
-    fn frozen_s(&self, k: usize, time_s: &[f64]) -> [f64; N_INPUTS] {
+    fn frozen_s(&self, time_s: f64) -> [f64; N_INPUTS] {
         std::array::from_fn(|i| {
             if i == 3 {
                 0.0
             } else {
-                time_s[k] - time_s[self.same_since_row[i]]
+                time_s - self.same_since_s[i]
             }
         })
     }
 
-    /// Time of the last propulsion-input sample seen \[s\] (the first row's time before any).
-    fn last_sparse_s(&self, time_s: &[f64]) -> f64 {
-        time_s[self.last_propulsion_row.unwrap_or(0)]
-    }
-
-    /// Inputs at row `k`.
-    fn at(&mut self, k: usize) -> Inputs {
-        for (i, c) in self.columns.iter().enumerate() {
-            if let Some(c) = c
-                && c[k].is_finite()
-            {
-                let same = k > 0 && c[k - 1].to_bits() == c[k].to_bits();
-                if !same {
-                    self.same_since_row[i] = k;
-                }
-                self.held[i] = c[k];
-                if i == 3 {
-                    self.last_propulsion_row = Some(k);
-                }
-            }
-        }
-        self.held
+    /// Time since the last propulsion-input sample \[s\] (since the first row before any).
+    fn propulsion_age_s(&self, time_s: f64) -> f64 {
+        time_s
+            - self
+                .last_propulsion_s
+                .or(self.first_time_s)
+                .unwrap_or(time_s)
     }
 }
 
@@ -185,45 +207,56 @@ pub fn run_estimator(
     log: &FlightLog,
     schedule: &ModelSchedule,
     cfg: &EstimatorConfig,
-    sink: impl FnMut(&EstimateRow) -> Result<(), AirDataError>,
+    mut sink: impl FnMut(&EstimateRow) -> Result<(), AirDataError>,
 ) -> Result<RunSummary, AirDataError> {
-    cfg.tuning
-        .check()
-        .map_err(|message| AirDataError::Tuning { message })?;
-    // Every column the run needs, checked at once so that all the missing ones are named.
-    let needed: Vec<&str> = aerofit_flightlog::columns::IMU
-        .iter()
-        .chain(aerofit_flightlog::columns::GPS)
-        .copied()
-        .chain(
-            schedule
-                .input_columns()
-                .0
-                .iter()
-                .flatten()
-                .map(String::as_str),
-        )
-        .collect();
-    log.require(&needed)?;
-    let summary = match cfg.architecture {
-        Architecture::Cascaded => run_cascaded(log, schedule, cfg, sink)?,
-        Architecture::Single => run_single(log, schedule, cfg, sink)?,
-    };
-    // An INS that rejects a large share of the GPS fixes is not being fed what the log's
-    // column names promise (a gyro in deg/s, an accelerometer in g): say so rather than
-    // hand over estimates built on it.
-    if summary.gps_fixes >= 20
-        && summary.gps_rejected as f64 > MAX_GPS_REJECTED_FRACTION * summary.gps_fixes as f64
-    {
-        return Err(AirDataError::ImuGpsInconsistent {
-            file: log
-                .source()
-                .map_or_else(|| "<in-memory log>".to_owned(), |p| p.display().to_string()),
-            rejected: summary.gps_rejected,
-            fixes: summary.gps_fixes,
-        });
+    run_estimator_on_chunks(
+        std::iter::once(Ok::<_, AirDataError>(log)),
+        schedule,
+        cfg,
+        |chunk| vec![(); chunk.len()],
+        |row, ()| sink(row),
+    )
+}
+
+/// Runs the estimator over a flight that comes in chunks of rows (as
+/// [`aerofit_flightlog::LogChunks`] reads a file), holding one chunk at a time: memory does
+/// not grow with the flight. `tags(chunk)` picks what the caller wants of each row of a
+/// chunk (its reference values, say), one per row; `sink` gets a row's back with its
+/// estimate (which comes one row later, see [`Lookahead`]).
+///
+/// # Errors
+/// A chunk's error; missing columns (a sparse one, GPS or rpm, is refused as missing when it
+/// has no sample in the whole flight); no alignment; a numerical failure; the sink's error.
+pub fn run_estimator_on_chunks<L, T, E>(
+    chunks: impl IntoIterator<Item = Result<L, E>>,
+    schedule: &ModelSchedule,
+    cfg: &EstimatorConfig,
+    mut tags: impl FnMut(&FlightLog) -> Vec<T>,
+    mut sink: impl FnMut(&EstimateRow, T) -> Result<(), AirDataError>,
+) -> Result<RunSummary, AirDataError>
+where
+    L: std::borrow::Borrow<FlightLog>,
+    AirDataError: From<E>,
+{
+    let mut estimator = Estimator::new(schedule, cfg)?;
+    let mut file: Option<String> = None;
+    for chunk in chunks {
+        let chunk = chunk?;
+        let log: &FlightLog = chunk.borrow();
+        file.get_or_insert_with(|| file_label(log));
+        let columns = SensorColumns::new(log, schedule.input_columns())?;
+        let tags = tags(log);
+        assert_eq!(tags.len(), columns.len(), "one tag per row of a chunk");
+        for (i, tag) in tags.into_iter().enumerate() {
+            estimator.push(columns.row(i), tag, &mut sink)?;
+        }
     }
-    Ok(summary)
+    estimator.finish(file.as_deref().unwrap_or(IN_MEMORY), &mut sink)
+}
+
+fn file_label(log: &FlightLog) -> String {
+    log.source()
+        .map_or_else(|| IN_MEMORY.to_owned(), |p| p.display().to_string())
 }
 
 /// A surface reading that has not changed by a single bit for this long is taken as a
@@ -250,228 +283,409 @@ fn airborne(v_ned_mps: &Vector3<f64>, schedule: &ModelSchedule, tuning: &AirData
         || -v_ned_mps.z >= tuning.start_climb_rate_mps
 }
 
-/// The single filter over `log` (thesis Sec. 4.1): model time update at every IMU row with
-/// the gyro and accelerometer update, GPS velocity at each fix.
-fn run_single(
-    log: &FlightLog,
-    schedule: &ModelSchedule,
-    cfg: &EstimatorConfig,
-    mut sink: impl FnMut(&EstimateRow) -> Result<(), AirDataError>,
-) -> Result<RunSummary, AirDataError> {
-    let mut inputs = InputReader::new(log, schedule.input_columns())?;
-    let rows = ImuGpsRows::new(log)?;
-    let uses_thrust = schedule.input_columns().0[3].as_deref() == Some("thrust_n");
-    let mut summary = RunSummary::default();
-    let mut scheduler = schedule.cursor();
-    let mut filter: Option<SingleFilter> = None;
-    let mut airspeed_mps = 0.0;
-    let mut u_prev = inputs.at(rows.align_row());
-    let mut last_fix_s = f64::NEG_INFINITY;
-    for k in rows.align_row()..log.len() {
-        let u_now = inputs.at(k);
-        let u_mean = (u_prev + u_now) * 0.5;
-        u_prev = u_now;
-        let (gyro, accel) = rows.imu(k);
-        let fix = rows.fix(k);
-        summary.imu_spikes += u64::from(rows.is_spike(k));
-        if fix.is_some() {
-            last_fix_s = rows.time_s(k);
-        }
-        let ctx = RowContext {
-            row: k,
-            time_s: rows.time_s(k),
-            gps_age_s: rows.time_s(k) - last_fix_s,
-            rpm_age_s: rows.time_s(k) - inputs.last_sparse_s(log.time_s()),
-            frozen_s: inputs.frozen_s(k, log.time_s()),
-        };
-        let Some(f) = filter.as_mut() else {
-            // Start on a fix once airborne, levelled and headed as Filter 1 aligns.
-            if let Some(fix) = fix.filter(|f| airborne(&f.v_ned_mps, schedule, &cfg.tuning)) {
-                let attitude = Ins::align(cfg.ins.clone(), &fix, &accel).quat_ned_body();
-                let model = scheduler.model_at(fix.v_ned_mps.norm(), 0.0);
-                let mut f = SingleFilter::new(
-                    cfg.tuning.clone(),
-                    cfg.ins.clone(),
-                    &model,
-                    attitude,
-                    &fix.v_ned_mps,
-                    &gyro,
-                );
-                if uses_thrust {
-                    f.use_thrust_input();
-                }
-                summary.start_time_s = Some(rows.time_s(k));
-                let air = f.estimate();
-                airspeed_mps = air.airspeed_mps;
-                filter = Some(f);
-                emit(
-                    &mut sink,
-                    &mut summary,
-                    schedule,
-                    &ctx,
-                    air,
-                    None,
-                    scheduler.active(),
-                )?;
-            }
-            continue;
-        };
-        let dt = rows.time_s(k) - rows.time_s(k - 1);
-        let model = scheduler.model_at(airspeed_mps, dt);
-        for (slot, seconds) in ctx.frozen_s.iter().enumerate() {
-            f.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
-        }
-        f.predict(&model, &u_mean, dt);
-        let imu = f.update_imu(&model, &gyro, &accel, &u_now);
-        summary.force_rejected += u64::from(!imu.accepted);
-        let update = fix.map(|fix| {
-            let innovation = f.update_gps_velocity(&fix.v_ned_mps);
-            summary.updates += 1;
-            summary.rejected_updates += u64::from(!innovation.accepted);
-            innovation
-        });
-        if !f.is_healthy() {
-            return Err(AirDataError::CovarianceNotPositiveDefinite {
-                time_s: rows.time_s(k),
-            });
-        }
-        let air = f.estimate();
-        airspeed_mps = air.airspeed_mps;
-        emit(
-            &mut sink,
-            &mut summary,
-            schedule,
-            &ctx,
-            air,
-            update,
-            scheduler.active(),
-        )?;
-    }
-    Ok(summary)
+/// The estimator fed one row at a time: rows go in with [`Estimator::push`], estimates come
+/// out (one row later) through the sink, and [`Estimator::finish`] takes the last row and
+/// says what the run did. Its memory is fixed: nothing is kept per row.
+///
+/// The air data filter starts once the aircraft is airborne (thesis Sec. 4.3) and every
+/// model input has had a sample.
+pub struct Estimator<'s, T> {
+    schedule: &'s ModelSchedule,
+    cfg: EstimatorConfig,
+    lookahead: Lookahead<T>,
+    inputs: InputTracker,
+    scheduler: ScheduleCursor<'s>,
+    uses_thrust: bool,
+    summary: RunSummary,
+    /// Inputs in force at the previous row.
+    u_prev: Inputs,
+    airspeed_mps: f64,
+    /// Per GPS column, whether any row had a value.
+    gps_seen: [bool; 6],
+    driver: Driver,
 }
 
-/// The cascade over `log`, calling `sink` with every estimate from the moment Filter 2
-/// starts (airborne detection, thesis Sec. 4.3).
-///
-/// Per row k: Filter 1 mechanises the IMU over `[t_{k-1}, t_k]` and takes row k's GPS fix;
-/// Filter 2 propagates its model over the same interval with the mean of the two end samples
-/// of the surfaces (held rpm), and, when Filter 1 has just accepted a GPS fix and at least
-/// `update_period_s` has passed since its last update, updates on Filter 1's solution.
-///
-/// # Errors
-/// Missing columns, no INS alignment, a numerical failure, or the sink's error.
-fn run_cascaded(
-    log: &FlightLog,
-    schedule: &ModelSchedule,
-    cfg: &EstimatorConfig,
-    mut sink: impl FnMut(&EstimateRow) -> Result<(), AirDataError>,
-) -> Result<RunSummary, AirDataError> {
-    let mut inputs = InputReader::new(log, schedule.input_columns())?;
-    let mut ins = InsStream::new(log, &cfg.ins)?;
-    let t = log.time_s();
-    let uses_thrust = schedule.input_columns().0[3].as_deref() == Some("thrust_n");
-    let mut summary = RunSummary::default();
-    let mut filter: Option<AirDataFilter> = None;
-    let mut last_update_s = f64::NEG_INFINITY;
-    let mut u_prev = inputs.at(ins.first_row());
-    let mut scheduler = schedule.cursor();
-    let mut airspeed_mps = 0.0;
-    let mut last_gps_s = f64::NEG_INFINITY;
-    for k in (ins.first_row() + 1)..log.len() {
-        let gps = ins.step(k)?;
-        summary.gps_fixes += u64::from(gps.is_some());
-        summary.imu_spikes += u64::from(ins.rows().is_spike(k));
-        if gps.is_some_and(|g| !g.accepted) {
-            summary.gps_rejected += 1;
-        }
-        let u_now = inputs.at(k);
-        let u_mean = (u_prev + u_now) * 0.5;
-        u_prev = u_now;
-        if gps.is_some_and(|g| g.accepted) {
-            last_gps_s = t[k];
-        }
-        let ctx = RowContext {
-            row: k,
-            time_s: t[k],
-            gps_age_s: t[k] - last_gps_s,
-            rpm_age_s: t[k] - inputs.last_sparse_s(t),
-            frozen_s: inputs.frozen_s(k, t),
+/// The filter structure's state (boxed: one allocation per run, none per row).
+enum Driver {
+    Cascaded(Box<Cascade>),
+    Single(Box<Single>),
+}
+
+/// The cascade's state (thesis Sec. 4.2).
+struct Cascade {
+    ins: InsStream,
+    filter: Option<AirDataFilter>,
+    last_update_s: f64,
+    last_gps_s: f64,
+}
+
+/// The single filter's state (thesis Sec. 4.1).
+struct Single {
+    frame: NedFrame,
+    /// Whether a fix fast enough to align on has been seen (rows before it are skipped).
+    reached_alignment: bool,
+    filter: Option<SingleFilter>,
+    last_fix_s: f64,
+}
+
+impl<'s, T> Estimator<'s, T> {
+    /// An estimator with `schedule`'s model(s) and `cfg`.
+    ///
+    /// # Errors
+    /// [`AirDataError::Tuning`] for a tuning value out of range.
+    pub fn new(schedule: &'s ModelSchedule, cfg: &EstimatorConfig) -> Result<Self, AirDataError> {
+        cfg.tuning
+            .check()
+            .map_err(|message| AirDataError::Tuning { message })?;
+        let driver = match cfg.architecture {
+            Architecture::Cascaded => Driver::Cascaded(Box::new(Cascade {
+                ins: InsStream::new(&cfg.ins),
+                filter: None,
+                last_update_s: f64::NEG_INFINITY,
+                last_gps_s: f64::NEG_INFINITY,
+            })),
+            Architecture::Single => Driver::Single(Box::new(Single {
+                frame: NedFrame::default(),
+                reached_alignment: false,
+                filter: None,
+                last_fix_s: f64::NEG_INFINITY,
+            })),
         };
-        let Some(f2) = filter.as_mut() else {
-            let v = ins.ins().v_ned_mps();
-            if airborne(&v, schedule, &cfg.tuning) {
-                let nav = NavMeasurement::from_ins(ins.ins());
-                let model = scheduler.model_at(v.norm(), 0.0);
-                let mut f2 = AirDataFilter::new(
-                    cfg.tuning.clone(),
-                    &model,
-                    &nav,
-                    &ins.ins().omega_body_radps(),
-                );
-                if uses_thrust {
-                    f2.use_thrust_input();
-                }
-                summary.start_time_s = Some(t[k]);
-                last_update_s = t[k];
-                let air = f2.estimate();
-                airspeed_mps = air.airspeed_mps;
-                filter = Some(f2);
-                emit(
-                    &mut sink,
-                    &mut summary,
-                    schedule,
-                    &ctx,
-                    air,
-                    None,
-                    scheduler.active(),
-                )?;
-            }
-            continue;
-        };
-        let dt = t[k] - t[k - 1];
-        let model = scheduler.model_at(airspeed_mps, dt);
-        for (slot, seconds) in ctx.frozen_s.iter().enumerate() {
-            f2.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
-        }
-        f2.predict(&model, &u_mean, dt);
-        let mut update = None;
-        // Updates follow Filter 1's accepted GPS fixes; when the fixes stop (an outage, or a
-        // run of rejected ones), Filter 1 coasts on its IMU and its covariance grows, and the
-        // updates go on at the same period on that coasting solution, with that covariance.
-        let period_passed = t[k] - last_update_s >= cfg.tuning.update_period_s - 1e-9;
-        let coasting = t[k] - last_gps_s > GPS_GAP_S;
-        let nav_due = period_passed && (gps.is_some_and(|g| g.accepted) || coasting);
-        if nav_due {
-            let nav = NavMeasurement::from_ins(ins.ins());
-            if cfg.tuning.specific_force_measurement {
-                let force = f2.update_specific_force(&model, &nav, &u_now);
-                summary.force_rejected += u64::from(!force.accepted);
-            }
-            let innovation = f2.update_nav(&nav);
-            summary.inflated_updates += u64::from(innovation.inflated);
-            summary.updates += 1;
-            if !innovation.accepted {
-                summary.rejected_updates += 1;
-            }
-            last_update_s = t[k];
-            update = Some(innovation);
-        }
-        if !f2.is_healthy() {
-            return Err(AirDataError::CovarianceNotPositiveDefinite { time_s: t[k] });
-        }
-        let air = f2.estimate();
-        airspeed_mps = air.airspeed_mps;
-        emit(
-            &mut sink,
-            &mut summary,
+        Ok(Self {
             schedule,
-            &ctx,
-            air,
-            update,
-            scheduler.active(),
-        )?;
+            cfg: cfg.clone(),
+            lookahead: Lookahead::default(),
+            inputs: InputTracker::new(schedule.input_columns()),
+            scheduler: schedule.cursor(),
+            uses_thrust: schedule.input_columns().0[3].as_deref() == Some("thrust_n"),
+            summary: RunSummary::default(),
+            u_prev: Inputs::zeros(),
+            airspeed_mps: 0.0,
+            gps_seen: [false; 6],
+            driver,
+        })
     }
-    Ok(summary)
+
+    /// Takes one row (rows in time order; `tag` comes back with its estimate) and hands the
+    /// previous row's estimate, once the air data filter runs, to `sink`.
+    ///
+    /// # Errors
+    /// A numerical failure, or the sink's error.
+    pub fn push(
+        &mut self,
+        row: SensorRow,
+        tag: T,
+        sink: &mut impl FnMut(&EstimateRow, T) -> Result<(), AirDataError>,
+    ) -> Result<(), AirDataError> {
+        for (seen, v) in self.gps_seen.iter_mut().zip(&row.gps) {
+            *seen = *seen || !v.is_nan();
+        }
+        match self.lookahead.push(row, tag) {
+            Some((r, tag)) => self.take(&r, tag, sink),
+            None => Ok(()),
+        }
+    }
+
+    /// Takes the flight's last row and ends the run.
+    ///
+    /// # Errors
+    /// A GPS or input column with no sample in the whole flight (`file` names the flight);
+    /// no alignment; an INS that rejected most GPS fixes (the IMU and GPS columns disagree);
+    /// a numerical failure, or the sink's error.
+    pub fn finish(
+        mut self,
+        file: &str,
+        sink: &mut impl FnMut(&EstimateRow, T) -> Result<(), AirDataError>,
+    ) -> Result<RunSummary, AirDataError> {
+        if let Some((r, tag)) = self.lookahead.finish() {
+            self.take(&r, tag, sink)?;
+        }
+        let columns = self.schedule.input_columns();
+        let never: Vec<String> = (0..6)
+            .filter(|&i| !self.gps_seen[i])
+            .map(|i| aerofit_flightlog::columns::GPS[i].to_owned())
+            .chain(
+                (0..N_INPUTS)
+                    .filter(|&i| !self.inputs.seen[i])
+                    .filter_map(|i| columns.0[i].clone()),
+            )
+            .collect();
+        if !never.is_empty() {
+            return Err(AirDataError::FlightLog(FlightLogError::MissingColumns {
+                file: PathBuf::from(file),
+                names: never,
+            }));
+        }
+        let aligned = match &self.driver {
+            Driver::Cascaded(c) => c.ins.ins().is_some(),
+            Driver::Single(s) => s.reached_alignment,
+        };
+        if !aligned {
+            return Err(AirDataError::NoAlignment {
+                file: file.to_owned(),
+                min_speed_mps: ALIGN_MIN_SPEED_MPS,
+            });
+        }
+        // An INS that rejects a large share of the GPS fixes is not being fed what the log's
+        // column names promise (a gyro in deg/s, an accelerometer in g): say so rather than
+        // hand over estimates built on it.
+        let s = self.summary;
+        if s.gps_fixes >= 20
+            && s.gps_rejected as f64 > MAX_GPS_REJECTED_FRACTION * s.gps_fixes as f64
+        {
+            return Err(AirDataError::ImuGpsInconsistent {
+                file: file.to_owned(),
+                rejected: s.gps_rejected,
+                fixes: s.gps_fixes,
+            });
+        }
+        Ok(s)
+    }
+
+    /// One cleaned row through the filters.
+    fn take(
+        &mut self,
+        r: &CleanRow,
+        tag: T,
+        sink: &mut impl FnMut(&EstimateRow, T) -> Result<(), AirDataError>,
+    ) -> Result<(), AirDataError> {
+        let t = r.imu.time_s;
+        let u_now = self.inputs.update(t, &r.raw.inputs);
+        let u_prev = std::mem::replace(&mut self.u_prev, u_now);
+        let u_mean = (u_prev + u_now) * 0.5;
+        let inputs_ready = self.inputs.all_seen();
+        let out = match &mut self.driver {
+            Driver::Cascaded(c) => {
+                let gps = match c.ins.step(r)? {
+                    InsStep::Waiting | InsStep::Aligned => return Ok(()),
+                    InsStep::Navigated(gps) => gps,
+                };
+                let s = &mut self.summary;
+                s.gps_fixes += u64::from(gps.is_some());
+                s.imu_spikes += u64::from(r.spike);
+                s.gps_rejected += u64::from(gps.is_some_and(|g| !g.accepted));
+                if gps.is_some_and(|g| g.accepted) {
+                    c.last_gps_s = t;
+                }
+                let ctx = RowContext::new(r, t - c.last_gps_s, &self.inputs);
+                step_cascade(
+                    c,
+                    gps.is_some_and(|g| g.accepted),
+                    StepArgs {
+                        schedule: self.schedule,
+                        cfg: &self.cfg,
+                        scheduler: &mut self.scheduler,
+                        summary: &mut self.summary,
+                        airspeed_mps: self.airspeed_mps,
+                        uses_thrust: self.uses_thrust,
+                        inputs_ready,
+                        ctx: &ctx,
+                        u_now: &u_now,
+                        u_mean: &u_mean,
+                    },
+                )?
+                .map(|(air, update)| (ctx, air, update))
+            }
+            Driver::Single(sf) => {
+                let fix = sf.frame.fix(&r.raw);
+                if !sf.reached_alignment {
+                    if !fix.is_some_and(|f| f.v_ned_mps.xy().norm() >= ALIGN_MIN_SPEED_MPS) {
+                        return Ok(());
+                    }
+                    sf.reached_alignment = true;
+                }
+                self.summary.imu_spikes += u64::from(r.spike);
+                if fix.is_some() {
+                    sf.last_fix_s = t;
+                }
+                let ctx = RowContext::new(r, t - sf.last_fix_s, &self.inputs);
+                step_single(
+                    sf,
+                    r,
+                    fix,
+                    StepArgs {
+                        schedule: self.schedule,
+                        cfg: &self.cfg,
+                        scheduler: &mut self.scheduler,
+                        summary: &mut self.summary,
+                        airspeed_mps: self.airspeed_mps,
+                        uses_thrust: self.uses_thrust,
+                        inputs_ready,
+                        ctx: &ctx,
+                        u_now: &u_now,
+                        u_mean: &u_mean,
+                    },
+                )?
+                .map(|(air, update)| (ctx, air, update))
+            }
+        };
+        let Some((ctx, air, update)) = out else {
+            return Ok(());
+        };
+        self.airspeed_mps = air.airspeed_mps;
+        let out_of_envelope = !self.schedule.inside_envelope(air.airspeed_mps);
+        let s = &mut self.summary;
+        s.rows += 1;
+        s.out_of_envelope_rows += u64::from(out_of_envelope);
+        sink(
+            &EstimateRow {
+                row: ctx.row,
+                time_s: ctx.time_s,
+                air,
+                update,
+                rejected_updates: s.rejected_updates,
+                gps_rejected: s.gps_rejected,
+                imu_spikes: s.imu_spikes,
+                gps_age_s: ctx.gps_age_s,
+                rpm_age_s: ctx.rpm_age_s,
+                stuck_input_s: ctx.frozen_s.iter().copied().fold(0.0, f64::max),
+                out_of_envelope,
+                active: self.scheduler.active(),
+            },
+            tag,
+        )
+    }
+}
+
+/// What a filter step needs of the run besides the filter.
+struct StepArgs<'a, 's> {
+    schedule: &'s ModelSchedule,
+    cfg: &'a EstimatorConfig,
+    scheduler: &'a mut ScheduleCursor<'s>,
+    summary: &'a mut RunSummary,
+    /// The previous estimate's airspeed (the scheduling variable) \[m/s\].
+    airspeed_mps: f64,
+    uses_thrust: bool,
+    /// Every model input has had a sample.
+    inputs_ready: bool,
+    ctx: &'a RowContext,
+    u_now: &'a Inputs,
+    u_mean: &'a Inputs,
+}
+
+/// One row of the cascade after Filter 1 has taken it: Filter 2 starts (once airborne) or
+/// propagates its model over the interval with the mean of the two end samples of the
+/// surfaces (held rpm), and, when Filter 1 has just accepted a GPS fix and at least
+/// `update_period_s` has passed since its last update, updates on Filter 1's solution.
+/// Returns the estimate, with this row's update if there was one.
+fn step_cascade(
+    c: &mut Cascade,
+    fix_accepted: bool,
+    a: StepArgs<'_, '_>,
+) -> Result<Option<(AirDataEstimate, Option<Innovation>)>, AirDataError> {
+    let t = a.ctx.time_s;
+    let Cascade {
+        ins,
+        filter,
+        last_update_s,
+        last_gps_s,
+    } = c;
+    let Some(ins) = ins.ins() else {
+        return Ok(None); // unreachable: Filter 2 runs on a navigating Filter 1
+    };
+    let Some(f2) = filter.as_mut() else {
+        let v = ins.v_ned_mps();
+        if !(a.inputs_ready && airborne(&v, a.schedule, &a.cfg.tuning)) {
+            return Ok(None);
+        }
+        let nav = NavMeasurement::from_ins(ins);
+        let model = a.scheduler.model_at(v.norm(), 0.0);
+        let mut f2 =
+            AirDataFilter::new(a.cfg.tuning.clone(), &model, &nav, &ins.omega_body_radps());
+        if a.uses_thrust {
+            f2.use_thrust_input();
+        }
+        a.summary.start_time_s = Some(t);
+        *last_update_s = t;
+        let air = f2.estimate();
+        *filter = Some(f2);
+        return Ok(Some((air, None)));
+    };
+    let dt = a.ctx.dt_s;
+    let model = a.scheduler.model_at(a.airspeed_mps, dt);
+    for (slot, seconds) in a.ctx.frozen_s.iter().enumerate() {
+        f2.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
+    }
+    f2.predict(&model, a.u_mean, dt);
+    let mut update = None;
+    // Updates follow Filter 1's accepted GPS fixes; when the fixes stop (an outage, or a
+    // run of rejected ones), Filter 1 coasts on its IMU and its covariance grows, and the
+    // updates go on at the same period on that coasting solution, with that covariance.
+    let period_passed = t - *last_update_s >= a.cfg.tuning.update_period_s - 1e-9;
+    let coasting = t - *last_gps_s > GPS_GAP_S;
+    if period_passed && (fix_accepted || coasting) {
+        let nav = NavMeasurement::from_ins(ins);
+        if a.cfg.tuning.specific_force_measurement {
+            let force = f2.update_specific_force(&model, &nav, a.u_now);
+            a.summary.force_rejected += u64::from(!force.accepted);
+        }
+        let innovation = f2.update_nav(&nav);
+        a.summary.inflated_updates += u64::from(innovation.inflated);
+        a.summary.updates += 1;
+        a.summary.rejected_updates += u64::from(!innovation.accepted);
+        *last_update_s = t;
+        update = Some(innovation);
+    }
+    if !f2.is_healthy() {
+        return Err(AirDataError::CovarianceNotPositiveDefinite { time_s: t });
+    }
+    Ok(Some((f2.estimate(), update)))
+}
+
+/// One row of the single filter (from the first fix fast enough to align on): it starts on
+/// a fix once airborne, levelled and headed as Filter 1 aligns; then the model time update,
+/// the gyro and accelerometer update, and GPS velocity at each fix.
+fn step_single(
+    sf: &mut Single,
+    r: &CleanRow,
+    fix: Option<GpsFix>,
+    a: StepArgs<'_, '_>,
+) -> Result<Option<(AirDataEstimate, Option<Innovation>)>, AirDataError> {
+    let (gyro, accel) = (r.imu.gyro_radps, r.imu.accel_mps2);
+    let Some(f) = sf.filter.as_mut() else {
+        let Some(fix) =
+            fix.filter(|f| a.inputs_ready && airborne(&f.v_ned_mps, a.schedule, &a.cfg.tuning))
+        else {
+            return Ok(None);
+        };
+        let attitude = Ins::align(a.cfg.ins.clone(), &fix, &accel).quat_ned_body();
+        let model = a.scheduler.model_at(fix.v_ned_mps.norm(), 0.0);
+        let mut f = SingleFilter::new(
+            a.cfg.tuning.clone(),
+            a.cfg.ins.clone(),
+            &model,
+            attitude,
+            &fix.v_ned_mps,
+            &gyro,
+        );
+        if a.uses_thrust {
+            f.use_thrust_input();
+        }
+        a.summary.start_time_s = Some(a.ctx.time_s);
+        let air = f.estimate();
+        sf.filter = Some(f);
+        return Ok(Some((air, None)));
+    };
+    let dt = a.ctx.dt_s;
+    let model = a.scheduler.model_at(a.airspeed_mps, dt);
+    for (slot, seconds) in a.ctx.frozen_s.iter().enumerate() {
+        f.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
+    }
+    f.predict(&model, a.u_mean, dt);
+    let imu = f.update_imu(&model, &gyro, &accel, a.u_now);
+    a.summary.force_rejected += u64::from(!imu.accepted);
+    let update = fix.map(|fix| {
+        let innovation = f.update_gps_velocity(&fix.v_ned_mps);
+        a.summary.updates += 1;
+        a.summary.rejected_updates += u64::from(!innovation.accepted);
+        innovation
+    });
+    if !f.is_healthy() {
+        return Err(AirDataError::CovarianceNotPositiveDefinite {
+            time_s: a.ctx.time_s,
+        });
+    }
+    Ok(Some((f.estimate(), update)))
 }
 
 /// What is known of a row before the filter runs on it: where it is, and the health of its
@@ -479,36 +693,24 @@ fn run_cascaded(
 struct RowContext {
     row: usize,
     time_s: f64,
+    /// Time since the previous row \[s\] (0 on the first).
+    dt_s: f64,
     gps_age_s: f64,
     rpm_age_s: f64,
     /// How long each surface has read the same value [s].
     frozen_s: [f64; N_INPUTS],
 }
 
-fn emit(
-    sink: &mut impl FnMut(&EstimateRow) -> Result<(), AirDataError>,
-    summary: &mut RunSummary,
-    schedule: &ModelSchedule,
-    ctx: &RowContext,
-    air: AirDataEstimate,
-    update: Option<Innovation>,
-    active: ActiveModels,
-) -> Result<(), AirDataError> {
-    let out_of_envelope = !schedule.inside_envelope(air.airspeed_mps);
-    summary.rows += 1;
-    summary.out_of_envelope_rows += u64::from(out_of_envelope);
-    sink(&EstimateRow {
-        row: ctx.row,
-        time_s: ctx.time_s,
-        air,
-        update,
-        rejected_updates: summary.rejected_updates,
-        gps_rejected: summary.gps_rejected,
-        imu_spikes: summary.imu_spikes,
-        gps_age_s: ctx.gps_age_s,
-        rpm_age_s: ctx.rpm_age_s,
-        stuck_input_s: ctx.frozen_s.iter().copied().fold(0.0, f64::max),
-        out_of_envelope,
-        active,
-    })
+impl RowContext {
+    fn new(r: &CleanRow, gps_age_s: f64, inputs: &InputTracker) -> Self {
+        let t = r.imu.time_s;
+        Self {
+            row: r.raw.row,
+            time_s: t,
+            dt_s: r.dt_s().unwrap_or(0.0),
+            gps_age_s,
+            rpm_age_s: inputs.propulsion_age_s(t),
+            frozen_s: inputs.frozen_s(t),
+        }
+    }
 }

@@ -78,6 +78,32 @@ impl<'a> Reference<'a> {
     pub fn kind(&self) -> ReferenceKind {
         self.kind
     }
+
+    /// The reference values of row `i`.
+    pub fn at(&self, i: usize) -> ReferenceRow {
+        ReferenceRow {
+            kind: self.kind,
+            airspeed_mps: self.airspeed[i],
+            alpha_rad: self.alpha[i],
+            beta_rad: self.beta[i],
+            wind_ned_mps: self.wind.map(|w| w.map(|c| c[i])),
+        }
+    }
+}
+
+/// The reference values of one row (to carry with a row as the flight streams).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceRow {
+    /// Which columns they are from.
+    pub kind: ReferenceKind,
+    /// Airspeed \[m/s\].
+    pub airspeed_mps: f64,
+    /// Angle of attack \[rad\].
+    pub alpha_rad: f64,
+    /// Sideslip \[rad\].
+    pub beta_rad: f64,
+    /// Wind, NED \[m/s\] (truth reference only).
+    pub wind_ned_mps: Option<[f64; 3]>,
 }
 
 /// Running error statistics of one quantity.
@@ -188,36 +214,38 @@ impl ErrorStats {
         self
     }
 
-    /// Adds one estimator row, compared with the reference at the same flight-log row.
+    /// Adds one estimator row, compared with the reference at the same row of the whole
+    /// flight log.
     pub fn add(&mut self, row: &EstimateRow, reference: &Reference<'_>) {
+        self.add_row(row, &reference.at(row.row));
+    }
+
+    /// Adds one estimator row, compared with its row's reference values.
+    pub fn add_row(&mut self, row: &EstimateRow, reference: &ReferenceRow) {
         let start = *self.start_s.get_or_insert(row.time_s);
         if row.time_s < start + self.settle_s {
             return;
         }
         self.from_time_s.get_or_insert(row.time_s);
-        let k = row.row;
         let a = &row.air;
+        let v_ref = reference.airspeed_mps;
+        let (alpha_ref, beta_ref) = (reference.alpha_rad, reference.beta_rad);
         self.airspeed
-            .add(a.airspeed_mps - reference.airspeed[k], a.airspeed_sigma_mps);
-        self.alpha
-            .add(a.alpha_rad - reference.alpha[k], a.alpha_sigma_rad);
-        self.beta
-            .add(a.beta_rad - reference.beta[k], a.beta_sigma_rad);
-        let v_ref = reference.airspeed[k];
+            .add(a.airspeed_mps - v_ref, a.airspeed_sigma_mps);
+        self.alpha.add(a.alpha_rad - alpha_ref, a.alpha_sigma_rad);
+        self.beta.add(a.beta_rad - beta_ref, a.beta_sigma_rad);
         for band in &mut self.bands {
             let [low, high] = band.airspeed_band_mps;
             if (low..high).contains(&v_ref) {
                 band.airspeed
                     .add(a.airspeed_mps - v_ref, a.airspeed_sigma_mps);
-                band.alpha
-                    .add(a.alpha_rad - reference.alpha[k], a.alpha_sigma_rad);
-                band.beta
-                    .add(a.beta_rad - reference.beta[k], a.beta_sigma_rad);
+                band.alpha.add(a.alpha_rad - alpha_ref, a.alpha_sigma_rad);
+                band.beta.add(a.beta_rad - beta_ref, a.beta_sigma_rad);
             }
         }
-        if let Some(w) = reference.wind {
-            for (i, (stats, column)) in self.wind.iter_mut().zip(w).enumerate() {
-                stats.add(a.wind_ned_mps[i] - column[k], a.wind_sigma_mps[i]);
+        if let Some(w) = reference.wind_ned_mps {
+            for (i, stats) in self.wind.iter_mut().enumerate() {
+                stats.add(a.wind_ned_mps[i] - w[i], a.wind_sigma_mps[i]);
             }
         }
     }

@@ -48,14 +48,17 @@ pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
 pub use dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
 pub use error::AirDataError;
 pub use estimator::{
-    Architecture, EstimateRow, EstimatorConfig, FROZEN_INPUT_S, FROZEN_INPUT_STD_RAD, GPS_GAP_S,
-    MAX_GPS_REJECTED_FRACTION, RunSummary, run_estimator,
+    Architecture, EstimateRow, Estimator, EstimatorConfig, FROZEN_INPUT_S, FROZEN_INPUT_STD_RAD,
+    GPS_GAP_S, MAX_GPS_REJECTED_FRACTION, RunSummary, run_estimator, run_estimator_on_chunks,
 };
 pub use evaluation::{
-    BandStats, DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind,
+    BandStats, DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind, ReferenceRow,
 };
 pub use ins::{GpsFix, Innovation, Ins, InsConfig, InsEstimate, idx};
-pub use run::{ACCEL_SPIKE_MPS2, GYRO_SPIKE_RADPS, ImuGpsRows, InsStream, InsTrack, run_ins};
+pub use run::{
+    ACCEL_SPIKE_MPS2, ALIGN_MIN_SPEED_MPS, CleanRow, GYRO_SPIKE_RADPS, ImuSample, InsStep,
+    InsStream, InsTrack, Lookahead, NedFrame, SensorColumns, SensorRow, needed_columns, run_ins,
+};
 pub use schedule::{
     ActiveModels, Interpolation, ModelSchedule, SCHEDULE_SMOOTHING_TAU_S, ScheduleCursor,
     ScheduleVariable,

@@ -1,9 +1,347 @@
-//! Running the INS over a flight log, row by row.
+//! What the estimator reads of a flight log, one row at a time, and Filter 1 driven by it.
+//!
+//! Rows arrive one by one ([`SensorRow`], from a whole log or from chunks of one read as the
+//! file streams) and leave, cleaned of single-sample IMU spikes, one row later
+//! ([`Lookahead`]): a spike is told by the sample after it. Nothing here grows with the
+//! flight.
 
+use crate::dynamics::{InputColumns, Inputs, N_INPUTS};
 use crate::{AirDataError, GpsFix, Innovation, Ins, InsConfig, InsEstimate};
 use aerofit_core::{GeodeticOrigin, ned_from_geodetic};
 use aerofit_flightlog::{FlightLog, columns as col};
 use nalgebra::Vector3;
+
+/// A gyro sample further than this from both its neighbours (which agree) is a spike
+/// \[rad/s\]: 2 rad/s in 20 ms is 100 rad/s^2, several times what a small aircraft's controls
+/// can command.
+pub const GYRO_SPIKE_RADPS: f64 = 2.0;
+
+/// An accelerometer sample further than this from both its neighbours is a spike \[m/s^2\]
+/// (3 g in one sample and back).
+pub const ACCEL_SPIKE_MPS2: f64 = 30.0;
+
+/// Speed the alignment waits for, so that the GPS course gives the heading \[m/s\].
+pub const ALIGN_MIN_SPEED_MPS: f64 = 5.0;
+
+/// The estimator's columns of one flight-log row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorRow {
+    /// The file's 0-based row.
+    pub row: usize,
+    /// Time \[s\].
+    pub time_s: f64,
+    /// Gyro \[rad/s, body\].
+    pub gyro_radps: Vector3<f64>,
+    /// Accelerometer \[m/s^2, body\].
+    pub accel_mps2: Vector3<f64>,
+    /// GPS `[lat_deg, lon_deg, alt_m, v_n_mps, v_e_mps, v_d_mps]`; `NaN` on a row without a
+    /// fix.
+    pub gps: [f64; 6],
+    /// The model's inputs in [`InputColumns`] order; `NaN` on a row without a sample (or
+    /// for an input the model does not have).
+    pub inputs: Inputs,
+}
+
+impl SensorRow {
+    /// Whether the row has a complete GPS fix.
+    pub fn has_fix(&self) -> bool {
+        self.gps.iter().all(|x| x.is_finite())
+    }
+}
+
+/// The columns of a flight log (or of a chunk of one) that the estimator reads, resolved
+/// once.
+#[derive(Clone, Debug)]
+pub struct SensorColumns<'a> {
+    first_row: usize,
+    time_s: &'a [f64],
+    gyro: [&'a [f64]; 3],
+    accel: [&'a [f64]; 3],
+    gps: [&'a [f64]; 6],
+    inputs: [Option<&'a [f64]>; N_INPUTS],
+}
+
+impl<'a> SensorColumns<'a> {
+    /// The IMU, GPS and `inputs` columns of `log`, checked by [`FlightLog::require`] (all
+    /// missing ones named at once; dense ones finite, every value physically possible).
+    ///
+    /// # Errors
+    /// [`AirDataError::FlightLog`].
+    pub fn new(log: &'a FlightLog, inputs: &InputColumns) -> Result<Self, AirDataError> {
+        log.require(&needed_columns(inputs))?;
+        let column = |n: &str| log.column(n).unwrap_or(&[]);
+        Ok(Self {
+            first_row: log.first_row(),
+            time_s: log.time_s(),
+            gyro: [col::GYRO_X, col::GYRO_Y, col::GYRO_Z].map(column),
+            accel: [col::ACCEL_X, col::ACCEL_Y, col::ACCEL_Z].map(column),
+            gps: std::array::from_fn(|i| column(col::GPS[i])),
+            inputs: std::array::from_fn(|i| inputs.0[i].as_deref().and_then(|n| log.column(n))),
+        })
+    }
+
+    /// Rows.
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    /// Whether there are no rows (never, for a log).
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+
+    /// Row `i` (of this log or chunk).
+    pub fn row(&self, i: usize) -> SensorRow {
+        let v3 = |c: &[&[f64]; 3]| Vector3::new(c[0][i], c[1][i], c[2][i]);
+        SensorRow {
+            row: self.first_row + i,
+            time_s: self.time_s[i],
+            gyro_radps: v3(&self.gyro),
+            accel_mps2: v3(&self.accel),
+            gps: self.gps.map(|c| c[i]),
+            inputs: Inputs::from_fn(|j, _| self.inputs[j].map_or(f64::NAN, |c| c[i])),
+        }
+    }
+}
+
+/// Every column the estimator reads with `inputs` for its model: IMU, GPS, the inputs.
+pub fn needed_columns(inputs: &InputColumns) -> Vec<&str> {
+    col::IMU
+        .iter()
+        .chain(col::GPS)
+        .copied()
+        .chain(inputs.0.iter().flatten().map(String::as_str))
+        .collect()
+}
+
+/// Time and spike-cleaned IMU samples of a row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuSample {
+    /// Time \[s\].
+    pub time_s: f64,
+    /// Gyro \[rad/s, body\].
+    pub gyro_radps: Vector3<f64>,
+    /// Accelerometer \[m/s^2, body\].
+    pub accel_mps2: Vector3<f64>,
+}
+
+/// A row ready for the filters: its IMU with a single-sample spike replaced by the mean of
+/// its neighbours, and the previous row's (cleaned) IMU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CleanRow {
+    /// The row as read.
+    pub raw: SensorRow,
+    /// This row's cleaned IMU.
+    pub imu: ImuSample,
+    /// The previous row's cleaned IMU (`None` on the file's first row).
+    pub previous: Option<ImuSample>,
+    /// Whether this row's IMU was a spike (see [`Lookahead`]).
+    pub spike: bool,
+}
+
+impl CleanRow {
+    /// Time since the previous row \[s\].
+    pub fn dt_s(&self) -> Option<f64> {
+        self.previous.map(|p| self.imu.time_s - p.time_s)
+    }
+
+    /// Gyro and accelerometer means over `[t_{k-1}, t_k]`: the logged values are samples,
+    /// not interval averages, so the mean of the two end samples integrates the interval to
+    /// second order (holding the first would lag the attitude by half a sample, 0.3 deg in a
+    /// 0.5 rad/s roll at 50 Hz).
+    pub fn imu_mean(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        self.previous.map(|p| {
+            (
+                (p.gyro_radps + self.imu.gyro_radps) * 0.5,
+                (p.accel_mps2 + self.imu.accel_mps2) * 0.5,
+            )
+        })
+    }
+}
+
+/// Holds each row until the next one arrives, to tell a single-sample IMU spike: a sample
+/// further than [`GYRO_SPIKE_RADPS`] (gyro) or [`ACCEL_SPIKE_MPS2`] (accelerometer) from both
+/// its neighbours while the neighbours agree (within half that) is replaced by their mean.
+/// The first and last rows of a flight cannot be told and are taken as they are.
+///
+/// Each row carries a tag of the caller's (say, its reference values) that comes back with
+/// it.
+#[derive(Clone, Debug)]
+pub struct Lookahead<T> {
+    /// The raw row before the held one.
+    before: Option<SensorRow>,
+    /// The cleaned IMU of the row before the held one.
+    before_clean: Option<ImuSample>,
+    /// The row waiting for its successor.
+    held: Option<(SensorRow, T)>,
+}
+
+impl<T> Default for Lookahead<T> {
+    fn default() -> Self {
+        Self {
+            before: None,
+            before_clean: None,
+            held: None,
+        }
+    }
+}
+
+fn spike_in(before: &Vector3<f64>, x: &Vector3<f64>, after: &Vector3<f64>, limit: f64) -> bool {
+    (0..3).any(|i| {
+        (x[i] - before[i]).abs() > limit
+            && (x[i] - after[i]).abs() > limit
+            && (after[i] - before[i]).abs() < 0.5 * limit
+    })
+}
+
+impl<T> Lookahead<T> {
+    /// Takes `row` and gives back the previous row, cleaned, with its tag.
+    pub fn push(&mut self, row: SensorRow, tag: T) -> Option<(CleanRow, T)> {
+        let out = self.release(Some(&row));
+        self.held = Some((row, tag));
+        out
+    }
+
+    /// At the end of the flight: the last row, taken as it is.
+    pub fn finish(&mut self) -> Option<(CleanRow, T)> {
+        self.release(None)
+    }
+
+    fn release(&mut self, next: Option<&SensorRow>) -> Option<(CleanRow, T)> {
+        let (row, tag) = self.held.take()?;
+        let (mut gyro, mut accel) = (row.gyro_radps, row.accel_mps2);
+        let mut spike = false;
+        if let (Some(b), Some(a)) = (&self.before, next) {
+            if spike_in(&b.gyro_radps, &gyro, &a.gyro_radps, GYRO_SPIKE_RADPS) {
+                gyro = (b.gyro_radps + a.gyro_radps) * 0.5;
+                spike = true;
+            }
+            if spike_in(&b.accel_mps2, &accel, &a.accel_mps2, ACCEL_SPIKE_MPS2) {
+                accel = (b.accel_mps2 + a.accel_mps2) * 0.5;
+                spike = true;
+            }
+        }
+        let imu = ImuSample {
+            time_s: row.time_s,
+            gyro_radps: gyro,
+            accel_mps2: accel,
+        };
+        let clean = CleanRow {
+            raw: row,
+            imu,
+            previous: self.before_clean,
+            spike,
+        };
+        self.before = Some(row);
+        self.before_clean = Some(imu);
+        Some((clean, tag))
+    }
+}
+
+/// The local NED frame of a flight: its origin is the first GPS fix.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NedFrame {
+    origin: Option<GeodeticOrigin>,
+}
+
+impl NedFrame {
+    /// The row's fix in the frame (setting the origin on the flight's first fix), if the row
+    /// has one.
+    pub fn fix(&mut self, row: &SensorRow) -> Option<GpsFix> {
+        if !row.has_fix() {
+            return None;
+        }
+        let g = row.gps;
+        let origin = *self.origin.get_or_insert(GeodeticOrigin {
+            lat_deg: g[0],
+            lon_deg: g[1],
+            alt_m: g[2],
+        });
+        Some(GpsFix {
+            pos_ned_m: ned_from_geodetic(&origin, g[0], g[1], g[2]),
+            v_ned_mps: Vector3::new(g[3], g[4], g[5]),
+        })
+    }
+
+    /// The origin, once there has been a fix.
+    pub fn origin(&self) -> Option<GeodeticOrigin> {
+        self.origin
+    }
+}
+
+/// What one row did to Filter 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InsStep {
+    /// Not aligned yet (no fix faster than [`ALIGN_MIN_SPEED_MPS`] so far).
+    Waiting,
+    /// Aligned on this row.
+    Aligned,
+    /// Mechanised over the interval to this row and, if the row has a fix, updated with it.
+    Navigated(Option<Innovation>),
+}
+
+/// Filter 1 driven row by row: aligned on the first GPS fix faster than
+/// [`ALIGN_MIN_SPEED_MPS`] (GPS course for heading, accelerometer leveling for roll and
+/// pitch), then the IMU mechanised at every row and the GPS fix applied on the rows that have
+/// one. The NED origin is the flight's first fix.
+#[derive(Clone, Debug)]
+pub struct InsStream {
+    cfg: InsConfig,
+    frame: NedFrame,
+    ins: Option<Ins>,
+}
+
+impl InsStream {
+    /// A stream waiting for its alignment.
+    pub fn new(cfg: &InsConfig) -> Self {
+        Self {
+            cfg: cfg.clone(),
+            frame: NedFrame::default(),
+            ins: None,
+        }
+    }
+
+    /// The filter, once aligned.
+    pub fn ins(&self) -> Option<&Ins> {
+        self.ins.as_ref()
+    }
+
+    /// Geodetic origin of the NED frame, once there has been a fix.
+    pub fn origin(&self) -> Option<GeodeticOrigin> {
+        self.frame.origin()
+    }
+
+    /// Takes one row.
+    ///
+    /// # Errors
+    /// The covariance lost positive definiteness.
+    pub fn step(&mut self, r: &CleanRow) -> Result<InsStep, AirDataError> {
+        let fix = self.frame.fix(&r.raw);
+        let Some(ins) = self.ins.as_mut() else {
+            if let Some(fix) = fix.filter(|f| f.v_ned_mps.xy().norm() >= ALIGN_MIN_SPEED_MPS) {
+                self.ins = Some(Ins::align(self.cfg.clone(), &fix, &r.imu.accel_mps2));
+                return Ok(InsStep::Aligned);
+            }
+            return Ok(InsStep::Waiting);
+        };
+        let (Some(dt), Some((gyro, accel))) = (r.dt_s(), r.imu_mean()) else {
+            return Ok(InsStep::Waiting); // unreachable: an aligned filter has a previous row
+        };
+        ins.predict(&gyro, &accel, dt);
+        let innovation = fix.map(|fix| ins.update_gps(&fix));
+        if ins
+            .covariance()
+            .diagonal()
+            .iter()
+            .any(|v| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(AirDataError::CovarianceNotPositiveDefinite {
+                time_s: r.imu.time_s,
+            });
+        }
+        Ok(InsStep::Navigated(innovation))
+    }
+}
 
 /// The INS solution over a flight, from the alignment on.
 #[derive(Clone, Debug)]
@@ -20,236 +358,57 @@ pub struct InsTrack {
     pub origin: GeodeticOrigin,
 }
 
-/// A gyro sample further than this from both its neighbours (which agree) is a spike
-/// \[rad/s\]: 2 rad/s in 20 ms is 100 rad/s^2, several times what a small aircraft's controls
-/// can command.
-pub const GYRO_SPIKE_RADPS: f64 = 2.0;
-
-/// An accelerometer sample further than this from both its neighbours is a spike \[m/s^2\]
-/// (3 g in one sample and back).
-pub const ACCEL_SPIKE_MPS2: f64 = 30.0;
-
-/// Speed the alignment waits for, so that the GPS course gives the heading \[m/s\].
-const ALIGN_MIN_SPEED_MPS: f64 = 5.0;
-
-/// A flight log's IMU and GPS columns, read row by row, with the NED origin (the first fix)
-/// and the row to align on (the first fix faster than 5 m/s, so that the course gives the
-/// heading).
-#[derive(Clone, Debug)]
-pub struct ImuGpsRows<'a> {
-    time_s: &'a [f64],
-    gyro: [&'a [f64]; 3],
-    accel: [&'a [f64]; 3],
-    gps: [&'a [f64]; 6],
-    origin: GeodeticOrigin,
-    align_row: usize,
-}
-
-impl<'a> ImuGpsRows<'a> {
-    /// Checks the columns and finds the origin and the alignment row.
-    ///
-    /// # Errors
-    /// Missing or bad IMU/GPS columns; no fix to align on.
-    pub fn new(log: &'a FlightLog) -> Result<Self, AirDataError> {
-        let needed: Vec<&str> = col::IMU.iter().chain(col::GPS).copied().collect();
-        log.require(&needed)?;
-        let column = |n: &str| log.column(n).unwrap_or(&[]);
-        let gps: [&[f64]; 6] = std::array::from_fn(|i| column(col::GPS[i]));
-        let file = log
-            .source()
-            .map_or_else(|| "<in-memory log>".to_owned(), |p| p.display().to_string());
-        let no_alignment = || AirDataError::NoAlignment {
-            file: file.clone(),
-            min_speed_mps: ALIGN_MIN_SPEED_MPS,
-        };
-        let fix_at = |k: usize| -> Option<[f64; 6]> {
-            let v: [f64; 6] = std::array::from_fn(|i| gps[i][k]);
-            v.iter().all(|x| x.is_finite()).then_some(v)
-        };
-        let f0 = (0..log.len()).find_map(fix_at).ok_or_else(no_alignment)?;
-        let align_row = (0..log.len())
-            .find(|&k| fix_at(k).is_some_and(|f| f[3].hypot(f[4]) >= ALIGN_MIN_SPEED_MPS))
-            .ok_or_else(no_alignment)?;
-        Ok(Self {
-            time_s: log.time_s(),
-            gyro: [col::GYRO_X, col::GYRO_Y, col::GYRO_Z].map(column),
-            accel: [col::ACCEL_X, col::ACCEL_Y, col::ACCEL_Z].map(column),
-            gps,
-            origin: GeodeticOrigin {
-                lat_deg: f0[0],
-                lon_deg: f0[1],
-                alt_m: f0[2],
-            },
-            align_row,
-        })
-    }
-
-    /// The first row with a fix fast enough to align on.
-    pub fn align_row(&self) -> usize {
-        self.align_row
-    }
-
-    /// Geodetic origin of the NED frame.
-    pub fn origin(&self) -> GeodeticOrigin {
-        self.origin
-    }
-
-    /// Time of row `k` \[s\].
-    pub fn time_s(&self, k: usize) -> f64 {
-        self.time_s[k]
-    }
-
-    /// Gyro and accelerometer samples of row `k`, with a spike (see [`ImuGpsRows::is_spike`])
-    /// replaced by the mean of its two neighbours.
-    pub fn imu(&self, k: usize) -> (Vector3<f64>, Vector3<f64>) {
-        let raw = |c: &[&[f64]; 3], k: usize| Vector3::new(c[0][k], c[1][k], c[2][k]);
-        let clean = |c: &[&[f64]; 3], limit: f64| {
-            if self.spike_in(c, k, limit) {
-                (raw(c, k - 1) + raw(c, k + 1)) * 0.5
-            } else {
-                raw(c, k)
-            }
-        };
-        (
-            clean(&self.gyro, GYRO_SPIKE_RADPS),
-            clean(&self.accel, ACCEL_SPIKE_MPS2),
-        )
-    }
-
-    /// Whether row `k` of the gyros or accelerometers is a single-sample spike: it differs
-    /// from both neighbours by more than an aircraft can change in one sample
-    /// ([`GYRO_SPIKE_RADPS`], [`ACCEL_SPIKE_MPS2`]) while the neighbours agree with each other.
-    pub fn is_spike(&self, k: usize) -> bool {
-        self.spike_in(&self.gyro, k, GYRO_SPIKE_RADPS)
-            || self.spike_in(&self.accel, k, ACCEL_SPIKE_MPS2)
-    }
-
-    fn spike_in(&self, c: &[&[f64]; 3], k: usize, limit: f64) -> bool {
-        if k == 0 || k + 1 >= self.time_s.len() {
-            return false;
-        }
-        c.iter().any(|axis| {
-            let (before, x, after) = (axis[k - 1], axis[k], axis[k + 1]);
-            (x - before).abs() > limit
-                && (x - after).abs() > limit
-                && (after - before).abs() < 0.5 * limit
-        })
-    }
-
-    /// Gyro and accelerometer means over `[t_{k-1}, t_k]`: the logged values are samples,
-    /// not interval averages, so the mean of the two end samples integrates the interval to
-    /// second order (holding the first would lag the attitude by half a sample, 0.3 deg in a
-    /// 0.5 rad/s roll at 50 Hz).
-    pub fn imu_mean(&self, k: usize) -> (Vector3<f64>, Vector3<f64>) {
-        let (g0, a0) = self.imu(k - 1);
-        let (g1, a1) = self.imu(k);
-        ((g0 + g1) * 0.5, (a0 + a1) * 0.5)
-    }
-
-    /// Row `k`'s GPS fix in the NED frame, if the row has one.
-    pub fn fix(&self, k: usize) -> Option<GpsFix> {
-        let f: [f64; 6] = std::array::from_fn(|i| self.gps[i][k]);
-        f.iter().all(|x| x.is_finite()).then(|| GpsFix {
-            pos_ned_m: ned_from_geodetic(&self.origin, f[0], f[1], f[2]),
-            v_ned_mps: Vector3::new(f[3], f[4], f[5]),
-        })
-    }
-}
-
-/// Filter 1 driven by a flight log's IMU and GPS columns, one row at a time (no storage that
-/// grows with the flight).
-#[derive(Clone, Debug)]
-pub struct InsStream<'a> {
-    rows: ImuGpsRows<'a>,
-    ins: Ins,
-}
-
-impl<'a> InsStream<'a> {
-    /// Aligns the INS on the first GPS fix faster than 5 m/s (GPS course for heading,
-    /// accelerometer leveling for roll and pitch); the NED origin is the first fix.
-    ///
-    /// # Errors
-    /// Missing or bad IMU/GPS columns; no fix to align on.
-    pub fn new(log: &'a FlightLog, cfg: &InsConfig) -> Result<Self, AirDataError> {
-        let rows = ImuGpsRows::new(log)?;
-        let k0 = rows.align_row();
-        let fix = rows
-            .fix(k0)
-            .expect("invariant: the alignment row has a fix");
-        let ins = Ins::align(cfg.clone(), &fix, &rows.imu(k0).1);
-        Ok(Self { rows, ins })
-    }
-
-    /// The row the INS was aligned on; [`InsStream::step`] takes the rows after it.
-    pub fn first_row(&self) -> usize {
-        self.rows.align_row()
-    }
-
-    /// Geodetic origin of the NED frame.
-    pub fn origin(&self) -> GeodeticOrigin {
-        self.rows.origin()
-    }
-
-    /// The log's IMU and GPS rows.
-    pub fn rows(&self) -> &ImuGpsRows<'a> {
-        &self.rows
-    }
-
-    /// The filter.
-    pub fn ins(&self) -> &Ins {
-        &self.ins
-    }
-
-    /// Mechanises the IMU over `[t_{k-1}, t_k]` and applies row `k`'s GPS fix, if any.
-    /// Returns the GPS update's record.
-    ///
-    /// # Errors
-    /// The covariance lost positive definiteness.
-    pub fn step(&mut self, k: usize) -> Result<Option<Innovation>, AirDataError> {
-        let dt = self.rows.time_s(k) - self.rows.time_s(k - 1);
-        let (gyro, accel) = self.rows.imu_mean(k);
-        self.ins.predict(&gyro, &accel, dt);
-        let innovation = self.rows.fix(k).map(|fix| self.ins.update_gps(&fix));
-        if self
-            .ins
-            .covariance()
-            .diagonal()
-            .iter()
-            .any(|v| !(v.is_finite() && *v >= 0.0))
-        {
-            return Err(AirDataError::CovarianceNotPositiveDefinite {
-                time_s: self.rows.time_s(k),
-            });
-        }
-        Ok(innovation)
-    }
-}
-
 /// Runs the INS/GPS filter over a flight: IMU at every row, GPS on the rows that have a fix.
 ///
 /// # Errors
 /// Missing or bad IMU/GPS columns; no fix to align on.
 pub fn run_ins(log: &FlightLog, cfg: &InsConfig) -> Result<InsTrack, AirDataError> {
-    let mut stream = InsStream::new(log, cfg)?;
-    let k0 = stream.first_row();
-    let t = log.time_s();
-    let mut track = InsTrack {
-        time_s: Vec::with_capacity(log.len() - k0),
-        row: Vec::with_capacity(log.len() - k0),
-        estimates: Vec::with_capacity(log.len() - k0),
-        gps_updates: Vec::new(),
-        origin: stream.origin(),
-    };
-    track.time_s.push(t[k0]);
-    track.row.push(k0);
-    track.estimates.push(stream.ins().estimate());
-    for (k, &t_k) in t.iter().enumerate().skip(k0 + 1) {
-        if let Some(innovation) = stream.step(k)? {
-            track.gps_updates.push((t_k, innovation));
+    let columns = SensorColumns::new(log, &InputColumns(Default::default()))?;
+    let mut stream = InsStream::new(cfg);
+    let mut lookahead = Lookahead::default();
+    let (mut time_s, mut rows, mut estimates, mut gps_updates) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut take = |r: CleanRow| -> Result<(), AirDataError> {
+        match stream.step(&r)? {
+            InsStep::Waiting => return Ok(()),
+            InsStep::Aligned => {}
+            InsStep::Navigated(innovation) => {
+                if let Some(i) = innovation {
+                    gps_updates.push((r.imu.time_s, i));
+                }
+            }
         }
-        track.time_s.push(t_k);
-        track.row.push(k);
-        track.estimates.push(stream.ins().estimate());
+        if let Some(ins) = stream.ins() {
+            time_s.push(r.imu.time_s);
+            rows.push(r.raw.row);
+            estimates.push(ins.estimate());
+        }
+        Ok(())
+    };
+    for i in 0..columns.len() {
+        if let Some((r, ())) = lookahead.push(columns.row(i), ()) {
+            take(r)?;
+        }
     }
-    Ok(track)
+    if let Some((r, ())) = lookahead.finish() {
+        take(r)?;
+    }
+    let no_alignment = || AirDataError::NoAlignment {
+        file: log
+            .source()
+            .map_or_else(|| "<in-memory log>".to_owned(), |p| p.display().to_string()),
+        min_speed_mps: ALIGN_MIN_SPEED_MPS,
+    };
+    // Aligned means there was a fix, so an origin.
+    let origin = stream
+        .origin()
+        .filter(|_| !estimates.is_empty())
+        .ok_or_else(no_alignment)?;
+    Ok(InsTrack {
+        time_s,
+        row: rows,
+        estimates,
+        gps_updates,
+        origin,
+    })
 }

@@ -285,7 +285,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 ));
                 let mut trace = crate::reports::EstimateTrace::for_rows(log.len());
                 let (_, evaluation) = estimate_to_file(
-                    &log,
+                    std::iter::once(Ok(&log)),
                     schedule,
                     &cfg,
                     &csv,

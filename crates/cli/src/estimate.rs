@@ -3,8 +3,8 @@
 use crate::exit::{Failure, bad_input, other};
 use aerofit_airdata::{
     AirDataError, AirDataTuning, Architecture, DEFAULT_SETTLE_S, ErrorStats, EstimateRow,
-    EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats, Reference, RunSummary,
-    Turbulence, run_estimator,
+    EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats, Reference, ReferenceKind,
+    ReferenceRow, RunSummary, Turbulence, run_estimator_on_chunks,
 };
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{LinearModel, ModelSet};
@@ -52,12 +52,20 @@ pub struct Args {
 
 /// Refuses a model of another aircraft than the flight's (when the flight's sidecar names it).
 pub fn check_aircraft(log: &FlightLog, model_aircraft: &str, model: &Path) -> Result<(), Failure> {
-    if let Some(flight_aircraft) = log.meta().and_then(|m| m.aircraft.as_deref())
+    check_aircraft_of(log.meta(), log.source(), model_aircraft, model)
+}
+
+/// [`check_aircraft`] with the flight's sidecar `meta` and its file.
+fn check_aircraft_of(
+    meta: Option<&aerofit_flightlog::Meta>,
+    flight: Option<&Path>,
+    model_aircraft: &str,
+    model: &Path,
+) -> Result<(), Failure> {
+    if let Some(flight_aircraft) = meta.and_then(|m| m.aircraft.as_deref())
         && flight_aircraft != model_aircraft
     {
-        let flight = log
-            .source()
-            .map_or_else(|| "the flight".to_owned(), |p| p.display().to_string());
+        let flight = flight.map_or_else(|| "the flight".to_owned(), |p| p.display().to_string());
         return Err(bad_input(anyhow!(
             "{}: the model is of aircraft `{model_aircraft}` but {flight} was flown by `{flight_aircraft}`",
             model.display()
@@ -269,10 +277,16 @@ pub struct Evaluation {
     pub reference: &'static str,
 }
 
-/// Runs the estimator on `log`, writing estimate-v1 rows to `output` atomically and
-/// returning the summary and the error statistics (when the flight has a reference).
-pub fn estimate_to_file(
-    log: &FlightLog,
+/// Rows per chunk when `estimate` streams a flight from its file (80 s at 50 Hz; 45
+/// columns of it are 1.5 MB).
+pub const CHUNK_ROWS: usize = 4096;
+
+/// Runs the estimator on a flight that comes in `chunks` (a whole log is one), writing
+/// estimate-v1 rows to `output` atomically and returning the summary and the error
+/// statistics (when the flight has a reference). Nothing is kept per row but the optional
+/// report `trace` (decimated).
+pub fn estimate_to_file<L: std::borrow::Borrow<FlightLog>>(
+    chunks: impl IntoIterator<Item = Result<L, aerofit_flightlog::FlightLogError>>,
     schedule: &ModelSchedule,
     cfg: &EstimatorConfig,
     output: &Path,
@@ -280,28 +294,40 @@ pub fn estimate_to_file(
     bands: &[[f64; 2]],
     mut trace: Option<&mut crate::reports::EstimateTrace>,
 ) -> Result<(RunSummary, Option<Evaluation>), Failure> {
-    let reference = Reference::from_log(log);
     let mut stats = bands
         .iter()
         .fold(ErrorStats::new(settle_s), |s, b| s.with_band(*b));
+    let mut reference_kind: Option<ReferenceKind> = None;
     let mut result: Option<Result<RunSummary, AirDataError>> = None;
     aerofit_flightlog::write_file_atomic(output, |file| {
         let mut w = std::io::BufWriter::new(file);
         writeln!(w, "{}", COLUMNS.join(","))?;
         let mut line = String::with_capacity(512);
-        let run = run_estimator(log, schedule, cfg, |row| {
-            if let Some(r) = &reference {
-                stats.add(row, r);
-            }
-            if let Some(t) = trace.as_deref_mut() {
-                t.add(row);
-            }
-            csv_row(row, &mut line);
-            w.write_all(line.as_bytes())
-                .map_err(|e| AirDataError::Output {
-                    message: format!("writing {}: {e}", output.display()),
-                })
-        });
+        let run = run_estimator_on_chunks(
+            chunks,
+            schedule,
+            cfg,
+            |chunk| match Reference::from_log(chunk) {
+                Some(r) => {
+                    reference_kind.get_or_insert(r.kind());
+                    (0..chunk.len()).map(|i| Some(r.at(i))).collect()
+                }
+                None => vec![None; chunk.len()],
+            },
+            |row, reference: Option<ReferenceRow>| {
+                if let Some(r) = &reference {
+                    stats.add_row(row, r);
+                }
+                if let Some(t) = trace.as_deref_mut() {
+                    t.add(row);
+                }
+                csv_row(row, &mut line);
+                w.write_all(line.as_bytes())
+                    .map_err(|e| AirDataError::Output {
+                        message: format!("writing {}: {e}", output.display()),
+                    })
+            },
+        );
         let failed = run.is_err();
         result = Some(run);
         if failed {
@@ -316,9 +342,9 @@ pub fn estimate_to_file(
     let summary = result
         .ok_or_else(|| other(anyhow!("the estimator did not run")))?
         .map_err(estimator_failure)?;
-    let kind = reference.map(|r| match r.kind() {
-        aerofit_airdata::ReferenceKind::Truth => "truth",
-        aerofit_airdata::ReferenceKind::AirData => "air data",
+    let kind = reference_kind.map(|k| match k {
+        ReferenceKind::Truth => "truth",
+        ReferenceKind::AirData => "air data",
     });
     Ok((
         summary,
@@ -398,10 +424,6 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         None => preset,
     };
     let (schedule, aircraft) = read_schedule(&args.model)?;
-    let log = aerofit_flightlog::read(&args.flight).map_err(bad_input)?;
-    log.require_min_duration(MIN_FLIGHT_S, "estimate")
-        .map_err(bad_input)?;
-    check_aircraft(&log, &aircraft, &args.model)?;
     let cfg = EstimatorConfig {
         tuning,
         architecture,
@@ -412,37 +434,59 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         .iter()
         .map(|b| parse_band(b))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut trace = args
-        .report
-        .as_ref()
-        .map(|_| crate::reports::EstimateTrace::for_rows(log.len()));
+    let Some(report) = &args.report else {
+        // No report: the flight streams from its file, a chunk of rows at a time.
+        let chunks = aerofit_flightlog::LogChunks::open(&args.flight, CHUNK_ROWS)
+            .map_err(bad_input)?
+            .with_min_duration(MIN_FLIGHT_S, "estimate");
+        check_aircraft_of(chunks.meta(), Some(&args.flight), &aircraft, &args.model)?;
+        let (summary, stats) = estimate_to_file(
+            chunks,
+            &schedule,
+            &cfg,
+            &args.output,
+            args.settle_s,
+            &bands,
+            None,
+        )?;
+        return finish(args, &summary, stats.as_ref());
+    };
+    // The report plots the flight's own columns too, so the log is read whole.
+    let log = aerofit_flightlog::read(&args.flight).map_err(bad_input)?;
+    log.require_min_duration(MIN_FLIGHT_S, "estimate")
+        .map_err(bad_input)?;
+    check_aircraft(&log, &aircraft, &args.model)?;
+    let mut trace = crate::reports::EstimateTrace::for_rows(log.len());
     let (summary, stats) = estimate_to_file(
-        &log,
+        std::iter::once(Ok(&log)),
         &schedule,
         &cfg,
         &args.output,
         args.settle_s,
         &bands,
-        trace.as_mut(),
+        Some(&mut trace),
     )?;
-    if let (Some(path), Some(trace)) = (&args.report, &trace) {
-        let rows = stats.as_ref().map(summary_rows).unwrap_or_default();
-        let names: Vec<String> = (0..schedule.models().len())
-            .map(|k| format!("{:.1} m/s", schedule.models()[k].airspeed_trim_mps))
-            .collect();
-        crate::reports::write(
-            crate::reports::estimation(&args.flight, &log, trace, &names, &rows, args.settle_s),
-            path,
-        )?;
-        eprintln!("wrote {}", path.display());
-    }
+    let rows = stats.as_ref().map(summary_rows).unwrap_or_default();
+    let names: Vec<String> = (0..schedule.models().len())
+        .map(|k| format!("{:.1} m/s", schedule.models()[k].airspeed_trim_mps))
+        .collect();
+    crate::reports::write(
+        crate::reports::estimation(&args.flight, &log, &trace, &names, &rows, args.settle_s),
+        report,
+    )?;
+    eprintln!("wrote {}", report.display());
+    finish(args, &summary, stats.as_ref())
+}
+
+/// Prints the `--json` statistics and the closing line.
+fn finish(args: &Args, summary: &RunSummary, stats: Option<&Evaluation>) -> Result<(), Failure> {
     if args.json {
         let v = stats_json(
             &args.flight,
             &args.model,
             &args.architecture,
-            &summary,
-            stats.as_ref().map(|e| (&e.stats, e.reference)),
+            summary,
+            stats.map(|e| (&e.stats, e.reference)),
         );
         println!("{}", serde_json::to_string_pretty(&v).map_err(other)?);
     }

@@ -326,3 +326,81 @@ fn bad_model_files_and_sets_are_refused() {
     refused(&dir, &flight, &p, &["mixed_set.json", "aircraft"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `estimate` streams the flight from its file a chunk of rows at a time: a bad row far past
+/// the first chunk is still refused by row and column with nothing written, and a sparse
+/// column empty in every row of the file is still missing.
+#[test]
+fn a_streamed_flight_is_refused_at_a_bad_row_past_the_first_chunk() {
+    let dir = temp_dir("streamed");
+    let log = aerofit_flightlog::read(&root().join("flights/us120_v19_holdout.parquet"))
+        .expect("bundled");
+    let path = dir.join("full.csv");
+    aerofit_flightlog::write(&log, &path).expect("writes");
+    let full = std::fs::read_to_string(&path).expect("reads");
+    let rows = full.lines().count() - 1;
+    assert!(rows > 4096, "{rows} rows span two chunks of 4096");
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).expect("write");
+        p
+    };
+    let p = write(
+        "late_nan.csv",
+        &set_cell(&full, 7_000, "gyro_y_radps", "NaN"),
+    );
+    refused(
+        &dir,
+        &p,
+        &model(),
+        &["late_nan.csv", "row 7001", "gyro_y_radps"],
+    );
+    let p = write("late_text.csv", &set_cell(&full, 5_000, "rudder_rad", "x"));
+    refused(
+        &dir,
+        &p,
+        &model(),
+        &["late_text.csv", "row 5001", "rudder_rad"],
+    );
+    // GPS velocity north empty in every row.
+    let header: Vec<&str> = full.lines().next().expect("header").split(',').collect();
+    let vn = header
+        .iter()
+        .position(|c| *c == "gps_vn_mps")
+        .expect("gps_vn_mps");
+    let no_vn: String = full
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            if k == 0 {
+                return l.to_owned();
+            }
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells[vn] = "";
+            cells.join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n";
+    let p = write("no_vn.csv", &no_vn);
+    refused(&dir, &p, &model(), &["no_vn.csv", "gps_vn_mps"]);
+    // The same flight whole is estimated, into the file asked for.
+    let out = dir.join("estimate.csv");
+    let run = aerofit(&[
+        "estimate",
+        "--model",
+        model().to_str().expect("utf-8"),
+        path.to_str().expect("utf-8"),
+        "-o",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", common::stderr(&run));
+    assert!(
+        std::fs::read_to_string(&out)
+            .expect("written")
+            .lines()
+            .count()
+            > rows / 2
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -95,6 +95,8 @@ pub struct LogChunks {
     /// Per column (file order), whether any row read so far had a value.
     sampled: Vec<bool>,
     failed: bool,
+    /// Shortest duration accepted, checked at the end of the file, with the command.
+    min_duration: Option<(f64, String)>,
 }
 
 enum Rows {
@@ -138,7 +140,16 @@ impl LogChunks {
             first_time_s: None,
             last_time_s: None,
             failed: false,
+            min_duration: None,
         })
+    }
+
+    /// Refuses, at the end of the file, a flight shorter than `seconds` (what
+    /// [`FlightLog::require_min_duration`] says of a whole log) for `command`.
+    #[must_use]
+    pub fn with_min_duration(mut self, seconds: f64, command: &str) -> Self {
+        self.min_duration = Some((seconds, command.to_owned()));
+        self
     }
 
     /// The file.
@@ -202,6 +213,17 @@ impl LogChunks {
                 return Err(FlightLogError::NoRows {
                     file: self.file.clone(),
                 });
+            }
+            if let Some((needed_s, command)) = self.min_duration.take() {
+                let duration_s = self.duration_s();
+                if duration_s < needed_s || needed_s.is_nan() {
+                    return Err(FlightLogError::TooShort {
+                        file: self.file.clone(),
+                        command,
+                        needed_s,
+                        duration_s,
+                    });
+                }
             }
             return Ok(None);
         };
