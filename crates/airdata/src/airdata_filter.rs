@@ -150,6 +150,8 @@ pub struct AirDataFilter {
     input_noise: InputNoise,
     /// Velocity-and-attitude updates rejected since the last accepted one.
     nav_rejections_in_a_row: u32,
+    /// Filter 1's latest attitude covariance \[rad^2, NED small angles\].
+    f1_att_cov: Matrix3<f64>,
 }
 
 /// `exp(M)` by a Taylor series to fourth order (the tests' reference for [`Transition`]). For the filter's `F dt` (largest eigenvalue
@@ -268,8 +270,12 @@ impl AirDataFilter {
             p[(ix::AERO_MOMENT + k, ix::AERO_MOMENT + k)] =
                 t.init_aero_moment_bias_std_radps2.powi(2);
         }
+        let f1_att_cov = nav.cov.fixed_view::<3, 3>(3, 3).into_owned();
+        let mut b = p.fixed_view_mut::<3, 3>(ix::ATT_CORR, ix::ATT_CORR);
+        b += f1_att_cov * t.filter1_attitude_correlated_share;
         let input_noise = InputNoise::new(t);
         Self {
+            f1_att_cov,
             v_body_mps,
             omega_radps: *omega_body_radps,
             quat_ned_body: nav.quat_ned_body,
@@ -343,10 +349,16 @@ impl AirDataFilter {
             let q_w = Matrix3::from_diagonal(&q_wind);
             (c_bn * q_w * c, -c_bn * q_w)
         });
+        // The correlated share of Filter 1's attitude error: a Gauss-Markov process whose
+        // steady covariance is that share of Filter 1's attitude covariance.
+        let q_att_corr = self.f1_att_cov
+            * (2.0 * t.filter1_attitude_correlated_share / t.attitude_correlated.tau_s);
         let add_half_q = |p: &mut Mat21| {
             for k in 0..ix::N {
                 p[(k, k)] += 0.5 * dt_s * q_cont[k];
             }
+            let mut b = p.fixed_view_mut::<3, 3>(ix::ATT_CORR, ix::ATT_CORR);
+            b += q_att_corr * (0.5 * dt_s);
             if let Some((vv, vw)) = &coupling {
                 let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::VEL);
                 b += vv * (0.5 * dt_s);
@@ -419,7 +431,15 @@ impl AirDataFilter {
         H.fixed_view_mut::<3, 3>(3, ix::ATT_CORR)
             .fill_with_identity();
         let cov = nav.cov.fixed_view::<6, 6>(0, 0);
-        let R = 0.5 * (cov + cov.transpose());
+        // With a correlated share s of Filter 1's attitude error carried by b_att, the white
+        // part is R = (1 - s) R_F1 + s [R_vv 0; 0 0]: the velocity error whole, the attitude
+        // error and its correlation with the velocity error scaled by 1 - s (positive
+        // definite as a sum of a positive definite and a semidefinite matrix).
+        let share = self.tuning.filter1_attitude_correlated_share;
+        let mut R = 0.5 * (cov + cov.transpose()) * (1.0 - share);
+        let mut vv = R.fixed_view_mut::<3, 3>(0, 0);
+        vv += cov.fixed_view::<3, 3>(0, 0) * share;
+        self.f1_att_cov = cov.fixed_view::<3, 3>(3, 3).into_owned();
         let mut innovation = self.apply_update(&nu, &H, &R, self.tuning.gate_chi2, false);
         if innovation.accepted {
             self.nav_rejections_in_a_row = 0;

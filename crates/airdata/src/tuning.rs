@@ -68,6 +68,10 @@ pub struct AirDataTuning {
     /// Aerodynamic moment bias L_b, M_b, N_b \[rad/s^2\] ((5.2): 0.05 deg/s^2, 50 s; default
     /// 0.2 rad/s^2, 10 s).
     pub aero_moment_bias: GaussMarkov,
+    /// Share of Filter 1's attitude covariance taken as a time-correlated error (the
+    /// `b_att` states, correlation time `attitude_correlated.tau_s`) rather than white noise
+    /// (see `AirDataFilter::update_nav`); 0 takes it all as white, as the thesis does.
+    pub filter1_attitude_correlated_share: f64,
     /// Initial 1-sigma of the body velocity u, v, w \[m/s\] (4.29): 5, 2, 2.
     pub init_velocity_std_mps: [f64; 3],
     /// Initial 1-sigma of the body rates \[rad/s\] (4.29: the gyro noise), 0.1 deg/s.
@@ -140,6 +144,7 @@ impl Default for AirDataTuning {
                 std: 0.2,
                 tau_s: 10.0,
             },
+            filter1_attitude_correlated_share: 0.0,
             init_velocity_std_mps: [5.0, 2.0, 2.0],
             init_rate_std_radps: 0.1f64.to_radians(),
             init_wind_std_mps: [5.0, 5.0, 3.0],
@@ -305,6 +310,12 @@ impl AirDataTuning {
             ),
             ("start_climb_rate_mps".into(), self.start_climb_rate_mps),
         ];
+        let share = self.filter1_attitude_correlated_share;
+        if !(0.0..1.0).contains(&share) {
+            return Err(format!(
+                "filter1_attitude_correlated_share = {share}: expected 0 <= share < 1"
+            ));
+        }
         for (name, g) in gm {
             values.push((format!("{name}.std"), g.std));
             values.push((format!("{name}.tau_s"), g.tau_s));
