@@ -152,6 +152,9 @@ pub struct AirDataFilter {
     nav_rejections_in_a_row: u32,
     /// Filter 1's latest attitude covariance \[rad^2, NED small angles\].
     f1_att_cov: Matrix3<f64>,
+    /// Filter 1's attitude variance about each NED axis when `b_att` was last brought
+    /// within it \[rad^2\].
+    f1_att_var_at_cap: Vector3<f64>,
 }
 
 /// `exp(M)` by a Taylor series to fourth order (the tests' reference for [`Transition`]). For the filter's `F dt` (largest eigenvalue
@@ -275,6 +278,7 @@ impl AirDataFilter {
         b += f1_att_cov * t.filter1_attitude_correlated_share;
         let input_noise = InputNoise::new(t);
         Self {
+            f1_att_var_at_cap: f1_att_cov.diagonal(),
             f1_att_cov,
             v_body_mps,
             omega_radps: *omega_body_radps,
@@ -440,6 +444,9 @@ impl AirDataFilter {
         let mut vv = R.fixed_view_mut::<3, 3>(0, 0);
         vv += cov.fixed_view::<3, 3>(0, 0) * share;
         self.f1_att_cov = cov.fixed_view::<3, 3>(3, 3).into_owned();
+        if share > 0.0 {
+            self.cap_correlated_attitude(share);
+        }
         let mut innovation = self.apply_update(&nu, &H, &R, self.tuning.gate_chi2, false);
         if innovation.accepted {
             self.nav_rejections_in_a_row = 0;
@@ -455,6 +462,35 @@ impl AirDataFilter {
             }
         }
         innovation
+    }
+
+    /// When Filter 1's attitude variance about an NED axis has fallen to a quarter of what it
+    /// was (its heading converging in the first turn, from the 15 deg the alignment leaves),
+    /// its error is now within that sigma, whatever it was before: a pseudo-measurement
+    /// `b_att = 0` with variance `p t / (p - t)` brings the `b_att` variance `p` down to
+    /// `t = share x P1` on that axis. Without it the prior set when Filter 2 started would
+    /// shrink only with the correlation time, and the model's error would move the heading
+    /// within it meanwhile. Only on such falls: a pseudo-measurement at every update would
+    /// count Filter 1's information over and over.
+    fn cap_correlated_attitude(&mut self, share: f64) {
+        for k in 0..3 {
+            let var_f1 = self.f1_att_cov[(k, k)];
+            if !(var_f1 < 0.25 * self.f1_att_var_at_cap[k]) {
+                continue;
+            }
+            self.f1_att_var_at_cap[k] = var_f1;
+            let i = ix::ATT_CORR + k;
+            let p = self.p[(i, i)];
+            let t = share * var_f1;
+            if !(p > t && t > 0.0) {
+                continue;
+            }
+            let mut H = SMatrix::<f64, 1, { ix::N }>::zeros();
+            H[(0, i)] = 1.0;
+            let nu = SVector::<f64, 1>::new(-self.att_corr_rad[k]);
+            let R = SMatrix::<f64, 1, 1>::new(p * t / (p - t));
+            self.apply_update(&nu, &H, &R, f64::INFINITY, false);
+        }
     }
 
     /// Update on Filter 1's bias-corrected specific force against the model's force rows
@@ -641,6 +677,75 @@ mod tests {
         e.fixed_rows_mut::<6>(ix::AERO_FORCE)
             .copy_from(&(a.aero_bias - b.aero_bias));
         e
+    }
+
+    fn nav_with_attitude_sigma(sigma_rad: [f64; 3]) -> NavMeasurement {
+        let mut cov = SMatrix::<f64, 9, 9>::identity() * 1e-4;
+        for k in 0..3 {
+            cov[(3 + k, 3 + k)] = sigma_rad[k].powi(2);
+        }
+        NavMeasurement {
+            v_ned_mps: Vector3::new(19.0, 0.0, 0.0),
+            quat_ned_body: UnitQuaternion::from_euler_angles(0.0, 0.08, 0.0),
+            omega_body_radps: Vector3::zeros(),
+            f_body_mps2: Vector3::zeros(),
+            cov,
+        }
+    }
+
+    /// With a correlated share s, `b_att` starts with s times Filter 1's attitude covariance;
+    /// and when Filter 1's heading variance falls below a quarter of what it was (its first
+    /// turn), the `b_att` heading variance is brought to s times the new one, on that axis
+    /// only: the pseudo-measurement's posterior `1 / (1/p + 1/R)` with `R = p t / (p - t)`
+    /// is exactly `t`.
+    #[test]
+    fn the_correlated_share_of_filter1s_attitude_follows_its_covariance() {
+        let m = model();
+        let share = 0.9;
+        let tuning = AirDataTuning {
+            filter1_attitude_correlated_share: share,
+            ..AirDataTuning::default()
+        };
+        let (tilt, heading) = (0.5f64.to_radians(), 15f64.to_radians());
+        let start = nav_with_attitude_sigma([tilt, tilt, heading]);
+        let mut f = AirDataFilter::new(tuning, &m, &start, &Vector3::zeros());
+        let var = |f: &AirDataFilter, k: usize| f.p[(ix::ATT_CORR + k, ix::ATT_CORR + k)];
+        let base = AirDataTuning::default()
+            .init_attitude_correlated_std_rad
+            .powi(2);
+        assert!((var(&f, 2) - (base + share * heading * heading)).abs() < 1e-15);
+        assert!((var(&f, 0) - (base + share * tilt * tilt)).abs() < 1e-15);
+        // Heading converged to 1.5 deg, tilt unchanged: only the heading axis is capped.
+        let converged = nav_with_attitude_sigma([tilt, tilt, 1.5f64.to_radians()]);
+        let tilt_before = var(&f, 0);
+        f.f1_att_cov = converged.cov.fixed_view::<3, 3>(3, 3).into_owned();
+        f.cap_correlated_attitude(share);
+        let target = share * 1.5f64.to_radians().powi(2);
+        assert!(
+            (var(&f, 2) / target - 1.0).abs() < 1e-9,
+            "heading variance {} for {target}",
+            var(&f, 2)
+        );
+        assert!((var(&f, 0) - tilt_before).abs() < 1e-18, "tilt untouched");
+        // A second call with the same covariance does nothing (no information counted twice).
+        let p_before = f.p;
+        f.cap_correlated_attitude(share);
+        assert_eq!(f.p, p_before);
+    }
+
+    /// With the share at 0 (the default) Filter 2 is the thesis's: white R and the thesis's
+    /// small `b_att` prior, whatever Filter 1's attitude covariance.
+    #[test]
+    fn without_a_correlated_share_b_att_keeps_the_thesis_prior() {
+        let m = model();
+        let start = nav_with_attitude_sigma([0.01, 0.01, 0.3]);
+        let f = AirDataFilter::new(AirDataTuning::default(), &m, &start, &Vector3::zeros());
+        let base = AirDataTuning::default()
+            .init_attitude_correlated_std_rad
+            .powi(2);
+        for k in 0..3 {
+            assert!((f.p[(ix::ATT_CORR + k, ix::ATT_CORR + k)] - base).abs() < 1e-18);
+        }
     }
 
     /// The transition matrix `exp(F dt)` of (C.1)-(C.7) matches a central difference of the

@@ -17,6 +17,21 @@
 //! | `attitude_correlated` | 0.01 deg, 100 s | 0.005 deg, 100 s | with the specific-force update the attitude is held by Filter 1; a looser correlated error lets beta drift |
 //! | specific-force update | (none) | on | `alpha` in turns: 0.2 deg RMS instead of 0.9 |
 //!
+//! `filter1_attitude_correlated_share` (not in the thesis, 0 by default) takes that share of
+//! Filter 1's attitude covariance as a correlated error carried by `b_att` instead of white
+//! noise: Filter 1's attitude error is mostly the slowly varying part it shares with its
+//! accelerometer and gyro biases, so 2.5 updates a second of it are not independent, and
+//! averaging them made Filter 2 sure of a heading or pitch that was off by Filter 1's whole
+//! error (a crosswind or a vertical wind it then held with confidence). Measured with share
+//! 0.9, `attitude_correlated.tau_s` 20 s and `wind_d.tau_s` 20 s against the defaults, on 15
+//! simulated tuning flights (other seeds, winds and speeds than the bundled ones): entries of
+//! V, alpha, beta below 99% inside 3 sigma 15 -> 8 of 45, mean RMS V 0.378 -> 0.340 m/s,
+//! alpha 0.313 -> 0.242 deg, beta 0.839 -> 0.681 deg; on the JSBSim Cessna flights (the
+//! 45/60 m/s set on the 50 m/s ones) beta RMS 1.85 -> 0.75 deg (45 m/s) and 2.46 -> 0.63
+//! deg (50 m/s holdout), all inside 3 sigma. It is not the default because on the bundled
+//! flights the tests judge it moves six results that pass now just below their limits
+//! (holdout beta 97.4% inside 3 sigma, turns V 98.9%, stuck-elevator beta RMS 1.02 deg).
+//!
 //! Reading of the extracted text: (5.2) gives `sigma_L = sigma_M = sigma_N = 0.05 /sec^2`
 //! with the degree sign lost; (5.1) gives the same states' initial sigma as `0.2 deg/sec^2`,
 //! so both are read as deg/s^2.

@@ -131,8 +131,10 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
     assert_near_trim_accuracy("holdout", &s);
     assert_wind_converged("holdout", &s);
     // V and beta: inside 3 sigma as issue 4 asks (alpha: see the ignored test below).
-    assert!(s.airspeed.fraction_inside_3sigma() >= 0.99);
-    assert!(s.beta.fraction_inside_3sigma() >= 0.99);
+    for (q, stats) in [("airspeed", s.airspeed), ("beta", s.beta)] {
+        let inside = stats.fraction_inside_3sigma();
+        assert!(inside >= 0.99, "holdout: {q} inside 3 sigma {inside:.4}");
+    }
 }
 
 #[test]

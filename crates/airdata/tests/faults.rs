@@ -293,7 +293,11 @@ fn imu_spikes_and_dropped_samples_do_not_upset_the_estimate() {
     assert_eq!(r.summary.imu_spikes, 3);
     assert_eq!(r.summary.gps_rejected, 0);
     assert_near_trim("spikes and gaps", r.rms(30.0, 120.0));
-    assert!(r.inside(30.0, 120.0) >= 0.99);
+    let inside = r.inside(30.0, 120.0);
+    assert!(
+        inside >= 0.99,
+        "spikes and gaps: inside 3 sigma {inside:.4}"
+    );
 }
 
 /// The elevator potentiometer frozen for 10 s through an elevator input: reported in
@@ -365,5 +369,6 @@ fn an_rpm_dropout_is_reported_and_bounded() {
         .fold(0.0, f64::max);
     assert!((19.5..21.0).contains(&longest), "rpm_age_s {longest}");
     assert_near_trim("rpm dropout", r.rms(30.0, 120.0));
-    assert!(r.inside(30.0, 120.0) >= 0.99);
+    let inside = r.inside(30.0, 120.0);
+    assert!(inside >= 0.99, "rpm dropout: inside 3 sigma {inside:.4}");
 }

@@ -222,7 +222,8 @@ fn cessna_holdouts_with_the_set_are_inside_3sigma() {
     for flight in ["c172_v45_holdout.parquet", "c172_v60_holdout.parquet"] {
         let (s, _) = run(&read(flight), &schedule, [0.0, 0.0]);
         for (q, stats) in [("V", s.airspeed), ("alpha", s.alpha), ("beta", s.beta)] {
-            assert!(stats.fraction_inside_3sigma() >= 0.99, "{flight}: {q}");
+            let inside = stats.fraction_inside_3sigma();
+            assert!(inside >= 0.99, "{flight}: {q} inside 3 sigma {inside:.4}");
         }
     }
 }
