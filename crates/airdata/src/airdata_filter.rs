@@ -475,7 +475,8 @@ impl AirDataFilter {
     fn cap_correlated_attitude(&mut self, share: f64) {
         for k in 0..3 {
             let var_f1 = self.f1_att_cov[(k, k)];
-            if !(var_f1 < 0.25 * self.f1_att_var_at_cap[k]) {
+            let fell = var_f1 < 0.25 * self.f1_att_var_at_cap[k];
+            if !fell {
                 continue;
             }
             self.f1_att_var_at_cap[k] = var_f1;
