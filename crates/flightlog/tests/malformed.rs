@@ -121,6 +121,34 @@ proptest! {
         }
     }
 
+    /// Read in chunks of 3 rows, a mutated file is accepted exactly when the whole read
+    /// accepts it, with the same values bit for bit.
+    #[test]
+    fn malformed_csv_reads_the_same_in_chunks(edits in proptest::collection::vec(edit(), 1..6)) {
+        let bytes = apply(valid_csv().into_bytes(), &edits);
+        let dir = std::env::temp_dir().join(format!("aerofit-propc-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("case.csv");
+        std::fs::write(&path, &bytes).expect("write");
+        let whole = aerofit_flightlog::read(&path);
+        let chunked: Result<Vec<FlightLog>, _> = aerofit_flightlog::LogChunks::open(&path, 3)
+            .and_then(|chunks| chunks.collect());
+        prop_assert_eq!(whole.is_ok(), chunked.is_ok(), "whole {:?}", whole.as_ref().err());
+        if let (Ok(whole), Ok(chunks)) = (whole, chunked) {
+            prop_assert_eq!(chunks.iter().map(FlightLog::len).sum::<usize>(), whole.len());
+            let mut row = 0;
+            for chunk in &chunks {
+                prop_assert_eq!(chunk.first_row(), row);
+                for name in whole.column_names() {
+                    let full = whole.column(name).map_or_else(|| vec![f64::NAN; whole.len()], <[f64]>::to_vec);
+                    let part = chunk.column(name).expect("a chunk keeps every column");
+                    prop_assert!(part.iter().zip(&full[row..]).all(|(a, b)| a.to_bits() == b.to_bits()));
+                }
+                row += chunk.len();
+            }
+        }
+    }
+
     #[test]
     fn random_bytes_as_parquet_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
         let dir = std::env::temp_dir().join(format!("aerofit-propq-{}", std::process::id()));
