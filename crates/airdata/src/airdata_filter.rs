@@ -383,7 +383,7 @@ impl AirDataFilter {
         let input_noise = gamma * self.input_noise.covariance() * gamma.transpose();
         let mut dd = self.p.fixed_view_mut::<9, 9>(0, 0);
         dd += input_noise;
-        self.p = 0.5 * (self.p + self.p.transpose());
+        crate::kalman::symmetrize(&mut self.p);
     }
 
     /// The continuous error-state Jacobian F (C.2)-(C.7), extended with the pseudo-wind,

@@ -324,18 +324,24 @@ impl Ins {
         let qg = self.cfg.gyro_noise_std_radps.powi(2) * dt_s;
         let qba = self.cfg.accel_bias_walk_mps2_rtsec.powi(2);
         let qbg = self.cfg.gyro_bias_walk_radps_rtsec.powi(2);
-        let mut gqg = Mat15::zeros();
-        // C Q C' = q I for isotropic white noise.
+        // G Q G' is diagonal (C Q C' = q I for isotropic white noise).
+        let mut half_q = [0.0; idx::N];
         for k in 0..3 {
-            gqg[(idx::VEL + k, idx::VEL + k)] = qa;
-            gqg[(idx::ATT + k, idx::ATT + k)] = qg;
-            gqg[(idx::ACC_BIAS + k, idx::ACC_BIAS + k)] = qba;
-            gqg[(idx::GYRO_BIAS + k, idx::GYRO_BIAS + k)] = qbg;
+            half_q[idx::VEL + k] = qa;
+            half_q[idx::ATT + k] = qg;
+            half_q[idx::ACC_BIAS + k] = qba;
+            half_q[idx::GYRO_BIAS + k] = qbg;
         }
         // Trapezoid rule folded into one transition: P = Phi (P + Q dt/2) Phi' + Q dt/2.
-        let half_q = gqg * (0.5 * dt_s);
-        self.p = phi.apply(&(self.p + half_q)) + half_q;
-        self.p = 0.5 * (self.p + self.p.transpose());
+        let add_half_q = |p: &mut Mat15| {
+            for (k, q) in half_q.iter().enumerate() {
+                p[(k, k)] += q * (0.5 * dt_s);
+            }
+        };
+        add_half_q(&mut self.p);
+        self.p = phi.apply(&self.p);
+        add_half_q(&mut self.p);
+        crate::kalman::symmetrize(&mut self.p);
     }
 
     /// GPS position and velocity update with chi-square gating, Joseph form and error reset

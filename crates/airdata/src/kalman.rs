@@ -49,7 +49,7 @@ pub fn joseph_update<const N: usize, const M: usize>(
     let a = *p - k * ph.transpose();
     let ah = a * h.transpose();
     *p = a - ah * k.transpose() + k * r * k.transpose();
-    *p = 0.5 * (*p + p.transpose());
+    symmetrize(p);
     (
         Some(dx),
         Innovation {
@@ -90,6 +90,18 @@ pub fn consistent_scale<const M: usize>(
         }
     }
     Some(10f64.powf(hi))
+}
+
+/// `P <- (P + P') / 2` in place (the same bits as the expression, without its two
+/// temporaries: each pair is averaged once and written to both places).
+pub(crate) fn symmetrize<const N: usize>(p: &mut SMatrix<f64, N, N>) {
+    for j in 0..N {
+        for i in (j + 1)..N {
+            let v = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
 }
 
 #[cfg(test)]

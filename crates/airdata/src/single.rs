@@ -167,7 +167,7 @@ impl SingleFilter {
         self.p = phi * (self.p + half_q) * phi.transpose()
             + half_q
             + gamma * self.input_noise.covariance() * gamma.transpose();
-        self.p = 0.5 * (self.p + self.p.transpose());
+        crate::kalman::symmetrize(&mut self.p);
     }
 
     /// Gyro (4.2) and accelerometer (4.3) update at one IMU sample.
