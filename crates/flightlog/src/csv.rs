@@ -187,18 +187,10 @@ fn check_header(file: &Path, names: &[String]) -> Result<(), FlightLogError> {
     Ok(())
 }
 
-/// Reads a CSV file into a [`RawTable`] (all layout and cell checks, none on time), in one
-/// pass: the first problem in reading order (row, then column) is the one reported.
-pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
-    let mut rows = CsvRows::open(file)?;
-    rows.next_rows(usize::MAX)?
-        .ok_or_else(|| FlightLogError::NoRows {
-            file: file.to_path_buf(),
-        })
-}
-
 /// A CSV file read a number of rows at a time: the header on opening, then
-/// [`CsvRows::next_rows`] (memory holds one record and the rows asked for).
+/// [`CsvRows::next_rows`] (memory holds one record and the rows asked for). All layout and
+/// cell checks, none on time, in one pass: the first problem in reading order (row, then
+/// column) is the one reported.
 pub(crate) struct CsvRows {
     records: Records<BufReader<Box<dyn Read + Send>>>,
     names: Vec<String>,

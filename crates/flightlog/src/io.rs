@@ -30,11 +30,14 @@ fn format_of(path: &Path) -> Result<Format, FlightLogError> {
     }
 }
 
+/// The whole table of a file, CSV or Parquet by extension (all layout and cell checks, none
+/// on time).
 fn read_raw(path: &Path) -> Result<RawTable, FlightLogError> {
-    match format_of(path)? {
-        Format::Csv => csv::read_raw(path),
-        Format::Parquet => parquet::read_raw(path),
-    }
+    Rows::open(path)?
+        .next_rows(usize::MAX)?
+        .ok_or_else(|| FlightLogError::NoRows {
+            file: path.to_path_buf(),
+        })
 }
 
 fn finish(path: &Path, raw: RawTable) -> Result<FlightLog, FlightLogError> {
@@ -104,6 +107,32 @@ enum Rows {
     Parquet(ParquetRows),
 }
 
+impl Rows {
+    /// Opens `path`, CSV or Parquet by extension, and reads its header (or schema).
+    fn open(path: &Path) -> Result<Self, FlightLogError> {
+        Ok(match format_of(path)? {
+            Format::Csv => Self::Csv(CsvRows::open(path)?),
+            Format::Parquet => Self::Parquet(ParquetRows::open(path)?),
+        })
+    }
+
+    /// The column names, in file order.
+    fn names(&self) -> &[String] {
+        match self {
+            Self::Csv(r) => r.names(),
+            Self::Parquet(r) => r.names(),
+        }
+    }
+
+    /// Up to `max_rows` more rows, or `None` at the end of the file.
+    fn next_rows(&mut self, max_rows: usize) -> Result<Option<RawTable>, FlightLogError> {
+        match self {
+            Self::Csv(r) => r.next_rows(max_rows),
+            Self::Parquet(r) => r.next_rows(max_rows),
+        }
+    }
+}
+
 impl std::fmt::Debug for Rows {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
@@ -121,14 +150,8 @@ impl LogChunks {
     /// As [`read`], for the header (or schema) and the sidecar; the rows' errors come with
     /// the chunks.
     pub fn open(path: &Path, rows_per_chunk: usize) -> Result<Self, FlightLogError> {
-        let rows = match format_of(path)? {
-            Format::Csv => Rows::Csv(CsvRows::open(path)?),
-            Format::Parquet => Rows::Parquet(ParquetRows::open(path)?),
-        };
-        let names = match &rows {
-            Rows::Csv(r) => r.names().to_vec(),
-            Rows::Parquet(r) => r.names().to_vec(),
-        };
+        let rows = Rows::open(path)?;
+        let names = rows.names().to_vec();
         Ok(Self {
             file: path.to_path_buf(),
             rows,
@@ -204,10 +227,7 @@ impl LogChunks {
     }
 
     fn read_chunk(&mut self) -> Result<Option<FlightLog>, FlightLogError> {
-        let raw = match &mut self.rows {
-            Rows::Csv(r) => r.next_rows(self.rows_per_chunk)?,
-            Rows::Parquet(r) => r.next_rows(self.rows_per_chunk)?,
-        };
+        let raw = self.rows.next_rows(self.rows_per_chunk)?;
         let Some(raw) = raw else {
             if self.next_row == 0 {
                 return Err(FlightLogError::NoRows {

@@ -20,19 +20,10 @@ use crate::parquet_sizes::FileSource;
 /// columns are 6 MB).
 pub(crate) const ROW_GROUP_ROWS: usize = 16_384;
 
-/// Reads a Parquet file into a [`RawTable`]. Float64 columns are taken as they are, other
-/// float and integer columns are cast to float64, nulls become `NaN`; any other type is a
-/// [`FlightLogError::WrongType`].
-pub(crate) fn read_raw(file: &Path) -> Result<RawTable, FlightLogError> {
-    ParquetRows::open(file)?
-        .next_rows(usize::MAX)?
-        .ok_or_else(|| FlightLogError::NoRows {
-            file: file.to_path_buf(),
-        })
-}
-
 /// A Parquet file read a number of rows at a time (polars decodes the row groups a chunk
-/// overlaps, from the file, not from a copy of it in memory).
+/// overlaps, from the file, not from a copy of it in memory). Float64 columns are taken as
+/// they are, other float and integer columns are cast to float64, nulls become `NaN`; any
+/// other type is a [`FlightLogError::WrongType`].
 pub(crate) struct ParquetRows {
     file: PathBuf,
     names: Vec<String>,
