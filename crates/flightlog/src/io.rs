@@ -83,8 +83,10 @@ pub fn read_mapped(path: &Path, mapping: &ColumnMapping) -> Result<FlightLog, Fl
 /// Each chunk is a [`FlightLog`] with the file's checks on its rows (layout, cells, time
 /// strictly increasing across chunks too) and errors that number rows in the file
 /// ([`FlightLog::first_row`]); [`FlightLog::require`] on a chunk checks that chunk's values.
-/// What only the whole file can tell is asked at its end: a sparse column empty in every row
-/// ([`LogChunks::never_sampled`]) and the duration ([`LogChunks::duration_s`]).
+/// What only the whole file can tell is left to the end: the duration
+/// ([`LogChunks::with_min_duration`]), and whether a sparse column is empty in every row (a
+/// chunk keeps such a column; the estimator refuses a GPS or input column that never had a
+/// sample when its run ends).
 #[derive(Debug)]
 pub struct LogChunks {
     file: PathBuf,
@@ -95,8 +97,6 @@ pub struct LogChunks {
     next_row: usize,
     first_time_s: Option<f64>,
     last_time_s: Option<f64>,
-    /// Per column (file order), whether any row read so far had a value.
-    sampled: Vec<bool>,
     failed: bool,
     /// Shortest duration accepted, checked at the end of the file, with the command.
     min_duration: Option<(f64, String)>,
@@ -155,7 +155,6 @@ impl LogChunks {
         Ok(Self {
             file: path.to_path_buf(),
             rows,
-            sampled: vec![false; names.len()],
             names,
             meta: read_sidecar(path)?,
             rows_per_chunk: rows_per_chunk.max(1),
@@ -191,8 +190,7 @@ impl LogChunks {
     }
 
     /// Checks that every one of `names` is a column of the file, naming all missing ones at
-    /// once (the header's answer; a sparse column that turns out empty in every row is told
-    /// at the end by [`LogChunks::never_sampled`]).
+    /// once (the header's answer).
     ///
     /// # Errors
     /// [`FlightLogError::MissingColumns`].
@@ -247,9 +245,6 @@ impl LogChunks {
             }
             return Ok(None);
         };
-        for (seen, values) in self.sampled.iter_mut().zip(&raw.columns) {
-            *seen = *seen || values.iter().any(|v| !v.is_nan());
-        }
         let log = FlightLog::from_chunk(
             &self.file,
             raw.names,
@@ -274,22 +269,6 @@ impl LogChunks {
             (Some(a), Some(b)) => b - a,
             _ => 0.0,
         }
-    }
-
-    /// Of `names`, the sparse columns ([`crate::columns::is_sparse`]) with no value in any
-    /// row read so far: at the end of the file, the ones the spec counts as absent.
-    pub fn never_sampled(&self, names: &[&str]) -> Vec<String> {
-        names
-            .iter()
-            .filter(|n| crate::columns::is_sparse(n))
-            .filter(|n| {
-                self.names
-                    .iter()
-                    .zip(&self.sampled)
-                    .any(|(name, seen)| name == *n && !seen)
-            })
-            .map(|n| (*n).to_owned())
-            .collect()
     }
 }
 

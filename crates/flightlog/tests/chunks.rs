@@ -93,12 +93,7 @@ fn errors_in_a_later_chunk_name_the_files_row() {
     let first = chunks.next_chunk().expect("rows 1-30").expect("some");
     // The rpm column has no sample in the first chunk, and is still a column there.
     assert!(first.column(col::RPM).is_some());
-    assert_eq!(
-        chunks.never_sampled(&[col::RPM, col::GYRO_X]),
-        vec![col::RPM]
-    );
     chunks.next_chunk().expect("rows 31-60");
-    assert_eq!(chunks.never_sampled(&[col::RPM]), Vec::<String>::new());
     let chunked = chunks.next_chunk().expect_err("refused");
     assert!(
         matches!(
