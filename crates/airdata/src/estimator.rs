@@ -290,19 +290,37 @@ fn airborne(v_ned_mps: &Vector3<f64>, schedule: &ModelSchedule, tuning: &AirData
 /// The air data filter starts once the aircraft is airborne (thesis Sec. 4.3) and every
 /// model input has had a sample.
 pub struct Estimator<'s, T> {
-    schedule: &'s ModelSchedule,
-    cfg: EstimatorConfig,
+    run: Run<'s>,
     lookahead: Lookahead<T>,
     inputs: InputTracker,
-    scheduler: ScheduleCursor<'s>,
-    uses_thrust: bool,
-    summary: RunSummary,
     /// Inputs in force at the previous row.
     u_prev: Inputs,
-    airspeed_mps: f64,
     /// Per GPS column, whether any row had a value.
     gps_seen: [bool; 6],
     driver: Driver,
+}
+
+/// What the filter steps share of the run, whichever the filter structure.
+struct Run<'s> {
+    schedule: &'s ModelSchedule,
+    cfg: EstimatorConfig,
+    scheduler: ScheduleCursor<'s>,
+    summary: RunSummary,
+    /// The model's propulsion input is thrust, not rpm.
+    uses_thrust: bool,
+    /// The previous estimate's airspeed (the scheduling variable) \[m/s\].
+    airspeed_mps: f64,
+}
+
+/// A row's inputs as the filter steps take them.
+#[derive(Clone, Copy)]
+struct RowInputs {
+    /// Every model input has had a sample.
+    ready: bool,
+    /// In force at this row.
+    now: Inputs,
+    /// Mean over the interval to this row.
+    mean: Inputs,
 }
 
 /// The filter structure's state (boxed: one allocation per run, none per row).
@@ -352,15 +370,17 @@ impl<'s, T> Estimator<'s, T> {
             })),
         };
         Ok(Self {
-            schedule,
-            cfg: cfg.clone(),
+            run: Run {
+                schedule,
+                cfg: cfg.clone(),
+                scheduler: schedule.cursor(),
+                summary: RunSummary::default(),
+                uses_thrust: schedule.input_columns().0[3].as_deref() == Some("thrust_n"),
+                airspeed_mps: 0.0,
+            },
             lookahead: Lookahead::default(),
             inputs: InputTracker::new(schedule.input_columns()),
-            scheduler: schedule.cursor(),
-            uses_thrust: schedule.input_columns().0[3].as_deref() == Some("thrust_n"),
-            summary: RunSummary::default(),
             u_prev: Inputs::zeros(),
-            airspeed_mps: 0.0,
             gps_seen: [false; 6],
             driver,
         })
@@ -400,7 +420,7 @@ impl<'s, T> Estimator<'s, T> {
         if let Some((r, tag)) = self.lookahead.finish() {
             self.take(&r, tag, sink)?;
         }
-        let columns = self.schedule.input_columns();
+        let columns = self.run.schedule.input_columns();
         let never: Vec<String> = (0..6)
             .filter(|&i| !self.gps_seen[i])
             .map(|i| aerofit_flightlog::columns::GPS[i].to_owned())
@@ -429,7 +449,7 @@ impl<'s, T> Estimator<'s, T> {
         // An INS that rejects a large share of the GPS fixes is not being fed what the log's
         // column names promise (a gyro in deg/s, an accelerometer in g): say so rather than
         // hand over estimates built on it.
-        let s = self.summary;
+        let s = self.run.summary;
         if s.gps_fixes >= 20
             && s.gps_rejected as f64 > MAX_GPS_REJECTED_FRACTION * s.gps_fixes as f64
         {
@@ -452,39 +472,29 @@ impl<'s, T> Estimator<'s, T> {
         let t = r.imu.time_s;
         let u_now = self.inputs.update(t, &r.raw.inputs);
         let u_prev = std::mem::replace(&mut self.u_prev, u_now);
-        let u_mean = (u_prev + u_now) * 0.5;
-        let inputs_ready = self.inputs.all_seen();
-        let out = match &mut self.driver {
+        let row = RowInputs {
+            ready: self.inputs.all_seen(),
+            now: u_now,
+            mean: (u_prev + u_now) * 0.5,
+        };
+        let run = &mut self.run;
+        let (ctx, stepped) = match &mut self.driver {
             Driver::Cascaded(c) => {
                 let gps = match c.ins.step(r)? {
                     InsStep::Waiting | InsStep::Aligned => return Ok(()),
                     InsStep::Navigated(gps) => gps,
                 };
-                let s = &mut self.summary;
+                let accepted = gps.is_some_and(|g| g.accepted);
+                let s = &mut run.summary;
                 s.gps_fixes += u64::from(gps.is_some());
                 s.imu_spikes += u64::from(r.spike);
-                s.gps_rejected += u64::from(gps.is_some_and(|g| !g.accepted));
-                if gps.is_some_and(|g| g.accepted) {
+                s.gps_rejected += u64::from(gps.is_some() && !accepted);
+                if accepted {
                     c.last_gps_s = t;
                 }
                 let ctx = RowContext::new(r, t - c.last_gps_s, &self.inputs);
-                step_cascade(
-                    c,
-                    gps.is_some_and(|g| g.accepted),
-                    StepArgs {
-                        schedule: self.schedule,
-                        cfg: &self.cfg,
-                        scheduler: &mut self.scheduler,
-                        summary: &mut self.summary,
-                        airspeed_mps: self.airspeed_mps,
-                        uses_thrust: self.uses_thrust,
-                        inputs_ready,
-                        ctx: &ctx,
-                        u_now: &u_now,
-                        u_mean: &u_mean,
-                    },
-                )?
-                .map(|(air, update)| (ctx, air, update))
+                let stepped = step_cascade(c, accepted, run, &ctx, &row)?;
+                (ctx, stepped)
             }
             Driver::Single(sf) => {
                 let fix = sf.frame.fix(&r.raw);
@@ -494,37 +504,21 @@ impl<'s, T> Estimator<'s, T> {
                     }
                     sf.reached_alignment = true;
                 }
-                self.summary.imu_spikes += u64::from(r.spike);
+                run.summary.imu_spikes += u64::from(r.spike);
                 if fix.is_some() {
                     sf.last_fix_s = t;
                 }
                 let ctx = RowContext::new(r, t - sf.last_fix_s, &self.inputs);
-                step_single(
-                    sf,
-                    r,
-                    fix,
-                    StepArgs {
-                        schedule: self.schedule,
-                        cfg: &self.cfg,
-                        scheduler: &mut self.scheduler,
-                        summary: &mut self.summary,
-                        airspeed_mps: self.airspeed_mps,
-                        uses_thrust: self.uses_thrust,
-                        inputs_ready,
-                        ctx: &ctx,
-                        u_now: &u_now,
-                        u_mean: &u_mean,
-                    },
-                )?
-                .map(|(air, update)| (ctx, air, update))
+                let stepped = step_single(sf, r, fix, run, &ctx, &row)?;
+                (ctx, stepped)
             }
         };
-        let Some((ctx, air, update)) = out else {
+        let Some((air, update)) = stepped else {
             return Ok(());
         };
-        self.airspeed_mps = air.airspeed_mps;
-        let out_of_envelope = !self.schedule.inside_envelope(air.airspeed_mps);
-        let s = &mut self.summary;
+        run.airspeed_mps = air.airspeed_mps;
+        let out_of_envelope = !run.schedule.inside_envelope(air.airspeed_mps);
+        let s = &mut run.summary;
         s.rows += 1;
         s.out_of_envelope_rows += u64::from(out_of_envelope);
         sink(
@@ -540,27 +534,11 @@ impl<'s, T> Estimator<'s, T> {
                 rpm_age_s: ctx.rpm_age_s,
                 stuck_input_s: ctx.frozen_s.iter().copied().fold(0.0, f64::max),
                 out_of_envelope,
-                active: self.scheduler.active(),
+                active: run.scheduler.active(),
             },
             tag,
         )
     }
-}
-
-/// What a filter step needs of the run besides the filter.
-struct StepArgs<'a, 's> {
-    schedule: &'s ModelSchedule,
-    cfg: &'a EstimatorConfig,
-    scheduler: &'a mut ScheduleCursor<'s>,
-    summary: &'a mut RunSummary,
-    /// The previous estimate's airspeed (the scheduling variable) \[m/s\].
-    airspeed_mps: f64,
-    uses_thrust: bool,
-    /// Every model input has had a sample.
-    inputs_ready: bool,
-    ctx: &'a RowContext,
-    u_now: &'a Inputs,
-    u_mean: &'a Inputs,
 }
 
 /// One row of the cascade after Filter 1 has taken it: Filter 2 starts (once airborne) or
@@ -571,9 +549,11 @@ struct StepArgs<'a, 's> {
 fn step_cascade(
     c: &mut Cascade,
     fix_accepted: bool,
-    a: StepArgs<'_, '_>,
+    run: &mut Run<'_>,
+    ctx: &RowContext,
+    row: &RowInputs,
 ) -> Result<Option<(AirDataEstimate, Option<Innovation>)>, AirDataError> {
-    let t = a.ctx.time_s;
+    let t = ctx.time_s;
     let Cascade {
         ins,
         filter,
@@ -585,44 +565,48 @@ fn step_cascade(
     };
     let Some(f2) = filter.as_mut() else {
         let v = ins.v_ned_mps();
-        if !(a.inputs_ready && airborne(&v, a.schedule, &a.cfg.tuning)) {
+        if !(row.ready && airborne(&v, run.schedule, &run.cfg.tuning)) {
             return Ok(None);
         }
         let nav = NavMeasurement::from_ins(ins);
-        let model = a.scheduler.model_at(v.norm(), 0.0);
-        let mut f2 =
-            AirDataFilter::new(a.cfg.tuning.clone(), &model, &nav, &ins.omega_body_radps());
-        if a.uses_thrust {
+        let model = run.scheduler.model_at(v.norm(), 0.0);
+        let mut f2 = AirDataFilter::new(
+            run.cfg.tuning.clone(),
+            &model,
+            &nav,
+            &ins.omega_body_radps(),
+        );
+        if run.uses_thrust {
             f2.use_thrust_input();
         }
-        a.summary.start_time_s = Some(t);
+        run.summary.start_time_s = Some(t);
         *last_update_s = t;
         let air = f2.estimate();
         *filter = Some(f2);
         return Ok(Some((air, None)));
     };
-    let dt = a.ctx.dt_s;
-    let model = a.scheduler.model_at(a.airspeed_mps, dt);
-    for (slot, seconds) in a.ctx.frozen_s.iter().enumerate() {
+    let dt = ctx.dt_s;
+    let model = run.scheduler.model_at(run.airspeed_mps, dt);
+    for (slot, seconds) in ctx.frozen_s.iter().enumerate() {
         f2.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
     }
-    f2.predict(&model, a.u_mean, dt);
+    f2.predict(&model, &row.mean, dt);
     let mut update = None;
     // Updates follow Filter 1's accepted GPS fixes; when the fixes stop (an outage, or a
     // run of rejected ones), Filter 1 coasts on its IMU and its covariance grows, and the
     // updates go on at the same period on that coasting solution, with that covariance.
-    let period_passed = t - *last_update_s >= a.cfg.tuning.update_period_s - 1e-9;
+    let period_passed = t - *last_update_s >= run.cfg.tuning.update_period_s - 1e-9;
     let coasting = t - *last_gps_s > GPS_GAP_S;
     if period_passed && (fix_accepted || coasting) {
         let nav = NavMeasurement::from_ins(ins);
-        if a.cfg.tuning.specific_force_measurement {
-            let force = f2.update_specific_force(&model, &nav, a.u_now);
-            a.summary.force_rejected += u64::from(!force.accepted);
+        if run.cfg.tuning.specific_force_measurement {
+            let force = f2.update_specific_force(&model, &nav, &row.now);
+            run.summary.force_rejected += u64::from(!force.accepted);
         }
         let innovation = f2.update_nav(&nav);
-        a.summary.inflated_updates += u64::from(innovation.inflated);
-        a.summary.updates += 1;
-        a.summary.rejected_updates += u64::from(!innovation.accepted);
+        run.summary.inflated_updates += u64::from(innovation.inflated);
+        run.summary.updates += 1;
+        run.summary.rejected_updates += u64::from(!innovation.accepted);
         *last_update_s = t;
         update = Some(innovation);
     }
@@ -639,51 +623,51 @@ fn step_single(
     sf: &mut Single,
     r: &CleanRow,
     fix: Option<GpsFix>,
-    a: StepArgs<'_, '_>,
+    run: &mut Run<'_>,
+    ctx: &RowContext,
+    row: &RowInputs,
 ) -> Result<Option<(AirDataEstimate, Option<Innovation>)>, AirDataError> {
     let (gyro, accel) = (r.imu.gyro_radps, r.imu.accel_mps2);
     let Some(f) = sf.filter.as_mut() else {
         let Some(fix) =
-            fix.filter(|f| a.inputs_ready && airborne(&f.v_ned_mps, a.schedule, &a.cfg.tuning))
+            fix.filter(|f| row.ready && airborne(&f.v_ned_mps, run.schedule, &run.cfg.tuning))
         else {
             return Ok(None);
         };
-        let attitude = Ins::align(a.cfg.ins.clone(), &fix, &accel).quat_ned_body();
-        let model = a.scheduler.model_at(fix.v_ned_mps.norm(), 0.0);
+        let attitude = Ins::align(run.cfg.ins.clone(), &fix, &accel).quat_ned_body();
+        let model = run.scheduler.model_at(fix.v_ned_mps.norm(), 0.0);
         let mut f = SingleFilter::new(
-            a.cfg.tuning.clone(),
-            a.cfg.ins.clone(),
+            run.cfg.tuning.clone(),
+            run.cfg.ins.clone(),
             &model,
             attitude,
             &fix.v_ned_mps,
             &gyro,
         );
-        if a.uses_thrust {
+        if run.uses_thrust {
             f.use_thrust_input();
         }
-        a.summary.start_time_s = Some(a.ctx.time_s);
+        run.summary.start_time_s = Some(ctx.time_s);
         let air = f.estimate();
         sf.filter = Some(f);
         return Ok(Some((air, None)));
     };
-    let dt = a.ctx.dt_s;
-    let model = a.scheduler.model_at(a.airspeed_mps, dt);
-    for (slot, seconds) in a.ctx.frozen_s.iter().enumerate() {
+    let dt = ctx.dt_s;
+    let model = run.scheduler.model_at(run.airspeed_mps, dt);
+    for (slot, seconds) in ctx.frozen_s.iter().enumerate() {
         f.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
     }
-    f.predict(&model, a.u_mean, dt);
-    let imu = f.update_imu(&model, &gyro, &accel, a.u_now);
-    a.summary.force_rejected += u64::from(!imu.accepted);
+    f.predict(&model, &row.mean, dt);
+    let imu = f.update_imu(&model, &gyro, &accel, &row.now);
+    run.summary.force_rejected += u64::from(!imu.accepted);
     let update = fix.map(|fix| {
         let innovation = f.update_gps_velocity(&fix.v_ned_mps);
-        a.summary.updates += 1;
-        a.summary.rejected_updates += u64::from(!innovation.accepted);
+        run.summary.updates += 1;
+        run.summary.rejected_updates += u64::from(!innovation.accepted);
         innovation
     });
     if !f.is_healthy() {
-        return Err(AirDataError::CovarianceNotPositiveDefinite {
-            time_s: a.ctx.time_s,
-        });
+        return Err(AirDataError::CovarianceNotPositiveDefinite { time_s: ctx.time_s });
     }
     Ok(Some((f.estimate(), update)))
 }
