@@ -1,25 +1,16 @@
 //! Faults injected into bundled flights (issue 7): the estimator keeps going, honestly, and
 //! says what happened in its health columns.
 
-use aerofit_airdata::{
-    EstimateRow, EstimatorConfig, ModelDynamics, ModelSchedule, RunSummary, run_estimator,
-};
+use aerofit_airdata::{EstimateRow, EstimatorConfig, ModelSchedule, RunSummary, run_estimator};
 use aerofit_flightlog::{FlightLog, columns as col};
-use aerofit_model::LinearModel;
 use aerofit_testkit::{bundled_flights_dir, workspace_root};
 
 fn bundled(name: &str) -> FlightLog {
     aerofit_flightlog::read(&bundled_flights_dir().join(name)).expect("bundled flight")
 }
 
-/// The bundled 19 m/s model (as `aerofit demo` identified it).
-fn schedule() -> ModelSchedule {
-    let path = workspace_root().join("models/ultrastick120_v19.json");
-    let text = std::fs::read_to_string(&path).expect("bundled model");
-    let model = LinearModel::from_json_str(&text, "v19").expect("valid");
-    let (d, c) = ModelDynamics::from_model(&model, "v19").expect("both axes");
-    ModelSchedule::single(d, c)
-}
+mod common;
+use common::v19_schedule as schedule;
 
 /// The bundled Ultra Stick set (trims 13-22 m/s), for flights that leave the 19 m/s model's
 /// envelope.

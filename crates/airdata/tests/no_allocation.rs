@@ -2,11 +2,10 @@
 //! thousand more rows through the cascade, and through the single filter, make no heap
 //! allocation at all (counted by a counting global allocator, on this thread).
 
-use aerofit_airdata::{
-    Architecture, Estimator, EstimatorConfig, ModelDynamics, ModelSchedule, SensorColumns,
-};
-use aerofit_model::LinearModel;
-use aerofit_testkit::{bundled_flights_dir, workspace_root};
+use aerofit_airdata::{Architecture, Estimator, EstimatorConfig, SensorColumns};
+use aerofit_testkit::bundled_flights_dir;
+
+mod common;
 
 #[test]
 fn a_thousand_steps_of_either_filter_allocate_nothing() {
@@ -15,11 +14,7 @@ fn a_thousand_steps_of_either_filter_allocate_nothing() {
         std::hint::black_box(Vec::<u8>::with_capacity(64));
     });
     assert_eq!(probe.count_total, 1);
-    let path = workspace_root().join("models/ultrastick120_v19.json");
-    let text = std::fs::read_to_string(&path).expect("bundled model");
-    let model = LinearModel::from_json_str(&text, "v19").expect("valid");
-    let (d, c) = ModelDynamics::from_model(&model, "v19").expect("both axes");
-    let schedule = ModelSchedule::single(d, c);
+    let schedule = common::v19_schedule();
     let log = aerofit_flightlog::read(&bundled_flights_dir().join("us120_v19_turns.parquet"))
         .expect("bundled");
     let columns = SensorColumns::new(&log, schedule.input_columns()).expect("columns");

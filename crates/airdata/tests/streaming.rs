@@ -4,21 +4,15 @@
 //! test does.
 
 use aerofit_airdata::{
-    Architecture, EstimateRow, EstimatorConfig, Lookahead, ModelDynamics, ModelSchedule,
-    RunSummary, SensorRow, run_estimator, run_estimator_on_chunks,
+    Architecture, EstimateRow, EstimatorConfig, Lookahead, RunSummary, SensorRow, run_estimator,
+    run_estimator_on_chunks,
 };
 use aerofit_flightlog::LogChunks;
-use aerofit_model::LinearModel;
-use aerofit_testkit::{bundled_flights_dir, workspace_root};
+use aerofit_testkit::bundled_flights_dir;
 use nalgebra::Vector3;
 
-fn schedule() -> ModelSchedule {
-    let path = workspace_root().join("models/ultrastick120_v19.json");
-    let text = std::fs::read_to_string(&path).expect("bundled model");
-    let model = LinearModel::from_json_str(&text, "v19").expect("valid");
-    let (d, c) = ModelDynamics::from_model(&model, "v19").expect("both axes");
-    ModelSchedule::single(d, c)
-}
+mod common;
+use common::v19_schedule as schedule;
 
 fn whole(
     log: &aerofit_flightlog::FlightLog,
