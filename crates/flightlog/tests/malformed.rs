@@ -106,16 +106,22 @@ fn check_accepted(log: &FlightLog) {
     }
 }
 
+/// Writes `bytes` as `name` in this test process's folder `tag` (each property its own, as
+/// the properties run in parallel) and returns the path.
+fn case_file(tag: &str, name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("aerofit-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).expect("write");
+    path
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(400))]
 
     #[test]
     fn malformed_csv_never_panics(edits in proptest::collection::vec(edit(), 1..6)) {
-        let bytes = apply(valid_csv().into_bytes(), &edits);
-        let dir = std::env::temp_dir().join(format!("aerofit-prop-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("dir");
-        let path = dir.join("case.csv");
-        std::fs::write(&path, &bytes).expect("write");
+        let path = case_file("prop", "case.csv", &apply(valid_csv().into_bytes(), &edits));
         if let Ok(log) = aerofit_flightlog::read(&path) {
             check_accepted(&log);
         }
@@ -125,11 +131,7 @@ proptest! {
     /// accepts it, with the same values bit for bit.
     #[test]
     fn malformed_csv_reads_the_same_in_chunks(edits in proptest::collection::vec(edit(), 1..6)) {
-        let bytes = apply(valid_csv().into_bytes(), &edits);
-        let dir = std::env::temp_dir().join(format!("aerofit-propc-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("dir");
-        let path = dir.join("case.csv");
-        std::fs::write(&path, &bytes).expect("write");
+        let path = case_file("propc", "case.csv", &apply(valid_csv().into_bytes(), &edits));
         let whole = aerofit_flightlog::read(&path);
         let chunked: Result<Vec<FlightLog>, _> = aerofit_flightlog::LogChunks::open(&path, 3)
             .and_then(|chunks| chunks.collect());
@@ -151,13 +153,10 @@ proptest! {
 
     #[test]
     fn random_bytes_as_parquet_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
-        let dir = std::env::temp_dir().join(format!("aerofit-propq-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("dir");
-        let path = dir.join("case.parquet");
         // Half the cases start with the Parquet magic, so the reader gets past the header.
         let mut data = if bytes.len() % 2 == 0 { b"PAR1".to_vec() } else { Vec::new() };
         data.extend(&bytes);
-        std::fs::write(&path, &data).expect("write");
+        let path = case_file("propq", "case.parquet", &data);
         if let Ok(log) = aerofit_flightlog::read(&path) {
             check_accepted(&log);
         }
