@@ -52,6 +52,12 @@ pub struct ModelDynamics {
     pub b: SMatrix<f64, 6, N_INPUTS>,
     /// Constant bias of `[V_B_dot; omega_dot]` from the model file.
     pub bias: SVector<f64, 6>,
+    /// Standard errors of the entries of the 6x6 state matrix of `[V_B; omega]` (the
+    /// model file's `a_std` in the layout of [`ModelDynamics::a6`]; zero where the file has
+    /// none or the entry was held fixed) \[1/s, m/s/rad, rad/s/m\].
+    pub a6_std: SMatrix<f64, 6, 6>,
+    /// Standard errors of `b` (the model file's `b_std`, packed like `b`).
+    pub b_std: SMatrix<f64, 6, N_INPUTS>,
     /// The constant term of the same dynamics written in full states,
     /// `x_dot = A x + B U + c + [g_B(phi, theta); 0]`:
     /// `c = bias - A x_trim - B U_trim - [g_B(phi_trim, theta_trim); 0]`. Blending models
@@ -142,6 +148,20 @@ impl ModelDynamics {
         // Rows of [u v w p q r] in each axis's state order.
         let lon_rows = [(0usize, 0usize), (2, 1), (4, 2)]; // (6-DoF row, axis row)
         let lat_rows = [(1usize, 0usize), (3, 1), (5, 2)];
+        // The standard errors, in the same layout: each axis's [V, omega] states fill the
+        // 6-DoF columns of its rows (the attitude columns are the gravity terms, replaced by
+        // the nonlinear gravity, and held fixed by the identifier).
+        let mut a6_std = SMatrix::<f64, 6, 6>::zeros();
+        let mut b_std = SMatrix::<f64, 6, N_INPUTS>::zeros();
+        for (axis, rows) in [(lon, lon_rows), (lat, lat_rows)] {
+            if let Some(a_std) = &axis.a_std {
+                for &(row6, row_axis) in &rows {
+                    for &(col6, col_axis) in &rows {
+                        a6_std[(row6, col6)] = a_std[row_axis][col_axis];
+                    }
+                }
+            }
+        }
         let mut b = SMatrix::<f64, 6, N_INPUTS>::zeros();
         let mut bias = SVector::<f64, 6>::zeros();
         let mut columns: [Option<String>; N_INPUTS] = Default::default();
@@ -156,6 +176,9 @@ impl ModelDynamics {
                 })?;
                 for &(row6, row_axis) in &rows {
                     b[(row6, slot)] = axis.b[row_axis][j];
+                    if let Some(s) = &axis.b_std {
+                        b_std[(row6, slot)] = s[row_axis][j];
+                    }
                 }
                 u_trim[slot] = trim(name)?;
                 columns[slot] = Some(name.clone());
@@ -171,6 +194,8 @@ impl ModelDynamics {
             a_ww,
             b,
             bias,
+            a6_std,
+            b_std,
             offset: SVector::zeros(),
             v_trim_body_mps: Vector3::new(trim("u_mps")?, trim("v_mps")?, trim("w_mps")?),
             omega_trim_radps: Vector3::new(trim("p_radps")?, trim("q_radps")?, trim("r_radps")?),
@@ -303,6 +328,39 @@ impl ModelDynamics {
         x_dot
     }
 
+    /// Variance of the model's `[V_B_dot; omega_dot]` rows that its parameters' standard
+    /// errors give at a state and input \[m^2/s^4, rad^2/s^4\]: the error of a linear
+    /// model is `dA dx + dB du`, with `dx`, `du` the perturbations from the trim, so with
+    /// independent entry errors
+    ///
+    /// $$ \sigma_i^2 = \sum_j (\sigma_{A,ij}\,\delta x_j)^2
+    ///     + \sum_k (\sigma_{B,ik}\,\delta U_k)^2 . $$
+    ///
+    /// Zero at the trim, and growing with the square of the manoeuvre.
+    pub fn parameter_error_variance(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+        u: &Inputs,
+    ) -> SVector<f64, 6> {
+        let mut dx = SVector::<f64, 6>::zeros();
+        dx.fixed_rows_mut::<3>(0)
+            .copy_from(&(v_body_mps - self.v_trim_body_mps));
+        dx.fixed_rows_mut::<3>(3)
+            .copy_from(&(omega_radps - self.omega_trim_radps));
+        let du = u - self.u_trim;
+        let mut var = SVector::<f64, 6>::zeros();
+        for i in 0..6 {
+            for j in 0..6 {
+                var[i] += (self.a6_std[(i, j)] * dx[j]).powi(2);
+            }
+            for k in 0..N_INPUTS {
+                var[i] += (self.b_std[(i, k)] * du[k]).powi(2);
+            }
+        }
+        var
+    }
+
     /// `c` of [`ModelDynamics::offset`] from the perturbation form.
     fn full_state_offset(&self) -> SVector<f64, 6> {
         let mut x_trim = SVector::<f64, 6>::zeros();
@@ -333,6 +391,8 @@ impl ModelDynamics {
             a_ww: self.a_ww + (other.a_ww - self.a_ww) * t,
             b: self.b + (other.b - self.b) * t,
             bias: self.bias.lerp(&other.bias, t),
+            a6_std: self.a6_std + (other.a6_std - self.a6_std) * t,
+            b_std: self.b_std + (other.b_std - self.b_std) * t,
             offset: self.offset.lerp(&other.offset, t),
             v_trim_body_mps: self.v_trim_body_mps.lerp(&other.v_trim_body_mps, t),
             omega_trim_radps: self.omega_trim_radps.lerp(&other.omega_trim_radps, t),
@@ -446,6 +506,52 @@ mod tests {
             text.contains("lon-only.json") && text.contains("lateral"),
             "{text}"
         );
+    }
+
+    /// The model file's standard errors land where their entries do, and the error they give
+    /// at a perturbation is `sum_j (sigma_A,ij dx_j)^2 + sum_k (sigma_B,ik du_k)^2`: zero at
+    /// the trim, and entry by entry away from it.
+    #[test]
+    fn parameter_standard_errors_give_the_model_error_at_a_perturbation() {
+        let mut model = us120_model();
+        let numbered = |rows: usize, cols: usize, base: f64| -> Vec<Vec<f64>> {
+            (0..rows)
+                .map(|i| (0..cols).map(|j| base + (10 * i + j) as f64).collect())
+                .collect()
+        };
+        let lon = model.longitudinal.as_mut().unwrap();
+        lon.a_std = Some(numbered(4, 4, 100.0));
+        lon.b_std = Some(numbered(4, 2, 200.0));
+        let lat = model.lateral.as_mut().unwrap();
+        lat.a_std = Some(numbered(4, 4, 300.0));
+        lat.b_std = Some(numbered(4, 2, 400.0));
+        let (m, _) = ModelDynamics::from_model(&model, "us120").unwrap();
+        // Z_q (lon row w, column q), N_v (lat row r, column v), L_da (lat row p, aileron),
+        // X_rpm (lon row u, rpm).
+        assert!((m.a6_std[(2, 4)] - 112.0).abs() < 1e-12);
+        assert!((m.a6_std[(5, 1)] - 320.0).abs() < 1e-12);
+        assert!((m.b_std[(3, 1)] - 410.0).abs() < 1e-12);
+        assert!((m.b_std[(0, 3)] - 201.0).abs() < 1e-12);
+        // No cross-axis entries, and the attitude columns (gravity) are not carried.
+        assert!((m.a6_std[(0, 1)] - 0.0).abs() < 1e-12);
+        assert!((m.a6_std[(1, 0)] - 0.0).abs() < 1e-12);
+        let (v0, w0, u0) = (m.v_trim_body_mps, m.omega_trim_radps, m.u_trim);
+        assert_eq!(
+            m.parameter_error_variance(&v0, &w0, &u0),
+            SVector::<f64, 6>::zeros()
+        );
+        // A perturbation in q alone: sigma_A,iq^2 dq^2 in the longitudinal rows only.
+        let dq = 0.1;
+        let var = m.parameter_error_variance(&v0, &(w0 + Vector3::new(0.0, dq, 0.0)), &u0);
+        let expected = [102.0, 0.0, 112.0, 0.0, 122.0, 0.0].map(|s: f64| (s * dq).powi(2));
+        for i in 0..6 {
+            assert!((var[i] - expected[i]).abs() < 1e-9, "row {i}: {}", var[i]);
+        }
+        // Aileron and rpm together add their squares.
+        let (da, drpm) = (0.02, 50.0);
+        let var = m.parameter_error_variance(&v0, &w0, &(u0 + Inputs::new(0.0, da, 0.0, drpm)));
+        assert!((var[0] - (201.0 * drpm).powi(2)).abs() < 1e-6);
+        assert!((var[3] - (410.0 * da).powi(2)).abs() < 1e-9);
     }
 
     #[test]
