@@ -312,9 +312,11 @@ impl AirDataFilter {
     /// input noise as per-sample white noise through `Gamma = (I + F dt / 2) G dt` (C.9),
     /// Gauss-Markov driving noise by the trapezoid rule.
     pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
-        // Jacobian at the start of the step.
+        // Jacobian, and the model's parameter error, at the start of the step.
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
         let f_dd = model.dynamic_jacobian(&c);
+        let parameter_error_var = (self.tuning.model_parameter_error_scale > 0.0)
+            .then(|| model.parameter_error_variance(&self.v_body_mps, &self.omega_radps, u));
         // Nominal state, midpoint rule.
         (self.v_body_mps, self.omega_radps, self.quat_ned_body) = model.midpoint_step(
             (&self.v_body_mps, &self.omega_radps, &self.quat_ned_body),
@@ -341,6 +343,17 @@ impl AirDataFilter {
                 t.aero_force_bias.psd()
             };
             q_cont[ix::AERO_MOMENT + k] = t.aero_moment_bias.psd();
+        }
+        // The model's parameter error at this perturbation from the trim, `dA dx + dB du`
+        // (see `ModelDynamics::parameter_error_variance`), is a model error that comes with
+        // the manoeuvre: it drives b_Aero as a Gauss-Markov process of that variance and the
+        // correlation time `model_parameter_error_tau_s`, so the bias states are free to
+        // take it up while it lasts.
+        if let Some(var) = parameter_error_var {
+            let gain = 2.0 * t.model_parameter_error_scale.powi(2) / t.model_parameter_error_tau_s;
+            for k in 0..6 {
+                q_cont[ix::AERO_FORCE + k] += gain * var[k];
+            }
         }
         // Trapezoid rule for the driving noise, Q_d = (Phi Q Phi' + Q) dt / 2, folded into
         // one transition: P = Phi (P + Q dt / 2) Phi' + Q dt / 2.
@@ -694,6 +707,51 @@ mod tests {
         }
     }
 
+    /// The model's parameter error drives `b_Aero` by `2 s^2 / tau` times its variance at the
+    /// state (`ModelDynamics::parameter_error_variance`): over one step, the bias variances
+    /// grow by that times `dt` more than without it (the bias block of `Phi` is the identity),
+    /// and at the trim by nothing.
+    #[test]
+    fn the_models_parameter_error_drives_the_aero_bias_states() {
+        let mut m = model();
+        m.a6_std[(1, 3)] = 0.5; // Y_p
+        m.a6_std[(4, 2)] = 0.05; // M_w
+        m.b_std[(5, 2)] = 2.0; // N_dr
+        let (scale, tau_s, dt_s) = (3.0, 2.0, 0.02);
+        let run = |scale: f64, at_trim: bool| {
+            let mut f = filter(&m);
+            f.tuning.model_parameter_error_scale = scale;
+            f.tuning.model_parameter_error_tau_s = tau_s;
+            if at_trim {
+                f.v_body_mps = m.v_trim_body_mps;
+                f.omega_radps = m.omega_trim_radps;
+            }
+            let u = if at_trim {
+                m.u_trim
+            } else {
+                m.u_trim + Inputs::new(0.0, 0.0, 0.03, 0.0)
+            };
+            let var = m.parameter_error_variance(&f.v_body_mps, &f.omega_radps, &u);
+            f.predict(&m, &u, dt_s);
+            (f.p, var)
+        };
+        let (p_off, var) = run(0.0, false);
+        let (p_on, _) = run(scale, false);
+        assert!(var[1] > 0.0 && var[4] > 0.0 && var[5] > 0.0, "{var}");
+        for k in 0..6 {
+            let i = ix::AERO_FORCE + k;
+            let grew = p_on[(i, i)] - p_off[(i, i)];
+            let expected = 2.0 * scale * scale / tau_s * var[k] * dt_s;
+            assert!(
+                (grew - expected).abs() <= 1e-12 + 1e-9 * expected,
+                "{k}: {grew} vs {expected}"
+            );
+        }
+        let (p_off, _) = run(0.0, true);
+        let (p_on, _) = run(scale, true);
+        assert!((p_on - p_off).norm() < 1e-15);
+    }
+
     /// With a correlated share s, `b_att` starts with s times Filter 1's attitude covariance;
     /// and when Filter 1's heading variance falls below a quarter of what it was (its first
     /// turn), the `b_att` heading variance is brought to s times the new one, on that axis
@@ -734,16 +792,18 @@ mod tests {
         assert_eq!(f.p, p_before);
     }
 
-    /// With the share at 0 (the default) Filter 2 is the thesis's: white R and the thesis's
-    /// small `b_att` prior, whatever Filter 1's attitude covariance.
+    /// With the share at 0 Filter 2 is the thesis's: white R and the thesis's small `b_att`
+    /// prior, whatever Filter 1's attitude covariance.
     #[test]
     fn without_a_correlated_share_b_att_keeps_the_thesis_prior() {
         let m = model();
         let start = nav_with_attitude_sigma([0.01, 0.01, 0.3]);
-        let f = AirDataFilter::new(AirDataTuning::default(), &m, &start, &Vector3::zeros());
-        let base = AirDataTuning::default()
-            .init_attitude_correlated_std_rad
-            .powi(2);
+        let tuning = AirDataTuning {
+            filter1_attitude_correlated_share: 0.0,
+            ..AirDataTuning::default()
+        };
+        let base = tuning.init_attitude_correlated_std_rad.powi(2);
+        let f = AirDataFilter::new(tuning, &m, &start, &Vector3::zeros());
         for k in 0..3 {
             assert!((f.p[(ix::ATT_CORR + k, ix::ATT_CORR + k)] - base).abs() < 1e-18);
         }

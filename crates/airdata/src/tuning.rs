@@ -14,23 +14,48 @@
 //! |---|---|---|---|
 //! | `aero_force_bias` | 0.05 m/s^2, 50 s | 0.5 m/s^2, 10 s | in a 45 deg turn the linear model's force error reaches 1.3 m/s^2 within seconds (measured with the true linearisation); the thesis value lets it through and the gate then rejects every update |
 //! | `aero_moment_bias` | 0.05 deg/s^2, 50 s | 0.2 rad/s^2, 10 s | the same in roll reversals |
-//! | `attitude_correlated` | 0.01 deg, 100 s | 0.005 deg, 100 s | with the specific-force update the attitude is held by Filter 1; a looser correlated error lets beta drift |
+//! | `attitude_correlated` | 0.01 deg, 100 s | 0.005 deg, 20 s | with the specific-force update the attitude is held by Filter 1; a looser correlated error lets beta drift; 20 s with the correlated share below |
 //! | specific-force update | (none) | on | `alpha` in turns: 0.2 deg RMS instead of 0.9 |
+//! | `filter1_attitude_correlated_share` | (none: all white) | 0.9 | see below |
+//! | `model_parameter_error_scale`, `_tau_s` | (none) | 3, 2 s | see below |
 //!
-//! `filter1_attitude_correlated_share` (not in the thesis, 0 by default) takes that share of
-//! Filter 1's attitude covariance as a correlated error carried by `b_att` instead of white
-//! noise: Filter 1's attitude error is mostly the slowly varying part it shares with its
-//! accelerometer and gyro biases, so 2.5 updates a second of it are not independent, and
-//! averaging them made Filter 2 sure of a heading or pitch that was off by Filter 1's whole
-//! error (a crosswind or a vertical wind it then held with confidence). Measured with share
-//! 0.9, `attitude_correlated.tau_s` 20 s and `wind_d.tau_s` 20 s against the defaults, on 15
-//! simulated tuning flights (other seeds, winds and speeds than the bundled ones): entries of
-//! V, alpha, beta below 99% inside 3 sigma 15 -> 8 of 45, mean RMS V 0.378 -> 0.340 m/s,
-//! alpha 0.313 -> 0.242 deg, beta 0.839 -> 0.681 deg; on the JSBSim Cessna flights (the
-//! 45/60 m/s set on the 50 m/s ones) beta RMS 1.85 -> 0.75 deg (45 m/s) and 2.46 -> 0.63
-//! deg (50 m/s holdout), all inside 3 sigma. It is not the default because on the bundled
-//! flights the tests judge it moves six results that pass now just below their limits
-//! (holdout beta 97.4% inside 3 sigma, turns V 98.9%, stuck-elevator beta RMS 1.02 deg).
+//! `filter1_attitude_correlated_share` takes that share of Filter 1's attitude covariance as
+//! a correlated error carried by `b_att` instead of white noise: Filter 1's attitude error is
+//! mostly the slowly varying part it shares with its accelerometer and gyro biases, so 2.5
+//! updates a second of it are not independent, and averaging them made Filter 2 sure of a
+//! heading or pitch that was off by Filter 1's whole error (a crosswind or a vertical wind it
+//! then held with confidence).
+//!
+//! `model_parameter_error_scale` takes the model's own parameter standard errors (the model
+//! file's `a_std`, `b_std`, Cramer-Rao bounds corrected for coloured residuals) as what the
+//! linear model may be wrong by: at a perturbation `dx`, `du` from its trim that is a force
+//! and moment error of variance `sum_j (s sigma_A,ij dx_j)^2 + sum_k (s sigma_B,ik du_k)^2`,
+//! which drives the `b_Aero` states as a Gauss-Markov process of correlation time
+//! `model_parameter_error_tau_s` (`AirDataFilter::predict`). At trim it adds nothing; in a
+//! doublet or off the trim speed it frees the bias states to take up the model's error
+//! instead of the filter explaining it as wind or sideslip. The Cramer-Rao bounds do not see
+//! the linear model's structural error (a nonlinear aircraft), hence the scale; only `s^2 /
+//! tau` matters to first order. Scale 0 turns it off.
+//!
+//! Measured on 14 simulated tuning flights (`crates/airdata/tuning/`: Ultra Stick holdouts,
+//! turns, mixed and turbulent flights and a sweep, Cessna holdouts at 50 and 55 m/s, a sweep,
+//! a mixed flight and turns; seeds, winds and speeds the bundled flights do not use; the
+//! Cessna with the bundled set), as entries of V, alpha, beta below 99% inside 3 sigma (of
+//! 42), the worst such entry and the mean RMS errors:
+//!
+//! | tuning | below 99% | worst | RMS V \[m/s\] | alpha \[deg\] | beta \[deg\] |
+//! |---|---|---|---|---|---|
+//! | neither (the previous defaults) | 15 | 72.3% | 0.346 | 0.296 | 0.683 |
+//! | share 0.9 only (with `attitude_correlated.tau_s`, `wind_d.tau_s` 20 s) | 13 | 69.4% | 0.332 | 0.252 | 0.696 |
+//! | scale 4, tau 2 s only (`attitude_correlated.tau_s` 100 s) | 3 | 90.4% | 0.319 | 0.344 | 0.654 |
+//! | share 0.9, scale 2 | 2 | 95.4% | 0.271 | 0.296 | 0.605 |
+//! | share 0.9, scale 3 (default) | 1 | 98.9% | 0.252 | 0.286 | 0.580 |
+//! | share 0.9, scale 4 | 1 | 98.6% | 0.266 | 0.295 | 0.574 |
+//! | share 0.9, scale 5 | 2 | 98.7% | 0.275 | 0.294 | 0.574 |
+//!
+//! In light turbulence (the [`Turbulence::Light`] preset) both are off: there the
+//! perturbations are the gusts', and on the turbulent tuning flight of seed 26 share 0.9 took
+//! RMS V from 0.79 to 0.88 m/s, and scale 3 on top of it to 1.13 m/s.
 //!
 //! Reading of the extracted text: (5.2) gives `sigma_L = sigma_M = sigma_N = 0.05 /sec^2`
 //! with the degree sign lost; (5.1) gives the same states' initial sigma as `0.2 deg/sec^2`,
@@ -87,6 +112,13 @@ pub struct AirDataTuning {
     /// `b_att` states, correlation time `attitude_correlated.tau_s`) rather than white noise
     /// (see `AirDataFilter::update_nav`); 0 takes it all as white, as the thesis does.
     pub filter1_attitude_correlated_share: f64,
+    /// Scale on the model's parameter standard errors (its `a_std`, `b_std`) whose effect at
+    /// the current perturbation from the trim drives the `b_Aero` states (see
+    /// `AirDataFilter::predict`); 0 leaves them out.
+    pub model_parameter_error_scale: f64,
+    /// Correlation time of that parameter-driven model error \[s\]: how long the error a
+    /// manoeuvre makes lasts before the `b_Aero` states must be free to follow a new one.
+    pub model_parameter_error_tau_s: f64,
     /// Initial 1-sigma of the body velocity u, v, w \[m/s\] (4.29): 5, 2, 2.
     pub init_velocity_std_mps: [f64; 3],
     /// Initial 1-sigma of the body rates \[rad/s\] (4.29: the gyro noise), 0.1 deg/s.
@@ -145,7 +177,7 @@ impl Default for AirDataTuning {
             },
             attitude_correlated: GaussMarkov {
                 std: 0.005f64.to_radians(),
-                tau_s: 100.0,
+                tau_s: 20.0,
             },
             aero_force_bias: GaussMarkov {
                 std: 0.5,
@@ -159,7 +191,9 @@ impl Default for AirDataTuning {
                 std: 0.2,
                 tau_s: 10.0,
             },
-            filter1_attitude_correlated_share: 0.0,
+            filter1_attitude_correlated_share: 0.9,
+            model_parameter_error_scale: 3.0,
+            model_parameter_error_tau_s: 2.0,
             init_velocity_std_mps: [5.0, 2.0, 2.0],
             init_rate_std_radps: 0.1f64.to_radians(),
             init_wind_std_mps: [5.0, 5.0, 3.0],
@@ -236,6 +270,8 @@ impl AirDataTuning {
                 tau_s: 100.0,
             },
             specific_force_measurement: false,
+            model_parameter_error_scale: 0.0,
+            filter1_attitude_correlated_share: 0.0,
             ..Self::default()
         };
         match turbulence {
@@ -331,6 +367,16 @@ impl AirDataTuning {
                 "filter1_attitude_correlated_share = {share}: expected 0 <= share < 1"
             ));
         }
+        let scale = self.model_parameter_error_scale;
+        if !(scale.is_finite() && scale >= 0.0) {
+            return Err(format!(
+                "model_parameter_error_scale = {scale}: expected a number >= 0"
+            ));
+        }
+        values.push((
+            "model_parameter_error_tau_s".into(),
+            self.model_parameter_error_tau_s,
+        ));
         for (name, g) in gm {
             values.push((format!("{name}.std"), g.std));
             values.push((format!("{name}.tau_s"), g.tau_s));

@@ -11,7 +11,7 @@ use aerofit_airdata::{
     ModelSchedule, Reference, RunSummary, Turbulence, run_estimator,
 };
 use aerofit_flightlog::{FlightLog, columns as col};
-use aerofit_model::{Axis, LinearModel};
+use aerofit_model::{Axis, LinearModel, ModelSet};
 use aerofit_sysid::{IdentifyConfig, identify_model};
 use aerofit_testkit::{bundled_flights_dir, shared_flights_dir};
 use std::path::Path;
@@ -44,6 +44,12 @@ fn jsbsim_c172_model() -> &'static LinearModel {
     MODEL.get_or_init(|| identify(&shared_flights_dir().join("c172p_v45_all.csv")))
 }
 
+/// The model identified from the JSBSim Cessna's 60 m/s identification flight.
+fn jsbsim_c172_v60_model() -> &'static LinearModel {
+    static MODEL: OnceLock<LinearModel> = OnceLock::new();
+    MODEL.get_or_init(|| identify(&shared_flights_dir().join("c172p_v60_all.csv")))
+}
+
 fn schedule(model: &LinearModel) -> ModelSchedule {
     let (dynamics, columns) =
         ModelDynamics::from_model(model, "identified").expect("an identified model has both axes");
@@ -55,9 +61,17 @@ fn estimate(
     model: &LinearModel,
     cfg: &EstimatorConfig,
 ) -> (RunSummary, ErrorStats) {
+    estimate_with(log, &schedule(model), cfg)
+}
+
+fn estimate_with(
+    log: &FlightLog,
+    schedule: &ModelSchedule,
+    cfg: &EstimatorConfig,
+) -> (RunSummary, ErrorStats) {
     let reference = Reference::from_log(log).expect("the flight has truth columns");
     let mut stats = ErrorStats::new(DEFAULT_SETTLE_S);
-    let summary = run_estimator(log, &schedule(model), cfg, |row| {
+    let summary = run_estimator(log, schedule, cfg, |row| {
         stats.add(row, &reference);
         Ok(())
     })
@@ -130,26 +144,11 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
     );
     assert_near_trim_accuracy("holdout", &s);
     assert_wind_converged("holdout", &s);
-    // V and beta: inside 3 sigma as issue 4 asks (alpha: see the ignored test below).
-    for (q, stats) in [("airspeed", s.airspeed), ("beta", s.beta)] {
-        let inside = stats.fraction_inside_3sigma();
-        assert!(inside >= 0.99, "holdout: {q} inside 3 sigma {inside:.4}");
-    }
-}
-
-#[test]
-#[ignore = "issue 4 open: alpha is inside 3 sigma 98.4% of the time (elevator doublets)"]
-fn still_air_holdout_is_inside_3sigma_99_percent() {
-    let (_, s) = estimate(
-        &bundled("us120_v19_holdout.parquet"),
-        us120_model(),
-        &EstimatorConfig::default(),
-    );
     assert_inside_3sigma("holdout", &s, 0.99);
 }
 
 #[test]
-#[ignore = "issue 4 open: in light turbulence RMS V is 0.63 m/s and beta 1.2 deg"]
+#[ignore = "issue 4 open: in light turbulence RMS V is 0.59 m/s, beta 1.24 deg and the north wind 0.62 m/s"]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     let cfg = EstimatorConfig {
         tuning: AirDataTuning::for_turbulence(Turbulence::Light),
@@ -234,17 +233,33 @@ fn estimates_do_not_depend_on_air_data_or_truth_columns() {
     );
 }
 
+/// The JSBSim Cessna with models identified from its own identification flights (45 and 60
+/// m/s): each of those flights with its model, and the 50 m/s flights, which have no
+/// identification flight of their own, with the set of the two (5 m/s off the 45 m/s trim a
+/// single model's airspeed is 2.4 m/s RMS off: what scheduling is for, see the scheduling
+/// tests).
 #[test]
-#[ignore = "issue 4 open: beta RMS 1.85 deg (> 1.5) on the JSBSim identification flight; V 1.7 m/s at 50 m/s"]
 fn jsbsim_cessna_meets_its_limits() {
-    for name in [
-        "c172p_v45_all.csv",
-        "c172p_v50_holdout.csv",
-        "c172p_v50_mixed_wind5N.csv",
+    let set = ModelSet::new(
+        vec![
+            ("c172p_v45".to_owned(), jsbsim_c172_model().clone()),
+            ("c172p_v60".to_owned(), jsbsim_c172_v60_model().clone()),
+        ],
+        "airspeed_mps",
+        "linear",
+        true,
+    )
+    .expect("a consistent set");
+    let set = ModelSchedule::from_set(&set, "c172p set").expect("the set has both axes");
+    for (name, schedule) in [
+        ("c172p_v45_all.csv", schedule(jsbsim_c172_model())),
+        ("c172p_v60_all.csv", schedule(jsbsim_c172_v60_model())),
+        ("c172p_v50_holdout.csv", set.clone()),
+        ("c172p_v50_mixed_wind5N.csv", set.clone()),
     ] {
-        let (_, s) = estimate(
+        let (_, s) = estimate_with(
             &read(&shared_flights_dir().join(name)),
-            jsbsim_c172_model(),
+            &schedule,
             &EstimatorConfig::default(),
         );
         let (v, a, b) = (
@@ -256,5 +271,6 @@ fn jsbsim_cessna_meets_its_limits() {
             v <= 1.0 && a <= 0.7 && b <= 1.5,
             "{name}: V {v:.2} m/s, alpha {a:.2} deg, beta {b:.2} deg"
         );
+        assert_inside_3sigma(name, &s, 0.99);
     }
 }

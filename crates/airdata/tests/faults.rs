@@ -196,7 +196,6 @@ fn a_30_s_gps_outage_is_coasted_through_and_recovered_from() {
 /// least 99% of the time for V, alpha and beta alike. (With the 19 m/s model alone the
 /// window is printed: the misses fall where the speed is 4 m/s off its trim.)
 #[test]
-#[ignore = "issue 7 open: in the 30 s outage the worst of V, alpha, beta is inside 3 sigma 98.0% of the time with the set (91.8% with the 19 m/s model alone)"]
 fn a_30_s_gps_outage_stays_inside_3_sigma_with_models_valid_for_the_flight() {
     let clean = bundled("us120_v19_turns.parquet");
     let log = edited(

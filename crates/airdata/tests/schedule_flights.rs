@@ -104,10 +104,20 @@ fn ultra_stick_sweep_set_fixes_the_single_model_degradation() {
         blend_slow.beta.count() > 1000,
         "the sweep spends time below 15 m/s"
     );
-    // The thesis's degradation with one 19 m/s model: beta error grows below 15 m/s and the
-    // filter's bounds no longer hold it.
-    assert!(deg(one_slow.beta.rms()) > deg(one.beta.rms()));
-    assert!(one.beta.fraction_inside_3sigma() < 0.99);
+    // The thesis's degradation with one 19 m/s model: beta error grows below 15 m/s. The
+    // filter takes the model's parameter error at the perturbation from its trim as process
+    // noise, so its bounds widen with it and still hold the error.
+    assert!(
+        deg(one_slow.beta.rms()) > deg(one.beta.rms()),
+        "beta below 15 m/s {:.2} deg, whole flight {:.2} deg",
+        deg(one_slow.beta.rms()),
+        deg(one.beta.rms())
+    );
+    assert!(
+        one.beta.fraction_inside_3sigma() >= 0.99,
+        "one model: beta inside 3 sigma {:.4}",
+        one.beta.fraction_inside_3sigma()
+    );
     // The set: the issue's limits over the whole flight, transitions included.
     assert!(
         deg(blend.alpha.rms()) <= 0.7,
@@ -215,7 +225,6 @@ fn cessna_sweep_set_meets_the_limits() {
 }
 
 #[test]
-#[ignore = "issue 5 open: on the C172 holdouts alpha is inside 3 sigma 92% (45 m/s) and V 86% (60 m/s)"]
 fn cessna_holdouts_with_the_set_are_inside_3sigma() {
     let set = cessna_set();
     let schedule = ModelSchedule::from_set(set, "set").expect("set");
