@@ -193,8 +193,9 @@ fn a_30_s_gps_outage_is_coasted_through_and_recovered_from() {
 /// The same outage judged with models valid where the aircraft flies: the turns take it from
 /// 21 down to 14.7 m/s, outside the 19 m/s model's envelope, and the scheduled set (trims
 /// 13-22 m/s) covers that. Through the 30 s without GPS the truth stays inside 3 sigma at
-/// least 99% of the time for V, alpha and beta alike. (With the 19 m/s model alone the
-/// window is printed: the misses fall where the speed is 4 m/s off its trim.)
+/// least 99% of the time for V, alpha and beta alike. (The same with the 19 m/s model
+/// alone is printed: its bounds widen with its parameter error 4 m/s off its trim, and it
+/// holds too.)
 #[test]
 fn a_30_s_gps_outage_stays_inside_3_sigma_with_models_valid_for_the_flight() {
     let clean = bundled("us120_v19_turns.parquet");
