@@ -3,9 +3,10 @@
 //! Nominal state (4.15) with (3.50): air-relative body velocity `V_B` \[m/s, body\], body rates
 //! `omega` \[rad/s, body\], attitude `C_ned_body`, pseudo-wind `W_N` \[m/s, NED\], the correlated
 //! attitude error of Filter 1 `b_att` \[rad, NED small angles\] and the aerodynamic biases
-//! `b_Aero = [X_b Y_b Z_b | L_b M_b N_b]` \[m/s^2 | rad/s^2\].
+//! `b_Aero = [X_b Y_b Z_b | L_b M_b N_b]` \[m/s^2 | rad/s^2\], and the horizontal gust `G_NE`
+//! \[m/s\] (not in the thesis, see below).
 //!
-//! Error state (21): `[dV_B, d_omega, eps, dW_N, d_b_att, d_b_Aero]`, with the attitude error a
+//! Error state (23): `[dV_B, d_omega, eps, dW_N, d_b_att, d_b_Aero, dG_NE]`, with the attitude error a
 //! small rotation in NED, `C_true = (I + [eps x]) C_hat`, the same convention as Filter 1.
 //!
 //! - Time update: [`ModelDynamics`] (3.51), (3.52) driven by the measured inputs, attitude by
@@ -26,6 +27,15 @@
 //! `2 sigma^2 / tau` (a random walk that follows the variation over the filter's horizon).
 //! `b_att`, a zero-mean correlated error, and the vertical wind, which has no lasting mean, are
 //! true Gauss-Markov states (they decay in both).
+//!
+//! The gust. In turbulence the air mass's horizontal velocity is a steady mean plus a gust
+//! that reverts to it within seconds (Dryden). One random-walk state cannot be both: loose
+//! enough to follow the gust, it also lets the mean wander, and the estimate then moves more
+//! than the true wind does. So the air mass's velocity is `W_N + [G_N, G_E, 0]`: the
+//! pseudo-wind as the mean, and a zero-mean Gauss-Markov gust `G_NE` (`wind_gust_ne`,
+//! decaying in estimate and covariance) that the light and moderate turbulence presets turn
+//! on. With its `std` at 0 (the calm-air default) the gust states stay at zero with zero
+//! variance and the filter is the thesis's.
 #![allow(non_snake_case)]
 
 use crate::dynamics::{Inputs, ModelDynamics};
@@ -34,7 +44,7 @@ use crate::kalman::{consistent_scale, joseph_update};
 use crate::tuning::AirDataTuning;
 use crate::{Innovation, idx as idx1};
 use aerofit_core::{Euler, euler_from_quat_ned_body};
-use nalgebra::{Matrix3, RowVector3, SMatrix, SVector, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, RowVector3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
 
 /// Error-state layout of Filter 2.
 pub mod idx2 {
@@ -52,13 +62,15 @@ pub mod idx2 {
     pub const AERO_FORCE: usize = 15;
     /// Aerodynamic moment bias \[rad/s^2\] (3).
     pub const AERO_MOMENT: usize = 18;
+    /// Horizontal gust, north and east \[m/s\] (2).
+    pub const GUST: usize = 21;
     /// Number of error states.
-    pub const N: usize = 21;
+    pub const N: usize = 23;
 }
 use idx2 as ix;
 
-type Vec21 = SVector<f64, { ix::N }>;
-type Mat21 = SMatrix<f64, { ix::N }, { ix::N }>;
+type ErrorVector = SVector<f64, { ix::N }>;
+type ErrorCovariance = SMatrix<f64, { ix::N }, { ix::N }>;
 
 /// What Filter 2 measures: Filter 1's velocity and attitude (4.14) and its bias-corrected
 /// specific force, with their joint covariance (4.18); and the bias-corrected body rates
@@ -145,7 +157,9 @@ pub struct AirDataFilter {
     wind_ned_mps: Vector3<f64>,
     att_corr_rad: Vector3<f64>,
     aero_bias: SVector<f64, 6>,
-    p: Mat21,
+    /// Horizontal gust, north and east \[m/s\].
+    gust_ne_mps: Vector2<f64>,
+    p: ErrorCovariance,
     /// Per-sample input noise (raised for frozen inputs).
     input_noise: InputNoise,
     /// Velocity-and-attitude updates rejected since the last accepted one.
@@ -161,11 +175,11 @@ pub struct AirDataFilter {
 /// magnitude of order `|L_p| dt` = 8 x 0.02 = 0.16) the first omitted term is below
 /// 0.16^5 / 120 = 9e-7 of the identity: far under the covariance's own accuracy.
 #[cfg(test)]
-fn expm_taylor4(m: &Mat21) -> Mat21 {
+fn expm_taylor4(m: &ErrorCovariance) -> ErrorCovariance {
     let m2 = m * m;
     let m3 = m2 * m;
     let m4 = m3 * m;
-    Mat21::identity() + m + m2 * 0.5 + m3 * (1.0 / 6.0) + m4 * (1.0 / 24.0)
+    ErrorCovariance::identity() + m + m2 * 0.5 + m3 * (1.0 / 6.0) + m4 * (1.0 / 24.0)
 }
 
 type Dyn9 = SMatrix<f64, 9, 9>;
@@ -178,7 +192,8 @@ type Dyn9 = SMatrix<f64, 9, 9>;
 /// $$ \Phi_{dd} = e^{F_{dd}\Delta t},\quad
 ///    \Phi_{d,aero} = \int_0^{\Delta t} e^{F_{dd}s}\,ds\;E,\quad
 ///    \Phi_{wind} = \mathrm{diag}(1, 1, e^{-\Delta t/\tau_D}),\quad
-///    \Phi_{att} = e^{-\Delta t/\tau} I,\quad \Phi_{aero} = I $$
+///    \Phi_{att} = e^{-\Delta t/\tau} I,\quad \Phi_{aero} = I,\quad
+///    \Phi_{gust} = e^{-\Delta t/\tau_G} I $$
 ///
 /// with both series to fourth order (the first omitted term is below (|F_dd| dt)^5 / 120 =
 /// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs two 9x21 products instead of two
@@ -189,6 +204,7 @@ struct Transition {
     phi_da: SMatrix<f64, 9, 6>,
     wind_d_decay: f64,
     att_corr_decay: f64,
+    gust_decay: f64,
 }
 
 impl Transition {
@@ -205,19 +221,21 @@ impl Transition {
             phi_da: integral.fixed_columns::<6>(0).into_owned(),
             wind_d_decay: (-dt_s / tuning.wind_d.tau_s).exp(),
             att_corr_decay: (-dt_s / tuning.attitude_correlated.tau_s).exp(),
+            gust_decay: (-dt_s / tuning.wind_gust_ne.tau_s).exp(),
         }
     }
 
     /// Scales rows (`left`) or columns of the scalar-state blocks.
-    fn diagonal(&self) -> [f64; 12] {
-        let mut d = [1.0; 12];
-        d[2] = self.wind_d_decay;
-        d[3..6].fill(self.att_corr_decay);
+    fn diagonal(&self) -> [f64; ix::N - 9] {
+        let mut d = [1.0; ix::N - 9];
+        d[ix::WIND + 2 - 9] = self.wind_d_decay;
+        d[ix::ATT_CORR - 9..ix::ATT_CORR - 9 + 3].fill(self.att_corr_decay);
+        d[ix::GUST - 9..].fill(self.gust_decay);
         d
     }
 
     /// `P <- Phi P Phi'`, in place: rows first (`A = Phi P`), then columns (`A Phi'`).
-    fn apply(&self, p: &mut Mat21) {
+    fn apply(&self, p: &mut ErrorCovariance) {
         let diag = self.diagonal();
         let rows_d = self.phi_dd * p.fixed_view::<9, { ix::N }>(0, 0)
             + self.phi_da * p.fixed_view::<6, { ix::N }>(ix::AERO_FORCE, 0);
@@ -235,8 +253,8 @@ impl Transition {
 
     /// The full Phi (for tests).
     #[cfg(test)]
-    fn matrix(&self) -> Mat21 {
-        let mut phi = Mat21::identity();
+    fn matrix(&self) -> ErrorCovariance {
+        let mut phi = ErrorCovariance::identity();
         phi.fixed_view_mut::<9, 9>(0, 0).copy_from(&self.phi_dd);
         phi.fixed_view_mut::<9, 6>(0, ix::AERO_FORCE)
             .copy_from(&self.phi_da);
@@ -261,7 +279,7 @@ impl AirDataFilter {
         let speed = nav.v_ned_mps.norm();
         let v_trim = model.v_trim_body_mps;
         let v_body_mps = v_trim * (speed / v_trim.norm().max(1e-9));
-        let mut p = Mat21::zeros();
+        let mut p = ErrorCovariance::zeros();
         let t = &tuning;
         for k in 0..3 {
             p[(ix::VEL + k, ix::VEL + k)] = t.init_velocity_std_mps[k].powi(2);
@@ -272,6 +290,10 @@ impl AirDataFilter {
             p[(ix::AERO_FORCE + k, ix::AERO_FORCE + k)] = t.init_aero_force_bias_std_mps2.powi(2);
             p[(ix::AERO_MOMENT + k, ix::AERO_MOMENT + k)] =
                 t.init_aero_moment_bias_std_radps2.powi(2);
+        }
+        // The gust starts in its steady state (zero mean, its Gauss-Markov variance).
+        for k in 0..2 {
+            p[(ix::GUST + k, ix::GUST + k)] = t.wind_gust_ne.std.powi(2);
         }
         let f1_att_cov = nav.cov.fixed_view::<3, 3>(3, 3).into_owned();
         let mut b = p.fixed_view_mut::<3, 3>(ix::ATT_CORR, ix::ATT_CORR);
@@ -286,6 +308,7 @@ impl AirDataFilter {
             wind_ned_mps: Vector3::zeros(),
             att_corr_rad: Vector3::zeros(),
             aero_bias: SVector::zeros(),
+            gust_ne_mps: Vector2::zeros(),
             p,
             input_noise,
             nav_rejections_in_a_row: 0,
@@ -330,9 +353,11 @@ impl AirDataFilter {
         // scale of a test flight): a zero-mean Gauss-Markov state, decaying in the estimate
         // and the covariance alike.
         self.wind_ned_mps.z *= (-dt_s / self.tuning.wind_d.tau_s).exp();
+        // The gust reverts to the mean wind.
+        self.gust_ne_mps *= (-dt_s / self.tuning.wind_gust_ne.tau_s).exp();
         // Covariance.
         let t = &self.tuning;
-        let mut q_cont = Vec21::zeros();
+        let mut q_cont = ErrorVector::zeros();
         let q_wind = Vector3::new(t.wind_ne.psd(), t.wind_ne.psd(), t.wind_d.psd());
         for k in 0..3 {
             q_cont[ix::WIND + k] = q_wind[k];
@@ -343,6 +368,9 @@ impl AirDataFilter {
                 t.aero_force_bias.psd()
             };
             q_cont[ix::AERO_MOMENT + k] = t.aero_moment_bias.psd();
+        }
+        for k in 0..2 {
+            q_cont[ix::GUST + k] = t.wind_gust_ne.psd();
         }
         // The model's parameter error at this perturbation from the trim, `dA dx + dB du`
         // (see `ModelDynamics::parameter_error_variance`), is a model error that comes with
@@ -361,28 +389,39 @@ impl AirDataFilter {
         let coupling = t.gust_coupling.then(|| {
             // A change of the air mass's velocity changes the air-relative velocity by the
             // opposite amount, not the ground velocity (the aircraft's inertia): the wind's
-            // driving noise n_w enters as dW_dot = n_w, dV_B_dot = -C_body_ned n_w.
+            // driving noise n_w enters as dW_dot = n_w, dV_B_dot = -C_body_ned n_w, and the
+            // gust's n_g as dG_dot = n_g, dV_B_dot = -C_body_ned [n_g; 0].
             let c_bn = c.transpose();
             let q_w = Matrix3::from_diagonal(&q_wind);
-            (c_bn * q_w * c, -c_bn * q_w)
+            let q_g = t.wind_gust_ne.psd();
+            let c_bn_ne = c_bn.fixed_columns::<2>(0);
+            (
+                c_bn * q_w * c + c_bn_ne * c_bn_ne.transpose() * q_g,
+                -c_bn * q_w,
+                -c_bn_ne * q_g,
+            )
         });
         // The correlated share of Filter 1's attitude error: a Gauss-Markov process whose
         // steady covariance is that share of Filter 1's attitude covariance.
         let q_att_corr = self.f1_att_cov
             * (2.0 * t.filter1_attitude_correlated_share / t.attitude_correlated.tau_s);
-        let add_half_q = |p: &mut Mat21| {
+        let add_half_q = |p: &mut ErrorCovariance| {
             for k in 0..ix::N {
                 p[(k, k)] += 0.5 * dt_s * q_cont[k];
             }
             let mut b = p.fixed_view_mut::<3, 3>(ix::ATT_CORR, ix::ATT_CORR);
             b += q_att_corr * (0.5 * dt_s);
-            if let Some((vv, vw)) = &coupling {
+            if let Some((vv, vw, vg)) = &coupling {
                 let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::VEL);
                 b += vv * (0.5 * dt_s);
                 let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::WIND);
                 b += vw * (0.5 * dt_s);
                 let mut b = p.fixed_view_mut::<3, 3>(ix::WIND, ix::VEL);
                 b += vw.transpose() * (0.5 * dt_s);
+                let mut b = p.fixed_view_mut::<3, 2>(ix::VEL, ix::GUST);
+                b += vg * (0.5 * dt_s);
+                let mut b = p.fixed_view_mut::<2, 3>(ix::GUST, ix::VEL);
+                b += vg.transpose() * (0.5 * dt_s);
             }
         };
         add_half_q(&mut self.p);
@@ -403,8 +442,8 @@ impl AirDataFilter {
     /// correlated attitude error and `b_Aero` columns (the tests' reference; the filter uses
     /// its blocks, see [`Transition`]).
     #[cfg(test)]
-    fn jacobian(&self, model: &ModelDynamics, c_ned_body: &Matrix3<f64>) -> Mat21 {
-        let mut f = Mat21::zeros();
+    fn jacobian(&self, model: &ModelDynamics, c_ned_body: &Matrix3<f64>) -> ErrorCovariance {
+        let mut f = ErrorCovariance::zeros();
         f.fixed_view_mut::<9, 9>(0, 0)
             .copy_from(&model.dynamic_jacobian(c_ned_body));
         for k in 0..3 {
@@ -413,15 +452,20 @@ impl AirDataFilter {
             f[(ix::RATE + k, ix::AERO_MOMENT + k)] = 1.0;
         }
         f[(ix::WIND + 2, ix::WIND + 2)] = -1.0 / self.tuning.wind_d.tau_s;
+        for k in 0..2 {
+            f[(ix::GUST + k, ix::GUST + k)] = -1.0 / self.tuning.wind_gust_ne.tau_s;
+        }
         f
     }
 
     /// Measurement update on Filter 1's velocity and attitude (4.16)-(4.27).
     ///
-    /// $$ \delta y_{GS} = V_N|_{F1} - (\hat C_{NB}\hat V_B + \hat W_N),\quad
+    /// $$ \delta y_{GS} = V_N|_{F1} - (\hat C_{NB}\hat V_B + \hat W_N + \hat G),\quad
     ///    \delta y_{att} = \log(C_{NB}|_{F1}\,\hat C_{NB}^\top) - \hat b_{att} $$
-    /// $$ H = \begin{bmatrix} \hat C_{NB} & 0 & -[(\hat C_{NB}\hat V_B)\times] & I & 0 & 0\\
-    ///                        0 & 0 & I & 0 & I & 0 \end{bmatrix} \quad (4.23) $$
+    /// $$ H = \begin{bmatrix} \hat C_{NB} & 0 & -[(\hat C_{NB}\hat V_B)\times] & I & 0 & 0 & E\\
+    ///                        0 & 0 & I & 0 & I & 0 & 0 \end{bmatrix} \quad (4.23) $$
+    ///
+    /// with `E = [I_2; 0]` placing the horizontal gust (the gust column is ours).
     ///
     /// (4.23) prints `+[(C V) x]` for the thesis's opposite attitude-error sign.
     ///
@@ -435,7 +479,7 @@ impl AirDataFilter {
         let v_ned_air = c * self.v_body_mps;
         let mut nu = SVector::<f64, 6>::zeros();
         nu.fixed_rows_mut::<3>(0)
-            .copy_from(&(nav.v_ned_mps - (v_ned_air + self.wind_ned_mps)));
+            .copy_from(&(nav.v_ned_mps - (v_ned_air + self.air_mass_velocity_ned_mps())));
         let rot = (nav.quat_ned_body * self.quat_ned_body.inverse()).scaled_axis();
         nu.fixed_rows_mut::<3>(3)
             .copy_from(&(rot - self.att_corr_rad));
@@ -444,6 +488,7 @@ impl AirDataFilter {
         H.fixed_view_mut::<3, 3>(0, ix::ATT)
             .copy_from(&(-v_ned_air.cross_matrix()));
         H.fixed_view_mut::<3, 3>(0, ix::WIND).fill_with_identity();
+        H.fixed_view_mut::<2, 2>(0, ix::GUST).fill_with_identity();
         H.fixed_view_mut::<3, 3>(3, ix::ATT).fill_with_identity();
         H.fixed_view_mut::<3, 3>(3, ix::ATT_CORR)
             .fill_with_identity();
@@ -567,7 +612,7 @@ impl AirDataFilter {
     }
 
     /// Error reset (4.27).
-    fn inject(&mut self, dx: &Vec21) {
+    fn inject(&mut self, dx: &ErrorVector) {
         self.v_body_mps += dx.fixed_rows::<3>(ix::VEL);
         self.omega_radps += dx.fixed_rows::<3>(ix::RATE);
         let eps: Vector3<f64> = dx.fixed_rows::<3>(ix::ATT).into_owned();
@@ -575,9 +620,31 @@ impl AirDataFilter {
         self.wind_ned_mps += dx.fixed_rows::<3>(ix::WIND);
         self.att_corr_rad += dx.fixed_rows::<3>(ix::ATT_CORR);
         self.aero_bias += dx.fixed_rows::<6>(ix::AERO_FORCE);
+        self.gust_ne_mps += dx.fixed_rows::<2>(ix::GUST);
     }
 
-    /// Error covariance P (21x21).
+    /// The air mass's velocity, NED \[m/s\]: the pseudo-wind plus the horizontal gust.
+    fn air_mass_velocity_ned_mps(&self) -> Vector3<f64> {
+        self.wind_ned_mps + Vector3::new(self.gust_ne_mps.x, self.gust_ne_mps.y, 0.0)
+    }
+
+    /// Covariance of the air mass's velocity: `J P J'` with `J = [I_3 | E]` over the wind and
+    /// gust states.
+    fn air_mass_velocity_cov(&self) -> Matrix3<f64> {
+        let ww = self.p.fixed_view::<3, 3>(ix::WIND, ix::WIND);
+        let wg = self.p.fixed_view::<3, 2>(ix::WIND, ix::GUST);
+        let gg = self.p.fixed_view::<2, 2>(ix::GUST, ix::GUST);
+        let mut cov = ww.into_owned();
+        let mut ne = cov.fixed_view_mut::<3, 2>(0, 0);
+        ne += wg;
+        let mut en = cov.fixed_view_mut::<2, 3>(0, 0);
+        en += wg.transpose();
+        let mut gg_block = cov.fixed_view_mut::<2, 2>(0, 0);
+        gg_block += gg;
+        cov
+    }
+
+    /// Error covariance P (23x23, layout [`idx2`]).
     pub fn covariance(&self) -> &SMatrix<f64, { ix::N }, { ix::N }> {
         &self.p
     }
@@ -593,8 +660,8 @@ impl AirDataFilter {
         AirDataEstimate::from_state(
             &self.v_body_mps,
             &self.p.fixed_view::<3, 3>(ix::VEL, ix::VEL).into_owned(),
-            &self.wind_ned_mps,
-            &self.p.fixed_view::<3, 3>(ix::WIND, ix::WIND).into_owned(),
+            &self.air_mass_velocity_ned_mps(),
+            &self.air_mass_velocity_cov(),
             &self.omega_radps,
             &self.quat_ned_body,
             &self.aero_bias,
@@ -673,11 +740,16 @@ mod tests {
         f.wind_ned_mps = Vector3::new(2.0, -1.0, 0.3);
         f.att_corr_rad = Vector3::new(1e-3, -2e-3, 3e-3);
         f.aero_bias = SVector::<f64, 6>::from_column_slice(&[0.1, -0.2, 0.3, 0.01, -0.02, 0.03]);
+        f.gust_ne_mps = Vector2::new(0.4, -0.3);
+        f.tuning.wind_gust_ne = crate::tuning::GaussMarkov {
+            std: 0.7,
+            tau_s: 5.0,
+        };
         f
     }
 
-    fn error_between(a: &AirDataFilter, b: &AirDataFilter) -> Vec21 {
-        let mut e = Vec21::zeros();
+    fn error_between(a: &AirDataFilter, b: &AirDataFilter) -> ErrorVector {
+        let mut e = ErrorVector::zeros();
         e.fixed_rows_mut::<3>(ix::VEL)
             .copy_from(&(a.v_body_mps - b.v_body_mps));
         e.fixed_rows_mut::<3>(ix::RATE)
@@ -690,6 +762,8 @@ mod tests {
             .copy_from(&(a.att_corr_rad - b.att_corr_rad));
         e.fixed_rows_mut::<6>(ix::AERO_FORCE)
             .copy_from(&(a.aero_bias - b.aero_bias));
+        e.fixed_rows_mut::<2>(ix::GUST)
+            .copy_from(&(a.gust_ne_mps - b.gust_ne_mps));
         e
     }
 
@@ -750,6 +824,46 @@ mod tests {
         let (p_off, _) = run(0.0, true);
         let (p_on, _) = run(scale, true);
         assert!((p_on - p_off).norm() < 1e-15);
+    }
+
+    /// With `wind_gust_ne.std` at 0 (calm air) the gust states stay at zero with zero
+    /// variance through predictions and updates; with a gust, the wind the filter reports is
+    /// the pseudo-wind plus the gust, and its variance `P_WW + P_GG + 2 P_WG` per axis.
+    #[test]
+    fn the_gust_states_are_inert_in_calm_air_and_add_to_the_wind_in_turbulence() {
+        let m = model();
+        let nav = nav_with_attitude_sigma([0.01, 0.01, 0.02]);
+        let mut calm = AirDataFilter::new(AirDataTuning::default(), &m, &nav, &Vector3::zeros());
+        for _ in 0..20 {
+            calm.predict(&m, &m.u_trim, 0.02);
+        }
+        calm.update_nav(&nav);
+        assert_eq!(calm.gust_ne_mps, Vector2::zeros());
+        for i in 0..ix::N {
+            for k in 0..2 {
+                assert_eq!(calm.p[(ix::GUST + k, i)].to_bits(), 0f64.to_bits());
+            }
+        }
+        let rough = AirDataTuning::for_turbulence(crate::Turbulence::Light);
+        let mut f = AirDataFilter::new(rough, &m, &nav, &Vector3::zeros());
+        for _ in 0..20 {
+            f.predict(&m, &m.u_trim, 0.02);
+        }
+        f.update_nav(&nav);
+        f.gust_ne_mps = Vector2::new(0.5, -0.25);
+        let e = f.estimate();
+        assert!((e.wind_ned_mps - (f.wind_ned_mps + Vector3::new(0.5, -0.25, 0.0))).norm() < 1e-15);
+        for k in 0..3 {
+            let (w, g) = (ix::WIND + k, ix::GUST + k);
+            let var = if k < 2 {
+                f.p[(w, w)] + f.p[(g, g)] + 2.0 * f.p[(w, g)]
+            } else {
+                f.p[(w, w)]
+            };
+            assert!((e.wind_sigma_mps[k] - var.sqrt()).abs() < 1e-12, "axis {k}");
+        }
+        // The update correlates the mean and the gust (one velocity sees their sum).
+        assert!(f.p[(ix::WIND, ix::GUST)] < 0.0);
     }
 
     /// With a correlated share s, `b_att` starts with s times Filter 1's attitude covariance;
@@ -833,13 +947,13 @@ mod tests {
             &base.tuning,
         );
         assert!((transition.matrix() - phi).abs().max() < 1e-12);
-        let p = base.p + Mat21::from_fn(|i, j| 1e-3 * ((i * 7 + j * 3) % 11) as f64);
+        let p = base.p + ErrorCovariance::from_fn(|i, j| 1e-3 * ((i * 7 + j * 3) % 11) as f64);
         let p = 0.5 * (p + p.transpose());
         let mut applied = p;
         transition.apply(&mut applied);
         assert!((applied - phi * p * phi.transpose()).abs().max() < 1e-12);
         for j in 0..ix::N {
-            let mut dx = Vec21::zeros();
+            let mut dx = ErrorVector::zeros();
             dx[j] = EPS;
             let (mut plus, mut minus) = (base.clone(), base.clone());
             plus.inject(&dx);
@@ -878,7 +992,7 @@ mod tests {
             let c = f.quat_ned_body.to_rotation_matrix().into_inner();
             let mut nu = SVector::<f64, 6>::zeros();
             nu.fixed_rows_mut::<3>(0)
-                .copy_from(&(nav.v_ned_mps - (c * f.v_body_mps + f.wind_ned_mps)));
+                .copy_from(&(nav.v_ned_mps - (c * f.v_body_mps + f.air_mass_velocity_ned_mps())));
             let rot = (nav.quat_ned_body * f.quat_ned_body.inverse()).scaled_axis();
             nu.fixed_rows_mut::<3>(3).copy_from(&(rot - f.att_corr_rad));
             nu
@@ -908,6 +1022,9 @@ mod tests {
             .fixed_view_mut::<3, 3>(0, ix::WIND)
             .fill_with_identity();
         h_nav
+            .fixed_view_mut::<2, 2>(0, ix::GUST)
+            .fill_with_identity();
+        h_nav
             .fixed_view_mut::<3, 3>(3, ix::ATT)
             .fill_with_identity();
         h_nav
@@ -924,7 +1041,7 @@ mod tests {
             .fixed_view_mut::<3, 3>(0, ix::AERO_FORCE)
             .fill_with_identity();
         for j in 0..ix::N {
-            let mut dx = Vec21::zeros();
+            let mut dx = ErrorVector::zeros();
             dx[j] = EPS;
             let (mut plus, mut minus) = (base.clone(), base.clone());
             plus.inject(&dx);

@@ -37,7 +37,7 @@
 //! the linear model's structural error (a nonlinear aircraft), hence the scale; only `s^2 /
 //! tau` matters to first order. Scale 0 turns it off.
 //!
-//! Measured on 14 simulated tuning flights (`crates/airdata/tuning/`: Ultra Stick holdouts,
+//! Measured on 14 simulated tuning flights (`crates/airdata/tuning/`, `table.sh`: Ultra Stick holdouts,
 //! turns, mixed and turbulent flights and a sweep, Cessna holdouts at 50 and 55 m/s, a sweep,
 //! a mixed flight and turns; seeds, winds and speeds the bundled flights do not use; the
 //! Cessna with the bundled set), as entries of V, alpha, beta below 99% inside 3 sigma (of
@@ -52,6 +52,9 @@
 //! | share 0.9, scale 3 (default) | 1 | 98.9% | 0.252 | 0.286 | 0.580 |
 //! | share 0.9, scale 4 | 1 | 98.6% | 0.266 | 0.295 | 0.574 |
 //! | share 0.9, scale 5 | 2 | 98.7% | 0.275 | 0.294 | 0.574 |
+//!
+//! (The two turbulent flights ran with the light-turbulence preset of the time; with the
+//! present one, below, the default row reads 1, 98.9%, 0.251, 0.284, 0.584.)
 //!
 //! In light turbulence (the [`Turbulence::Light`] preset) both are off: there the
 //! perturbations are the gusts', and on the turbulent tuning flight of seed 26 share 0.9 took
@@ -96,6 +99,9 @@ pub struct AirDataTuning {
     pub wind_ne: GaussMarkov,
     /// Pseudo-wind, down \[m/s\] (5.2): 0.02 m/s, 100 s.
     pub wind_d: GaussMarkov,
+    /// Horizontal gust about the pseudo-wind, north and east \[m/s\] (not in the thesis; `std`
+    /// 0, the calm-air default, leaves it out; see `airdata_filter`'s module docs).
+    pub wind_gust_ne: GaussMarkov,
     /// Correlated attitude error of Filter 1 \[rad\] ((5.2): 0.01 deg, 100 s; default 0.005 deg).
     pub attitude_correlated: GaussMarkov,
     /// Aerodynamic force bias X_b, Y_b, Z_b \[m/s^2\] ((5.2): 0.05 m/s^2, 50 s; default 0.5,
@@ -175,6 +181,10 @@ impl Default for AirDataTuning {
                 std: 0.02,
                 tau_s: 100.0,
             },
+            wind_gust_ne: GaussMarkov {
+                std: 0.0,
+                tau_s: 5.0,
+            },
             attitude_correlated: GaussMarkov {
                 std: 0.005f64.to_radians(),
                 tau_s: 20.0,
@@ -242,16 +252,26 @@ impl AirDataTuning {
     /// The defaults with the wind and model-error settings for `turbulence`.
     ///
     /// Light: gusts of about 1 m/s changing within seconds (the Dryden intensities at a few
-    /// hundred metres are 0.5-1 m/s with scale lengths that the aircraft crosses in 10-20 s);
-    /// the values were chosen by a search over simulated tuning flights in light turbulence
-    /// (seeds and winds other than the bundled flights'), for the smallest worst-case RMS
-    /// error with at least 99% of the errors inside 3 sigma. In turbulence the specific-force
-    /// update does not help: the gusts move the force faster than the wind states can follow.
+    /// hundred metres are 0.5-1 m/s with scale lengths that the aircraft crosses in 10-20 s).
+    /// The horizontal air mass is a slowly wandering mean (`wind_ne`, 0.1 m/s, 50 s) plus a
+    /// gust that reverts to it (`wind_gust_ne`, 1.4 m/s, 5 s; see `airdata_filter`). Chosen
+    /// on six simulated flights in light turbulence (`tuning/`: seeds and winds no bundled
+    /// flight uses) against the previous light preset, one random-walk wind of 1.1 m/s, 4.3
+    /// s: mean RMS V 0.80 -> 0.68 m/s, wind 0.75 -> 0.64 m/s, alpha 0.53 -> 0.53 deg, beta
+    /// 1.08 -> 1.11 deg, worst entry inside 3 sigma 97.4 -> 97.6%. A gust of 0.7 m/s gave
+    /// RMS V 0.62 m/s but only 92% inside; 2 m/s gave 99.0% and 0.77 m/s. In turbulence the
+    /// specific-force update, the parameter-error noise and the correlated share of Filter 1's
+    /// attitude do not help (each measured worse on these flights): the gusts move the force
+    /// faster than the states can follow.
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
-                std: 1.1,
-                tau_s: 4.3,
+                std: 0.1,
+                tau_s: 50.0,
+            },
+            wind_gust_ne: GaussMarkov {
+                std: 1.4,
+                tau_s: 5.0,
             },
             wind_d: GaussMarkov {
                 std: 1.1,
@@ -278,9 +298,9 @@ impl AirDataTuning {
             Turbulence::None => Self::default(),
             Turbulence::Light => light,
             Turbulence::Moderate => Self {
-                wind_ne: GaussMarkov {
-                    std: 2.0 * light.wind_ne.std,
-                    ..light.wind_ne
+                wind_gust_ne: GaussMarkov {
+                    std: 2.0 * light.wind_gust_ne.std,
+                    ..light.wind_gust_ne
                 },
                 wind_d: GaussMarkov {
                     std: 2.0 * light.wind_d.std,
@@ -381,6 +401,15 @@ impl AirDataTuning {
             values.push((format!("{name}.std"), g.std));
             values.push((format!("{name}.tau_s"), g.tau_s));
         }
+        // The gust may be off (std 0), never negative.
+        let gust = self.wind_gust_ne;
+        if !(gust.std.is_finite() && gust.std >= 0.0) {
+            return Err(format!(
+                "`wind_gust_ne.std` is {}; it must be 0 or more",
+                gust.std
+            ));
+        }
+        values.push(("wind_gust_ne.tau_s".into(), gust.tau_s));
         for (k, v) in self.init_velocity_std_mps.iter().enumerate() {
             values.push((format!("init_velocity_std_mps[{k}]"), *v));
         }
