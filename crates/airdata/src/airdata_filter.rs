@@ -338,8 +338,14 @@ impl AirDataFilter {
         // Jacobian, and the model's parameter error, at the start of the step.
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
         let f_dd = model.dynamic_jacobian(&c);
-        let parameter_error_var = (self.tuning.model_parameter_error_scale > 0.0)
-            .then(|| model.parameter_error_variance(&self.v_body_mps, &self.omega_radps, u));
+        let parameter_error_var = (self.tuning.model_parameter_error_scale > 0.0).then(|| {
+            model.parameter_error_variance(
+                &self.v_body_mps,
+                &self.omega_radps,
+                u,
+                self.tuning.model_extrapolation_error_scale,
+            )
+        });
         // Nominal state, midpoint rule.
         (self.v_body_mps, self.omega_radps, self.quat_ned_body) = model.midpoint_step(
             (&self.v_body_mps, &self.omega_radps, &self.quat_ned_body),
@@ -805,7 +811,7 @@ mod tests {
             } else {
                 m.u_trim + Inputs::new(0.0, 0.0, 0.03, 0.0)
             };
-            let var = m.parameter_error_variance(&f.v_body_mps, &f.omega_radps, &u);
+            let var = m.parameter_error_variance(&f.v_body_mps, &f.omega_radps, &u, 0.0);
             f.predict(&m, &u, dt_s);
             (f.p, var)
         };

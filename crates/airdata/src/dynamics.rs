@@ -333,15 +333,20 @@ impl ModelDynamics {
     /// model is `dA dx + dB du`, with `dx`, `du` the perturbations from the trim, so with
     /// independent entry errors
     ///
-    /// $$ \sigma_i^2 = \sum_j (\sigma_{A,ij}\,\delta x_j)^2
-    ///     + \sum_k (\sigma_{B,ik}\,\delta U_k)^2 . $$
+    /// $$ \sigma_i^2 = \sum_j (\sigma_{A,ij}^2 + (r a_{ij})^2)\,\delta x_j^2
+    ///     + \sum_k (\sigma_{B,ik}^2 + (r b_{ik})^2)\,\delta U_k^2 . $$
     ///
-    /// Zero at the trim, and growing with the square of the manoeuvre.
+    /// Zero at the trim, and growing with the square of the manoeuvre. `r` is the share by
+    /// which the entries themselves may be off when the airspeed has left the identified
+    /// envelope: dimensional derivatives go with the dynamic pressure, so beyond the envelope
+    /// end `V_e` they have changed by `|(V / V_e)^2 - 1|`, taken times
+    /// `extrapolation_scale` (0 inside the envelope, or with the scale at 0).
     pub fn parameter_error_variance(
         &self,
         v_body_mps: &Vector3<f64>,
         omega_radps: &Vector3<f64>,
         u: &Inputs,
+        extrapolation_scale: f64,
     ) -> SVector<f64, 6> {
         let mut dx = SVector::<f64, 6>::zeros();
         dx.fixed_rows_mut::<3>(0)
@@ -349,13 +354,25 @@ impl ModelDynamics {
         dx.fixed_rows_mut::<3>(3)
             .copy_from(&(omega_radps - self.omega_trim_radps));
         let du = u - self.u_trim;
+        let airspeed = v_body_mps.norm();
+        let [low, high] = self.envelope_airspeed_mps;
+        let r = extrapolation_scale
+            * if airspeed > high {
+                (airspeed / high).powi(2) - 1.0
+            } else if airspeed < low {
+                1.0 - (airspeed / low).powi(2)
+            } else {
+                0.0
+            };
+        let a6 = self.a6();
         let mut var = SVector::<f64, 6>::zeros();
         for i in 0..6 {
             for j in 0..6 {
-                var[i] += (self.a6_std[(i, j)] * dx[j]).powi(2);
+                var[i] += (self.a6_std[(i, j)].powi(2) + (r * a6[(i, j)]).powi(2)) * dx[j].powi(2);
             }
             for k in 0..N_INPUTS {
-                var[i] += (self.b_std[(i, k)] * du[k]).powi(2);
+                var[i] +=
+                    (self.b_std[(i, k)].powi(2) + (r * self.b[(i, k)]).powi(2)) * du[k].powi(2);
             }
         }
         var
@@ -537,21 +554,64 @@ mod tests {
         assert!((m.a6_std[(1, 0)] - 0.0).abs() < 1e-12);
         let (v0, w0, u0) = (m.v_trim_body_mps, m.omega_trim_radps, m.u_trim);
         assert_eq!(
-            m.parameter_error_variance(&v0, &w0, &u0),
+            m.parameter_error_variance(&v0, &w0, &u0, 1.0),
             SVector::<f64, 6>::zeros()
         );
         // A perturbation in q alone: sigma_A,iq^2 dq^2 in the longitudinal rows only.
         let dq = 0.1;
-        let var = m.parameter_error_variance(&v0, &(w0 + Vector3::new(0.0, dq, 0.0)), &u0);
+        let var = m.parameter_error_variance(&v0, &(w0 + Vector3::new(0.0, dq, 0.0)), &u0, 1.0);
         let expected = [102.0, 0.0, 112.0, 0.0, 122.0, 0.0].map(|s: f64| (s * dq).powi(2));
         for i in 0..6 {
             assert!((var[i] - expected[i]).abs() < 1e-9, "row {i}: {}", var[i]);
         }
         // Aileron and rpm together add their squares.
         let (da, drpm) = (0.02, 50.0);
-        let var = m.parameter_error_variance(&v0, &w0, &(u0 + Inputs::new(0.0, da, 0.0, drpm)));
+        let var =
+            m.parameter_error_variance(&v0, &w0, &(u0 + Inputs::new(0.0, da, 0.0, drpm)), 1.0);
         assert!((var[0] - (201.0 * drpm).powi(2)).abs() < 1e-6);
         assert!((var[3] - (410.0 * da).powi(2)).abs() < 1e-9);
+    }
+
+    /// Beyond the envelope the entries themselves are taken as off by `r = (V / V_e)^2 - 1`
+    /// (times the scale): a model without standard errors, pushed along `u` past the end of
+    /// its envelope, has the row variances `(r a_i,u du)^2`; inside the envelope none.
+    #[test]
+    fn beyond_the_envelope_the_entries_are_off_with_the_dynamic_pressure() {
+        let (m, _) = ModelDynamics::from_model(&us120_model(), "us120").unwrap();
+        assert_eq!(
+            m.a6_std,
+            SMatrix::<f64, 6, 6>::zeros(),
+            "no standard errors"
+        );
+        let (w0, u0) = (m.omega_trim_radps, m.u_trim);
+        let [_, high] = m.envelope_airspeed_mps;
+        let inside = m.v_trim_body_mps + Vector3::new(0.5 * (high - m.airspeed_trim_mps), 0.0, 0.0);
+        assert_eq!(
+            m.parameter_error_variance(&inside, &w0, &u0, 1.0),
+            SVector::<f64, 6>::zeros()
+        );
+        let du = 1.25 * high - m.v_trim_body_mps.norm();
+        let v = m.v_trim_body_mps + Vector3::new(du, 0.0, 0.0);
+        let r = (v.norm() / high).powi(2) - 1.0;
+        let a6 = m.a6();
+        let var = m.parameter_error_variance(&v, &w0, &u0, 1.0);
+        let doubled = m.parameter_error_variance(&v, &w0, &u0, 2.0);
+        for i in 0..6 {
+            let expected = (r * a6[(i, 0)] * du).powi(2);
+            assert!(
+                (var[i] - expected).abs() <= 1e-12 * (1.0 + expected),
+                "row {i}"
+            );
+            assert!(
+                (doubled[i] - 4.0 * expected).abs() <= 1e-12 * (1.0 + expected),
+                "row {i}"
+            );
+        }
+        assert!(var[0] > 0.0 && var[2] > 0.0, "X_u and Z_u rows see it");
+        assert_eq!(
+            m.parameter_error_variance(&v, &w0, &u0, 0.0),
+            SVector::<f64, 6>::zeros()
+        );
     }
 
     #[test]

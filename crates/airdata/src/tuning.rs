@@ -56,6 +56,18 @@
 //! (The two turbulent flights ran with the light-turbulence preset of the time; with the
 //! present one, below, the default row reads 1, 98.9%, 0.251, 0.284, 0.584.)
 //!
+//! `model_extrapolation_error_scale` (0 by default) adds, where the airspeed has left the
+//! model's identified envelope, a share `|(V / V_e)^2 - 1|` of every entry itself to that
+//! error (derivatives go with the dynamic pressure; `V_e` the nearer envelope end). With 1:
+//! the Cessna 60 m/s holdout with the 45 m/s model alone, V inside 3 sigma 0 -> 87%, RMS
+//! 5.2 -> 2.7 m/s, beta inside 12 -> 42%; the Cessna sweep with that model, RMS V 0.58 ->
+//! 0.34 m/s; the Ultra Stick sweep with the 19 m/s model, beta 0.61 -> 0.44 deg (0.65 ->
+//! 0.46 deg below 15 m/s); the 14 tuning flights (with the bundled sets, so mostly inside
+//! their envelopes) 0 entries below 99%, worst 99.1%. Off by default: it acts only where
+//! the estimator already flags every row (`out_of_envelope`) and a model set is the remedy,
+//! and it rests on these few measurements. (With it on, the 19 m/s model alone has beta
+//! 0.46 deg below 15 m/s on the sweep against the set's 0.31 deg; 0.65 deg without it.)
+//!
 //! In light turbulence (the [`Turbulence::Light`] preset) both are off: there the
 //! perturbations are the gusts', and on the turbulent tuning flight of seed 26 share 0.9 took
 //! RMS V from 0.79 to 0.88 m/s, and scale 3 on top of it to 1.13 m/s.
@@ -125,6 +137,11 @@ pub struct AirDataTuning {
     /// Correlation time of that parameter-driven model error \[s\]: how long the error a
     /// manoeuvre makes lasts before the `b_Aero` states must be free to follow a new one.
     pub model_parameter_error_tau_s: f64,
+    /// Scale on the further model error taken beyond the model's identified airspeed
+    /// envelope, where its derivatives have changed with the dynamic pressure (see
+    /// `ModelDynamics::parameter_error_variance`); 0 (the default) leaves it out. Acts
+    /// through the parameter-error noise, so only with `model_parameter_error_scale` > 0.
+    pub model_extrapolation_error_scale: f64,
     /// Initial 1-sigma of the body velocity u, v, w \[m/s\] (4.29): 5, 2, 2.
     pub init_velocity_std_mps: [f64; 3],
     /// Initial 1-sigma of the body rates \[rad/s\] (4.29: the gyro noise), 0.1 deg/s.
@@ -204,6 +221,7 @@ impl Default for AirDataTuning {
             filter1_attitude_correlated_share: 0.9,
             model_parameter_error_scale: 3.0,
             model_parameter_error_tau_s: 2.0,
+            model_extrapolation_error_scale: 0.0,
             init_velocity_std_mps: [5.0, 2.0, 2.0],
             init_rate_std_radps: 0.1f64.to_radians(),
             init_wind_std_mps: [5.0, 5.0, 3.0],
@@ -387,11 +405,19 @@ impl AirDataTuning {
                 "filter1_attitude_correlated_share = {share}: expected 0 <= share < 1"
             ));
         }
-        let scale = self.model_parameter_error_scale;
-        if !(scale.is_finite() && scale >= 0.0) {
-            return Err(format!(
-                "model_parameter_error_scale = {scale}: expected a number >= 0"
-            ));
+        for (name, scale) in [
+            (
+                "model_parameter_error_scale",
+                self.model_parameter_error_scale,
+            ),
+            (
+                "model_extrapolation_error_scale",
+                self.model_extrapolation_error_scale,
+            ),
+        ] {
+            if !(scale.is_finite() && scale >= 0.0) {
+                return Err(format!("{name} = {scale}: expected a number >= 0"));
+            }
         }
         values.push((
             "model_parameter_error_tau_s".into(),
