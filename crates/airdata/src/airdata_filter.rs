@@ -6,8 +6,9 @@
 //! `b_Aero = [X_b Y_b Z_b | L_b M_b N_b]` \[m/s^2 | rad/s^2\], and the horizontal gust `G_NE`
 //! \[m/s\] (not in the thesis, see below).
 //!
-//! Error state (23): `[dV_B, d_omega, eps, dW_N, d_b_att, d_b_Aero, dG_NE]`, with the attitude error a
-//! small rotation in NED, `C_true = (I + [eps x]) C_hat`, the same convention as Filter 1.
+//! Error state (23): `[dV_B, d_omega, eps, dW_N, d_b_att, d_b_Aero, dG_NE]`, with the attitude
+//! error a small rotation in NED, `C_true = (I + [eps x]) C_hat`, the same convention as
+//! Filter 1.
 //!
 //! - Time update: [`ModelDynamics`] (3.51), (3.52) driven by the measured inputs, attitude by
 //!   the nonlinear kinematics (3.16) (integrated as a quaternion, which is the same ODE without
@@ -196,8 +197,8 @@ type Dyn9 = SMatrix<f64, 9, 9>;
 ///    \Phi_{gust} = e^{-\Delta t/\tau_G} I $$
 ///
 /// with both series to fourth order (the first omitted term is below (|F_dd| dt)^5 / 120 =
-/// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs two 9x21 products instead of two
-/// 21x21x21 ones.
+/// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs two 9x23 products instead of two
+/// 23x23x23 ones.
 struct Transition {
     f_dd: Dyn9,
     phi_dd: Dyn9,
