@@ -54,7 +54,7 @@
 //! | share 0.9, scale 5 | 2 | 98.7% | 0.275 | 0.294 | 0.574 |
 //!
 //! (The two turbulent flights ran with the light-turbulence preset of the time; with the
-//! present one, below, the default row reads 1, 98.9%, 0.251, 0.284, 0.584.)
+//! present one, below, the default row reads 1, 98.9%, 0.264, 0.294, 0.596.)
 //!
 //! `model_extrapolation_error_scale` (0 by default) adds, where the airspeed has left the
 //! model's identified envelope, a share `|(V / V_e)^2 - 1|` of every entry itself to that
@@ -68,9 +68,10 @@
 //! and it rests on these few measurements. (With it on, the 19 m/s model alone has beta
 //! 0.46 deg below 15 m/s on the sweep against the set's 0.31 deg; 0.65 deg without it.)
 //!
-//! In light turbulence (the [`Turbulence::Light`] preset) both are off: there the
-//! perturbations are the gusts', and on the turbulent tuning flight of seed 26 share 0.9 took
-//! RMS V from 0.79 to 0.88 m/s, and scale 3 on top of it to 1.13 m/s.
+//! In light turbulence (the [`Turbulence::Light`] preset) the share is off and the scale
+//! 1.5 (see [`AirDataTuning::for_turbulence`]): there the perturbations are the gusts', and on
+//! the turbulent tuning flight of seed 26 share 0.9 took RMS V from 0.79 to 0.88 m/s, and
+//! scale 3 on top of it to 1.13 m/s.
 //!
 //! Reading of the extracted text: (5.2) gives `sigma_L = sigma_M = sigma_N = 0.05 /sec^2`
 //! with the degree sign lost; (5.1) gives the same states' initial sigma as `0.2 deg/sec^2`,
@@ -277,10 +278,20 @@ impl AirDataTuning {
     /// flight uses) against the previous light preset, one random-walk wind of 1.1 m/s, 4.3
     /// s: mean RMS V 0.80 -> 0.68 m/s, wind 0.75 -> 0.64 m/s, alpha 0.53 -> 0.53 deg, beta
     /// 1.08 -> 1.11 deg, worst entry inside 3 sigma 97.4 -> 97.6%. A gust of 0.7 m/s gave
-    /// RMS V 0.62 m/s but only 92% inside; 2 m/s gave 99.0% and 0.77 m/s. In turbulence the
-    /// specific-force update, the parameter-error noise and the correlated share of Filter 1's
-    /// attitude do not help (each measured worse on these flights): the gusts move the force
-    /// faster than the states can follow.
+    /// RMS V 0.62 m/s but only 92% inside; 2 m/s gave 99.0% and 0.77 m/s. (These with the
+    /// parameter-error noise off; with it at 1.5, as below, the six read RMS V 0.70 m/s,
+    /// alpha 0.67 deg, beta 1.19 deg, wind 0.66 m/s, worst entry 99.2%.)
+    ///
+    /// The parameter-error noise is on at scale 1.5, not 3: in turbulence the perturbations
+    /// are the gusts', and the noise trades accuracy for honest bounds. On the six flights,
+    /// scale 0 / 1 / 1.5 / 2 / 3 gave a worst entry inside 3 sigma of 97.6 / 98.3 / 99.2 /
+    /// 99.7 / 100% and mean RMS alpha 0.53 / 0.58 / 0.67 / 0.78 / 0.97 deg; 1.5 is the
+    /// smallest with 99%. The JSBSim Ultra Stick 25e in light turbulence (a simulator and an
+    /// airframe with servo lag and hysteresis that no tuning saw) confirms it: without the
+    /// noise alpha was inside 3 sigma 75% of the time with 22 updates rejected, with it 100%
+    /// (RMS alpha 2.49 -> 1.12 deg, beta 2.45 -> 0.95 deg; test `estimate_flights.rs`). The
+    /// specific-force update and the correlated share of Filter 1's attitude measured worse
+    /// in turbulence and stay off: the gusts move the force faster than the states follow.
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
@@ -308,7 +319,7 @@ impl AirDataTuning {
                 tau_s: 100.0,
             },
             specific_force_measurement: false,
-            model_parameter_error_scale: 0.0,
+            model_parameter_error_scale: 1.5,
             filter1_attitude_correlated_share: 0.0,
             ..Self::default()
         };

@@ -148,7 +148,7 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
 }
 
 #[test]
-#[ignore = "issue 4 open: in light turbulence RMS V is 0.55 m/s, beta 1.04 deg and the north wind 0.57 m/s"]
+#[ignore = "issue 4 open: in light turbulence RMS V is 0.58 m/s, beta 1.02 deg and the north wind 0.58 m/s"]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     let cfg = EstimatorConfig {
         tuning: AirDataTuning::for_turbulence(Turbulence::Light),
@@ -162,6 +162,34 @@ fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     assert_near_trim_accuracy("mixed, 5 m/s wind, light turbulence", &s);
     assert_inside_3sigma("mixed, 5 m/s wind, light turbulence", &s, 0.99);
     assert_wind_converged("mixed, 5 m/s wind, light turbulence", &s);
+}
+
+/// The JSBSim Ultra Stick 25e at 19 m/s in light Dryden turbulence with a 3 m/s wind, 30 deg
+/// turns and airspeeds from 16 to 26 m/s, with the model identified from its 17 m/s flight:
+/// an airframe (servo lag, delay and hysteresis) and a simulator no tuning saw. The filter
+/// must know how wrong it is: V, alpha and beta inside its own 3 sigma 99% of the time, and
+/// no more than a handful of updates rejected.
+#[test]
+fn jsbsim_ultrastick25e_in_light_turbulence_stays_inside_its_bounds() {
+    let model = identify(&shared_flights_dir().join("us25e_v17_all.csv"));
+    let cfg = EstimatorConfig {
+        tuning: AirDataTuning::for_turbulence(Turbulence::Light),
+        ..EstimatorConfig::default()
+    };
+    let (summary, s) = estimate(
+        &read(&shared_flights_dir().join("us25e_v19_mixed_wind3N_turb.csv")),
+        &model,
+        &cfg,
+    );
+    eprintln!(
+        "us25e in light turbulence: RMS V {:.2} m/s, alpha {:.2} deg, beta {:.2} deg, {} updates rejected",
+        s.airspeed.rms(),
+        s.alpha.rms().to_degrees(),
+        s.beta.rms().to_degrees(),
+        summary.rejected_updates
+    );
+    assert_inside_3sigma("us25e in light turbulence", &s, 0.99);
+    assert!(summary.rejected_updates <= 5, "{summary:?}");
 }
 
 /// Thesis Figs. 4.4-4.6: with a consumer MEMS IMU the single filter cannot tell its
