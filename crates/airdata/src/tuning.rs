@@ -6,9 +6,9 @@
 //!
 //! The defaults are the thesis's flight-test values (4.29), (5.1), (5.2) in SI units, except
 //! where our measurements showed them unable to hold the error inside its 3 sigma. Those were
-//! chosen on simulated tuning flights (Ultra Stick 120 at 19 m/s: doublets, 45 deg turns and
-//! mixed flights with winds and seeds the bundled flights do not use), never on the flights
-//! the tests judge:
+//! chosen on simulated tuning flights (Ultra Stick 120 and Cessna 172: doublets, 45 deg
+//! turns, sweeps and mixed flights with winds and seeds the bundled flights do not use),
+//! never on the flights the tests judge:
 //!
 //! | setting | thesis (5.2) | default | why |
 //! |---|---|---|---|
@@ -37,11 +37,11 @@
 //! the linear model's structural error (a nonlinear aircraft), hence the scale; only `s^2 /
 //! tau` matters to first order. Scale 0 turns it off.
 //!
-//! Measured on 14 simulated tuning flights (`crates/airdata/tuning/`, `table.sh`: Ultra Stick holdouts,
-//! turns, mixed and turbulent flights and a sweep, Cessna holdouts at 50 and 55 m/s, a sweep,
-//! a mixed flight and turns; seeds, winds and speeds the bundled flights do not use; the
-//! Cessna with the bundled set), as entries of V, alpha, beta below 99% inside 3 sigma (of
-//! 42), the worst such entry and the mean RMS errors:
+//! Measured on 14 simulated tuning flights (`crates/airdata/tuning/`, `table.sh`: Ultra
+//! Stick holdouts, turns, mixed and turbulent flights and a sweep, Cessna holdouts at 50 and
+//! 55 m/s, a sweep, a mixed flight and turns; seeds, winds and speeds the bundled flights do
+//! not use; the Cessna with the bundled set), as entries of V, alpha, beta below 99% inside
+//! 3 sigma (of 42), the worst such entry and the mean RMS errors:
 //!
 //! | tuning | below 99% | worst | RMS V \[m/s\] | alpha \[deg\] | beta \[deg\] |
 //! |---|---|---|---|---|---|
