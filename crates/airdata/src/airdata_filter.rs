@@ -354,16 +354,16 @@ impl AirDataFilter {
             &self.aero_bias,
             dt_s,
         );
-        let decay = (-dt_s / self.tuning.attitude_correlated.tau_s).exp();
-        self.att_corr_rad *= decay;
-        // The vertical wind has no sustained mean (no lasting up- or downdraught at the
-        // scale of a test flight): a zero-mean Gauss-Markov state, decaying in the estimate
-        // and the covariance alike.
-        self.wind_ned_mps.z *= (-dt_s / self.tuning.wind_d.tau_s).exp();
-        // The gust reverts to the mean wind.
-        self.gust_ne_mps *= (-dt_s / self.tuning.wind_gust_ne.tau_s).exp();
-        // Covariance.
+        // The Gauss-Markov states decay in the estimate by the same factors as in the
+        // covariance (the transition's). The vertical wind has no sustained mean (no lasting
+        // up- or downdraught at the scale of a test flight), and the gust reverts to the mean
+        // wind.
         let t = &self.tuning;
+        let transition = Transition::new(f_dd, dt_s, t);
+        self.att_corr_rad *= transition.att_corr_decay;
+        self.wind_ned_mps.z *= transition.wind_d_decay;
+        self.gust_ne_mps *= transition.gust_decay;
+        // Covariance.
         let mut q_cont = ErrorVector::zeros();
         let q_wind = Vector3::new(t.wind_ne.psd(), t.wind_ne.psd(), t.wind_d.psd());
         for k in 0..3 {
@@ -392,7 +392,6 @@ impl AirDataFilter {
         }
         // Trapezoid rule for the driving noise, Q_d = (Phi Q Phi' + Q) dt / 2, folded into
         // one transition: P = Phi (P + Q dt / 2) Phi' + Q dt / 2.
-        let transition = Transition::new(f_dd, dt_s, t);
         let coupling = t.gust_coupling.then(|| {
             // A change of the air mass's velocity changes the air-relative velocity by the
             // opposite amount, not the ground velocity (the aircraft's inertia): the wind's
