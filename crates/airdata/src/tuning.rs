@@ -416,7 +416,8 @@ impl AirDataTuning {
                 "filter1_attitude_correlated_share = {share}: expected 0 <= share < 1"
             ));
         }
-        for (name, scale) in [
+        // Settings that may be 0 (turned off), never negative.
+        let may_be_zero = [
             (
                 "model_parameter_error_scale",
                 self.model_parameter_error_scale,
@@ -425,28 +426,23 @@ impl AirDataTuning {
                 "model_extrapolation_error_scale",
                 self.model_extrapolation_error_scale,
             ),
-        ] {
-            if !(scale.is_finite() && scale >= 0.0) {
-                return Err(format!("{name} = {scale}: expected a number >= 0"));
-            }
+            ("wind_gust_ne.std", self.wind_gust_ne.std),
+        ];
+        if let Some((name, v)) = may_be_zero
+            .iter()
+            .find(|(_, v)| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(format!("`{name}` is {v}; it must be 0 or more"));
         }
         values.push((
             "model_parameter_error_tau_s".into(),
             self.model_parameter_error_tau_s,
         ));
+        values.push(("wind_gust_ne.tau_s".into(), self.wind_gust_ne.tau_s));
         for (name, g) in gm {
             values.push((format!("{name}.std"), g.std));
             values.push((format!("{name}.tau_s"), g.tau_s));
         }
-        // The gust may be off (std 0), never negative.
-        let gust = self.wind_gust_ne;
-        if !(gust.std.is_finite() && gust.std >= 0.0) {
-            return Err(format!(
-                "`wind_gust_ne.std` is {}; it must be 0 or more",
-                gust.std
-            ));
-        }
-        values.push(("wind_gust_ne.tau_s".into(), gust.tau_s));
         for (k, v) in self.init_velocity_std_mps.iter().enumerate() {
             values.push((format!("init_velocity_std_mps[{k}]"), *v));
         }
@@ -482,6 +478,25 @@ mod tests {
         let e =
             AirDataTuning::from_json_str(r#"{"wind_ne": {"std": -1, "tau_s": 5}}"#).unwrap_err();
         assert!(e.contains("wind_ne.std"), "{e}");
+        // Settings that 0 turns off take 0, never less.
+        assert!(AirDataTuning::from_json_str(r#"{"model_parameter_error_scale": 0}"#).is_ok());
+        for (text, key) in [
+            (
+                r#"{"model_parameter_error_scale": -1}"#,
+                "model_parameter_error_scale",
+            ),
+            (
+                r#"{"wind_gust_ne": {"std": -0.5, "tau_s": 5}}"#,
+                "wind_gust_ne.std",
+            ),
+            (
+                r#"{"wind_gust_ne": {"std": 1, "tau_s": 0}}"#,
+                "wind_gust_ne.tau_s",
+            ),
+        ] {
+            let e = AirDataTuning::from_json_str(text).unwrap_err();
+            assert!(e.contains(key), "{e}");
+        }
     }
 
     #[test]
