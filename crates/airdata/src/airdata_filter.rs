@@ -369,12 +369,9 @@ impl AirDataFilter {
         for k in 0..3 {
             q_cont[ix::WIND + k] = q_wind[k];
             q_cont[ix::ATT_CORR + k] = t.attitude_correlated.psd();
-            q_cont[ix::AERO_FORCE + k] = if k == 1 {
-                t.aero_side_force_bias.psd()
-            } else {
-                t.aero_force_bias.psd()
-            };
-            q_cont[ix::AERO_MOMENT + k] = t.aero_moment_bias.psd();
+        }
+        for (k, q) in t.aero_bias_psd().into_iter().enumerate() {
+            q_cont[ix::AERO_FORCE + k] = q;
         }
         for k in 0..2 {
             q_cont[ix::GUST + k] = t.wind_gust_ne.psd();

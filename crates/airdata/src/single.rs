@@ -143,13 +143,10 @@ impl SingleFilter {
             + fdt2 * fdt2 * (1.0 / 24.0);
         let t = &self.tuning;
         let mut q = Vec18::zeros();
+        let aero = t.aero_bias_psd();
         for k in 0..3 {
-            q[ix::VEL + k] = if k == 1 {
-                t.aero_side_force_bias.psd()
-            } else {
-                t.aero_force_bias.psd()
-            };
-            q[ix::RATE + k] = t.aero_moment_bias.psd();
+            q[ix::VEL + k] = aero[k];
+            q[ix::RATE + k] = aero[3 + k];
             q[ix::WIND + k] = if k < 2 {
                 t.wind_ne.psd()
             } else {

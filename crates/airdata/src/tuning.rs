@@ -13,7 +13,7 @@
 //! | setting | thesis (5.2) | default | why |
 //! |---|---|---|---|
 //! | `aero_force_bias` | 0.05 m/s^2, 50 s | 0.5 m/s^2, 10 s | in a 45 deg turn the linear model's force error reaches 1.3 m/s^2 within seconds (measured with the true linearisation); the thesis value lets it through and the gate then rejects every update |
-//! | `aero_moment_bias` | 0.05 deg/s^2, 50 s | 0.2 rad/s^2, 10 s | the same in roll reversals |
+//! | `aero_moment_bias`, `aero_yaw_moment_bias` | 0.05 deg/s^2, 50 s | 0.2 rad/s^2, 10 s | the same in roll reversals; see below for the yaw moment |
 //! | `attitude_correlated` | 0.01 deg, 100 s | 0.005 deg, 20 s | with the specific-force update the attitude is held by Filter 1; a looser correlated error lets beta drift; 20 s with the correlated share below |
 //! | specific-force update | (none) | on | `alpha` in turns: 0.2 deg RMS instead of 0.9 |
 //! | `filter1_attitude_correlated_share` | (none: all white) | 0.9 | see below |
@@ -54,7 +54,18 @@
 //! | share 0.9, scale 5 | 2 | 98.7% | 0.275 | 0.294 | 0.574 |
 //!
 //! (The two turbulent flights ran with the light-turbulence preset of the time; with the
-//! present one, below, the default row reads 1, 98.9%, 0.264, 0.294, 0.596.)
+//! present one, below, the default row reads 1, 98.9%, 0.261, 0.291, 0.562.)
+//!
+//! The yaw-moment bias at the thesis value (0.05 deg/s^2, 50 s) also measures better in calm
+//! air, now that the parameter-error noise takes up the manoeuvres' model error: on the 14
+//! flights 1 entry below 99%, worst 98.7%, RMS V 0.252 m/s, alpha 0.284 deg, beta 0.489 deg.
+//! It is not the calm default because it helps a single model flown off its trim more than
+//! a model set: on the bundled Ultra Stick speed sweep the 19 m/s model's beta below 15 m/s
+//! falls from 0.65 to 0.60 deg while the set's stays at 0.31 deg, and the set would no
+//! longer halve it, which the model-set acceptance asks. (The same holds, more strongly,
+//! for looser roll and pitch biases: 0.2 rad/s^2 over 3 s gives 0 of 42 entries below 99%
+//! and the single model 0.52 deg there.) Set `aero_yaw_moment_bias` in a tuning file to
+//! use it.
 //!
 //! `model_extrapolation_error_scale` (0 by default) adds, where the airspeed has left the
 //! model's identified envelope, a share `|(V / V_e)^2 - 1|` of every entry itself to that
@@ -124,9 +135,14 @@ pub struct AirDataTuning {
     /// forces; the side force's model error is the smallest, and holding it tighter lets the
     /// lateral specific force tell sideslip from a Filter 1 heading error).
     pub aero_side_force_bias: GaussMarkov,
-    /// Aerodynamic moment bias L_b, M_b, N_b \[rad/s^2\] ((5.2): 0.05 deg/s^2, 50 s; default
+    /// Aerodynamic moment bias L_b, M_b \[rad/s^2\] ((5.2): 0.05 deg/s^2, 50 s; default
     /// 0.2 rad/s^2, 10 s).
     pub aero_moment_bias: GaussMarkov,
+    /// Aerodynamic yaw-moment bias N_b \[rad/s^2\] (the thesis has one setting for all three
+    /// moments; default as `aero_moment_bias`). The yaw balance `N_v v + N_r r + N_dr dr`
+    /// is what holds the sideslip in straight flight: a loose `N_b` lets beta wander with it
+    /// (a yaw-moment error `dN` is a sideslip error `dN / (N_v V)`).
+    pub aero_yaw_moment_bias: GaussMarkov,
     /// Share of Filter 1's attitude covariance taken as a time-correlated error (the
     /// `b_att` states, correlation time `attitude_correlated.tau_s`) rather than white noise
     /// (see `AirDataFilter::update_nav`); 0 takes it all as white, as the thesis does.
@@ -219,6 +235,10 @@ impl Default for AirDataTuning {
                 std: 0.2,
                 tau_s: 10.0,
             },
+            aero_yaw_moment_bias: GaussMarkov {
+                std: 0.2,
+                tau_s: 10.0,
+            },
             filter1_attitude_correlated_share: 0.9,
             model_parameter_error_scale: 3.0,
             model_parameter_error_tau_s: 2.0,
@@ -292,6 +312,15 @@ impl AirDataTuning {
     /// (RMS alpha 2.49 -> 1.12 deg, beta 2.45 -> 0.95 deg; test `estimate_flights.rs`). The
     /// specific-force update and the correlated share of Filter 1's attitude measured worse
     /// in turbulence and stay off: the gusts move the force faster than the states follow.
+    ///
+    /// The yaw-moment bias is the thesis's (5.2), 0.05 deg/s^2 over 50 s. In gusts the
+    /// sideslip is held by the yaw balance (`N_v`, the best-determined lateral derivative:
+    /// 0.365 +- 0.009 /m/s for the Ultra Stick), and a loose `N_b` let the gusts' unmodelled
+    /// moments pass for sideslip. On the six flights, from the calm default's 0.2 rad/s^2
+    /// over 10 s: mean RMS beta 1.19 -> 0.88 deg, V 0.70 -> 0.70 m/s, alpha 0.67 -> 0.68
+    /// deg, worst entry inside 3 sigma 99.2 -> 99.3%. The thesis value for all three moments
+    /// gave beta 0.90 deg, alpha 0.64 deg, worst 99.1%; roll and pitch keep the earlier
+    /// light-turbulence setting.
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
@@ -313,6 +342,10 @@ impl AirDataTuning {
             aero_moment_bias: GaussMarkov {
                 std: 0.19,
                 tau_s: 33.0,
+            },
+            aero_yaw_moment_bias: GaussMarkov {
+                std: 0.05f64.to_radians(),
+                tau_s: 50.0,
             },
             attitude_correlated: GaussMarkov {
                 std: 0.02f64.to_radians(),
@@ -369,6 +402,18 @@ impl AirDataTuning {
 
     /// Checks every value is finite and positive (the gate and periods too).
     ///
+    /// Spectral densities of the driving noise of the six aero-bias states
+    /// `[X_b Y_b Z_b L_b M_b N_b]` \[m^2/s^5, rad^2/s^5\].
+    pub fn aero_bias_psd(&self) -> [f64; 6] {
+        let (force, side, moment, yaw) = (
+            self.aero_force_bias.psd(),
+            self.aero_side_force_bias.psd(),
+            self.aero_moment_bias.psd(),
+            self.aero_yaw_moment_bias.psd(),
+        );
+        [force, side, force, moment, moment, yaw]
+    }
+
     /// # Errors
     /// The name of the first bad field.
     pub fn check(&self) -> Result<(), String> {
@@ -379,6 +424,7 @@ impl AirDataTuning {
             ("aero_force_bias", self.aero_force_bias),
             ("aero_side_force_bias", self.aero_side_force_bias),
             ("aero_moment_bias", self.aero_moment_bias),
+            ("aero_yaw_moment_bias", self.aero_yaw_moment_bias),
         ];
         let mut values: Vec<(String, f64)> = vec![
             ("surface_noise_std_rad".into(), self.surface_noise_std_rad),
@@ -493,10 +539,38 @@ mod tests {
                 r#"{"wind_gust_ne": {"std": 1, "tau_s": 0}}"#,
                 "wind_gust_ne.tau_s",
             ),
+            (
+                r#"{"aero_yaw_moment_bias": {"std": -1, "tau_s": 50}}"#,
+                "aero_yaw_moment_bias.std",
+            ),
         ] {
             let e = AirDataTuning::from_json_str(text).unwrap_err();
             assert!(e.contains(key), "{e}");
         }
+    }
+
+    /// Each aero-bias state is driven by its own setting: forces X, Z by `aero_force_bias`,
+    /// Y by `aero_side_force_bias`, moments L, M by `aero_moment_bias`, N by
+    /// `aero_yaw_moment_bias`.
+    #[test]
+    fn each_aero_bias_state_takes_its_own_setting() {
+        let gm = |std: f64| GaussMarkov { std, tau_s: 2.0 };
+        let t = AirDataTuning {
+            aero_force_bias: gm(1.0),
+            aero_side_force_bias: gm(2.0),
+            aero_moment_bias: gm(3.0),
+            aero_yaw_moment_bias: gm(4.0),
+            ..AirDataTuning::default()
+        };
+        // psd = 2 std^2 / tau = std^2 here.
+        let psd = t.aero_bias_psd();
+        for (got, want) in psd.iter().zip([1.0, 4.0, 1.0, 9.0, 9.0, 16.0]) {
+            assert!((got - want).abs() < 1e-12, "{psd:?}");
+        }
+        // The light-turbulence preset holds the yaw moment at the thesis's (5.2) value.
+        let yaw = AirDataTuning::for_turbulence(Turbulence::Light).aero_yaw_moment_bias;
+        assert!((yaw.std - 0.05f64.to_radians()).abs() < 1e-15, "{yaw:?}");
+        assert!((yaw.tau_s - 50.0).abs() < 1e-12, "{yaw:?}");
     }
 
     #[test]

@@ -148,7 +148,7 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
 }
 
 #[test]
-#[ignore = "issue 4 open: in light turbulence RMS V is 0.58 m/s, beta 1.02 deg and the north wind 0.58 m/s"]
+#[ignore = "issue 4 open: in light turbulence RMS V is 0.58 m/s and the north wind 0.57 m/s (limits 0.5)"]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     let cfg = EstimatorConfig {
         tuning: AirDataTuning::for_turbulence(Turbulence::Light),
