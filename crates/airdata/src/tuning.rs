@@ -189,8 +189,9 @@ pub struct AirDataTuning {
     /// 1-sigma of the model's force prediction error in the specific-force update \[m/s^2\]
     /// (what `b_Aero` does not follow: the linear model's error from sample to sample).
     pub specific_force_model_std_mps2: [f64; 3],
-    /// Let the wind's driving noise move the air-relative velocity the opposite way, so that
-    /// a gust leaves the ground velocity continuous (see `AirDataFilter::predict`).
+    /// Let a change of the air mass move the air-relative velocity the opposite way, so that
+    /// it leaves the ground velocity continuous: the wind's and gust's driving noise, and the
+    /// vertical wind's and gust's reversion to their means (see `AirDataFilter::predict`).
     pub gust_coupling: bool,
     /// Filter 2 starts once the aircraft is airborne: ground speed above this fraction of the
     /// model's lowest trim airspeed (thesis Sec. 4.3 uses 1.2 x stall speed; a trim speed is at
