@@ -54,7 +54,8 @@
 //! | share 0.9, scale 5 | 2 | 98.7% | 0.275 | 0.294 | 0.574 |
 //!
 //! (The two turbulent flights ran with the light-turbulence preset of the time; with the
-//! present one, below, the default row reads 1, 98.9%, 0.261, 0.291, 0.562.)
+//! present one, below, and the air-mass coupling of `airdata_filter`, the default row reads 1,
+//! 98.9%, 0.253, 0.288, 0.554.)
 //!
 //! The yaw-moment bias at the thesis value (0.05 deg/s^2, 50 s) also measures better in calm
 //! air, now that the parameter-error noise takes up the manoeuvres' model error: on the 14
@@ -321,7 +322,11 @@ impl AirDataTuning {
     /// over 10 s: mean RMS beta 1.19 -> 0.88 deg, V 0.70 -> 0.70 m/s, alpha 0.67 -> 0.68
     /// deg, worst entry inside 3 sigma 99.2 -> 99.3%. The thesis value for all three moments
     /// gave beta 0.90 deg, alpha 0.64 deg, worst 99.1%; roll and pitch keep the earlier
-    /// light-turbulence setting.
+    /// light-turbulence setting. With the air mass's reversion coupled to the air-relative
+    /// velocity (`airdata_filter`), the six now read RMS V 0.67 m/s, alpha 0.67 deg, beta
+    /// 0.84 deg, wind 0.55 m/s north and 0.53 m/s east, worst entry 99.3%; the gust settings
+    /// measured again (1 to 2 m/s, 5 to 16 s) keep 1.4 m/s over 5 s as the only one with
+    /// every entry at 99%.
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
