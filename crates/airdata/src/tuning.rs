@@ -324,9 +324,9 @@ impl AirDataTuning {
     /// gave beta 0.90 deg, alpha 0.64 deg, worst 99.1%; roll and pitch keep the earlier
     /// light-turbulence setting. With the air mass's reversion coupled to the air-relative
     /// velocity (`airdata_filter`), the six now read RMS V 0.67 m/s, alpha 0.67 deg, beta
-    /// 0.84 deg, wind 0.55 m/s north and 0.53 m/s east, worst entry 99.3%; the gust settings
-    /// measured again (1 to 2 m/s, 5 to 16 s) keep 1.4 m/s over 5 s as the only one with
-    /// every entry at 99%.
+    /// 0.84 deg, wind 0.55 m/s north and 0.53 m/s east, worst entry 99.3%. The gust measured
+    /// again keeps 1.4 m/s over 5 s: of 1 and 1.4 m/s over 5 and 10 s, 0.8 m/s over 16 s and
+    /// 2 m/s over 5 s, only it and 2 m/s (RMS V 0.75 m/s) hold every entry at 99%.
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
