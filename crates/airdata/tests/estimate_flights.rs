@@ -147,25 +147,25 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
     assert_inside_3sigma("holdout", &s, 0.99);
 }
 
-/// Issue 4's light-turbulence case. It meets alpha (0.48 deg), beta (0.76 deg) and the
-/// 3-sigma bounds (100%), not V (0.58 m/s) or the north wind (0.57 m/s). What was measured
+/// Issue 4's light-turbulence case. It meets alpha (0.50 deg), beta (0.77 deg) and the
+/// 3-sigma bounds (100%), not V (0.58 m/s) or the north wind (0.58 m/s). What was measured
 /// (through the CLI, on this flight):
 ///
 /// - Knowing the true wind averaged over the flight, V would be off by the along-track gust,
 ///   0.46 m/s RMS; averaged over 30 s, 0.59 m/s; over 10 s, 0.35 m/s. The filter does as
 ///   well as knowing the 30 s mean: meeting 0.5 m/s needs the along-track gust followed on
-///   a 10-20 s scale (it follows 37% of it).
+///   a 10-20 s scale (it follows 41% of it).
 /// - That gust is seen only through the speed derivatives: X_u = -0.36 /s and Z_u = -0.63 /s
 ///   make a 0.5 m/s gust a force of 0.18 and 0.32 m/s^2, the size of the linear model's own
 ///   force error against the truth states in these manoeuvres (0.26 and 0.11 m/s^2 RMS
 ///   after a 5 s mean).
 /// - The model's identification error is not the limit: with the simulator's own
-///   linearisation V is 0.61 m/s.
+///   linearisation V is 0.59 m/s.
 /// - Gust, mean-wind, aero-bias and update-rate settings, the specific-force update and a
 ///   gust with its own along-track statistics all gave 0.62-0.75 m/s on the six turbulent
-///   tuning flights (0.70 with the preset), the lower ones outside their 3 sigma.
+///   tuning flights (0.67 with the preset), the lower ones outside their 3 sigma.
 #[test]
-#[ignore = "issue 4 open: in light turbulence RMS V is 0.58 m/s and the north wind 0.57 m/s (limits 0.5)"]
+#[ignore = "issue 4 open: in light turbulence RMS V is 0.58 m/s and the north wind 0.58 m/s (limits 0.5)"]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     let cfg = EstimatorConfig {
         tuning: AirDataTuning::for_turbulence(Turbulence::Light),
