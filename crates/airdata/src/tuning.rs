@@ -326,7 +326,13 @@ impl AirDataTuning {
     /// velocity (`airdata_filter`), the six now read RMS V 0.67 m/s, alpha 0.67 deg, beta
     /// 0.84 deg, wind 0.55 m/s north and 0.53 m/s east, worst entry 99.3%. The gust measured
     /// again keeps 1.4 m/s over 5 s: of 1 and 1.4 m/s over 5 and 10 s, 0.8 m/s over 16 s and
-    /// 2 m/s over 5 s, only it and 2 m/s (RMS V 0.75 m/s) hold every entry at 99%.
+    /// 2 m/s over 5 s, only it and 2 m/s (RMS V 0.75 m/s) hold every entry at 99%. With the
+    /// coupling the specific-force update measures better on the six (with
+    /// `model_parameter_error_tau_s` 5 s: V 0.66 m/s, alpha 0.53 deg, beta 0.74 deg, worst
+    /// 99.1%) but not on the flights kept for validation: the bundled Ultra Stick flight's
+    /// alpha 0.50 -> 0.58 deg and V 0.58 -> 0.63 m/s, and on the JSBSim Ultra Stick 25e V
+    /// 0.65 -> 0.77 m/s with 6 updates rejected instead of 2 (alpha 1.16 -> 0.63 deg). It
+    /// stays off.
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
