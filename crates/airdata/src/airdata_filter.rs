@@ -36,7 +36,7 @@
 //! pseudo-wind as the mean, and a zero-mean Gauss-Markov gust `G_NE` (`wind_gust_ne`,
 //! decaying in estimate and covariance) that the light and moderate turbulence presets turn
 //! on. With its `std` at 0 (the calm-air default) the gust states stay at zero with zero
-//! variance and the filter is the thesis's.
+//! variance and take no part.
 //!
 //! The air mass moving under the aircraft does not move the aircraft: a change of the wind or
 //! gust changes `V_B` by the opposite amount (`gust_coupling`). That holds for the states'
@@ -203,10 +203,11 @@ const AIR_MASS: [usize; 3] = [ix::WIND + 2, ix::GUST, ix::GUST + 1];
 // `Transition` takes the aero-bias and gust columns as one adjacent block.
 const _: () = assert!(ix::GUST == ix::AERO_FORCE + 6 && ix::N == ix::GUST + 2);
 
-/// `Phi = exp(F dt)` of Filter 2, by blocks. F couples only the dynamic states
-/// `d = [dV_B, d_omega, eps]` (9) among themselves and to the aero biases (through
-/// `E = [I 0; 0 I; 0 0]`); the wind, correlated-attitude and aero-bias states are scalar
-/// Gauss-Markov or constant. So
+/// `Phi = exp(F dt)` of Filter 2, by blocks. F couples the dynamic states
+/// `d = [dV_B, d_omega, eps]` (9) among themselves, to the aero biases (through
+/// `E = [I 0; 0 I; 0 0]`) and, with the gust coupling, to the vertical wind and the gust
+/// (below); the wind, correlated-attitude and aero-bias states are scalar Gauss-Markov or
+/// constant. So
 ///
 /// $$ \Phi_{dd} = e^{F_{dd}\Delta t},\quad
 ///    \Phi_{d,aero} = \int_0^{\Delta t} e^{F_{dd}s}\,ds\;E,\quad
@@ -567,8 +568,9 @@ impl AirDataFilter {
     }
 
     /// The continuous error-state Jacobian F (C.2)-(C.7), extended with the pseudo-wind,
-    /// correlated attitude error and `b_Aero` columns (the tests' reference; the filter uses
-    /// its blocks, see [`Transition`]).
+    /// correlated attitude error, `b_Aero` and gust columns, and the air mass's coupling into
+    /// `V_B` ([`AirDataFilter::air_mass_coupling`]) (the tests' reference; the filter uses its
+    /// blocks, see [`Transition`]).
     #[cfg(test)]
     fn jacobian(&self, model: &ModelDynamics, c_ned_body: &Matrix3<f64>) -> ErrorCovariance {
         let mut f = ErrorCovariance::zeros();
