@@ -311,7 +311,11 @@ impl Transition {
         d
     }
 
-    /// `P <- Phi P Phi'`, in place: rows first (`A = Phi P`), then columns (`A Phi'`).
+    /// `P <- Phi P Phi'`, in place, for a symmetric `P`. With `Phi = [[Phi_d], [0 D]]` (the
+    /// dynamic rows `Phi_d`, and the diagonal `D` of the scalar states): the rows first,
+    /// `A = Phi P`, whose dynamic rows `A_d = Phi_d P` are the one full product; then
+    /// `A Phi'` needs a full product only for the dynamic block, `A_d Phi_d'`. The rest is
+    /// `A_d D` (the dynamic rows of the other columns), its transpose, and `D P D`.
     fn apply(&self, p: &mut ErrorCovariance) {
         let diag = self.diagonal();
         let mut rows_d =
@@ -322,22 +326,24 @@ impl Transition {
             rows_d +=
                 self.phi_da.fixed_columns::<6>(0) * p.fixed_view::<6, { ix::N }>(ix::AERO_FORCE, 0);
         }
+        // A_d Phi_d', the dynamic block.
+        let mut dd = rows_d.fixed_columns::<9>(0) * self.phi_dd.transpose()
+            + rows_d.column(ix::WIND + 2) * self.phi_dw.transpose();
+        if self.gust_active {
+            dd += rows_d.fixed_columns::<8>(ix::AERO_FORCE) * self.phi_da.transpose();
+        } else {
+            dd += rows_d.fixed_columns::<6>(ix::AERO_FORCE)
+                * self.phi_da.fixed_columns::<6>(0).transpose();
+        }
         p.fixed_view_mut::<9, { ix::N }>(0, 0).copy_from(&rows_d);
         for (k, s) in diag.iter().enumerate() {
             p.row_mut(9 + k).scale_mut(*s);
-        }
-        let mut cols_d = p.fixed_view::<{ ix::N }, 9>(0, 0) * self.phi_dd.transpose()
-            + p.column(ix::WIND + 2) * self.phi_dw.transpose();
-        if self.gust_active {
-            cols_d += p.fixed_view::<{ ix::N }, 8>(0, ix::AERO_FORCE) * self.phi_da.transpose();
-        } else {
-            cols_d += p.fixed_view::<{ ix::N }, 6>(0, ix::AERO_FORCE)
-                * self.phi_da.fixed_columns::<6>(0).transpose();
-        }
-        p.fixed_view_mut::<{ ix::N }, 9>(0, 0).copy_from(&cols_d);
-        for (k, s) in diag.iter().enumerate() {
             p.column_mut(9 + k).scale_mut(*s);
         }
+        p.fixed_view_mut::<9, 9>(0, 0).copy_from(&dd);
+        let d_rest = p.fixed_view::<9, { ix::N - 9 }>(0, 9).transpose();
+        p.fixed_view_mut::<{ ix::N - 9 }, 9>(9, 0)
+            .copy_from(&d_rest);
     }
 
     /// The full Phi (for tests).
