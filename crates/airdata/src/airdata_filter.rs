@@ -216,8 +216,8 @@ const _: () = assert!(ix::GUST == ix::AERO_FORCE + 6 && ix::N == ix::GUST + 2);
 ///    \Phi_{gust} = e^{-\Delta t/\tau_G} I $$
 ///
 /// with both series to fourth order (the first omitted term is below (|F_dd| dt)^5 / 120 =
-/// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs two 9x23 products instead of two
-/// 23x23x23 ones.
+/// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs a 9x23 and a 9x9 product instead of
+/// two 23x23x23 ones (see [`Transition::apply`]).
 ///
 /// With the gust coupling on, the decaying air-mass states `a = [W_D, G_N, G_E]` also drive
 /// the air-relative velocity (`K`, see [`AirDataFilter::air_mass_coupling`]): for the block
@@ -892,6 +892,26 @@ mod tests {
         f
     }
 
+    /// Column `j` of the time update's transition by central differences: the filter moved
+    /// by `+-eps` along error direction `j`, each predicted one step of `dt`.
+    fn time_update_column(
+        base: &AirDataFilter,
+        m: &ModelDynamics,
+        u: &Inputs,
+        dt: f64,
+        j: usize,
+        eps: f64,
+    ) -> ErrorVector {
+        let mut dx = ErrorVector::zeros();
+        dx[j] = eps;
+        let (mut plus, mut minus) = (base.clone(), base.clone());
+        plus.inject(&dx);
+        minus.inject(&(-dx));
+        plus.predict(m, u, dt);
+        minus.predict(m, u, dt);
+        error_between(&plus, &minus) / (2.0 * eps)
+    }
+
     fn error_between(a: &AirDataFilter, b: &AirDataFilter) -> ErrorVector {
         let mut e = ErrorVector::zeros();
         e.fixed_rows_mut::<3>(ix::VEL)
@@ -1099,14 +1119,7 @@ mod tests {
         transition.apply(&mut applied);
         assert!((applied - phi * p * phi.transpose()).abs().max() < 1e-12);
         for j in 0..ix::N {
-            let mut dx = ErrorVector::zeros();
-            dx[j] = EPS;
-            let (mut plus, mut minus) = (base.clone(), base.clone());
-            plus.inject(&dx);
-            minus.inject(&(-dx));
-            plus.predict(&m, &u, dt);
-            minus.predict(&m, &u, dt);
-            let column = error_between(&plus, &minus) / (2.0 * EPS);
+            let column = time_update_column(&base, &m, &u, dt, j, EPS);
             for i in 0..ix::N {
                 assert!(
                     (column[i] - phi[(i, j)]).abs() < TOL,
@@ -1153,14 +1166,7 @@ mod tests {
             .into_iter()
             .chain(AIR_MASS)
         {
-            let mut dx = ErrorVector::zeros();
-            dx[j] = EPS;
-            let (mut plus, mut minus) = (base.clone(), base.clone());
-            plus.inject(&dx);
-            minus.inject(&(-dx));
-            plus.predict(&m, &u, dt);
-            minus.predict(&m, &u, dt);
-            let column = error_between(&plus, &minus) / (2.0 * EPS);
+            let column = time_update_column(&base, &m, &u, dt, j, EPS);
             for i in ix::VEL..ix::VEL + 3 {
                 assert!(
                     (column[i] - phi[(i, j)]).abs() < 2e-3,
