@@ -164,6 +164,22 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
 /// - Gust, mean-wind, aero-bias and update-rate settings, the specific-force update and a
 ///   gust with its own along-track statistics all gave 0.62-0.75 m/s on the six turbulent
 ///   tuning flights (0.67 with the preset), the lower ones outside their 3 sigma.
+/// - The error is mostly slow: its mean over the flight is -0.38 m/s (the along-track wind
+///   off by +0.39), its standard deviation 0.44 m/s, and the filter's own sigma 0.95 m/s.
+///   On the six tuning flights the flight means are -0.46 to +0.44 m/s; on one of them (seed
+///   35) the estimated along-track gust (Dryden, 0.78 m/s over 16 s at this height) follows
+///   the true one 20-30 s late.
+/// - An optimal linear filter on an idealised version of this problem
+///   (`tuning/turbulence_bound.py`: the exact linear model, the simulator's Dryden gusts,
+///   the model's error as a stationary process with the spectrum measured against the calm
+///   twin of this flight, white sensors) would reach 0.36 m/s: 0.5 m/s is not ruled out by
+///   the information. Its limit is the x-force model error; with the error's spectrum from
+///   calm 45 deg turns instead, it reads 0.71 m/s, and from doublets alone 0.33 m/s.
+/// - Settings near the truth's statistics (gust 0.77 m/s over 16 s horizontal and vertical,
+///   force bias 0.2 m/s^2 over 5 s, no parameter-error noise) give V 0.45 m/s here but lose
+///   the bounds: beta 96.9% inside 3 sigma on this flight, and entries down to 89.7% on the
+///   six tuning flights (mean RMS V 0.59 m/s). The gap to the idealised 0.36 m/s is the
+///   price of consistency where the model error is not stationary (turns, large inputs).
 #[test]
 #[ignore = "issue 4 open: in light turbulence RMS V is 0.58 m/s and the north wind 0.58 m/s (limits 0.5)"]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
