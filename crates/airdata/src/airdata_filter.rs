@@ -29,6 +29,16 @@
 //! `b_att`, a zero-mean correlated error, and the vertical wind, which has no lasting mean, are
 //! true Gauss-Markov states (they decay in both).
 //!
+//! The aero biases can also be read as zero-mean (`aero_bias_reverts`, on in the turbulence
+//! presets): true Gauss-Markov states, decaying in estimate and covariance, whose variance is
+//! bounded by `std^2`. A random walk has unbounded low-frequency freedom: in turbulence,
+//! where the wind may move too, the biases then trade with it, and with the angle of attack
+//! and the airspeed through the lift balance (`Z_u du + Z_w dw`, which a 0.1 m/s error in `w`
+//! balances with 0.67 m/s in `u` for the Ultra Stick), so that a vertical gust became an
+//! airspeed error of over 1 m/s. With the biases bounded, the drag and pitch balances pin
+//! that trade. The price is a constant model offset (an elevator reading off by 0.15 deg is a
+//! pitch moment of 0.09 rad/s^2), which a reverting state cannot hold for long.
+//!
 //! The gust. In turbulence the air mass's horizontal velocity is a steady mean plus a gust
 //! that reverts to it within seconds (Dryden). One random-walk state cannot be both: loose
 //! enough to follow the gust, it also lets the mean wander, and the estimate then moves more
@@ -207,13 +217,16 @@ const _: () = assert!(ix::GUST == ix::AERO_FORCE + 6 && ix::N == ix::GUST + 2);
 /// `d = [dV_B, d_omega, eps]` (9) among themselves, to the aero biases (through
 /// `E = [I 0; 0 I; 0 0]`) and, with the gust coupling, to the vertical wind and the gust
 /// (below); the wind, correlated-attitude and aero-bias states are scalar Gauss-Markov or
-/// constant. So
+/// constant. So, with held aero biases,
 ///
 /// $$ \Phi_{dd} = e^{F_{dd}\Delta t},\quad
 ///    \Phi_{d,aero} = \int_0^{\Delta t} e^{F_{dd}s}\,ds\;E,\quad
 ///    \Phi_{wind} = \mathrm{diag}(1, 1, e^{-\Delta t/\tau_D}),\quad
 ///    \Phi_{att} = e^{-\Delta t/\tau} I,\quad \Phi_{aero} = I,\quad
 ///    \Phi_{gust} = e^{-\Delta t/\tau_G} I $$
+///
+/// and with reverting ones (`aero_bias_reverts`) `Phi_aero = diag(e^{-dt / tau_k})` and
+/// `Phi_{d,aero}` the series below with `E` for `K`.
 ///
 /// with both series to fourth order (the first omitted term is below (|F_dd| dt)^5 / 120 =
 /// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs a 9x23 and a 9x9 product instead of
@@ -237,6 +250,8 @@ struct Transition {
     wind_d_decay: f64,
     att_corr_decay: f64,
     gust_decay: f64,
+    /// Decay of the six `b_Aero` states over the step (1 unless `aero_bias_reverts`).
+    aero_decay: [f64; 6],
 }
 
 impl Transition {
@@ -283,10 +298,28 @@ impl Transition {
                 });
             phi_d_air.set_column(col, &column);
         }
+        let aero_decay = tuning.aero_bias_decay(dt_s);
         let mut phi_da = SMatrix::<f64, 9, 8>::zeros();
-        phi_da
-            .fixed_columns_mut::<6>(0)
-            .copy_from(&integral.fixed_columns::<6>(0));
+        if tuning.aero_bias_reverts {
+            // The same series with E for K: column j of dt (c_0 + c_1 m + c_2 m^2 + c_3 m^3),
+            // l = ln(decay) = -dt / tau_j (l = 0 gives `integral`).
+            for (j, decay) in aero_decay.iter().enumerate() {
+                let l = decay.ln();
+                let c = [
+                    1.0 + l * (0.5 + l * (1.0 / 6.0 + l / 24.0)),
+                    0.5 + l * (1.0 / 6.0 + l / 24.0),
+                    1.0 / 6.0 + l / 24.0,
+                    1.0 / 24.0,
+                ];
+                let mut column = m.column(j) * c[1] + m2.column(j) * c[2] + m3.column(j) * c[3];
+                column[j] += c[0];
+                phi_da.set_column(j, &(column * dt_s));
+            }
+        } else {
+            phi_da
+                .fixed_columns_mut::<6>(0)
+                .copy_from(&integral.fixed_columns::<6>(0));
+        }
         phi_da
             .fixed_columns_mut::<2>(6)
             .copy_from(&phi_d_air.fixed_columns::<2>(1));
@@ -299,6 +332,7 @@ impl Transition {
             wind_d_decay: (-dt_s / tuning.wind_d.tau_s).exp(),
             att_corr_decay: (-dt_s / tuning.attitude_correlated.tau_s).exp(),
             gust_decay: (-dt_s / tuning.wind_gust_ne.tau_s).exp(),
+            aero_decay,
         }
     }
 
@@ -308,6 +342,7 @@ impl Transition {
         d[ix::WIND + 2 - 9] = self.wind_d_decay;
         d[ix::ATT_CORR - 9..ix::ATT_CORR - 9 + 3].fill(self.att_corr_decay);
         d[ix::GUST - 9..].fill(self.gust_decay);
+        d[ix::AERO_FORCE - 9..ix::AERO_FORCE - 9 + 6].copy_from_slice(&self.aero_decay);
         d
     }
 
@@ -463,6 +498,9 @@ impl AirDataFilter {
         let air_before = self.air_mass_velocity_ned_mps();
         self.wind_ned_mps.z *= transition.wind_d_decay;
         self.gust_ne_mps *= transition.gust_decay;
+        for (b, decay) in self.aero_bias.iter_mut().zip(transition.aero_decay) {
+            *b *= decay;
+        }
         if t.gust_coupling {
             // The air mass's reversion moves the air-relative velocity, not the aircraft.
             self.v_body_mps -= c.transpose() * (self.air_mass_velocity_ned_mps() - air_before);
@@ -484,7 +522,8 @@ impl AirDataFilter {
         // (see `ModelDynamics::parameter_error_variance`), is a model error that comes with
         // the manoeuvre: it drives b_Aero as a Gauss-Markov process of that variance and the
         // correlation time `model_parameter_error_tau_s`, so the bias states are free to
-        // take it up while it lasts.
+        // take it up while it lasts. (Reverting biases decay at their own tau, so this
+        // variance holds with the factor tau_bias / tau_parameter_error.)
         if let Some(var) = parameter_error_var {
             let gain = 2.0 * t.model_parameter_error_scale.powi(2) / t.model_parameter_error_tau_s;
             for k in 0..6 {
@@ -598,6 +637,10 @@ impl AirDataFilter {
         f[(ix::WIND + 2, ix::WIND + 2)] = -1.0 / self.tuning.wind_d.tau_s;
         for k in 0..2 {
             f[(ix::GUST + k, ix::GUST + k)] = -1.0 / self.tuning.wind_gust_ne.tau_s;
+        }
+        // A reverting b_Aero decays at 1 / tau (the tuning gives the decay over a step).
+        for (k, decay) in self.tuning.aero_bias_decay(1.0).iter().enumerate() {
+            f[(ix::AERO_FORCE + k, ix::AERO_FORCE + k)] = decay.ln();
         }
         f
     }
@@ -1095,10 +1138,29 @@ mod tests {
     /// dt: 2e-3. Central differences at eps = 1e-6 are good to 1e-8.
     #[test]
     fn transition_matrix_matches_finite_differences_of_the_time_update() {
+        for reverts in [false, true] {
+            transition_matches_finite_differences(reverts);
+        }
+    }
+
+    /// With `aero_bias_reverts`, the bias time constants are short (2.2-2.6 s), so that
+    /// their decay over a step (0.8-0.9%) is well above the finite differences' tolerance,
+    /// and long enough that the exact decay and the fourth-order series of `expm_taylor4`
+    /// agree to 1e-12 ((dt / tau)^5 / 120 = 5e-13 at 2.2 s).
+    fn transition_matches_finite_differences(reverts: bool) {
         const EPS: f64 = 1e-6;
         const TOL: f64 = 2e-3;
         let m = model();
-        let base = filter(&m);
+        let mut base = filter(&m);
+        if reverts {
+            let gm = |tau_s| crate::tuning::GaussMarkov { std: 0.2, tau_s };
+            base.tuning.aero_bias_reverts = true;
+            base.tuning.aero_force_bias = gm(2.3);
+            base.tuning.aero_side_force_bias = gm(2.4);
+            base.tuning.aero_moment_bias = gm(2.5);
+            base.tuning.aero_pitch_moment_bias = Some(gm(2.2));
+            base.tuning.aero_yaw_moment_bias = gm(2.6);
+        }
         let u = m.u_trim + Inputs::new(0.02, -0.01, 0.01, 100.0);
         let dt = 0.02;
         let c = base.quat_ned_body.to_rotation_matrix().into_inner();
@@ -1113,6 +1175,15 @@ mod tests {
             &base.tuning,
         );
         assert!((transition.matrix() - phi).abs().max() < 1e-12);
+        if reverts {
+            // The pitch-moment bias decays by exp(-dt / 2.2 s) over the step.
+            let (k, decay) = (ix::AERO_MOMENT + 1, (-dt / 2.2f64).exp());
+            assert!(
+                (phi[(k, k)] - decay).abs() < 1e-9,
+                "{} vs {decay}",
+                phi[(k, k)]
+            );
+        }
         let p = base.p + ErrorCovariance::from_fn(|i, j| 1e-3 * ((i * 7 + j * 3) % 11) as f64);
         let p = 0.5 * (p + p.transpose());
         let mut applied = p;

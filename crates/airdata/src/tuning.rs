@@ -18,6 +18,7 @@
 //! | specific-force update | (none) | on | `alpha` in turns: 0.2 deg RMS instead of 0.9 |
 //! | `filter1_attitude_correlated_share` | (none: all white) | 0.9 | see below |
 //! | `model_parameter_error_scale`, `_tau_s` | (none) | 3, 2 s | see below |
+//! | `aero_bias_reverts` | (constant mean plus Gauss-Markov, (3.46)) | held (random walk) in calm air, reverting in turbulence | see [`AirDataTuning::for_turbulence`] and below |
 //!
 //! `filter1_attitude_correlated_share` takes that share of Filter 1's attitude covariance as
 //! a correlated error carried by `b_att` instead of white noise: Filter 1's attitude error is
@@ -67,6 +68,13 @@
 //! for looser roll and pitch biases: 0.2 rad/s^2 over 3 s gives 0 of 42 entries below 99%
 //! and the single model 0.52 deg there.) Set `aero_yaw_moment_bias` in a tuning file to
 //! use it.
+//!
+//! Reverting aero biases (`aero_bias_reverts`) also measure better in calm air, over the
+//! calm default's settings: on the 14 flights RMS V 0.226 -> 0.209 m/s, alpha 0.278 -> 0.218
+//! deg, beta 0.521 -> 0.429 deg, but 2 entries below 99% instead of 1 (worst 98.9% both,
+//! alpha on the Ultra Stick holdouts). They are not the calm default yet: the calm flights'
+//! acceptance (model sets, JSBSim Cessna) was measured with held biases and has not been
+//! measured again. A tuning file turns them on.
 //!
 //! `model_extrapolation_error_scale` (0 by default) adds, where the airspeed has left the
 //! model's identified envelope, a share `|(V / V_e)^2 - 1|` of every entry itself to that
@@ -144,6 +152,18 @@ pub struct AirDataTuning {
     /// is what holds the sideslip in straight flight: a loose `N_b` lets beta wander with it
     /// (a yaw-moment error `dN` is a sideslip error `dN / (N_v V)`).
     pub aero_yaw_moment_bias: GaussMarkov,
+    /// Aerodynamic pitch-moment bias M_b \[rad/s^2\], where it differs from
+    /// `aero_moment_bias` (`null`, the default: as the roll moment). The pitch balance
+    /// `M_u u + M_w w + M_q q + M_de de` is what tells an angle-of-attack error from an
+    /// airspeed error in the lift balance (`Z_w / Z_u` = 6.7 for the Ultra Stick: a 0.1 m/s
+    /// error in `w` trades for 0.67 m/s in `u`), so in gusts it is held tighter than roll.
+    pub aero_pitch_moment_bias: Option<GaussMarkov>,
+    /// The `b_Aero` states revert to zero: true first-order Gauss-Markov processes, their
+    /// estimate and covariance decaying with each setting's `tau_s` (thesis (3.46)-(3.49)
+    /// read as zero-mean). `false` (the default) holds the estimate and drives the
+    /// covariance with `2 std^2 / tau` as a random walk, which also follows a constant model
+    /// offset; see `airdata_filter`'s module docs for the trade.
+    pub aero_bias_reverts: bool,
     /// Share of Filter 1's attitude covariance taken as a time-correlated error (the
     /// `b_att` states, correlation time `attitude_correlated.tau_s`) rather than white noise
     /// (see `AirDataFilter::update_nav`); 0 takes it all as white, as the thesis does.
@@ -241,6 +261,8 @@ impl Default for AirDataTuning {
                 std: 0.2,
                 tau_s: 10.0,
             },
+            aero_pitch_moment_bias: None,
+            aero_bias_reverts: false,
             filter1_attitude_correlated_share: 0.9,
             model_parameter_error_scale: 3.0,
             model_parameter_error_tau_s: 2.0,
@@ -333,6 +355,34 @@ impl AirDataTuning {
     /// alpha 0.50 -> 0.58 deg and V 0.58 -> 0.63 m/s, and on the JSBSim Ultra Stick 25e V
     /// 0.65 -> 0.77 m/s with 6 updates rejected instead of 2 (alpha 1.16 -> 0.63 deg). It
     /// stays off.
+    ///
+    /// The aero biases revert (`aero_bias_reverts`): zero-mean Gauss-Markov states whose
+    /// variance is bounded, not random walks. The forces' are 0.2 m/s^2 over 2 s (the linear
+    /// model's force error against the truth states of calm flights is 0.14-0.22 m/s^2 over
+    /// 1-8 s in its 1 s mean, `tuning/turbulence_bound.py`), and the pitch moment's has its
+    /// own setting, 0.06 rad/s^2 over 2 s (measured 0.04 rad/s^2 over 1 s); roll and yaw
+    /// keep theirs. Held biases let a vertical gust pass for an airspeed error: the lift
+    /// balance trades 0.1 m/s of `w` for 0.67 m/s of `u`, and only the drag and pitch
+    /// balances can refuse the trade, which a random walk's unbounded slow freedom gives
+    /// away. On one doublets flight (seed 38), simulated again by a throw-away build with
+    /// one gust component switched off at a time, the held preset's RMS V was 0.85 m/s with
+    /// all three, 0.83 without the along-track gust and 0.56 without the vertical one. On the six flights, RMS V / alpha / beta [m/s,
+    /// deg], worst entry inside 3 sigma:
+    ///
+    /// | light preset | V | alpha | beta | worst |
+    /// |---|---|---|---|---|
+    /// | held, force 0.7 m/s^2 over 52 s (the previous preset) | 0.672 | 0.665 | 0.842 | 99.3% |
+    /// | held, the settings below | 0.678 | 0.712 | 0.847 | 99.5% |
+    /// | reverting, force 0.7 m/s^2 over 52 s, pitch as roll | 0.643 | 0.492 | 0.710 | 99.5% |
+    /// | reverting, force 0.2 m/s^2 over 2 s, pitch as roll | 0.603 | 0.542 | 0.700 | 95.2% |
+    /// | reverting, force 0.2 m/s^2 over 2 s, pitch 0.06 rad/s^2 over 2 s (this preset) | 0.490 | 0.452 | 0.702 | 99.7% |
+    ///
+    /// Nearby settings read the same (pitch 0.04 or 0.1 rad/s^2, or 1 s: V 0.480-0.497 m/s;
+    /// force 0.3 m/s^2 over 5 s: 0.502 m/s); force 0.15 m/s^2 over 1 s falls to 91.4%
+    /// inside. Parameter-error scale 1 / 3 instead of 1.5: worst 97.0% / beta 0.877 deg. On
+    /// the JSBSim Ultra Stick 25e in light turbulence, a flight no tuning saw: RMS alpha
+    /// 1.16 -> 0.39 deg, beta 0.88 -> 0.57 deg, V 0.65 -> 0.67 m/s, all inside 3 sigma,
+    /// 3 updates rejected instead of 2.
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
@@ -348,13 +398,18 @@ impl AirDataTuning {
                 tau_s: 22.6,
             },
             aero_force_bias: GaussMarkov {
-                std: 0.7,
-                tau_s: 52.0,
+                std: 0.2,
+                tau_s: 2.0,
             },
             aero_moment_bias: GaussMarkov {
                 std: 0.19,
                 tau_s: 33.0,
             },
+            aero_pitch_moment_bias: Some(GaussMarkov {
+                std: 0.06,
+                tau_s: 2.0,
+            }),
+            aero_bias_reverts: true,
             aero_yaw_moment_bias: GaussMarkov {
                 std: 0.05f64.to_radians(),
                 tau_s: 50.0,
@@ -423,7 +478,37 @@ impl AirDataTuning {
             self.aero_moment_bias.psd(),
             self.aero_yaw_moment_bias.psd(),
         );
-        [force, side, force, moment, moment, yaw]
+        [
+            force,
+            side,
+            force,
+            moment,
+            self.pitch_moment_bias().psd(),
+            yaw,
+        ]
+    }
+
+    /// The pitch-moment bias setting: `aero_pitch_moment_bias`, or `aero_moment_bias`.
+    pub fn pitch_moment_bias(&self) -> GaussMarkov {
+        self.aero_pitch_moment_bias.unwrap_or(self.aero_moment_bias)
+    }
+
+    /// Factor by which each `b_Aero` state's estimate and variance decay over `dt_s`, in
+    /// the state order `[X, Y, Z, L, M, N]`: `exp(-dt / tau)` with `aero_bias_reverts`,
+    /// else 1 (held).
+    pub fn aero_bias_decay(&self, dt_s: f64) -> [f64; 6] {
+        if !self.aero_bias_reverts {
+            return [1.0; 6];
+        }
+        [
+            self.aero_force_bias,
+            self.aero_side_force_bias,
+            self.aero_force_bias,
+            self.aero_moment_bias,
+            self.pitch_moment_bias(),
+            self.aero_yaw_moment_bias,
+        ]
+        .map(|g| (-dt_s / g.tau_s).exp())
     }
 
     /// # Errors
@@ -437,6 +522,7 @@ impl AirDataTuning {
             ("aero_side_force_bias", self.aero_side_force_bias),
             ("aero_moment_bias", self.aero_moment_bias),
             ("aero_yaw_moment_bias", self.aero_yaw_moment_bias),
+            ("aero_pitch_moment_bias", self.pitch_moment_bias()),
         ];
         let mut values: Vec<(String, f64)> = vec![
             ("surface_noise_std_rad".into(), self.surface_noise_std_rad),
@@ -555,6 +641,10 @@ mod tests {
                 r#"{"aero_yaw_moment_bias": {"std": -1, "tau_s": 50}}"#,
                 "aero_yaw_moment_bias.std",
             ),
+            (
+                r#"{"aero_pitch_moment_bias": {"std": 0.1, "tau_s": -2}}"#,
+                "aero_pitch_moment_bias.tau_s",
+            ),
         ] {
             let e = AirDataTuning::from_json_str(text).unwrap_err();
             assert!(e.contains(key), "{e}");
@@ -562,8 +652,8 @@ mod tests {
     }
 
     /// Each aero-bias state is driven by its own setting: forces X, Z by `aero_force_bias`,
-    /// Y by `aero_side_force_bias`, moments L, M by `aero_moment_bias`, N by
-    /// `aero_yaw_moment_bias`.
+    /// Y by `aero_side_force_bias`, moments L, M by `aero_moment_bias` (M by
+    /// `aero_pitch_moment_bias` where set), N by `aero_yaw_moment_bias`.
     #[test]
     fn each_aero_bias_state_takes_its_own_setting() {
         let gm = |std: f64| GaussMarkov { std, tau_s: 2.0 };
@@ -583,6 +673,29 @@ mod tests {
         let yaw = AirDataTuning::for_turbulence(Turbulence::Light).aero_yaw_moment_bias;
         assert!((yaw.std - 0.05f64.to_radians()).abs() < 1e-15, "{yaw:?}");
         assert!((yaw.tau_s - 50.0).abs() < 1e-12, "{yaw:?}");
+        // A pitch setting of its own replaces the roll's for M only; the biases are held
+        // (decay 1) unless they revert, and then each decays with its own tau.
+        let t = AirDataTuning {
+            aero_pitch_moment_bias: Some(GaussMarkov {
+                std: 5.0,
+                tau_s: 4.0,
+            }),
+            ..t
+        };
+        let psd = t.aero_bias_psd();
+        for (got, want) in psd.iter().zip([1.0, 4.0, 1.0, 9.0, 12.5, 16.0]) {
+            assert!((got - want).abs() < 1e-12, "{psd:?}");
+        }
+        // Held: the decay is exactly 1 (not computed from a tau).
+        assert!(t.aero_bias_decay(0.1).iter().all(|d| d.to_bits() == 1f64.to_bits()));
+        let t = AirDataTuning {
+            aero_bias_reverts: true,
+            ..t
+        };
+        let decay = t.aero_bias_decay(0.1);
+        for (got, tau) in decay.iter().zip([2.0f64, 2.0, 2.0, 2.0, 4.0, 2.0]) {
+            assert!((got - (-0.1 / tau).exp()).abs() < 1e-15, "{decay:?}");
+        }
     }
 
     #[test]

@@ -147,41 +147,33 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
     assert_inside_3sigma("holdout", &s, 0.99);
 }
 
-/// Issue 4's light-turbulence case. It meets alpha (0.50 deg), beta (0.77 deg) and the
-/// 3-sigma bounds (100%), not V (0.58 m/s) or the north wind (0.58 m/s). What was measured
-/// (through the CLI, on this flight):
+/// Issue 4's light-turbulence case. It meets beta (0.62 deg) and the 3-sigma bounds (99.9%
+/// and more), not V (0.59 m/s), alpha (0.52 deg) or the north wind (0.55 m/s). What was
+/// measured (through the CLI, on this flight unless said):
 ///
-/// - Knowing the true wind averaged over the flight, V would be off by the along-track gust,
-///   0.46 m/s RMS; averaged over 30 s, 0.59 m/s; over 10 s, 0.35 m/s. The filter does as
-///   well as knowing the 30 s mean: meeting 0.5 m/s needs the along-track gust followed on
-///   a 10-20 s scale (it follows 41% of it).
-/// - That gust is seen only through the speed derivatives: X_u = -0.36 /s and Z_u = -0.63 /s
-///   make a 0.5 m/s gust a force of 0.18 and 0.32 m/s^2, the size of the linear model's own
-///   force error against the truth states in these manoeuvres (0.26 and 0.11 m/s^2 RMS
-///   after a 5 s mean).
-/// - The model's identification error is not the limit: with the simulator's own
-///   linearisation V is 0.59 m/s.
-/// - Gust, mean-wind, aero-bias and update-rate settings, the specific-force update and a
-///   gust with its own along-track statistics all gave 0.62-0.75 m/s on the six turbulent
-///   tuning flights (0.67 with the preset), the lower ones outside their 3 sigma.
-/// - The error is mostly slow: its mean over the flight is -0.38 m/s (the along-track wind
-///   off by +0.39), its standard deviation 0.44 m/s, and the filter's own sigma 0.95 m/s.
-///   On the six tuning flights the flight means are -0.46 to +0.44 m/s; on one of them (seed
-///   35) the estimated along-track gust (Dryden, 0.78 m/s over 16 s at this height) follows
-///   the true one 20-30 s late.
+/// - The error is mostly a slow offset: V is low by 0.47 m/s on average and alpha high by
+///   0.3-0.5 deg all flight, the trade the lift balance allows (`Z_w / Z_u` = 6.7 m/s of
+///   `u` per m/s of `w`). Its cause is this flight's elevator reading, 0.15 deg off (1.5
+///   sigma of its sensor's bias), a pitch moment of 0.09 rad/s^2 that the model does not
+///   have: with that offset taken out of the log, V is 0.44 m/s, alpha 0.40 deg, beta
+///   0.62 deg, wind 0.42 / 0.35 m/s north / east, all inside the limits. An estimated
+///   elevator offset (a constant state, tried) learns it only with a prior of 0.4 deg (V
+///   0.49 m/s here), which on the six turbulent tuning flights moves one flight from 0.39
+///   to 0.59 m/s and leaves their mean where it was; with the sensor's own 0.1 deg, V is
+///   0.58 m/s.
+/// - Before the aero biases reverted (`AirDataTuning::for_turbulence`), the vertical gust
+///   made most of the error, through the same trade; the six tuning flights then read RMS
+///   V 0.67 m/s, alpha 0.67 deg, and now 0.49 m/s and 0.45 deg.
 /// - An optimal linear filter on an idealised version of this problem
 ///   (`tuning/turbulence_bound.py`: the exact linear model, the simulator's Dryden gusts,
 ///   the model's error as a stationary process with the spectrum measured against the calm
-///   twin of this flight, white sensors) would reach 0.36 m/s: 0.5 m/s is not ruled out by
-///   the information. Its limit is the x-force model error; with the error's spectrum from
-///   calm 45 deg turns instead, it reads 0.71 m/s, and from doublets alone 0.33 m/s.
-/// - Settings near the truth's statistics (gust 0.77 m/s over 16 s horizontal and vertical,
-///   force bias 0.2 m/s^2 over 5 s, no parameter-error noise) give V 0.45 m/s here but lose
-///   the bounds: beta 96.9% inside 3 sigma on this flight, and entries down to 89.7% on the
-///   six tuning flights (mean RMS V 0.59 m/s). The gap to the idealised 0.36 m/s is the
-///   price of consistency where the model error is not stationary (turns, large inputs).
+///   twin of this flight, white sensors, no sensor offsets) would reach 0.36 m/s. Its
+///   limit is the x-force model error; with the error's spectrum from calm 45 deg turns
+///   instead, it reads 0.71 m/s, and from doublets alone 0.33 m/s.
+/// - The model's identification error is not the limit: with the simulator's own
+///   linearisation V was no better (0.59 m/s, held biases).
 #[test]
-#[ignore = "issue 4 open: in light turbulence RMS V is 0.58 m/s and the north wind 0.58 m/s (limits 0.5)"]
+#[ignore = "issue 4 open: in light turbulence RMS V is 0.59 m/s, alpha 0.52 deg and the north wind 0.55 m/s (limits 0.5)"]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     let cfg = EstimatorConfig {
         tuning: AirDataTuning::for_turbulence(Turbulence::Light),

@@ -35,7 +35,8 @@ pub struct Args {
     /// histograms, wind, NIS, active models.
     #[arg(long)]
     report: Option<PathBuf>,
-    /// How rough the air was: none, light or moderate (sets how fast the wind may change).
+    /// How rough the air was: none, light or moderate (sets how fast the wind and the model's
+    /// error may change).
     #[arg(long, default_value = "none")]
     turbulence: String,
     /// Air data filter tuning (JSON, any subset of the keys, over the --turbulence preset).
