@@ -382,7 +382,11 @@ impl AirDataTuning {
     /// inside. Parameter-error scale 1 / 3 instead of 1.5: worst 97.0% / beta 0.877 deg. On
     /// the JSBSim Ultra Stick 25e in light turbulence, a flight no tuning saw: RMS alpha
     /// 1.16 -> 0.39 deg, beta 0.88 -> 0.57 deg, V 0.65 -> 0.67 m/s, all inside 3 sigma,
-    /// 3 updates rejected instead of 2.
+    /// 3 updates rejected instead of 2. With the Ultra Stick's model set on the six: V 0.650
+    /// -> 0.545 m/s, alpha 0.742 -> 0.467 deg, beta 0.917 -> 0.700 deg, worst 99.6 -> 99.4%;
+    /// but with the set every flight's V is now low on average, by 0.26-0.53 m/s (the
+    /// blended models' offsets between trims, which the reverting pitch moment no longer
+    /// takes up; its setting does not change this: 0.1 or 0.15 rad/s^2 read the same).
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
@@ -687,7 +691,11 @@ mod tests {
             assert!((got - want).abs() < 1e-12, "{psd:?}");
         }
         // Held: the decay is exactly 1 (not computed from a tau).
-        assert!(t.aero_bias_decay(0.1).iter().all(|d| d.to_bits() == 1f64.to_bits()));
+        assert!(
+            t.aero_bias_decay(0.1)
+                .iter()
+                .all(|d| d.to_bits() == 1f64.to_bits())
+        );
         let t = AirDataTuning {
             aero_bias_reverts: true,
             ..t
