@@ -13,31 +13,34 @@
 //! - Time update: [`ModelDynamics`] (3.51), (3.52) driven by the measured inputs, attitude by
 //!   the nonlinear kinematics (3.16) (integrated as a quaternion, which is the same ODE without
 //!   the Euler-angle singularity), gravity nonlinear (3.43). The pseudo-wind and `b_Aero` are
-//!   propagated as constants (thesis Sec. 3.2.2: their variation is zero-mean), `b_att` decays
-//!   with its correlation time. Covariance: `Phi = exp(F dt)` (C.1) with F from (C.2)-(C.7),
-//!   and the noise of the measured inputs through the input matrix (C.9).
+//!   propagated as constants (thesis Sec. 3.2.2: their variation is zero-mean; `b_Aero` decays
+//!   instead with `aero_bias_reverts`), `b_att` decays with its correlation time. Covariance:
+//!   `Phi = exp(F dt)` (C.1) with F from (C.2)-(C.7), and the noise of the measured inputs
+//!   through the input matrix (C.9).
 //! - Measurement update (4.16)-(4.27) on Filter 1's NED velocity and attitude with R its
 //!   covariance block (4.18); chi-square gate, Joseph form, error reset (4.27).
 //!
 //! Reading of the Gauss-Markov states. The thesis writes the horizontal wind and the aero
 //! biases as an unknown constant mean plus a Gauss-Markov variation (3.46), (3.54), and
-//! propagates the estimate as a constant. A single state cannot carry both; decaying its covariance with `exp(-dt/tau)`
-//! while holding its estimate would make the filter claim, after a few `tau`, to know the
-//! mean wind to `sigma`, whatever the data said. So the covariance of those states
-//! is propagated consistently with the estimate: held, plus the Gauss-Markov driving noise
-//! `2 sigma^2 / tau` (a random walk that follows the variation over the filter's horizon).
-//! `b_att`, a zero-mean correlated error, and the vertical wind, which has no lasting mean, are
-//! true Gauss-Markov states (they decay in both).
+//! propagates the estimate as a constant. A single state cannot carry both; decaying its
+//! covariance with `exp(-dt/tau)` while holding its estimate would make the filter claim, after
+//! a few `tau`, to know the mean wind to `sigma`, whatever the data said. So the covariance of
+//! those states is propagated consistently with the estimate: held, plus the Gauss-Markov
+//! driving noise `2 sigma^2 / tau` (a random walk that follows the variation over the filter's
+//! horizon). `b_att`, a zero-mean correlated error, and the vertical wind, which has no lasting
+//! mean, are true Gauss-Markov states (they decay in both).
 //!
 //! The aero biases can also be read as zero-mean (`aero_bias_reverts`, on in the turbulence
 //! presets): true Gauss-Markov states, decaying in estimate and covariance, whose variance is
-//! bounded by `std^2`. A random walk has unbounded low-frequency freedom: in turbulence,
-//! where the wind may move too, the biases then trade with it, and with the angle of attack
-//! and the airspeed through the lift balance (`Z_u du + Z_w dw`, which a 0.1 m/s error in `w`
-//! balances with 0.67 m/s in `u` for the Ultra Stick), so that a vertical gust became an
-//! airspeed error of over 1 m/s. With the biases bounded, the drag and pitch balances pin
-//! that trade. The price is a constant model offset (an elevator reading off by 0.15 deg is a
-//! pitch moment of 0.09 rad/s^2), which a reverting state cannot hold for long.
+//! bounded (`std^2` from their own driving noise, plus the parameter-error noise's share while
+//! a manoeuvre lasts). A random walk has unbounded low-frequency freedom: in turbulence, where
+//! the wind may move too, the biases then trade with it, and with the angle of attack and the
+//! airspeed through the lift balance (`Z_u du + Z_w dw`, which a 0.1 m/s error in `w` balances
+//! with 0.67 m/s in `u` for the Ultra Stick), so that the vertical gust made most of the
+//! airspeed error (RMS 0.85 m/s on one doublets flight, 0.56 m/s with its vertical gust
+//! switched off; `tuning.rs`). With the biases bounded, the drag and pitch balances pin that
+//! trade. The price is a constant model offset (an elevator reading off by 0.15 deg is a pitch
+//! moment of 0.09 rad/s^2), which a reverting state cannot hold for long.
 //!
 //! The gust. In turbulence the air mass's horizontal velocity is a steady mean plus a gust
 //! that reverts to it within seconds (Dryden). One random-walk state cannot be both: loose
@@ -191,9 +194,10 @@ pub struct AirDataFilter {
     f1_att_var_at_cap: Vector3<f64>,
 }
 
-/// `exp(M)` by a Taylor series to fourth order (the tests' reference for [`Transition`]). For the filter's `F dt` (largest eigenvalue
-/// magnitude of order `|L_p| dt` = 8 x 0.02 = 0.16) the first omitted term is below
-/// 0.16^5 / 120 = 9e-7 of the identity: far under the covariance's own accuracy.
+/// `exp(M)` by a Taylor series to fourth order (the tests' reference for [`Transition`]). For
+/// the filter's `F dt` (largest eigenvalue magnitude of order `|L_p| dt` = 8 x 0.02 = 0.16) the
+/// first omitted term is below 0.16^5 / 120 = 9e-7 of the identity: far under the covariance's
+/// own accuracy.
 #[cfg(test)]
 fn expm_taylor4(m: &ErrorCovariance) -> ErrorCovariance {
     let m2 = m * m;
@@ -225,12 +229,11 @@ const _: () = assert!(ix::GUST == ix::AERO_FORCE + 6 && ix::N == ix::GUST + 2);
 ///    \Phi_{att} = e^{-\Delta t/\tau} I,\quad \Phi_{aero} = I,\quad
 ///    \Phi_{gust} = e^{-\Delta t/\tau_G} I $$
 ///
-/// and with reverting ones (`aero_bias_reverts`) `Phi_aero = diag(e^{-dt / tau_k})` and
-/// `Phi_{d,aero}` the series below with `E` for `K`.
-///
 /// with both series to fourth order (the first omitted term is below (|F_dd| dt)^5 / 120 =
 /// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs a 9x23 and a 9x9 product instead of
-/// two 23x23x23 ones (see [`Transition::apply`]).
+/// two 23x23x23 ones (see [`Transition::apply`]). With reverting aero biases
+/// (`aero_bias_reverts`), `Phi_aero = diag(e^{-dt / tau_k})` and `Phi_{d,aero}` is the series
+/// below with `E` for `K` and `Lambda = diag(1 / tau_k)`.
 ///
 /// With the gust coupling on, the decaying air-mass states `a = [W_D, G_N, G_E]` also drive
 /// the air-relative velocity (`K`, see [`AirDataFilter::air_mass_coupling`]): for the block
@@ -498,6 +501,9 @@ impl AirDataFilter {
         let air_before = self.air_mass_velocity_ned_mps();
         self.wind_ned_mps.z *= transition.wind_d_decay;
         self.gust_ne_mps *= transition.gust_decay;
+        // (Like the gust's, the biases' decay is applied after the step, which held them; Phi's
+        // dynamic columns integrate the decay within it, a gain difference of dt / (2 tau),
+        // 0.5% at 2 s.)
         for (b, decay) in self.aero_bias.iter_mut().zip(transition.aero_decay) {
             *b *= decay;
         }
@@ -522,8 +528,8 @@ impl AirDataFilter {
         // (see `ModelDynamics::parameter_error_variance`), is a model error that comes with
         // the manoeuvre: it drives b_Aero as a Gauss-Markov process of that variance and the
         // correlation time `model_parameter_error_tau_s`, so the bias states are free to
-        // take it up while it lasts. (Reverting biases decay at their own tau, so this
-        // variance holds with the factor tau_bias / tau_parameter_error.)
+        // take it up while it lasts. (Reverting biases decay at their own tau, so the variance
+        // this adds to them in a lasting manoeuvre is var s^2 tau_bias / tau_parameter_error.)
         if let Some(var) = parameter_error_var {
             let gain = 2.0 * t.model_parameter_error_scale.powi(2) / t.model_parameter_error_tau_s;
             for k in 0..6 {

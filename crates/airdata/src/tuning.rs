@@ -18,7 +18,6 @@
 //! | specific-force update | (none) | on | `alpha` in turns: 0.2 deg RMS instead of 0.9 |
 //! | `filter1_attitude_correlated_share` | (none: all white) | 0.9 | see below |
 //! | `model_parameter_error_scale`, `_tau_s` | (none) | 3, 2 s | see below |
-//! | `aero_bias_reverts` | (constant mean plus Gauss-Markov, (3.46)) | held (random walk) in calm air, reverting in turbulence | see [`AirDataTuning::for_turbulence`] and below |
 //!
 //! `filter1_attitude_correlated_share` takes that share of Filter 1's attitude covariance as
 //! a correlated error carried by `b_att` instead of white noise: Filter 1's attitude error is
@@ -69,12 +68,14 @@
 //! and the single model 0.52 deg there.) Set `aero_yaw_moment_bias` in a tuning file to
 //! use it.
 //!
-//! Reverting aero biases (`aero_bias_reverts`) also measure better in calm air, over the
-//! calm default's settings: on the 14 flights RMS V 0.226 -> 0.209 m/s, alpha 0.278 -> 0.218
-//! deg, beta 0.521 -> 0.429 deg, but 2 entries below 99% instead of 1 (worst 98.9% both,
-//! alpha on the Ultra Stick holdouts). They are not the calm default yet: the calm flights'
-//! acceptance (model sets, JSBSim Cessna) was measured with held biases and has not been
-//! measured again. A tuning file turns them on.
+//! The aero biases are held in calm air (random walks: the estimate kept, the covariance
+//! driven with `2 std^2 / tau`), and revert in turbulence (`aero_bias_reverts`, see
+//! [`AirDataTuning::for_turbulence`]). Reverting with the calm default's std and tau also
+//! measures better in calm air: on the 14 flights RMS V 0.226 -> 0.209 m/s, alpha 0.278 ->
+//! 0.218 deg, beta 0.521 -> 0.429 deg, but 2 entries below 99% instead of 1 (the worst entry
+//! 98.9% in both; alpha on the Ultra Stick holdouts). They are not the calm default yet: the
+//! calm flights' acceptance (model sets, JSBSim Cessna) was measured with held biases and
+//! has not been measured again. A tuning file turns them on.
 //!
 //! `model_extrapolation_error_scale` (0 by default) adds, where the airspeed has left the
 //! model's identified envelope, a share `|(V / V_e)^2 - 1|` of every entry itself to that
@@ -144,8 +145,8 @@ pub struct AirDataTuning {
     /// forces; the side force's model error is the smallest, and holding it tighter lets the
     /// lateral specific force tell sideslip from a Filter 1 heading error).
     pub aero_side_force_bias: GaussMarkov,
-    /// Aerodynamic moment bias L_b, M_b \[rad/s^2\] ((5.2): 0.05 deg/s^2, 50 s; default
-    /// 0.2 rad/s^2, 10 s).
+    /// Aerodynamic moment bias L_b, M_b \[rad/s^2\] (M_b unless `aero_pitch_moment_bias` is
+    /// set; (5.2): 0.05 deg/s^2, 50 s; default 0.2 rad/s^2, 10 s).
     pub aero_moment_bias: GaussMarkov,
     /// Aerodynamic yaw-moment bias N_b \[rad/s^2\] (the thesis has one setting for all three
     /// moments; default as `aero_moment_bias`). The yaw balance `N_v v + N_r r + N_dr dr`
@@ -343,9 +344,11 @@ impl AirDataTuning {
     /// moments pass for sideslip. On the six flights, from the calm default's 0.2 rad/s^2
     /// over 10 s: mean RMS beta 1.19 -> 0.88 deg, V 0.70 -> 0.70 m/s, alpha 0.67 -> 0.68
     /// deg, worst entry inside 3 sigma 99.2 -> 99.3%. The thesis value for all three moments
-    /// gave beta 0.90 deg, alpha 0.64 deg, worst 99.1%; roll and pitch keep the earlier
-    /// light-turbulence setting. With the air mass's reversion coupled to the air-relative
-    /// velocity (`airdata_filter`), the six now read RMS V 0.67 m/s, alpha 0.67 deg, beta
+    /// gave beta 0.90 deg, alpha 0.64 deg, worst 99.1%; roll and pitch kept the earlier
+    /// light-turbulence setting (pitch has its own since, below). These measurements, like
+    /// the others in this paragraph and the two before, were made with held aero biases.
+    /// With the air mass's reversion coupled to the air-relative velocity (`airdata_filter`), the
+    /// six now read RMS V 0.67 m/s, alpha 0.67 deg, beta
     /// 0.84 deg, wind 0.55 m/s north and 0.53 m/s east, worst entry 99.3%. The gust measured
     /// again keeps 1.4 m/s over 5 s: of 1 and 1.4 m/s over 5 and 10 s, 0.8 m/s over 16 s and
     /// 2 m/s over 5 s, only it and 2 m/s (RMS V 0.75 m/s) hold every entry at 99%. With the
@@ -357,22 +360,25 @@ impl AirDataTuning {
     /// stays off.
     ///
     /// The aero biases revert (`aero_bias_reverts`): zero-mean Gauss-Markov states whose
-    /// variance is bounded, not random walks. The forces' are 0.2 m/s^2 over 2 s (the linear
-    /// model's force error against the truth states of calm flights is 0.14-0.22 m/s^2 over
-    /// 1-8 s in its 1 s mean, `tuning/turbulence_bound.py`), and the pitch moment's has its
-    /// own setting, 0.06 rad/s^2 over 2 s (measured 0.04 rad/s^2 over 1 s); roll and yaw
-    /// keep theirs. Held biases let a vertical gust pass for an airspeed error: the lift
+    /// variance is bounded, not random walks. The X and Z forces' are 0.2 m/s^2 over 2 s (the
+    /// linear model's force error against the truth states of calm flights is 0.14-0.22
+    /// m/s^2 over 1-8 s in its 1 s mean, `tuning/turbulence_bound.py`), and the pitch
+    /// moment has its own setting, 0.06 rad/s^2 over 2 s (measured 0.04 rad/s^2 over 1 s).
+    /// The side force, roll and yaw keep their numbers (0.5 m/s^2 over 10 s, 0.19 rad/s^2
+    /// over 33 s, the thesis's yaw value), now as reverting states. Held biases let a vertical gust
+    /// pass for an airspeed error: the lift
     /// balance trades 0.1 m/s of `w` for 0.67 m/s of `u`, and only the drag and pitch
     /// balances can refuse the trade, which a random walk's unbounded slow freedom gives
     /// away. On one doublets flight (seed 38), simulated again by a throw-away build with
     /// one gust component switched off at a time, the held preset's RMS V was 0.85 m/s with
-    /// all three, 0.83 without the along-track gust and 0.56 without the vertical one. On the six flights, RMS V / alpha / beta [m/s,
-    /// deg], worst entry inside 3 sigma:
+    /// all three, 0.83 without the along-track gust and 0.56 without the vertical one. On the
+    /// six flights, mean RMS V / alpha / beta \[m/s, deg\] and the worst entry's share
+    /// inside 3 sigma:
     ///
     /// | light preset | V | alpha | beta | worst |
     /// |---|---|---|---|---|
     /// | held, force 0.7 m/s^2 over 52 s (the previous preset) | 0.672 | 0.665 | 0.842 | 99.3% |
-    /// | held, the settings below | 0.678 | 0.712 | 0.847 | 99.5% |
+    /// | held, this preset's settings | 0.678 | 0.712 | 0.847 | 99.5% |
     /// | reverting, force 0.7 m/s^2 over 52 s, pitch as roll | 0.643 | 0.492 | 0.710 | 99.5% |
     /// | reverting, force 0.2 m/s^2 over 2 s, pitch as roll | 0.603 | 0.542 | 0.700 | 95.2% |
     /// | reverting, force 0.2 m/s^2 over 2 s, pitch 0.06 rad/s^2 over 2 s (this preset) | 0.490 | 0.452 | 0.702 | 99.7% |
@@ -385,8 +391,8 @@ impl AirDataTuning {
     /// 3 updates rejected instead of 2. With the Ultra Stick's model set on the six: V 0.650
     /// -> 0.545 m/s, alpha 0.742 -> 0.467 deg, beta 0.917 -> 0.700 deg, worst 99.6 -> 99.4%;
     /// but with the set every flight's V is now low on average, by 0.26-0.53 m/s (the
-    /// blended models' offsets between trims, which the reverting pitch moment no longer
-    /// takes up; its setting does not change this: 0.1 or 0.15 rad/s^2 read the same).
+    /// blended models' offsets between trims, most likely, which held biases took up; the
+    /// pitch setting does not change this: 0.1 or 0.15 rad/s^2 read the same).
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
@@ -471,8 +477,6 @@ impl AirDataTuning {
         Self::from_json_str_over(text, &Self::default())
     }
 
-    /// Checks every value is finite and positive (the gate and periods too).
-    ///
     /// Spectral densities of the driving noise of the six aero-bias states
     /// `[X_b Y_b Z_b L_b M_b N_b]` \[m^2/s^5, rad^2/s^5\].
     pub fn aero_bias_psd(&self) -> [f64; 6] {
@@ -515,6 +519,9 @@ impl AirDataTuning {
         .map(|g| (-dt_s / g.tau_s).exp())
     }
 
+    /// Checks every value is finite and positive (the gate and periods too; the settings
+    /// that 0 turns off may be 0).
+    ///
     /// # Errors
     /// The name of the first bad field.
     pub fn check(&self) -> Result<(), String> {
@@ -526,8 +533,10 @@ impl AirDataTuning {
             ("aero_side_force_bias", self.aero_side_force_bias),
             ("aero_moment_bias", self.aero_moment_bias),
             ("aero_yaw_moment_bias", self.aero_yaw_moment_bias),
-            ("aero_pitch_moment_bias", self.pitch_moment_bias()),
         ];
+        let pitch = self
+            .aero_pitch_moment_bias
+            .map(|g| ("aero_pitch_moment_bias", g));
         let mut values: Vec<(String, f64)> = vec![
             ("surface_noise_std_rad".into(), self.surface_noise_std_rad),
             ("rpm_noise_std".into(), self.rpm_noise_std),
@@ -587,7 +596,7 @@ impl AirDataTuning {
             self.model_parameter_error_tau_s,
         ));
         values.push(("wind_gust_ne.tau_s".into(), self.wind_gust_ne.tau_s));
-        for (name, g) in gm {
+        for (name, g) in gm.into_iter().chain(pitch) {
             values.push((format!("{name}.std"), g.std));
             values.push((format!("{name}.tau_s"), g.tau_s));
         }
