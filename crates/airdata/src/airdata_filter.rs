@@ -257,6 +257,18 @@ struct Transition {
     aero_decay: [f64; 6],
 }
 
+/// `c_0..c_3` of the series for a column driven by a state decaying as `exp(l)` over the
+/// step, `l = -dt / tau` (see [`Transition`]): `c_0 = 1 + l/2 + l^2/6 + l^3/24`,
+/// `c_1 = 1/2 + l/6 + l^2/24`, `c_2 = 1/6 + l/24`, `c_3 = 1/24`; `l = 0` gives the integral's.
+fn decay_series_coefficients(l: f64) -> [f64; 4] {
+    [
+        1.0 + l * (0.5 + l * (1.0 / 6.0 + l / 24.0)),
+        0.5 + l * (1.0 / 6.0 + l / 24.0),
+        1.0 / 6.0 + l / 24.0,
+        1.0 / 24.0,
+    ]
+}
+
 impl Transition {
     fn new(f_dd: Dyn9, k_air: &Matrix3<f64>, dt_s: f64, tuning: &AirDataTuning) -> Self {
         let m = f_dd * dt_s;
@@ -266,8 +278,8 @@ impl Transition {
         let phi_dd = Dyn9::identity() + m + m2 * 0.5 + m3 * (1.0 / 6.0) + m4 * (1.0 / 24.0);
         let integral = (Dyn9::identity() + m * 0.5 + m2 * (1.0 / 6.0) + m3 * (1.0 / 24.0)) * dt_s;
         // Phi_{d,a}, grouped by powers of m = F_dd dt: with l = -lambda dt per column and
-        // k = K dt (non-zero in the V_B rows only), sum_i m^i k c_i(l), c_0 = 1 + l/2 + l^2/6 +
-        // l^3/24, c_1 = 1/2 + l/6 + l^2/24, c_2 = 1/6 + l/24, c_3 = 1/24.
+        // k = K dt (non-zero in the V_B rows only), sum_i m^i k c_i(l)
+        // (`decay_series_coefficients`).
         let k1 = k_air * dt_s;
         let mut phi_d_air = SMatrix::<f64, 9, 3>::zeros();
         phi_d_air.fixed_rows_mut::<3>(ix::VEL).copy_from(&k1);
@@ -286,13 +298,7 @@ impl Transition {
             tuning.wind_gust_ne.tau_s,
         ];
         for (col, tau) in taus.into_iter().enumerate() {
-            let l = -dt_s / tau;
-            let c = [
-                1.0 + l * (0.5 + l * (1.0 / 6.0 + l / 24.0)),
-                0.5 + l * (1.0 / 6.0 + l / 24.0),
-                1.0 / 6.0 + l / 24.0,
-                1.0 / 24.0,
-            ];
+            let c = decay_series_coefficients(-dt_s / tau);
             let column = powers
                 .iter()
                 .zip(c)
@@ -305,15 +311,9 @@ impl Transition {
         let mut phi_da = SMatrix::<f64, 9, 8>::zeros();
         if tuning.aero_bias_reverts {
             // The same series with E for K: column j of dt (c_0 + c_1 m + c_2 m^2 + c_3 m^3),
-            // l = ln(decay) = -dt / tau_j (l = 0 gives `integral`).
+            // l = ln(decay) = -dt / tau_j.
             for (j, decay) in aero_decay.iter().enumerate() {
-                let l = decay.ln();
-                let c = [
-                    1.0 + l * (0.5 + l * (1.0 / 6.0 + l / 24.0)),
-                    0.5 + l * (1.0 / 6.0 + l / 24.0),
-                    1.0 / 6.0 + l / 24.0,
-                    1.0 / 24.0,
-                ];
+                let c = decay_series_coefficients(decay.ln());
                 let mut column = m.column(j) * c[1] + m2.column(j) * c[2] + m3.column(j) * c[3];
                 column[j] += c[0];
                 phi_da.set_column(j, &(column * dt_s));
@@ -644,9 +644,10 @@ impl AirDataFilter {
         for k in 0..2 {
             f[(ix::GUST + k, ix::GUST + k)] = -1.0 / self.tuning.wind_gust_ne.tau_s;
         }
-        // A reverting b_Aero decays at 1 / tau (the tuning gives the decay over a step).
-        for (k, decay) in self.tuning.aero_bias_decay(1.0).iter().enumerate() {
-            f[(ix::AERO_FORCE + k, ix::AERO_FORCE + k)] = decay.ln();
+        if self.tuning.aero_bias_reverts {
+            for (k, g) in self.tuning.aero_bias_settings().iter().enumerate() {
+                f[(ix::AERO_FORCE + k, ix::AERO_FORCE + k)] = -1.0 / g.tau_s;
+            }
         }
         f
     }

@@ -477,23 +477,24 @@ impl AirDataTuning {
         Self::from_json_str_over(text, &Self::default())
     }
 
+    /// The settings of the six aero-bias states, in the state order `[X_b Y_b Z_b L_b M_b
+    /// N_b]`: forces X, Z `aero_force_bias`, Y `aero_side_force_bias`, L `aero_moment_bias`,
+    /// M [`AirDataTuning::pitch_moment_bias`], N `aero_yaw_moment_bias`.
+    pub fn aero_bias_settings(&self) -> [GaussMarkov; 6] {
+        [
+            self.aero_force_bias,
+            self.aero_side_force_bias,
+            self.aero_force_bias,
+            self.aero_moment_bias,
+            self.pitch_moment_bias(),
+            self.aero_yaw_moment_bias,
+        ]
+    }
+
     /// Spectral densities of the driving noise of the six aero-bias states
     /// `[X_b Y_b Z_b L_b M_b N_b]` \[m^2/s^5, rad^2/s^5\].
     pub fn aero_bias_psd(&self) -> [f64; 6] {
-        let (force, side, moment, yaw) = (
-            self.aero_force_bias.psd(),
-            self.aero_side_force_bias.psd(),
-            self.aero_moment_bias.psd(),
-            self.aero_yaw_moment_bias.psd(),
-        );
-        [
-            force,
-            side,
-            force,
-            moment,
-            self.pitch_moment_bias().psd(),
-            yaw,
-        ]
+        self.aero_bias_settings().map(|g| g.psd())
     }
 
     /// The pitch-moment bias setting: `aero_pitch_moment_bias`, or `aero_moment_bias`.
@@ -508,15 +509,7 @@ impl AirDataTuning {
         if !self.aero_bias_reverts {
             return [1.0; 6];
         }
-        [
-            self.aero_force_bias,
-            self.aero_side_force_bias,
-            self.aero_force_bias,
-            self.aero_moment_bias,
-            self.pitch_moment_bias(),
-            self.aero_yaw_moment_bias,
-        ]
-        .map(|g| (-dt_s / g.tau_s).exp())
+        self.aero_bias_settings().map(|g| (-dt_s / g.tau_s).exp())
     }
 
     /// Checks every value is finite and positive (the gate and periods too; the settings
