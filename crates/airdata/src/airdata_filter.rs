@@ -3,18 +3,20 @@
 //! Nominal state (4.15) with (3.50): air-relative body velocity `V_B` \[m/s, body\], body rates
 //! `omega` \[rad/s, body\], attitude `C_ned_body`, pseudo-wind `W_N` \[m/s, NED\], the correlated
 //! attitude error of Filter 1 `b_att` \[rad, NED small angles\] and the aerodynamic biases
-//! `b_Aero = [X_b Y_b Z_b | L_b M_b N_b]` \[m/s^2 | rad/s^2\], and the horizontal gust `G_NE`
-//! \[m/s\] (not in the thesis, see below).
+//! `b_Aero = [X_b Y_b Z_b | L_b M_b N_b]` \[m/s^2 | rad/s^2\], the horizontal gust `G_NE`
+//! \[m/s\] (not in the thesis, see below) and the pitch moment's constant mean `M_mean`
+//! \[rad/s^2\] (3.46), which adds to `M_b` where the model is driven.
 //!
-//! Error state (23): `[dV_B, d_omega, eps, dW_N, d_b_att, d_b_Aero, dG_NE]`, with the attitude
-//! error a small rotation in NED, `C_true = (I + [eps x]) C_hat`, the same convention as
-//! Filter 1.
+//! Error state (24): `[dV_B, d_omega, eps, dW_N, d_b_att, d_b_Aero, dG_NE, dM_mean]`, with the
+//! attitude error a small rotation in NED, `C_true = (I + [eps x]) C_hat`, the same convention
+//! as Filter 1.
 //!
 //! - Time update: [`ModelDynamics`] (3.51), (3.52) driven by the measured inputs, attitude by
 //!   the nonlinear kinematics (3.16) (integrated as a quaternion, which is the same ODE without
-//!   the Euler-angle singularity), gravity nonlinear (3.43). The pseudo-wind and `b_Aero` are
-//!   propagated as constants (thesis Sec. 3.2.2: their variation is zero-mean; `b_Aero` decays
-//!   instead with `aero_bias_reverts`), `b_att` decays with its correlation time. Covariance:
+//!   the Euler-angle singularity), gravity nonlinear (3.43). The pseudo-wind, `b_Aero` and
+//!   `M_mean` are propagated as constants (thesis Sec. 3.2.2: their variation is zero-mean;
+//!   `b_Aero` decays instead with `aero_bias_reverts`), `b_att` decays with its correlation
+//!   time. Covariance:
 //!   `Phi = exp(F dt)` (C.1) with F from (C.2)-(C.7), and the noise of the measured inputs
 //!   through the input matrix (C.9).
 //! - Measurement update (4.16)-(4.27) on Filter 1's NED velocity and attitude with R its
@@ -39,8 +41,20 @@
 //! with 0.67 m/s in `u` for the Ultra Stick), so that the vertical gust made most of the
 //! airspeed error (RMS 0.85 m/s on one doublets flight, 0.56 m/s with its vertical gust
 //! switched off; `tuning.rs`). With the biases bounded, the drag and pitch balances pin that
-//! trade. The price is a constant model offset (an elevator reading off by 0.15 deg is a pitch
-//! moment of 0.09 rad/s^2), which a reverting state cannot hold for long.
+//! trade. The price is a constant model offset (an elevator reading off by 0.2 deg from the
+//! identification flight's is a pitch moment of 0.12 rad/s^2 on the Ultra Stick), which a
+//! reverting state cannot hold for long.
+//!
+//! The pitch moment's constant mean. So the turbulence presets also carry the thesis's mean
+//! for the pitch moment, `M_b = M_mean + M_GM` (3.46): one held state with no driving noise
+//! (`aero_pitch_moment_mean_std_radps2`, its prior 1-sigma; 0, the calm-air default, leaves
+//! its row and column of P at zero). A constant state beside a bounded one can be told apart
+//! from it, and the force balances say which of an angle-of-attack offset and a pitch
+//! offset the data hold: on the bundled turbulent flight the estimated pitch bias averages
+//! -0.11 rad/s^2, where the model's pitch residual against the truth states has a mean of
+//! -0.13 (mostly the elevator offset), and RMS V falls from 0.59 to 0.43 m/s (0.41 with the
+//! preset's retuned gust, `tuning.rs`).
+//! In calm air the held `M_b` already follows a constant, and the mean would only split it.
 //!
 //! The gust. In turbulence the air mass's horizontal velocity is a steady mean plus a gust
 //! that reverts to it within seconds (Dryden). One random-walk state cannot be both: loose
@@ -87,8 +101,10 @@ pub mod idx2 {
     pub const AERO_MOMENT: usize = 18;
     /// Horizontal gust, north and east \[m/s\] (2).
     pub const GUST: usize = 21;
+    /// Constant mean of the pitch-moment bias \[rad/s^2\] (1).
+    pub const PITCH_MEAN: usize = 23;
     /// Number of error states.
-    pub const N: usize = 23;
+    pub const N: usize = 24;
 }
 use idx2 as ix;
 
@@ -166,7 +182,8 @@ pub struct AirDataEstimate {
     pub omega_body_radps: Vector3<f64>,
     /// Attitude.
     pub euler: Euler,
-    /// Aerodynamic biases `[X_b Y_b Z_b L_b M_b N_b]` \[m/s^2, rad/s^2\].
+    /// Aerodynamic biases `[X_b Y_b Z_b L_b M_b N_b]` \[m/s^2, rad/s^2\], `M_b` with its
+    /// constant mean where that is a state: what the model is driven with.
     pub aero_bias: SVector<f64, 6>,
 }
 
@@ -182,6 +199,9 @@ pub struct AirDataFilter {
     aero_bias: SVector<f64, 6>,
     /// Horizontal gust, north and east \[m/s\].
     gust_ne_mps: Vector2<f64>,
+    /// Constant mean of the pitch-moment bias (3.46) \[rad/s^2\], beside the Gauss-Markov
+    /// `M_b` in `aero_bias`.
+    pitch_moment_mean_radps2: f64,
     p: ErrorCovariance,
     /// Per-sample input noise (raised for frozen inputs).
     input_noise: InputNoise,
@@ -214,8 +234,10 @@ type Dyn9 = SMatrix<f64, 9, 9>;
 #[cfg(test)]
 const AIR_MASS: [usize; 3] = [ix::WIND + 2, ix::GUST, ix::GUST + 1];
 
-// `Transition` takes the aero-bias and gust columns as one adjacent block.
-const _: () = assert!(ix::GUST == ix::AERO_FORCE + 6 && ix::N == ix::GUST + 2);
+// `Transition` takes the aero-bias, gust and pitch-mean columns as one adjacent block.
+const _: () = assert!(
+    ix::GUST == ix::AERO_FORCE + 6 && ix::PITCH_MEAN == ix::GUST + 2 && ix::N == ix::PITCH_MEAN + 1
+);
 
 /// `Phi = exp(F dt)` of Filter 2, by blocks. F couples the dynamic states
 /// `d = [dV_B, d_omega, eps]` (9) among themselves, to the aero biases (through
@@ -227,13 +249,14 @@ const _: () = assert!(ix::GUST == ix::AERO_FORCE + 6 && ix::N == ix::GUST + 2);
 ///    \Phi_{d,aero} = \int_0^{\Delta t} e^{F_{dd}s}\,ds\;E,\quad
 ///    \Phi_{wind} = \mathrm{diag}(1, 1, e^{-\Delta t/\tau_D}),\quad
 ///    \Phi_{att} = e^{-\Delta t/\tau} I,\quad \Phi_{aero} = I,\quad
-///    \Phi_{gust} = e^{-\Delta t/\tau_G} I $$
+///    \Phi_{gust} = e^{-\Delta t/\tau_G} I,\quad \Phi_{mean} = 1 $$
 ///
 /// with both series to fourth order (the first omitted term is below (|F_dd| dt)^5 / 120 =
-/// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs a 9x23 and a 9x9 product instead of
-/// two 23x23x23 ones (see [`Transition::apply`]). With reverting aero biases
+/// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs a 9x24 and a 9x9 product instead of
+/// two 24x24x24 ones (see [`Transition::apply`]). With reverting aero biases
 /// (`aero_bias_reverts`), `Phi_aero = diag(e^{-dt / tau_k})` and `Phi_{d,aero}` is the series
-/// below with `E` for `K` and `Lambda = diag(1 / tau_k)`.
+/// below with `E` for `K` and `Lambda = diag(1 / tau_k)`. The pitch moment's mean is held and
+/// drives the `q` row as a held `M_b` does: its column is `Phi_{d,aero}`'s held `M_b` column.
 ///
 /// With the gust coupling on, the decaying air-mass states `a = [W_D, G_N, G_E]` also drive
 /// the air-relative velocity (`K`, see [`AirDataFilter::air_mass_coupling`]): for the block
@@ -242,14 +265,17 @@ const _: () = assert!(ix::GUST == ix::AERO_FORCE + 6 && ix::N == ix::GUST + 2);
 struct Transition {
     f_dd: Dyn9,
     phi_dd: Dyn9,
-    /// Columns of the aero biases and the gust, `[b_Aero, G_NE]` (adjacent in the state), in
-    /// the dynamic rows.
-    phi_da: SMatrix<f64, 9, 8>,
+    /// Columns of the aero biases, the gust and the pitch-moment mean,
+    /// `[b_Aero, G_NE, M_mean]` (adjacent in the state), in the dynamic rows.
+    phi_da: SMatrix<f64, 9, 9>,
     /// Column of the vertical wind in the dynamic rows.
     phi_dw: SVector<f64, 9>,
     /// The gust is on (`wind_gust_ne.std > 0`); off, its rows and columns of P stay zero and
     /// `apply` leaves them out of the products.
     gust_active: bool,
+    /// The pitch-moment mean is a state (`aero_pitch_moment_mean_std_radps2 > 0`); off, its
+    /// row and column of P stay zero and `apply` leaves them out.
+    pitch_mean_active: bool,
     wind_d_decay: f64,
     att_corr_decay: f64,
     gust_decay: f64,
@@ -308,7 +334,7 @@ impl Transition {
             phi_d_air.set_column(col, &column);
         }
         let aero_decay = tuning.aero_bias_decay(dt_s);
-        let mut phi_da = SMatrix::<f64, 9, 8>::zeros();
+        let mut phi_da = SMatrix::<f64, 9, 9>::zeros();
         if tuning.aero_bias_reverts {
             // The same series with E for K: column j of dt (c_0 + c_1 m + c_2 m^2 + c_3 m^3),
             // l = ln(decay) = -dt / tau_j.
@@ -326,12 +352,15 @@ impl Transition {
         phi_da
             .fixed_columns_mut::<2>(6)
             .copy_from(&phi_d_air.fixed_columns::<2>(1));
+        // The pitch-moment mean is held: it drives the q row as M_b does when held.
+        phi_da.set_column(8, &integral.column(ix::RATE + 1));
         Self {
             f_dd,
             phi_dd,
             phi_da,
             phi_dw: phi_d_air.column(0).into_owned(),
             gust_active: tuning.wind_gust_ne.std > 0.0,
+            pitch_mean_active: tuning.aero_pitch_moment_mean_std_radps2 > 0.0,
             wind_d_decay: (-dt_s / tuning.wind_d.tau_s).exp(),
             att_corr_decay: (-dt_s / tuning.attitude_correlated.tau_s).exp(),
             gust_decay: (-dt_s / tuning.wind_gust_ne.tau_s).exp(),
@@ -344,7 +373,7 @@ impl Transition {
         let mut d = [1.0; ix::N - 9];
         d[ix::WIND + 2 - 9] = self.wind_d_decay;
         d[ix::ATT_CORR - 9..ix::ATT_CORR - 9 + 3].fill(self.att_corr_decay);
-        d[ix::GUST - 9..].fill(self.gust_decay);
+        d[ix::GUST - 9..ix::GUST - 9 + 2].fill(self.gust_decay);
         d[ix::AERO_FORCE - 9..ix::AERO_FORCE - 9 + 6].copy_from_slice(&self.aero_decay);
         d
     }
@@ -358,20 +387,20 @@ impl Transition {
         let diag = self.diagonal();
         let mut rows_d =
             self.phi_dd * p.fixed_view::<9, { ix::N }>(0, 0) + self.phi_dw * p.row(ix::WIND + 2);
-        if self.gust_active {
-            rows_d += self.phi_da * p.fixed_view::<8, { ix::N }>(ix::AERO_FORCE, 0);
-        } else {
-            rows_d +=
-                self.phi_da.fixed_columns::<6>(0) * p.fixed_view::<6, { ix::N }>(ix::AERO_FORCE, 0);
+        // The bias block's columns that can be non-zero: the gust's and the pitch mean's only
+        // where they are on (the mean is the last, so with it on the gust's columns come too).
+        match (self.pitch_mean_active, self.gust_active) {
+            (true, _) => self.add_bias_columns::<9>(p, &mut rows_d),
+            (false, true) => self.add_bias_columns::<8>(p, &mut rows_d),
+            (false, false) => self.add_bias_columns::<6>(p, &mut rows_d),
         }
         // A_d Phi_d', the dynamic block.
         let mut dd = rows_d.fixed_columns::<9>(0) * self.phi_dd.transpose()
             + rows_d.column(ix::WIND + 2) * self.phi_dw.transpose();
-        if self.gust_active {
-            dd += rows_d.fixed_columns::<8>(ix::AERO_FORCE) * self.phi_da.transpose();
-        } else {
-            dd += rows_d.fixed_columns::<6>(ix::AERO_FORCE)
-                * self.phi_da.fixed_columns::<6>(0).transpose();
+        match (self.pitch_mean_active, self.gust_active) {
+            (true, _) => self.add_bias_block::<9>(&rows_d, &mut dd),
+            (false, true) => self.add_bias_block::<8>(&rows_d, &mut dd),
+            (false, false) => self.add_bias_block::<6>(&rows_d, &mut dd),
         }
         p.fixed_view_mut::<9, { ix::N }>(0, 0).copy_from(&rows_d);
         for (k, s) in diag.iter().enumerate() {
@@ -384,12 +413,28 @@ impl Transition {
             .copy_from(&d_rest);
     }
 
+    /// `A_d += Phi_{d,bias} P_{bias,:}` over the first `K` bias-block columns.
+    fn add_bias_columns<const K: usize>(
+        &self,
+        p: &ErrorCovariance,
+        rows_d: &mut SMatrix<f64, 9, { ix::N }>,
+    ) {
+        *rows_d +=
+            self.phi_da.fixed_columns::<K>(0) * p.fixed_view::<K, { ix::N }>(ix::AERO_FORCE, 0);
+    }
+
+    /// `(A_d Phi_d')_dd += A_{d,bias} Phi_{d,bias}'` over the first `K` bias-block columns.
+    fn add_bias_block<const K: usize>(&self, rows_d: &SMatrix<f64, 9, { ix::N }>, dd: &mut Dyn9) {
+        *dd += rows_d.fixed_columns::<K>(ix::AERO_FORCE)
+            * self.phi_da.fixed_columns::<K>(0).transpose();
+    }
+
     /// The full Phi (for tests).
     #[cfg(test)]
     fn matrix(&self) -> ErrorCovariance {
         let mut phi = ErrorCovariance::identity();
         phi.fixed_view_mut::<9, 9>(0, 0).copy_from(&self.phi_dd);
-        phi.fixed_view_mut::<9, 8>(0, ix::AERO_FORCE)
+        phi.fixed_view_mut::<9, 9>(0, ix::AERO_FORCE)
             .copy_from(&self.phi_da);
         phi.fixed_view_mut::<9, 1>(0, ix::WIND + 2)
             .copy_from(&self.phi_dw);
@@ -430,6 +475,7 @@ impl AirDataFilter {
         for k in 0..2 {
             p[(ix::GUST + k, ix::GUST + k)] = t.wind_gust_ne.std.powi(2);
         }
+        p[(ix::PITCH_MEAN, ix::PITCH_MEAN)] = t.aero_pitch_moment_mean_std_radps2.powi(2);
         let f1_att_cov = nav.cov.fixed_view::<3, 3>(3, 3).into_owned();
         let mut b = p.fixed_view_mut::<3, 3>(ix::ATT_CORR, ix::ATT_CORR);
         b += f1_att_cov * t.filter1_attitude_correlated_share;
@@ -444,6 +490,7 @@ impl AirDataFilter {
             att_corr_rad: Vector3::zeros(),
             aero_bias: SVector::zeros(),
             gust_ne_mps: Vector2::zeros(),
+            pitch_moment_mean_radps2: 0.0,
             p,
             input_noise,
             nav_rejections_in_a_row: 0,
@@ -488,7 +535,7 @@ impl AirDataFilter {
         (self.v_body_mps, self.omega_radps, self.quat_ned_body) = model.midpoint_step(
             (&self.v_body_mps, &self.omega_radps, &self.quat_ned_body),
             u,
-            &self.aero_bias,
+            &self.aero_bias_total(),
             dt_s,
         );
         // The Gauss-Markov states decay in the estimate by the same factors as in the
@@ -640,6 +687,7 @@ impl AirDataFilter {
             f[(ix::VEL + k, ix::AERO_FORCE + k)] = 1.0;
             f[(ix::RATE + k, ix::AERO_MOMENT + k)] = 1.0;
         }
+        f[(ix::RATE + 1, ix::PITCH_MEAN)] = 1.0;
         f[(ix::WIND + 2, ix::WIND + 2)] = -1.0 / self.tuning.wind_d.tau_s;
         for k in 0..2 {
             f[(ix::GUST + k, ix::GUST + k)] = -1.0 / self.tuning.wind_gust_ne.tau_s;
@@ -768,7 +816,7 @@ impl AirDataFilter {
             &self.omega_radps,
             &self.quat_ned_body,
             u,
-            &self.aero_bias,
+            &self.aero_bias_total(),
         );
         let nu = nav.f_body_mps2 - f_pred;
         let (d_vel, d_rate) = model.specific_force_jacobian(&self.v_body_mps, &self.omega_radps);
@@ -815,6 +863,15 @@ impl AirDataFilter {
         self.att_corr_rad += dx.fixed_rows::<3>(ix::ATT_CORR);
         self.aero_bias += dx.fixed_rows::<6>(ix::AERO_FORCE);
         self.gust_ne_mps += dx.fixed_rows::<2>(ix::GUST);
+        self.pitch_moment_mean_radps2 += dx[ix::PITCH_MEAN];
+    }
+
+    /// The aero biases the model is driven with: `b_Aero` with the pitch moment's constant
+    /// mean added to `M_b` (3.46).
+    fn aero_bias_total(&self) -> SVector<f64, 6> {
+        let mut b = self.aero_bias;
+        b[ix::AERO_MOMENT + 1 - ix::AERO_FORCE] += self.pitch_moment_mean_radps2;
+        b
     }
 
     /// The air mass's velocity, NED \[m/s\]: the pseudo-wind plus the horizontal gust.
@@ -838,7 +895,7 @@ impl AirDataFilter {
         cov
     }
 
-    /// Error covariance P (23x23, layout [`idx2`]).
+    /// Error covariance P (24x24, layout [`idx2`]).
     pub fn covariance(&self) -> &SMatrix<f64, { ix::N }, { ix::N }> {
         &self.p
     }
@@ -858,7 +915,7 @@ impl AirDataFilter {
             &self.air_mass_velocity_cov(),
             &self.omega_radps,
             &self.quat_ned_body,
-            &self.aero_bias,
+            &self.aero_bias_total(),
         )
     }
 }
@@ -978,6 +1035,7 @@ mod tests {
             .copy_from(&(a.aero_bias - b.aero_bias));
         e.fixed_rows_mut::<2>(ix::GUST)
             .copy_from(&(a.gust_ne_mps - b.gust_ne_mps));
+        e[ix::PITCH_MEAN] = a.pitch_moment_mean_radps2 - b.pitch_moment_mean_radps2;
         e
     }
 
@@ -1167,6 +1225,8 @@ mod tests {
             base.tuning.aero_moment_bias = gm(2.5);
             base.tuning.aero_pitch_moment_bias = Some(gm(2.2));
             base.tuning.aero_yaw_moment_bias = gm(2.6);
+            // The turbulence presets' reading: the pitch moment's constant mean as a state.
+            base.tuning.aero_pitch_moment_mean_std_radps2 = 0.1;
         }
         let u = m.u_trim + Inputs::new(0.02, -0.01, 0.01, 100.0);
         let dt = 0.02;
@@ -1191,8 +1251,14 @@ mod tests {
                 phi[(k, k)]
             );
         }
-        let p = base.p + ErrorCovariance::from_fn(|i, j| 1e-3 * ((i * 7 + j * 3) % 11) as f64);
-        let p = 0.5 * (p + p.transpose());
+        let mut p = base.p + ErrorCovariance::from_fn(|i, j| 1e-3 * ((i * 7 + j * 3) % 11) as f64);
+        p = 0.5 * (p + p.transpose());
+        if !reverts {
+            // Without the pitch mean its row and column of P are zero, and `apply` leaves
+            // them out.
+            p.row_mut(ix::PITCH_MEAN).fill(0.0);
+            p.column_mut(ix::PITCH_MEAN).fill(0.0);
+        }
         let mut applied = p;
         transition.apply(&mut applied);
         assert!((applied - phi * p * phi.transpose()).abs().max() < 1e-12);

@@ -11,8 +11,9 @@
 //! `W_N` \[m/s\], accelerometer bias `b_a` \[m/s^2\], gyro bias `b_g` \[rad/s\]: 18 error states.
 //! - Time update: the same model dynamics as Filter 2 (3.51), (3.52), (3.43), (3.16), with the
 //!   model's force and moment error as white process noise (the `aero_*_bias` settings'
-//!   driving noise `2 std^2 / tau`; `aero_bias_reverts` has no meaning here, as there are no
-//!   bias states), wind as in Filter 2, sensor biases as random walks.
+//!   driving noise `2 std^2 / tau`; `aero_bias_reverts` and
+//!   `aero_pitch_moment_mean_std_radps2` have no meaning here, as there are no bias states),
+//!   wind as in Filter 2, sensor biases as random walks.
 //! - Measurements: gyro (4.2) `omega_gyro = omega + b_g`, accelerometer (4.3)
 //!   `f = V_B_dot - g_B + omega x V_B + b_a` (the model's force rows), at every IMU sample;
 //!   GPS velocity (3.1) `V_N = C_NB V_B + W_N` at each fix.

@@ -159,6 +159,13 @@ pub struct AirDataTuning {
     /// airspeed error in the lift balance (`Z_w / Z_u` = 6.7 for the Ultra Stick: a 0.1 m/s
     /// error in `w` trades for 0.67 m/s in `u`), so in gusts it is held tighter than roll.
     pub aero_pitch_moment_bias: Option<GaussMarkov>,
+    /// Prior 1-sigma of the pitch-moment bias's constant mean \[rad/s^2\]: the thesis's
+    /// `b_Aero = b_mean + b_GM` (3.46) for `M_b`, a 24th state, held (no driving noise), beside
+    /// the Gauss-Markov `M_b`. 0, the default, leaves it out (in calm air the held `M_b`
+    /// follows a constant already). It holds a constant pitch offset that a reverting `M_b`
+    /// cannot: an elevator reading whose zero is off from the identification flight's by
+    /// 0.2 deg is 0.12 rad/s^2 on the Ultra Stick; a moved centre of gravity is another.
+    pub aero_pitch_moment_mean_std_radps2: f64,
     /// The `b_Aero` states revert to zero: true first-order Gauss-Markov processes, their
     /// estimate and covariance decaying with each setting's `tau_s` (thesis (3.46)-(3.49)
     /// read as zero-mean). `false` (the default) holds the estimate and drives the
@@ -263,6 +270,7 @@ impl Default for AirDataTuning {
                 tau_s: 10.0,
             },
             aero_pitch_moment_bias: None,
+            aero_pitch_moment_mean_std_radps2: 0.0,
             aero_bias_reverts: false,
             filter1_attitude_correlated_share: 0.9,
             model_parameter_error_scale: 3.0,
@@ -577,6 +585,10 @@ impl AirDataTuning {
                 self.model_extrapolation_error_scale,
             ),
             ("wind_gust_ne.std", self.wind_gust_ne.std),
+            (
+                "aero_pitch_moment_mean_std_radps2",
+                self.aero_pitch_moment_mean_std_radps2,
+            ),
         ];
         if let Some((name, v)) = may_be_zero
             .iter()
@@ -650,6 +662,10 @@ mod tests {
             (
                 r#"{"aero_pitch_moment_bias": {"std": 0.1, "tau_s": -2}}"#,
                 "aero_pitch_moment_bias.tau_s",
+            ),
+            (
+                r#"{"aero_pitch_moment_mean_std_radps2": -0.1}"#,
+                "aero_pitch_moment_mean_std_radps2",
             ),
         ] {
             let e = AirDataTuning::from_json_str(text).unwrap_err();
