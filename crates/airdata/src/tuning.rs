@@ -55,7 +55,7 @@
 //!
 //! (The two turbulent flights ran with the light-turbulence preset of the time; with the
 //! present one, below, and the air-mass coupling of `airdata_filter`, the default row reads 1,
-//! 98.9%, 0.253, 0.288, 0.554.)
+//! 98.9%, 0.214, 0.271, 0.521.)
 //!
 //! The yaw-moment bias at the thesis value (0.05 deg/s^2, 50 s) also measures better in calm
 //! air, now that the parameter-error noise takes up the manoeuvres' model error: on the 14
@@ -70,8 +70,10 @@
 //!
 //! The aero biases are held in calm air (random walks: the estimate kept, the covariance
 //! driven with `2 std^2 / tau`), and revert in turbulence (`aero_bias_reverts`, see
-//! [`AirDataTuning::for_turbulence`]). Reverting with the calm default's std and tau also
-//! measures better in calm air: on the 14 flights RMS V 0.226 -> 0.209 m/s, alpha 0.278 ->
+//! [`AirDataTuning::for_turbulence`]), where the pitch moment also has a held constant mean
+//! (`aero_pitch_moment_mean_std_radps2`, thesis (3.46)). Reverting with the calm default's
+//! std and tau also measures better in calm air: on the 14 flights (the two turbulent ones
+//! with the light preset before the mean) RMS V 0.226 -> 0.209 m/s, alpha 0.278 ->
 //! 0.218 deg, beta 0.521 -> 0.429 deg, but 2 entries below 99% instead of 1 (the worst entry
 //! 98.9% in both; alpha on the Ultra Stick holdouts). They are not the calm default yet: the
 //! calm flights' acceptance (model sets, JSBSim Cessna) was measured with held biases and
@@ -165,6 +167,7 @@ pub struct AirDataTuning {
     /// follows a constant already). It holds a constant pitch offset that a reverting `M_b`
     /// cannot: an elevator reading whose zero is off from the identification flight's by
     /// 0.2 deg is 0.12 rad/s^2 on the Ultra Stick; a moved centre of gravity is another.
+    /// The light and moderate presets set 0.1 (see [`AirDataTuning::for_turbulence`]).
     pub aero_pitch_moment_mean_std_radps2: f64,
     /// The `b_Aero` states revert to zero: true first-order Gauss-Markov processes, their
     /// estimate and covariance decaying with each setting's `tau_s` (thesis (3.46)-(3.49)
@@ -389,7 +392,7 @@ impl AirDataTuning {
     /// | held, this preset's settings | 0.678 | 0.712 | 0.847 | 99.5% |
     /// | reverting, force 0.7 m/s^2 over 52 s, pitch as roll | 0.643 | 0.492 | 0.710 | 99.5% |
     /// | reverting, force 0.2 m/s^2 over 2 s, pitch as roll | 0.603 | 0.542 | 0.700 | 95.2% |
-    /// | reverting, force 0.2 m/s^2 over 2 s, pitch 0.06 rad/s^2 over 2 s (this preset) | 0.490 | 0.452 | 0.702 | 99.7% |
+    /// | reverting, force 0.2 m/s^2 over 2 s, pitch 0.06 rad/s^2 over 2 s (this preset's biases) | 0.490 | 0.452 | 0.702 | 99.7% |
     ///
     /// Nearby settings read the same (pitch 0.04 or 0.1 rad/s^2, or 1 s: V 0.480-0.497 m/s;
     /// force 0.3 m/s^2 over 5 s: 0.502 m/s); force 0.15 m/s^2 over 1 s falls to 91.4%
@@ -400,7 +403,50 @@ impl AirDataTuning {
     /// -> 0.545 m/s, alpha 0.742 -> 0.467 deg, beta 0.917 -> 0.700 deg, worst 99.6 -> 99.4%;
     /// but with the set every flight's V is now low on average, by 0.26-0.53 m/s (the
     /// blended models' offsets between trims, most likely, which held biases took up; the
-    /// pitch setting does not change this: 0.1 or 0.15 rad/s^2 read the same).
+    /// pitch setting does not change this: 0.1 or 0.15 rad/s^2 read the same). The pitch
+    /// mean, next, takes it up.
+    ///
+    /// The pitch moment's constant mean (`aero_pitch_moment_mean_std_radps2` 0.1 rad/s^2,
+    /// thesis (3.46)). With reverting biases, a constant pitch offset has nowhere to go but
+    /// an angle-of-attack offset, and the lift balance turns that into an airspeed offset. On
+    /// the six flights each one's mean V error followed its elevator reading's offset from
+    /// the identification flight's (the simulator draws the surface sensors' bias, 0.1 deg,
+    /// anew for every flight): offsets of -0.15, -0.09, -0.04, -0.01, +0.04 and +0.06 deg
+    /// (u_turb_37, 26, 27, 38, 35, 36) read V low by 0.54, 0.36, 0.11, -0.03 (high), 0.06 and
+    /// 0.07 m/s. Its prior: two independent 0.1 deg biases differ by sqrt(2) 0.1 deg = 0.0025
+    /// rad, which the Ultra Stick's `M_de` (-35.9 /s^2) makes 0.089 rad/s^2, rounded up for
+    /// the trim's own pitch error. In a flight with few heading changes, a pitch offset and
+    /// an airspeed offset with a wind offset explain the velocities alike; a constant state
+    /// next to a bounded one is what lets the force balances tell them apart. With the mean,
+    /// the gust measured again (the biases revert now): 1 m/s over 5 s. On the six, mean RMS
+    /// V / alpha / beta \[m/s, deg\] and the worst entry's share inside 3 sigma:
+    ///
+    /// | light preset | V | alpha | beta | worst |
+    /// |---|---|---|---|---|
+    /// | the previous preset: gust 1.4 m/s over 5 s, no mean | 0.490 | 0.452 | 0.702 | 99.7% |
+    /// | gust 1.4 m/s, mean 0.1 rad/s^2 | 0.488 | 0.455 | 0.703 | 99.6% |
+    /// | gust 1 m/s, no mean | 0.453 | 0.443 | 0.705 | 99.6% |
+    /// | gust 1 m/s, mean 0.1 rad/s^2 (this preset) | 0.447 | 0.437 | 0.708 | 99.6% |
+    ///
+    /// The mean moves single flights more than the average: u_turb_26 0.52 -> 0.42 m/s, and
+    /// u_turb_38, a doublets flight whose offset is nil, 0.37 -> 0.44 m/s. The estimated
+    /// pitch bias (mean and Gauss-Markov part) averages -0.07 rad/s^2 on u_turb_26 and -0.11
+    /// on the bundled turbulent flight, where the model's pitch residual against the truth
+    /// states, with the measured elevator, has means of -0.07 and -0.13; on u_turb_38 it
+    /// averages -0.11 against -0.05 (its doublets move the pitch balance most). Nearby
+    /// settings: mean 0.05, 0.07, 0.15 or 0.2 rad/s^2 give V 0.447 m/s; gust 0.8 m/s gives
+    /// 0.435 m/s but beta 0.718 deg and the worst entry 99.1%, 1.2 m/s 0.468 m/s, 1 m/s over
+    /// 7 s 0.443 m/s and 99.4%. The 14 flights: RMS V 0.226 -> 0.214 m/s,
+    /// alpha 0.278 -> 0.271 deg, beta 0.521 deg, the one entry below 99% as before (the calm
+    /// flights are unchanged). The JSBSim Ultra Stick 25e in light turbulence: V 0.67 ->
+    /// 0.63 m/s, alpha 0.39 deg, beta 0.57 -> 0.59 deg, all inside 3 sigma, 4 updates rejected
+    /// instead of 3. The Ultra Stick's model set on the six: V 0.545 -> 0.460 m/s, alpha
+    /// 0.467 -> 0.418 deg, beta 0.700 -> 0.712 deg, worst 99.4 -> 99.3%, the flights' mean V
+    /// error now -0.07 to -0.44 m/s. The moderate preset doubles the light one's gust, now
+    /// 2 m/s instead of 2.8: on two mixed flights in moderate turbulence (seeds 41, 42, wind
+    /// 3, 3 m/s north, east) RMS V 0.74 / 0.61 -> 0.78 / 0.61 m/s, alpha 0.72 / 0.71 -> 0.76
+    /// / 0.70 deg, beta 1.40 / 1.17 -> 1.37 / 1.26 deg, every entry 99.7% inside or more,
+    /// 4 / 4 -> 4 / 6 updates rejected; keeping 2.8 m/s reads no better (V 0.81 / 0.63 m/s).
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {
@@ -408,7 +454,7 @@ impl AirDataTuning {
                 tau_s: 50.0,
             },
             wind_gust_ne: GaussMarkov {
-                std: 1.4,
+                std: 1.0,
                 tau_s: 5.0,
             },
             wind_d: GaussMarkov {
@@ -427,6 +473,7 @@ impl AirDataTuning {
                 std: 0.06,
                 tau_s: 2.0,
             }),
+            aero_pitch_moment_mean_std_radps2: 0.1,
             aero_bias_reverts: true,
             aero_yaw_moment_bias: GaussMarkov {
                 std: 0.05f64.to_radians(),

@@ -3,8 +3,7 @@
 //! identification flight (not the simulator's own linearisation), and the JSBSim Cessna 172.
 //!
 //! The tuning defaults were chosen on other simulated flights (other seeds and winds; see
-//! `tuning.rs`). Tests marked `#[ignore]` state acceptance criteria of issue 4 that the
-//! estimator does not meet yet; `cargo test -- --ignored` shows by how much.
+//! `tuning.rs`).
 
 use aerofit_airdata::{
     AirDataTuning, Architecture, DEFAULT_SETTLE_S, ErrorStats, EstimatorConfig, ModelDynamics,
@@ -147,33 +146,28 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
     assert_inside_3sigma("holdout", &s, 0.99);
 }
 
-/// Issue 4's light-turbulence case. It meets beta (0.62 deg) and the 3-sigma bounds (99.9%
-/// and more), not V (0.59 m/s), alpha (0.52 deg) or the north wind (0.55 m/s). What was
-/// measured (through the CLI, on this flight unless said):
+/// Issue 4's light-turbulence case: V (0.41 m/s), alpha (0.39 deg), beta (0.62 deg), the
+/// wind (0.39 / 0.34 m/s north / east) and the 3-sigma bounds (99.9% and more). What it
+/// took (`AirDataTuning::for_turbulence`, measured on six other turbulent flights):
 ///
-/// - The error is mostly a slow offset: V is low by 0.47 m/s on average and alpha high by
-///   0.3-0.5 deg all flight, the trade the lift balance allows (`Z_w / Z_u` = 6.7 m/s of
-///   `u` per m/s of `w`). Its cause is this flight's elevator reading, 0.15 deg off (1.5
-///   sigma of its sensor's bias), a pitch moment of 0.09 rad/s^2 that the model does not
-///   have: with that offset taken out of the log, V is 0.44 m/s, alpha 0.40 deg, beta
-///   0.62 deg, wind 0.42 / 0.35 m/s north / east, all inside the limits. An estimated
-///   elevator offset (a constant state, tried) learns it only with a prior of 0.4 deg (V
-///   0.49 m/s here), which on the six turbulent tuning flights moves one flight from 0.39
-///   to 0.59 m/s and leaves their mean where it was; with the sensor's own 0.1 deg, V is
-///   0.58 m/s.
-/// - Before the aero biases reverted (`AirDataTuning::for_turbulence`), the vertical gust
-///   made most of the error, through the same trade; the six tuning flights then read RMS
-///   V 0.67 m/s, alpha 0.67 deg, and now 0.49 m/s and 0.45 deg.
+/// - This flight's elevator reading is off from the identification flight's by 0.2 deg (the
+///   simulator draws the surface sensors' 0.1 deg bias anew for every flight), a pitch
+///   moment of 0.12 rad/s^2 the model does not have. With reverting aero biases alone it
+///   became an angle-of-attack offset, which the lift balance (`Z_w / Z_u` = 6.7 m/s of `u`
+///   per m/s of `w`) turned into V low by 0.47 m/s on average: RMS V 0.59 m/s, alpha 0.52
+///   deg, north wind 0.55 m/s. The pitch moment's constant mean (thesis (3.46), one held
+///   state beside the reverting one, prior 0.1 rad/s^2 from the sensor's bias) takes it
+///   up: the estimated pitch bias averages -0.11 rad/s^2 here, where the model's pitch
+///   residual against the truth states has a mean of -0.13, and V is low by 0.25 m/s on
+///   average.
+/// - Before the aero biases reverted, the vertical gust made most of the error, through the
+///   same trade; the six tuning flights then read RMS V 0.67 m/s, alpha 0.67 deg, and now
+///   0.45 m/s and 0.44 deg.
 /// - An optimal linear filter on an idealised version of this problem
 ///   (`tuning/turbulence_bound.py`: the exact linear model, the simulator's Dryden gusts,
 ///   the model's error as a stationary process with the spectrum measured against the calm
-///   twin of this flight, white sensors, no sensor offsets) would reach 0.36 m/s. Its
-///   limit is the x-force model error; with the error's spectrum from calm 45 deg turns
-///   instead, it reads 0.71 m/s, and from doublets alone 0.33 m/s.
-/// - The model's identification error is not the limit: with the simulator's own
-///   linearisation V was no better (0.59 m/s, held biases).
+///   twin of this flight, white sensors, no sensor offsets) would reach 0.36 m/s.
 #[test]
-#[ignore = "issue 4 open: in light turbulence RMS V is 0.59 m/s, alpha 0.52 deg and the north wind 0.55 m/s (limits 0.5)"]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     let cfg = EstimatorConfig {
         tuning: AirDataTuning::for_turbulence(Turbulence::Light),

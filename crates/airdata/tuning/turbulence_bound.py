@@ -15,7 +15,7 @@ that is kinder than the real one in every way but one:
   mean) and a fast remainder, each with its standard deviation and 1/e correlation time;
 - the sensors are white: gyro q and accelerometer x, z at the IMU rate, GPS velocity at
   5 Hz, Filter 1's pitch at 2.5 Hz, the elevator reading with white noise (the meta file
-  next to the flight gives the numbers);
+  next to the flight gives the numbers), and no offset unless `--surface-offset`;
 - the mean wind is a random constant (`--known-mean-wind` makes it known).
 
 The one way it is not kinder: it has no heading changes, which in a real flight also
@@ -40,8 +40,15 @@ L_u 305 m, 16 s at 19 m/s), the error spectrum taken from three calm flights:
 
 The x-force error dominates: with it ten times smaller the first row reads 0.13 m/s.
 
+With `--surface-offset` the elevator reading also has an unknown constant offset from the
+identification flight's (the simulator draws the surface sensors' bias, std in the meta
+file, for every flight; two draws differ by sqrt(2) of it), which the optimal filter
+estimates as a constant state: the first row then reads 0.39 m/s. An offset the filter
+models costs little; the air data filter's pitch-moment mean
+(`aero_pitch_moment_mean_std_radps2`) is that state, as a pitch moment.
+
 Usage: turbulence_bound.py MODEL.json CALM_FLIGHT.csv [--altitude-agl-m H]
-       [--airspeed-mps V] [--model-error-scale S] [--known-mean-wind]
+       [--airspeed-mps V] [--model-error-scale S] [--known-mean-wind] [--surface-offset]
 """
 import argparse
 import json
@@ -142,7 +149,7 @@ def model_error_spectrum(model, flight):
 
 
 def optimal_airspeed_sigma(model, meta, parts, dt_s, airspeed_mps, altitude_agl_m, scale,
-                           known_mean_wind):
+                           known_mean_wind, surface_offset):
     a = np.array(model["longitudinal"]["a"])
     b = np.array(model["longitudinal"]["b"])
     trim = model["trim"]
@@ -151,7 +158,7 @@ def optimal_airspeed_sigma(model, meta, parts, dt_s, airspeed_mps, altitude_agl_
     sigma_u, sigma_w, length_u_m, length_w_m = dryden_light(altitude_agl_m)
     names = ["ue", "we", "q", "theta", "mean_wind", "gust_u", "gust_w1", "gust_w2",
              "bx_slow", "bz_slow", "bm_slow", "bx_fast", "bz_fast", "bm_fast",
-             "accel_bias_x", "accel_bias_z", "elevator_error"]
+             "accel_bias_x", "accel_bias_z", "elevator_error", "elevator_offset"]
     n = len(names)
     ix = {k: i for i, k in enumerate(names)}
     f = np.zeros((n, n))
@@ -180,6 +187,7 @@ def optimal_airspeed_sigma(model, meta, parts, dt_s, airspeed_mps, altitude_agl_
         f[ix[state], ix[f"b{axis}_slow"]] = 1.0
         f[ix[state], ix[f"b{axis}_fast"]] = 1.0
         f[ix[state], ix["elevator_error"]] = b[row, 0]
+        f[ix[state], ix["elevator_offset"]] = b[row, 0]
     f[ix["theta"], ix["q"]] = 1.0
 
     def gauss_markov(name, std, tau_s):
@@ -221,6 +229,7 @@ def optimal_airspeed_sigma(model, meta, parts, dt_s, airspeed_mps, altitude_agl_
         h[ix["q"]] = a[row, 2] - kinematic
         h[ix[f"b{axis}_slow"]] = h[ix[f"b{axis}_fast"]] = 1.0
         h[ix["elevator_error"]] = b[row, 0]
+        h[ix["elevator_offset"]] = b[row, 0]
         h[ix[f"accel_bias_{axis}"]] = 1.0
         h_fast.append(h)
         r_fast.append(imu["accel_white_std_mps2"] ** 2)
@@ -229,7 +238,10 @@ def optimal_airspeed_sigma(model, meta, parts, dt_s, airspeed_mps, altitude_agl_
     h_att, r_att = np.array([unit("theta")]), np.array([[att["theta_std_rad"] ** 2]])
     h_fast, r_fast = np.array(h_fast), np.diag(r_fast)
     # Start: the stationary covariance of the coloured processes, the INS's own accuracy,
-    # and the mean wind unknown to 5 m/s.
+    # the mean wind unknown to 5 m/s, and (`--surface-offset`) the elevator reading's
+    # constant offset from the identification flight's: two independent draws of the
+    # sensor's bias differ by sqrt(2) of its std.
+    offset_std = np.sqrt(2.0) * surfaces["bias_std_rad"] if surface_offset else 0.0
     p_stat = np.zeros((n, n))
     for _ in range(5000):
         p_stat = phi @ p_stat @ phi.T + q_d
@@ -237,7 +249,8 @@ def optimal_airspeed_sigma(model, meta, parts, dt_s, airspeed_mps, altitude_agl_
     for k, s in [("ue", 0.2), ("we", 0.2), ("q", 0.01), ("theta", 0.005),
                  ("mean_wind", 0.0 if known_mean_wind else 5.0),
                  ("accel_bias_x", imu["accel_turn_on_bias_std_mps2"]),
-                 ("accel_bias_z", imu["accel_turn_on_bias_std_mps2"])]:
+                 ("accel_bias_z", imu["accel_turn_on_bias_std_mps2"]),
+                 ("elevator_offset", offset_std)]:
         p[ix[k], :] = p[:, ix[k]] = 0.0
         p[ix[k], ix[k]] = s**2
 
@@ -270,6 +283,8 @@ def main():
     ap.add_argument("--airspeed-mps", type=float, default=None)
     ap.add_argument("--model-error-scale", type=float, default=1.0)
     ap.add_argument("--known-mean-wind", action="store_true")
+    ap.add_argument("--surface-offset", action="store_true",
+                    help="the elevator reading has an unknown constant offset (a state)")
     args = ap.parse_args()
     model = json.load(open(args.model))
     meta = json.load(open(os.path.splitext(args.calm_flight)[0] + ".meta.json"))
@@ -282,7 +297,7 @@ def main():
     dt_s = flight["time_s"][1] - flight["time_s"][0]
     sigma, sigma_u, length_u = optimal_airspeed_sigma(
         model, meta, parts, dt_s, airspeed, args.altitude_agl_m, args.model_error_scale,
-        args.known_mean_wind)
+        args.known_mean_wind, args.surface_offset)
     print(f"Dryden light at {args.altitude_agl_m:.0f} m: sigma_u {sigma_u:.2f} m/s, "
           f"L_u {length_u:.0f} m ({length_u / airspeed:.1f} s at {airspeed:.1f} m/s)")
     print(f"optimal linear filter: RMS airspeed error {sigma:.3f} m/s (30 s to 150 s)")
