@@ -46,7 +46,8 @@
 //! reverting state cannot hold for long.
 //!
 //! The pitch moment's constant mean. So the turbulence presets also carry the thesis's mean
-//! for the pitch moment, `M_b = M_mean + M_GM` (3.46): one held state with no driving noise
+//! for the pitch moment, `b_Aero = b_mean + b_GM` (3.46) with `M_b` the Gauss-Markov part:
+//! the model's pitch bias is `M_mean + M_b`, `M_mean` one held state with no driving noise
 //! (`aero_pitch_moment_mean_std_radps2`, its prior 1-sigma; 0, the calm-air default, leaves
 //! its row and column of P at zero). A constant state beside a bounded one can be told apart
 //! from it, and the force balances say which of an angle-of-attack offset and a pitch
@@ -234,10 +235,14 @@ type Dyn9 = SMatrix<f64, 9, 9>;
 #[cfg(test)]
 const AIR_MASS: [usize; 3] = [ix::WIND + 2, ix::GUST, ix::GUST + 1];
 
-// `Transition` takes the aero-bias, gust and pitch-mean columns as one adjacent block.
+// `Transition` takes the aero-bias, gust and pitch-mean columns as one adjacent block, the
+// last `BIAS_BLOCK` states.
 const _: () = assert!(
     ix::GUST == ix::AERO_FORCE + 6 && ix::PITCH_MEAN == ix::GUST + 2 && ix::N == ix::PITCH_MEAN + 1
 );
+
+/// Width of that block: `[b_Aero (6), G_NE (2), M_mean (1)]`.
+const BIAS_BLOCK: usize = ix::N - ix::AERO_FORCE;
 
 /// `Phi = exp(F dt)` of Filter 2, by blocks. F couples the dynamic states
 /// `d = [dV_B, d_omega, eps]` (9) among themselves, to the aero biases (through
@@ -267,7 +272,7 @@ struct Transition {
     phi_dd: Dyn9,
     /// Columns of the aero biases, the gust and the pitch-moment mean,
     /// `[b_Aero, G_NE, M_mean]` (adjacent in the state), in the dynamic rows.
-    phi_da: SMatrix<f64, 9, 9>,
+    phi_da: SMatrix<f64, 9, BIAS_BLOCK>,
     /// Column of the vertical wind in the dynamic rows.
     phi_dw: SVector<f64, 9>,
     /// The gust is on (`wind_gust_ne.std > 0`); off, its rows and columns of P stay zero and
@@ -334,7 +339,7 @@ impl Transition {
             phi_d_air.set_column(col, &column);
         }
         let aero_decay = tuning.aero_bias_decay(dt_s);
-        let mut phi_da = SMatrix::<f64, 9, 9>::zeros();
+        let mut phi_da = SMatrix::<f64, 9, BIAS_BLOCK>::zeros();
         if tuning.aero_bias_reverts {
             // The same series with E for K: column j of dt (c_0 + c_1 m + c_2 m^2 + c_3 m^3),
             // l = ln(decay) = -dt / tau_j.
@@ -350,10 +355,13 @@ impl Transition {
                 .copy_from(&integral.fixed_columns::<6>(0));
         }
         phi_da
-            .fixed_columns_mut::<2>(6)
+            .fixed_columns_mut::<2>(ix::GUST - ix::AERO_FORCE)
             .copy_from(&phi_d_air.fixed_columns::<2>(1));
-        // The pitch-moment mean is held: it drives the q row as M_b does when held.
-        phi_da.set_column(8, &integral.column(ix::RATE + 1));
+        // The pitch-moment mean (3.46) is held: it drives the q row as M_b does when held.
+        phi_da.set_column(
+            ix::PITCH_MEAN - ix::AERO_FORCE,
+            &integral.column(ix::RATE + 1),
+        );
         Self {
             f_dd,
             phi_dd,
@@ -390,16 +398,16 @@ impl Transition {
         // The bias block's columns that can be non-zero: the gust's and the pitch mean's only
         // where they are on (the mean is the last, so with it on the gust's columns come too).
         match (self.pitch_mean_active, self.gust_active) {
-            (true, _) => self.add_bias_columns::<9>(p, &mut rows_d),
-            (false, true) => self.add_bias_columns::<8>(p, &mut rows_d),
+            (true, _) => self.add_bias_columns::<BIAS_BLOCK>(p, &mut rows_d),
+            (false, true) => self.add_bias_columns::<{ BIAS_BLOCK - 1 }>(p, &mut rows_d),
             (false, false) => self.add_bias_columns::<6>(p, &mut rows_d),
         }
         // A_d Phi_d', the dynamic block.
         let mut dd = rows_d.fixed_columns::<9>(0) * self.phi_dd.transpose()
             + rows_d.column(ix::WIND + 2) * self.phi_dw.transpose();
         match (self.pitch_mean_active, self.gust_active) {
-            (true, _) => self.add_bias_block::<9>(&rows_d, &mut dd),
-            (false, true) => self.add_bias_block::<8>(&rows_d, &mut dd),
+            (true, _) => self.add_bias_block::<BIAS_BLOCK>(&rows_d, &mut dd),
+            (false, true) => self.add_bias_block::<{ BIAS_BLOCK - 1 }>(&rows_d, &mut dd),
             (false, false) => self.add_bias_block::<6>(&rows_d, &mut dd),
         }
         p.fixed_view_mut::<9, { ix::N }>(0, 0).copy_from(&rows_d);
@@ -434,7 +442,7 @@ impl Transition {
     fn matrix(&self) -> ErrorCovariance {
         let mut phi = ErrorCovariance::identity();
         phi.fixed_view_mut::<9, 9>(0, 0).copy_from(&self.phi_dd);
-        phi.fixed_view_mut::<9, 9>(0, ix::AERO_FORCE)
+        phi.fixed_view_mut::<9, BIAS_BLOCK>(0, ix::AERO_FORCE)
             .copy_from(&self.phi_da);
         phi.fixed_view_mut::<9, 1>(0, ix::WIND + 2)
             .copy_from(&self.phi_dw);
@@ -666,7 +674,8 @@ impl AirDataFilter {
     }
 
     /// The continuous error-state Jacobian F (C.2)-(C.7), extended with the pseudo-wind,
-    /// correlated attitude error, `b_Aero` and gust columns, and the air mass's coupling into
+    /// correlated attitude error, `b_Aero`, gust and pitch-mean columns, and the air mass's
+    /// coupling into
     /// `V_B` ([`AirDataFilter::air_mass_coupling`]) (the tests' reference; the filter uses its
     /// blocks, see [`Transition`]).
     #[cfg(test)]
@@ -687,6 +696,7 @@ impl AirDataFilter {
             f[(ix::VEL + k, ix::AERO_FORCE + k)] = 1.0;
             f[(ix::RATE + k, ix::AERO_MOMENT + k)] = 1.0;
         }
+        // The pitch moment's mean adds to M_b (3.46).
         f[(ix::RATE + 1, ix::PITCH_MEAN)] = 1.0;
         f[(ix::WIND + 2, ix::WIND + 2)] = -1.0 / self.tuning.wind_d.tau_s;
         for k in 0..2 {
@@ -704,10 +714,11 @@ impl AirDataFilter {
     ///
     /// $$ \delta y_{GS} = V_N|_{F1} - (\hat C_{NB}\hat V_B + \hat W_N + \hat G),\quad
     ///    \delta y_{att} = \log(C_{NB}|_{F1}\,\hat C_{NB}^\top) - \hat b_{att} $$
-    /// $$ H = \begin{bmatrix} \hat C_{NB} & 0 & -[(\hat C_{NB}\hat V_B)\times] & I & 0 & 0 & E\\
-    ///                        0 & 0 & I & 0 & I & 0 & 0 \end{bmatrix} \quad (4.23) $$
+    /// $$ H = \begin{bmatrix} \hat C_{NB} & 0 & -[(\hat C_{NB}\hat V_B)\times] & I & 0 & 0 & E & 0\\
+    ///                        0 & 0 & I & 0 & I & 0 & 0 & 0 \end{bmatrix} \quad (4.23) $$
     ///
-    /// with `E = [I_2; 0]` placing the horizontal gust (the gust column is ours).
+    /// with `E = [I_2; 0]` placing the horizontal gust (the gust column is ours; the last,
+    /// the pitch moment's mean, is zero).
     ///
     /// (4.23) prints `+[(C V) x]` for the thesis's opposite attitude-error sign.
     ///
@@ -802,7 +813,8 @@ impl AirDataFilter {
     ///        + \omega\times V_B + b_{Aero,V} $$
     ///
     /// (the attitude cancels: gravity is not felt by an accelerometer), so
-    /// `H = [A_VV + [omega x], A_Vw - [V_B x], 0, 0, 0, I, 0]`. The measured inputs' noise
+    /// `H = [A_VV + [omega x], A_Vw - [V_B x], 0, 0, 0, I, 0, 0]` (the moments, and so the
+    /// pitch moment's mean, do not enter the force rows). The measured inputs' noise
     /// enters the prediction: `R = R_F1 + B_V Q_U B_V'`. Filter 1's accelerometer-bias error
     /// is constant over minutes, like model error, and is taken up by `b_Aero`.
     pub fn update_specific_force(
@@ -1098,9 +1110,11 @@ mod tests {
         assert!((p_on - p_off).norm() < 1e-15);
     }
 
-    /// With `wind_gust_ne.std` at 0 (calm air) the gust states stay at zero with zero
-    /// variance through predictions and updates; with a gust, the wind the filter reports is
-    /// the pseudo-wind plus the gust, and its variance `P_WW + P_GG + 2 P_WG` per axis.
+    /// With `wind_gust_ne.std` and `aero_pitch_moment_mean_std_radps2` at 0 (calm air) the
+    /// gust and pitch-mean states stay at zero with zero variance through predictions and
+    /// updates (`Transition::apply` leaves them out on that ground); with a gust, the wind
+    /// the filter reports is the pseudo-wind plus the gust, and its variance
+    /// `P_WW + P_GG + 2 P_WG` per axis.
     #[test]
     fn the_gust_states_are_inert_in_calm_air_and_add_to_the_wind_in_turbulence() {
         let m = model();
@@ -1111,9 +1125,10 @@ mod tests {
         }
         calm.update_nav(&nav);
         assert_eq!(calm.gust_ne_mps, Vector2::zeros());
+        assert_eq!(calm.pitch_moment_mean_radps2.to_bits(), 0f64.to_bits());
         for i in 0..ix::N {
-            for k in 0..2 {
-                assert_eq!(calm.p[(ix::GUST + k, i)].to_bits(), 0f64.to_bits());
+            for k in [ix::GUST, ix::GUST + 1, ix::PITCH_MEAN] {
+                assert_eq!(calm.p[(k, i)].to_bits(), 0f64.to_bits());
             }
         }
         let rough = AirDataTuning::for_turbulence(crate::Turbulence::Light);
@@ -1136,6 +1151,67 @@ mod tests {
         }
         // The update correlates the mean and the gust (one velocity sees their sum).
         assert!(f.p[(ix::WIND, ix::GUST)] < 0.0);
+    }
+
+    /// `Transition::apply` equals `Phi P Phi'` with the gust and the pitch mean each on or off,
+    /// held or reverting biases, for a `P` whose rows and columns of the states that are off
+    /// are zero (as the filter keeps them; the test above).
+    #[test]
+    fn transition_apply_is_phi_p_phi_transpose_with_each_optional_block_on_or_off() {
+        let m = model();
+        for (gust_std, mean_std, reverts) in (0..8).map(|k| (k & 1, k & 2, k & 4)) {
+            let mut f = filter(&m);
+            f.tuning.wind_gust_ne.std = if gust_std > 0 { 0.7 } else { 0.0 };
+            f.tuning.aero_pitch_moment_mean_std_radps2 = if mean_std > 0 { 0.1 } else { 0.0 };
+            f.tuning.aero_bias_reverts = reverts > 0;
+            let c = f.quat_ned_body.to_rotation_matrix().into_inner();
+            let big_f = f.jacobian(&m, &c);
+            let k_air = Matrix3::from_fn(|i, j| big_f[(ix::VEL + i, AIR_MASS[j])]);
+            let dd = big_f.fixed_view::<9, 9>(0, 0).into_owned();
+            let transition = Transition::new(dd, &k_air, 0.02, &f.tuning);
+            let phi = transition.matrix();
+            let mut p = ErrorCovariance::from_fn(|i, j| 1e-3 * ((i * 7 + j * 3) % 11) as f64);
+            p = 0.5 * (p + p.transpose()) + ErrorCovariance::identity();
+            let mut off = vec![];
+            if gust_std == 0 {
+                off.extend([ix::GUST, ix::GUST + 1]);
+            }
+            if mean_std == 0 {
+                off.push(ix::PITCH_MEAN);
+            }
+            for k in off {
+                p.row_mut(k).fill(0.0);
+                p.column_mut(k).fill(0.0);
+            }
+            let mut applied = p;
+            transition.apply(&mut applied);
+            let err = (applied - phi * p * phi.transpose()).abs().max();
+            assert!(
+                err < 1e-12,
+                "gust {gust_std}, mean {mean_std}, reverts {reverts}: {err}"
+            );
+        }
+    }
+
+    /// The model is driven with the pitch moment's mean added to `M_b` (3.46), and the
+    /// estimate reports that sum.
+    #[test]
+    fn the_pitch_moment_mean_adds_to_m_b() {
+        let m = model();
+        let mut f = filter(&m);
+        f.tuning.aero_pitch_moment_mean_std_radps2 = 0.1;
+        f.pitch_moment_mean_radps2 = 0.05;
+        let mut g = f.clone();
+        g.pitch_moment_mean_radps2 = 0.0;
+        g.aero_bias[ix::AERO_MOMENT + 1 - ix::AERO_FORCE] += 0.05;
+        assert!((f.estimate().aero_bias - g.estimate().aero_bias).norm() < 1e-15);
+        let u = m.u_trim + Inputs::new(0.02, -0.01, 0.01, 100.0);
+        f.predict(&m, &u, 0.02);
+        g.predict(&m, &u, 0.02);
+        assert!((f.omega_radps - g.omega_radps).norm() < 1e-15);
+        assert!((f.v_body_mps - g.v_body_mps).norm() < 1e-15);
+        // The mean is held; the Gauss-Markov part is held too here (calm default).
+        assert_eq!(f.pitch_moment_mean_radps2.to_bits(), 0.05f64.to_bits());
     }
 
     /// With a correlated share s, `b_att` starts with s times Filter 1's attitude covariance;
@@ -1359,7 +1435,7 @@ mod tests {
                 &f.omega_radps,
                 &f.quat_ned_body,
                 &u,
-                &f.aero_bias,
+                &f.aero_bias_total(),
             );
             nav.f_body_mps2
                 - (x_dot.fixed_rows::<3>(0) - gravity_body_mps2(e.phi_rad, e.theta_rad)

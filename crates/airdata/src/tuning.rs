@@ -329,7 +329,8 @@ impl AirDataTuning {
     /// Light: gusts of about 1 m/s changing within seconds (the Dryden intensities at a few
     /// hundred metres are 0.5-1 m/s with scale lengths that the aircraft crosses in 10-20 s).
     /// The horizontal air mass is a slowly wandering mean (`wind_ne`, 0.1 m/s, 50 s) plus a
-    /// gust that reverts to it (`wind_gust_ne`, 1.4 m/s, 5 s; see `airdata_filter`). Chosen
+    /// gust that reverts to it (`wind_gust_ne`, 1 m/s, 5 s, see `airdata_filter`; 1.4 m/s in
+    /// the measurements of this paragraph and the next four, until the pitch mean). Chosen
     /// on six simulated flights in light turbulence (`tuning/`: seeds and winds no bundled
     /// flight uses) against the previous light preset, one random-walk wind of 1.1 m/s, 4.3
     /// s: mean RMS V 0.80 -> 0.68 m/s, wind 0.75 -> 0.64 m/s, alpha 0.53 -> 0.53 deg, beta
@@ -361,8 +362,9 @@ impl AirDataTuning {
     /// With the air mass's reversion coupled to the air-relative velocity (`airdata_filter`), the
     /// six now read RMS V 0.67 m/s, alpha 0.67 deg, beta
     /// 0.84 deg, wind 0.55 m/s north and 0.53 m/s east, worst entry 99.3%. The gust measured
-    /// again keeps 1.4 m/s over 5 s: of 1 and 1.4 m/s over 5 and 10 s, 0.8 m/s over 16 s and
-    /// 2 m/s over 5 s, only it and 2 m/s (RMS V 0.75 m/s) hold every entry at 99%. With the
+    /// again then kept 1.4 m/s over 5 s (1 m/s since the pitch mean, below): of 1 and 1.4 m/s
+    /// over 5 and 10 s, 0.8 m/s over 16 s and 2 m/s over 5 s, only it and 2 m/s (RMS V 0.75
+    /// m/s) held every entry at 99%. With the
     /// coupling the specific-force update measures better on the six (with
     /// `model_parameter_error_tau_s` 5 s: V 0.66 m/s, alpha 0.53 deg, beta 0.74 deg, worst
     /// 99.1%) but not on the flights kept for validation: the bundled Ultra Stick flight's
@@ -407,7 +409,7 @@ impl AirDataTuning {
     /// mean, next, takes it up.
     ///
     /// The pitch moment's constant mean (`aero_pitch_moment_mean_std_radps2` 0.1 rad/s^2,
-    /// thesis (3.46)). With reverting biases, a constant pitch offset has nowhere to go but
+    /// thesis (3.46): the model's pitch bias is `M_mean + M_b`). With reverting biases, a constant pitch offset has nowhere to go but
     /// an angle-of-attack offset, and the lift balance turns that into an airspeed offset. On
     /// the six flights each one's mean V error followed its elevator reading's offset from
     /// the identification flight's (the simulator draws the surface sensors' bias, 0.1 deg,

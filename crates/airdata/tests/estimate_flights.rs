@@ -166,7 +166,8 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
 /// - An optimal linear filter on an idealised version of this problem
 ///   (`tuning/turbulence_bound.py`: the exact linear model, the simulator's Dryden gusts,
 ///   the model's error as a stationary process with the spectrum measured against the calm
-///   twin of this flight, white sensors, no sensor offsets) would reach 0.36 m/s.
+///   twin of this flight, white sensors, no sensor offsets) would reach 0.36 m/s, and 0.39
+///   m/s with the elevator reading's offset as a state (`--surface-offset`).
 #[test]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     let cfg = EstimatorConfig {
