@@ -244,6 +244,9 @@ const _: () = assert!(
 /// Width of that block: `[b_Aero (6), G_NE (2), M_mean (1)]`.
 const BIAS_BLOCK: usize = ix::N - ix::AERO_FORCE;
 
+/// Index of `M_b` within `b_Aero` (the slot the pitch moment's mean adds to).
+const M_B_SLOT: usize = ix::AERO_MOMENT + 1 - ix::AERO_FORCE;
+
 /// `Phi = exp(F dt)` of Filter 2, by blocks. F couples the dynamic states
 /// `d = [dV_B, d_omega, eps]` (9) among themselves, to the aero biases (through
 /// `E = [I 0; 0 I; 0 0]`) and, with the gust coupling, to the vertical wind and the gust
@@ -392,24 +395,26 @@ impl Transition {
     /// `A Phi'` needs a full product only for the dynamic block, `A_d Phi_d'`. The rest is
     /// `A_d D` (the dynamic rows of the other columns), its transpose, and `D P D`.
     fn apply(&self, p: &mut ErrorCovariance) {
-        let diag = self.diagonal();
-        let mut rows_d =
-            self.phi_dd * p.fixed_view::<9, { ix::N }>(0, 0) + self.phi_dw * p.row(ix::WIND + 2);
         // The bias block's columns that can be non-zero: the gust's and the pitch mean's only
         // where they are on (the mean is the last, so with it on the gust's columns come too).
         match (self.pitch_mean_active, self.gust_active) {
-            (true, _) => self.add_bias_columns::<BIAS_BLOCK>(p, &mut rows_d),
-            (false, true) => self.add_bias_columns::<{ BIAS_BLOCK - 1 }>(p, &mut rows_d),
-            (false, false) => self.add_bias_columns::<6>(p, &mut rows_d),
+            (true, _) => self.apply_over::<BIAS_BLOCK>(p),
+            (false, true) => self.apply_over::<{ BIAS_BLOCK - 1 }>(p),
+            (false, false) => self.apply_over::<6>(p),
         }
+    }
+
+    /// [`Transition::apply`] with the first `K` columns of the bias block in the products.
+    fn apply_over<const K: usize>(&self, p: &mut ErrorCovariance) {
+        let diag = self.diagonal();
+        let phi_da = self.phi_da.fixed_columns::<K>(0);
+        let rows_d = self.phi_dd * p.fixed_view::<9, { ix::N }>(0, 0)
+            + self.phi_dw * p.row(ix::WIND + 2)
+            + phi_da * p.fixed_view::<K, { ix::N }>(ix::AERO_FORCE, 0);
         // A_d Phi_d', the dynamic block.
-        let mut dd = rows_d.fixed_columns::<9>(0) * self.phi_dd.transpose()
-            + rows_d.column(ix::WIND + 2) * self.phi_dw.transpose();
-        match (self.pitch_mean_active, self.gust_active) {
-            (true, _) => self.add_bias_block::<BIAS_BLOCK>(&rows_d, &mut dd),
-            (false, true) => self.add_bias_block::<{ BIAS_BLOCK - 1 }>(&rows_d, &mut dd),
-            (false, false) => self.add_bias_block::<6>(&rows_d, &mut dd),
-        }
+        let dd = rows_d.fixed_columns::<9>(0) * self.phi_dd.transpose()
+            + rows_d.column(ix::WIND + 2) * self.phi_dw.transpose()
+            + rows_d.fixed_columns::<K>(ix::AERO_FORCE) * phi_da.transpose();
         p.fixed_view_mut::<9, { ix::N }>(0, 0).copy_from(&rows_d);
         for (k, s) in diag.iter().enumerate() {
             p.row_mut(9 + k).scale_mut(*s);
@@ -419,22 +424,6 @@ impl Transition {
         let d_rest = p.fixed_view::<9, { ix::N - 9 }>(0, 9).transpose();
         p.fixed_view_mut::<{ ix::N - 9 }, 9>(9, 0)
             .copy_from(&d_rest);
-    }
-
-    /// `A_d += Phi_{d,bias} P_{bias,:}` over the first `K` bias-block columns.
-    fn add_bias_columns<const K: usize>(
-        &self,
-        p: &ErrorCovariance,
-        rows_d: &mut SMatrix<f64, 9, { ix::N }>,
-    ) {
-        *rows_d +=
-            self.phi_da.fixed_columns::<K>(0) * p.fixed_view::<K, { ix::N }>(ix::AERO_FORCE, 0);
-    }
-
-    /// `(A_d Phi_d')_dd += A_{d,bias} Phi_{d,bias}'` over the first `K` bias-block columns.
-    fn add_bias_block<const K: usize>(&self, rows_d: &SMatrix<f64, 9, { ix::N }>, dd: &mut Dyn9) {
-        *dd += rows_d.fixed_columns::<K>(ix::AERO_FORCE)
-            * self.phi_da.fixed_columns::<K>(0).transpose();
     }
 
     /// The full Phi (for tests).
@@ -882,7 +871,7 @@ impl AirDataFilter {
     /// mean added to `M_b` (3.46).
     fn aero_bias_total(&self) -> SVector<f64, 6> {
         let mut b = self.aero_bias;
-        b[ix::AERO_MOMENT + 1 - ix::AERO_FORCE] += self.pitch_moment_mean_radps2;
+        b[M_B_SLOT] += self.pitch_moment_mean_radps2;
         b
     }
 
@@ -1203,7 +1192,7 @@ mod tests {
         f.pitch_moment_mean_radps2 = 0.05;
         let mut g = f.clone();
         g.pitch_moment_mean_radps2 = 0.0;
-        g.aero_bias[ix::AERO_MOMENT + 1 - ix::AERO_FORCE] += 0.05;
+        g.aero_bias[M_B_SLOT] += 0.05;
         assert!((f.estimate().aero_bias - g.estimate().aero_bias).norm() < 1e-15);
         let u = m.u_trim + Inputs::new(0.02, -0.01, 0.01, 100.0);
         f.predict(&m, &u, 0.02);
