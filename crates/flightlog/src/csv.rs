@@ -191,6 +191,17 @@ fn check_header(file: &Path, names: &[String]) -> Result<(), FlightLogError> {
 /// [`CsvRows::next_rows`] (memory holds one record and the rows asked for). All layout and
 /// cell checks, none on time, in one pass: the first problem in reading order (row, then
 /// column) is the one reported.
+/// How a CSV file is compressed (by its name: `.csv`, `.csv.gz`, `.csv.zst`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Compression {
+    /// Plain text.
+    None,
+    /// gzip (RFC 1952), through flate2's pure-Rust backend.
+    Gzip,
+    /// Zstandard, through the zstd crate polars already builds.
+    Zstd,
+}
+
 pub(crate) struct CsvRows {
     records: Records<BufReader<Box<dyn Read + Send>>>,
     names: Vec<String>,
@@ -201,10 +212,22 @@ pub(crate) struct CsvRows {
 }
 
 impl CsvRows {
-    /// Opens `file` and reads its header.
-    pub(crate) fn open(file: &Path) -> Result<Self, FlightLogError> {
+    /// Opens `file`, decompressing it as `compression` says, and reads its header.
+    pub(crate) fn open(file: &Path, compression: Compression) -> Result<Self, FlightLogError> {
         let handle = std::fs::File::open(file).map_err(|e| io_err(file, "reading", e))?;
-        Self::from_reader(file, Box::new(handle))
+        let source: Box<dyn Read + Send> = match compression {
+            Compression::None => Box::new(handle),
+            // Multi-member gzip (several files concatenated, as `cat a.gz b.gz` makes) reads
+            // as one stream, as `zcat` does.
+            Compression::Gzip => Box::new(flate2::read::MultiGzDecoder::new(
+                std::io::BufReader::new(handle),
+            )),
+            Compression::Zstd => Box::new(
+                zstd::stream::read::Decoder::new(handle)
+                    .map_err(|e| io_err(file, "starting the zstd decoder", e))?,
+            ),
+        };
+        Self::from_reader(file, source)
     }
 
     /// As [`CsvRows::open`] on `source`, with `file` the name the errors give.

@@ -51,12 +51,22 @@ pub enum FlightLogError {
         detail: String,
     },
 
-    /// The file name does not end in `.csv` or `.parquet`.
+    /// The file name does not end in `.csv`, `.csv.gz`, `.csv.zst` or `.parquet`.
     #[error(
-        "{}: unsupported file type (expected a .csv or .parquet extension)",
+        "{}: unsupported file type (expected a .csv, .csv.gz, .csv.zst or .parquet extension)",
         .file.display()
     )]
     UnsupportedExtension {
+        /// The offending path.
+        file: PathBuf,
+    },
+
+    /// An output named `.csv.gz` or `.csv.zst`: compressed CSV is read, not written.
+    #[error(
+        "{}: compressed CSV is read but not written; write .csv or .parquet (Parquet is compressed)",
+        .file.display()
+    )]
+    CompressedOutput {
         /// The offending path.
         file: PathBuf,
     },
@@ -333,6 +343,7 @@ impl FlightLogError {
             | E::Polars { file, .. }
             | E::Corrupt { file, .. }
             | E::UnsupportedExtension { file }
+            | E::CompressedOutput { file }
             | E::EmptyFile { file }
             | E::NoRows { file }
             | E::NotText { file, .. }

@@ -2,31 +2,42 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::csv::{self, CsvRows, RawTable};
+use crate::csv::{self, Compression, CsvRows, RawTable};
 use crate::error::FlightLogError;
 use crate::log::FlightLog;
 use crate::mapping::ColumnMapping;
 use crate::meta::{Meta, read_sidecar, write_sidecar};
 use crate::parquet::{self, ParquetRows};
 
-/// The two storage formats of flight-log-v1.
+/// The storage formats of flight-log-v1: CSV (read also gzip- or zstd-compressed, as logs
+/// are often kept) and Parquet.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Format {
-    Csv,
+    Csv(Compression),
     Parquet,
 }
 
+/// The file name's format, by its (case-insensitive) ending: `.csv`, `.csv.gz`, `.csv.zst`
+/// (or `.csv.zstd`), `.parquet`.
 fn format_of(path: &Path) -> Result<Format, FlightLogError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("csv") => Ok(Format::Csv),
-        Some("parquet") => Ok(Format::Parquet),
-        _ => Err(FlightLogError::UnsupportedExtension {
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let stem_nonempty = |suffix: &str| name.len() > suffix.len() && name.ends_with(suffix);
+    if stem_nonempty(".csv") {
+        Ok(Format::Csv(Compression::None))
+    } else if stem_nonempty(".csv.gz") {
+        Ok(Format::Csv(Compression::Gzip))
+    } else if stem_nonempty(".csv.zst") || stem_nonempty(".csv.zstd") {
+        Ok(Format::Csv(Compression::Zstd))
+    } else if stem_nonempty(".parquet") {
+        Ok(Format::Parquet)
+    } else {
+        Err(FlightLogError::UnsupportedExtension {
             file: path.to_path_buf(),
-        }),
+        })
     }
 }
 
@@ -48,8 +59,8 @@ fn finish(path: &Path, raw: RawTable) -> Result<FlightLog, FlightLogError> {
     Ok(log)
 }
 
-/// Reads a flight log, `.csv` or `.parquet` by extension, and its sidecar `NAME.meta.json`
-/// if there is one.
+/// Reads a flight log, `.csv` (or `.csv.gz`, `.csv.zst`) or `.parquet` by extension, and its
+/// sidecar `NAME.meta.json` if there is one.
 ///
 /// Refuses, naming file, row and column where there is one: an empty file, a header without
 /// rows, a file that is not UTF-8 text or not comma separated, a row with more or fewer fields
@@ -111,7 +122,7 @@ impl Rows {
     /// Opens `path`, CSV or Parquet by extension, and reads its header (or schema).
     fn open(path: &Path) -> Result<Self, FlightLogError> {
         Ok(match format_of(path)? {
-            Format::Csv => Self::Csv(CsvRows::open(path)?),
+            Format::Csv(compression) => Self::Csv(CsvRows::open(path, compression)?),
             Format::Parquet => Self::Parquet(ParquetRows::open(path)?),
         })
     }
@@ -280,7 +291,8 @@ impl Iterator for LogChunks {
     }
 }
 
-/// Writes a log, `.csv` or `.parquet` by extension, atomically (see
+/// Writes a log, `.csv` or `.parquet` by extension (compressed CSV is read, not written),
+/// atomically (see
 /// [`crate::write_file_atomic`]), then its sidecar if [`FlightLog::meta`] is set (also
 /// atomically; an existing sidecar is left alone when the log has no metadata).
 ///
@@ -293,7 +305,12 @@ impl Iterator for LogChunks {
 /// [`FlightLogError::Polars`].
 pub fn write(log: &FlightLog, path: &Path) -> Result<(), FlightLogError> {
     match format_of(path)? {
-        Format::Csv => csv::write(log, path)?,
+        Format::Csv(Compression::None) => csv::write(log, path)?,
+        Format::Csv(_) => {
+            return Err(FlightLogError::CompressedOutput {
+                file: path.to_path_buf(),
+            });
+        }
         Format::Parquet => parquet::write(log, path)?,
     }
     if let Some(meta) = log.meta() {
@@ -308,8 +325,19 @@ mod tests {
 
     #[test]
     fn extensions() {
-        assert_eq!(format_of(Path::new("a.csv")).ok(), Some(Format::Csv));
-        assert_eq!(format_of(Path::new("a.CSV")).ok(), Some(Format::Csv));
+        let csv = Some(Format::Csv(Compression::None));
+        assert_eq!(format_of(Path::new("a.csv")).ok(), csv);
+        assert_eq!(format_of(Path::new("a.CSV")).ok(), csv);
+        assert_eq!(
+            format_of(Path::new("a.csv.GZ")).ok(),
+            Some(Format::Csv(Compression::Gzip))
+        );
+        assert_eq!(
+            format_of(Path::new("d/a.csv.zst")).ok(),
+            Some(Format::Csv(Compression::Zstd))
+        );
+        assert!(format_of(Path::new("a.gz")).is_err());
+        assert!(format_of(Path::new(".csv.gz")).is_err());
         assert_eq!(
             format_of(Path::new("dir.x/a.parquet")).ok(),
             Some(Format::Parquet)
@@ -319,5 +347,71 @@ mod tests {
             Err(FlightLogError::UnsupportedExtension { .. })
         ));
         assert!(format_of(Path::new("csv")).is_err());
+    }
+
+    /// A gzip and a zstd copy of a CSV read to the same log, sidecar included, whole and in
+    /// chunks; a corrupt stream is an error naming the file, not a panic or a short log.
+    #[test]
+    fn compressed_csv_reads_as_the_plain_file() {
+        use std::io::Write as _;
+        let dir = std::env::temp_dir().join(format!("aerofit-flightlog-gz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let mut text = String::from("time_s,elevator_rad,rpm\n");
+        for k in 0..500 {
+            let rpm = if k % 10 == 0 {
+                format!("{}", 2000 + k)
+            } else {
+                String::new()
+            };
+            text += &format!(
+                "{},{},{rpm}\n",
+                f64::from(k) * 0.02,
+                0.001 * f64::from(k % 7)
+            );
+        }
+        let plain = dir.join("f.csv");
+        std::fs::write(&plain, &text).expect("write");
+        std::fs::write(dir.join("f.meta.json"), r#"{"aircraft": "x"}"#).expect("write");
+        let gz = dir.join("f.csv.gz");
+        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        enc.write_all(text.as_bytes()).expect("gzip");
+        std::fs::write(&gz, enc.finish().expect("gzip")).expect("write");
+        let zst = dir.join("f.csv.zst");
+        std::fs::write(&zst, zstd::encode_all(text.as_bytes(), 3).expect("zstd")).expect("write");
+
+        let want = read(&plain).expect("plain");
+        for path in [&gz, &zst] {
+            let got = read(path).expect("compressed");
+            assert_eq!(got.len(), 500);
+            assert_eq!(got.column_names(), want.column_names());
+            for name in want.column_names() {
+                let (a, b) = (
+                    want.column(name).expect("col"),
+                    got.column(name).expect("col"),
+                );
+                assert!(
+                    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "{name}"
+                );
+            }
+            assert_eq!(got.meta().and_then(|m| m.aircraft.as_deref()), Some("x"));
+            let rows: usize = LogChunks::open(path, 64)
+                .expect("opens")
+                .map(|c| c.expect("chunk").len())
+                .sum();
+            assert_eq!(rows, 500);
+        }
+        // Cut the gzip stream short: an error naming the file.
+        let bytes = std::fs::read(&gz).expect("read");
+        let cut = dir.join("cut.csv.gz");
+        std::fs::write(&cut, &bytes[..bytes.len() / 2]).expect("write");
+        let err = read(&cut).expect_err("a truncated stream is refused");
+        assert!(err.to_string().contains("cut.csv.gz"), "{err}");
+        // And compressed CSV is not an output.
+        assert!(matches!(
+            write(&want, &dir.join("out.csv.gz")),
+            Err(FlightLogError::CompressedOutput { .. })
+        ));
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -1,5 +1,5 @@
-//! Reads and writes flight-log-v1 (`shared/spec/flight-log-v1.md`), the one input format of
-//! aerofit, as CSV or Parquet, and checks a log against what a command needs.
+//! Reads and writes flight-log-v1 (`flights/FORMAT.md`), the one input format of aerofit, as
+//! CSV (plain, `.csv.gz` or `.csv.zst`) or Parquet, and checks a log against what a command needs.
 //!
 //! A [`FlightLog`] is a table of `f64` columns over a strictly increasing `time_s`; an empty
 //! cell is `NaN`. Column names are the constants in [`columns`]. The reader refuses malformed

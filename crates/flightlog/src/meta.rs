@@ -29,9 +29,19 @@ pub struct Meta {
     pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
-/// `NAME.meta.json` for `NAME.csv` / `NAME.parquet` (the last extension is replaced).
+/// `NAME.meta.json` for `NAME.csv` / `NAME.parquet` (the last extension is replaced), and
+/// for `NAME.csv.gz` / `NAME.csv.zst` (the compression's extension goes too).
 pub fn sidecar_path(log_path: &Path) -> PathBuf {
-    log_path.with_extension("meta.json")
+    let compressed = log_path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| ["gz", "zst", "zstd"].contains(&e.to_ascii_lowercase().as_str()));
+    let base = if compressed {
+        log_path.with_extension("")
+    } else {
+        log_path.to_path_buf()
+    };
+    base.with_extension("meta.json")
 }
 
 /// Reads the sidecar of `log_path` if it exists.
@@ -94,6 +104,10 @@ mod tests {
         assert_eq!(
             sidecar_path(Path::new("x.v2.parquet")),
             PathBuf::from("x.v2.meta.json")
+        );
+        assert_eq!(
+            sidecar_path(Path::new("/a/flight.csv.gz")),
+            PathBuf::from("/a/flight.meta.json")
         );
     }
 }

@@ -1,6 +1,4 @@
-//! The seven JSBSim flights in `shared/flights` load and look like what their README says.
-
-use std::path::{Path, PathBuf};
+//! The twelve JSBSim flights in `flights/jsbsim` load and look like what their README says.
 
 use aerofit_flightlog::{FlightLog, Resample, columns as c, read};
 use approx::assert_abs_diff_eq;
@@ -10,7 +8,7 @@ const DT_TOL_S: f64 = 1e-9;
 const DT_S: f64 = 0.02;
 const GPS_DT_S: f64 = 0.2;
 
-const FLIGHTS: [&str; 7] = [
+const FLIGHTS: [&str; 12] = [
     "c172p_v45_all",
     "c172p_v50_holdout",
     "c172p_v50_mixed_wind5N",
@@ -18,6 +16,11 @@ const FLIGHTS: [&str; 7] = [
     "us25e_v17_all",
     "us25e_v19_mixed_wind3N_turb",
     "us25e_v22_all",
+    "us120_v15_all",
+    "us120_v18_all",
+    "us120_v21_all",
+    "us120_v18_mixed_wind3S_turb",
+    "us120_sweep_v20_13_turns45",
 ];
 
 /// The columns `identify` / `validate` and `estimate` need, longitudinal and lateral.
@@ -47,27 +50,12 @@ const IDENTIFY: &[&str] = &[
     c::GPS_VD,
 ];
 
-fn flights_dir() -> PathBuf {
-    let dir = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/flights"
-    ));
-    assert!(
-        dir.is_dir(),
-        "shared flights folder not found at {} (the workspace must sit beside shared/)",
-        dir.display()
-    );
-    dir.to_path_buf()
-}
-
 fn load(name: &str) -> FlightLog {
-    let p = flights_dir().join(format!("{name}.csv"));
-    assert!(p.is_file(), "missing shared flight {}", p.display());
-    read(&p).unwrap_or_else(|e| panic!("{name}: {e}"))
+    read(&aerofit_testkit::jsbsim_flight(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 #[test]
-fn all_seven_flights_load_and_pass_identify_checks() {
+fn all_twelve_flights_load_and_pass_identify_checks() {
     for name in FLIGHTS {
         let log = load(name);
         let meta = log.meta().unwrap_or_else(|| panic!("{name}: no sidecar"));
