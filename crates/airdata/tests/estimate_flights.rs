@@ -12,7 +12,7 @@ use aerofit_airdata::{
 use aerofit_flightlog::{FlightLog, columns as col};
 use aerofit_model::{Axis, LinearModel, ModelSet};
 use aerofit_sysid::{IdentifyConfig, identify_model};
-use aerofit_testkit::{bundled_flights_dir, shared_flights_dir};
+use aerofit_testkit::{bundled_flights_dir, jsbsim_flight};
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -40,13 +40,13 @@ fn us120_model() -> &'static LinearModel {
 /// The model identified from the JSBSim Cessna's 45 m/s identification flight.
 fn jsbsim_c172_model() -> &'static LinearModel {
     static MODEL: OnceLock<LinearModel> = OnceLock::new();
-    MODEL.get_or_init(|| identify(&shared_flights_dir().join("c172p_v45_all.csv")))
+    MODEL.get_or_init(|| identify(&jsbsim_flight("c172p_v45_all")))
 }
 
 /// The model identified from the JSBSim Cessna's 60 m/s identification flight.
 fn jsbsim_c172_v60_model() -> &'static LinearModel {
     static MODEL: OnceLock<LinearModel> = OnceLock::new();
-    MODEL.get_or_init(|| identify(&shared_flights_dir().join("c172p_v60_all.csv")))
+    MODEL.get_or_init(|| identify(&jsbsim_flight("c172p_v60_all")))
 }
 
 fn schedule(model: &LinearModel) -> ModelSchedule {
@@ -191,13 +191,13 @@ fn light_turbulence_with_wind_meets_the_near_trim_limits() {
 /// no more than a handful of updates rejected.
 #[test]
 fn jsbsim_ultrastick25e_in_light_turbulence_stays_inside_its_bounds() {
-    let model = identify(&shared_flights_dir().join("us25e_v17_all.csv"));
+    let model = identify(&jsbsim_flight("us25e_v17_all"));
     let cfg = EstimatorConfig {
         tuning: AirDataTuning::for_turbulence(Turbulence::Light),
         ..EstimatorConfig::default()
     };
     let (summary, s) = estimate(
-        &read(&shared_flights_dir().join("us25e_v19_mixed_wind3N_turb.csv")),
+        &read(&jsbsim_flight("us25e_v19_mixed_wind3N_turb")),
         &model,
         &cfg,
     );
@@ -300,13 +300,13 @@ fn jsbsim_cessna_meets_its_limits() {
     .expect("a consistent set");
     let set = ModelSchedule::from_set(&set, "c172p set").expect("the set has both axes");
     for (name, schedule) in [
-        ("c172p_v45_all.csv", schedule(jsbsim_c172_model())),
-        ("c172p_v60_all.csv", schedule(jsbsim_c172_v60_model())),
-        ("c172p_v50_holdout.csv", set.clone()),
-        ("c172p_v50_mixed_wind5N.csv", set.clone()),
+        ("c172p_v45_all", schedule(jsbsim_c172_model())),
+        ("c172p_v60_all", schedule(jsbsim_c172_v60_model())),
+        ("c172p_v50_holdout", set.clone()),
+        ("c172p_v50_mixed_wind5N", set.clone()),
     ] {
         let (_, s) = estimate_with(
-            &read(&shared_flights_dir().join(name)),
+            &read(&jsbsim_flight(name)),
             &schedule,
             &EstimatorConfig::default(),
         );

@@ -88,10 +88,12 @@ fn ins_tracks_truth_on_the_bundled_mixed_flight() {
 
 #[test]
 fn ins_tracks_truth_on_an_independent_jsbsim_flight() {
-    check(aerofit_testkit::shared_flights_dir().join("c172p_v50_mixed_wind5N.csv"));
+    check(aerofit_testkit::jsbsim_flight("c172p_v50_mixed_wind5N"));
 }
 
 #[test]
 fn ins_tracks_truth_on_a_jsbsim_flight_with_a_consumer_imu() {
-    check(aerofit_testkit::shared_flights_dir().join("us25e_v19_mixed_wind3N_turb.csv"));
+    check(aerofit_testkit::jsbsim_flight(
+        "us25e_v19_mixed_wind3N_turb",
+    ));
 }

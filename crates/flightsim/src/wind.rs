@@ -343,11 +343,12 @@ struct Turbulence {
 /// of it and w_g down, each from its own forming filter (frozen field: T = L / V).
 ///
 /// # Example
-/// ```ignore
-/// use aerofit_flightsim::{TurbulenceLevel, WindModel};
+/// ```
+/// use aerofit_flightsim::wind::{TurbulenceLevel, WindModel};
 /// let mut wind = WindModel::new(nalgebra::Vector3::new(-3.0, 0.0, 0.0),
 ///                               TurbulenceLevel::Light, 100.0, 0.02, 7);
 /// let w_ned_mps = wind.step(19.0, 0.0);
+/// assert!((w_ned_mps.x + 3.0).abs() < 3.0, "a light gust about the 3 m/s steady wind");
 /// ```
 #[derive(Debug, Clone)]
 pub struct WindModel {

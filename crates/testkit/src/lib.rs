@@ -16,19 +16,30 @@ pub fn bundled_flights_dir() -> PathBuf {
     workspace_root().join("flights")
 }
 
-/// `../shared/flights/`, the independent JSBSim flights beside the workspace.
+/// `flights/jsbsim/`, the independent JSBSim flights bundled with the workspace (Parquet, with
+/// their sidecars; `flights/jsbsim/README.md` says how they were made).
 ///
 /// # Panics
 /// When the folder is absent: tests that need independent data must fail loudly, not pass
-/// silently on a machine without it.
-pub fn shared_flights_dir() -> PathBuf {
-    let dir = workspace_root().join("../shared/flights");
+/// silently on a checkout without it.
+pub fn jsbsim_flights_dir() -> PathBuf {
+    let dir = bundled_flights_dir().join("jsbsim");
     assert!(
         dir.is_dir(),
-        "{} is missing: the JSBSim flights of ../shared/flights are needed by this test",
+        "{} is missing: the bundled JSBSim flights are needed by this test",
         dir.display()
     );
     dir
+}
+
+/// `flights/jsbsim/NAME.parquet`, one bundled JSBSim flight by its name.
+///
+/// # Panics
+/// When the file is absent (see [`jsbsim_flights_dir`]).
+pub fn jsbsim_flight(name: &str) -> PathBuf {
+    let path = jsbsim_flights_dir().join(format!("{name}.parquet"));
+    assert!(path.is_file(), "{} is missing", path.display());
+    path
 }
 
 /// Central-difference Jacobian df/dx at `x` with step `h` per coordinate.
