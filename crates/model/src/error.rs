@@ -106,6 +106,19 @@ pub enum ModelError {
         /// `longitudinal` or `lateral`.
         axis: &'static str,
     },
+    /// The file asks for something this build cannot do faithfully (a non-zero
+    /// `input_delay_s`), so it is refused rather than run without it.
+    #[error("{source_name}: {axis}.{field}: {message}")]
+    NotSupported {
+        /// File the text came from.
+        source_name: String,
+        /// `longitudinal` or `lateral`.
+        axis: &'static str,
+        /// The key.
+        field: &'static str,
+        /// What this build does not do, and what would let it load.
+        message: String,
+    },
     /// A model set breaks the rules of model-file-v1.
     #[error("{source_name}: {message}")]
     Set {

@@ -57,7 +57,9 @@ pub struct AxisModel {
     pub a: Vec<Vec<f64>>,
     /// Input matrix B, row-major rows.
     pub b: Vec<Vec<f64>>,
-    /// Constant bias of x_dot (state units per second).
+    /// Constant bias of x_dot (state units per second); zeros where the file has none (a
+    /// model written by hand from wind-tunnel or textbook derivatives).
+    #[serde(default)]
     pub bias: Vec<f64>,
     /// Cramer-Rao standard errors of `a` (0 for fixed entries).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -155,7 +157,37 @@ impl AxisModel {
         if let Some(bias_std) = &self.bias_std {
             check_vec(bias_std, n, key, "bias_std", source_name)?;
         }
-        Ok(())
+        self.check_no_input_delay(key, m, source_name)
+    }
+
+    /// model-file-v1's optional `input_delay_s` (one per input, seconds): this build does not
+    /// apply delays yet, so only all-zero delays load; a non-zero one is refused rather than
+    /// silently dropped.
+    fn check_no_input_delay(
+        &self,
+        axis: &'static str,
+        n_inputs: usize,
+        source_name: &str,
+    ) -> Result<(), ModelError> {
+        let Some(value) = self.extra.get("input_delay_s") else {
+            return Ok(());
+        };
+        let refuse = |message: String| ModelError::NotSupported {
+            source_name: source_name.to_owned(),
+            axis,
+            field: "input_delay_s",
+            message,
+        };
+        let delays: Vec<f64> = serde_json::from_value(value.clone())
+            .map_err(|e| refuse(format!("expected a list of seconds, one per input: {e}")))?;
+        check_vec(&delays, n_inputs, axis, "input_delay_s", source_name)?;
+        match delays.iter().position(|d| d.abs() > 0.0) {
+            Some(k) => Err(refuse(format!(
+                "{} s on `{}`: this aerofit does not apply input delays yet; set it to 0 to use the model without the delay",
+                delays[k], self.inputs[k]
+            ))),
+            None => Ok(()),
+        }
     }
 }
 
@@ -232,6 +264,29 @@ fn check_vec(
     }
 }
 
+/// How the model's gravity and kinematic terms are meant to be completed when it is used
+/// (a compatible extension of model-file-v1: the key `kinematics`, absent meaning `linear`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kinematics {
+    /// A and B hold the linearised gravity and kinematics at the trim (thesis App. C, the
+    /// thesis's models as they stand); the estimator adds the full gravity and Euler
+    /// kinematics (thesis (3.43), (3.16)) and nothing more.
+    Linear,
+    /// A and B were identified with the gravity, Euler-kinematic and rate-velocity terms
+    /// beyond the linear ones as a known forcing; the estimator adds all of them.
+    Nonlinear,
+}
+
+impl std::fmt::Display for Kinematics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Nonlinear => "nonlinear",
+            Self::Linear => "linear",
+        })
+    }
+}
+
 /// The airspeed range the model was identified over.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Envelope {
@@ -276,8 +331,13 @@ pub struct LinearModel {
     /// Lateral-directional axis, if identified.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lateral: Option<AxisModel>,
-    /// Airspeed envelope seen in the identification data.
-    pub envelope: Envelope,
+    /// Airspeed envelope seen in the identification data; `None` where the file has none
+    /// (a model written by hand): nothing is then flagged as outside it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub envelope: Option<Envelope>,
+    /// How the kinematics complete the model (absent: [`Kinematics::Linear`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kinematics: Option<Kinematics>,
     /// Fit metrics on the identification data.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fit: Option<Value>,
@@ -299,14 +359,21 @@ impl LinearModel {
             trim,
             longitudinal: None,
             lateral: None,
-            envelope: Envelope {
+            envelope: Some(Envelope {
                 airspeed_mps: envelope_airspeed_mps,
                 extra: Map::new(),
-            },
+            }),
+            kinematics: None,
             fit: None,
             provenance: Provenance::default(),
             extra: Map::new(),
         }
+    }
+
+    /// How the kinematics complete this model ([`Kinematics::Linear`] when the file does not
+    /// say).
+    pub fn kinematics(&self) -> Kinematics {
+        self.kinematics.unwrap_or(Kinematics::Linear)
     }
 
     /// Parses and checks a model file's text; `source_name` names it in errors.
@@ -316,12 +383,15 @@ impl LinearModel {
     pub fn from_json_str(text: &str, source_name: &str) -> Result<Self, ModelError> {
         let value: Value = serde_json::from_str(text).map_err(|e| parse_err(&e, source_name))?;
         check_header(&value, FORMAT_LINEAR_MODEL, source_name)?;
-        let model: Self = serde_json::from_value(value).map_err(|e| ModelError::Parse {
+        let has_bias = |axis: Axis| value.get(axis.key()).and_then(|a| a.get("bias")).is_some();
+        let biases_given = [has_bias(Axis::Longitudinal), has_bias(Axis::Lateral)];
+        let mut model: Self = serde_json::from_value(value).map_err(|e| ModelError::Parse {
             source_name: source_name.to_owned(),
             line: 0,
             column: 0,
             message: e.to_string(),
         })?;
+        model.fill_absent_biases(biases_given);
         model.check(source_name)?;
         Ok(model)
     }
@@ -334,6 +404,36 @@ impl LinearModel {
     pub fn to_json_string(&self) -> Result<String, ModelError> {
         self.check("model to be written")?;
         Ok(serde_json::to_string_pretty(self).expect("invariant: a checked model serialises"))
+    }
+
+    /// An axis given without `bias` (`given` false, per axis, longitudinal first) gets a zero
+    /// bias of its state count: model-file-v1 makes `bias` optional. A `bias` given empty stays
+    /// empty and is refused by the shape check.
+    fn fill_absent_biases(&mut self, given: [bool; 2]) {
+        for (axis, given) in [&mut self.longitudinal, &mut self.lateral]
+            .into_iter()
+            .zip(given)
+        {
+            if let Some(axis) = axis
+                && !given
+            {
+                axis.bias = vec![0.0; axis.states.len()];
+            }
+        }
+    }
+
+    /// The airspeed envelope `[low, high]` \[m/s\], or `None` when the model has none.
+    pub fn envelope_airspeed_mps(&self) -> Option<[f64; 2]> {
+        self.envelope.as_ref().map(|e| e.airspeed_mps)
+    }
+
+    /// `envelope 17.50 to 21.00 m/s`, or `envelope unknown` for a model without one: the
+    /// phrase reports and messages use.
+    pub fn envelope_phrase(&self) -> String {
+        match self.envelope_airspeed_mps() {
+            Some([low, high]) => format!("envelope {low:.2} to {high:.2} m/s"),
+            None => "envelope unknown (the model file has none)".to_owned(),
+        }
     }
 
     /// The axis model, if present.
@@ -396,11 +496,12 @@ impl LinearModel {
                 names: missing,
             });
         }
-        let [low, high] = self.envelope.airspeed_mps;
-        if !(low.is_finite() && high.is_finite() && low > 0.0 && low <= high) {
+        if let Some([low, high]) = self.envelope_airspeed_mps()
+            && !(low.is_finite() && high.is_finite() && low > 0.0 && low <= high)
+        {
             return Err(ModelError::Envelope {
                 source_name: source_name.to_owned(),
-                found: self.envelope.airspeed_mps,
+                found: [low, high],
             });
         }
         Ok(())
@@ -542,5 +643,63 @@ mod tests {
             matches!(err, ModelError::Parse { line, .. } if line > 0),
             "{err}"
         );
+    }
+
+    /// A model written by hand from textbook derivatives: only the keys model-file-v1 requires.
+    const HAND_WRITTEN: &str = r#"{
+  "format": "aerofit-linear-model", "schema_version": 1, "aircraft": "textbook",
+  "trim": {"airspeed_mps": 20.0, "v_mps": 0.0, "phi_rad": 0.0,
+           "aileron_rad": 0.0, "rudder_rad": 0.0},
+  "lateral": {
+    "states": ["v_mps", "p_radps", "r_radps", "phi_rad"], "inputs": ["aileron_rad", "rudder_rad"],
+    "a": [[-0.6,1.9,-18.6,9.8],[-1.2,-7.7,0.3,0.0],[0.4,-0.4,-1.7,0.0],[0.0,1.0,0.08,0.0]],
+    "b": [[1.6,2.2],[66.0,-2.9],[-0.3,-12.5],[0.0,0.0]]
+  }
+}"#;
+
+    #[test]
+    fn a_model_with_only_the_required_keys_loads_with_zero_bias_and_no_envelope() {
+        let model = LinearModel::from_json_str(HAND_WRITTEN, "hand.json").expect("loads");
+        let lat = model.lateral.as_ref().expect("lateral");
+        assert_eq!(lat.bias_vector(), DVector::zeros(4));
+        assert!(lat.a_std.is_none() && model.fit.is_none());
+        assert_eq!(model.envelope_airspeed_mps(), None);
+        assert!(model.envelope_phrase().contains("unknown"));
+        // Written back, it stays without an envelope and reads the same.
+        let text = model.to_json_string().expect("valid");
+        assert!(!text.contains("envelope"), "{text}");
+        assert_eq!(
+            LinearModel::from_json_str(&text, "t").expect("parses"),
+            model
+        );
+    }
+
+    #[test]
+    fn a_bias_given_empty_is_refused_not_taken_as_absent() {
+        let text = HAND_WRITTEN.replace("[0.0,0.0]]\n  }", "[0.0,0.0]], \"bias\": []\n  }");
+        assert_ne!(text, HAND_WRITTEN, "the edit applies");
+        let err = LinearModel::from_json_str(&text, "m.json").expect_err("refused");
+        assert!(
+            matches!(err, ModelError::Shape { field: "bias", .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_nonzero_input_delay_is_refused_and_a_zero_one_loads() {
+        let with = |delays: &str| {
+            HAND_WRITTEN.replace(
+                "[0.0,0.0]]\n  }",
+                &format!("[0.0,0.0]], \"input_delay_s\": {delays}\n  }}"),
+            )
+        };
+        assert!(LinearModel::from_json_str(&with("[0.0, 0.0]"), "m.json").is_ok());
+        let err = LinearModel::from_json_str(&with("[0.0, 0.05]"), "m.json").expect_err("refused");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("input_delay_s") && msg.contains("rudder_rad"),
+            "{msg}"
+        );
+        assert!(LinearModel::from_json_str(&with("[0.0]"), "m.json").is_err());
     }
 }

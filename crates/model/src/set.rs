@@ -122,9 +122,9 @@ impl ModelSet {
     }
 
     /// Checks everything model-file-v1 asks of a set: at least one model, each a valid
-    /// model with both axes; one aircraft; the same states and inputs in every model; trims
-    /// sorted and distinct; envelopes that meet or overlap (unless gaps are allowed); a known
-    /// schedule.
+    /// model with both axes; one aircraft and one kinematics; the same states and inputs in
+    /// every model; trims sorted and distinct; envelopes that meet or overlap (unless gaps
+    /// are allowed); a known schedule.
     ///
     /// # Errors
     /// [`ModelError::Set`] naming the models involved.
@@ -172,6 +172,14 @@ impl ModelSet {
                     m.aircraft, names[0], first.aircraft
                 ));
             }
+            if m.kinematics() != first.kinematics() {
+                return fail(format!(
+                    "{name} was identified with {} kinematics, {} with {}: a set's models are completed one way (identify them with the same --kinematics)",
+                    m.kinematics(),
+                    names[0],
+                    first.kinematics()
+                ));
+            }
             for axis in [Axis::Longitudinal, Axis::Lateral] {
                 let (a, b) = (m.axis(axis), first.axis(axis));
                 if let (Some(a), Some(b)) = (a, b)
@@ -204,10 +212,14 @@ impl ModelSet {
                     names[k + 1]
                 ));
             }
-            let (top, bottom) = (
-                pair[0].envelope.airspeed_mps[1],
-                pair[1].envelope.airspeed_mps[0],
-            );
+            // A model without an envelope (written by hand) cannot be checked for a gap: the
+            // estimator flags nothing outside an unknown envelope.
+            let (Some([_, top]), Some([bottom, _])) = (
+                pair[0].envelope_airspeed_mps(),
+                pair[1].envelope_airspeed_mps(),
+            ) else {
+                continue;
+            };
             if bottom > top && !self.allow_envelope_gaps {
                 return fail(format!(
                     "{}'s envelope ends at {top:.2} m/s and {}'s starts at {bottom:.2} m/s: the envelopes must meet or overlap (identify a trim in between, fly wider around these, or allow the gap)",
