@@ -48,9 +48,10 @@ pub enum IdentifyError {
     /// The flight data is unusable (missing columns, bad values): bad input.
     #[error(transparent)]
     FlightLog(#[from] aerofit_flightlog::FlightLogError),
-    /// An input was not moved enough to identify its derivatives.
+    /// An input was not moved enough, against the noise of its reading, to identify its
+    /// derivatives.
     #[error(
-        "{axis}: {input} has {rms:.2} {unit} RMS about trim in its most active maneuver; {advice}"
+        "{axis}: {input} has {rms:.3} {unit} RMS about trim in its most active maneuver against {noise:.3} {unit} of noise in its reading; below {snr} times its noise the input's errors bias its derivatives by more than 10% (errors in variables): {advice}"
     )]
     NoExcitation {
         /// `longitudinal` or `lateral`.
@@ -59,6 +60,10 @@ pub enum IdentifyError {
         input: String,
         /// Its largest RMS perturbation over one maneuver, in `unit`.
         rms: f64,
+        /// The noise standard deviation of the input as fitted (after smoothing), in `unit`.
+        noise: f64,
+        /// The smallest ratio of RMS to noise accepted.
+        snr: f64,
         /// `deg`, `rpm` or `N`.
         unit: &'static str,
         /// What input would do.
@@ -74,10 +79,8 @@ pub enum IdentifyError {
         /// The flights searched.
         files: Vec<String>,
     },
-    /// No quiet trim segment before the first input.
-    #[error(
-        "{file}: no quiet segment of at least 2 s before the first input to take the trim from (give --trim-window T0:T1)"
-    )]
+    /// The trim window given holds too few samples to average.
+    #[error("{file}: the trim window holds under 10 samples; give a longer --trim-window T0:T1")]
     NoTrim {
         /// The flight.
         file: String,

@@ -1,14 +1,19 @@
 //! Identifying one axis from flights: trim, maneuvers, equation-error start, output error.
 
+use crate::inputs::{HoldChoice, InputTreatment, SmoothingChoice, interval_value, treat_inputs};
+use crate::kinematics::{
+    KinematicTrim, Kinematics, forcing, forcing_names, with_forcing, with_forcing_gains,
+};
 use crate::prepare::{
-    AxisSignals, SegmentConfig, Window, auto_trim_window, axis_signals, median_dt, split_maneuvers,
-    window_of_times,
+    AxisSignals, MIN_QUIET_S, SegmentConfig, Window, auto_trim_window, axis_signals, median_dt,
+    split_maneuvers, window_of_times,
 };
 use crate::stats::{OutputMetrics, output_metrics};
 use crate::{
     IdentifyError, Maneuver, Observer, OeConfig, OeResult, Parameters, Structure, equation_error,
     fit_observed,
 };
+use aerofit_core::AirData;
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, AxisModel};
 use nalgebra::{DMatrix, DVector};
@@ -29,20 +34,21 @@ pub struct IdentifyConfig {
     /// Maneuver windows [s] chosen by hand (applied to every flight); empty splits
     /// automatically by input activity.
     pub windows_s: Vec<(f64, f64)>,
-    /// Smallest RMS surface perturbation over the maneuvers that identifies its derivatives [rad].
-    pub min_surface_rms_rad: f64,
-    /// Smallest RMS rpm perturbation [rev/min].
-    pub min_rpm_rms: f64,
+    /// Smallest ratio of an input's RMS perturbation (in its most active maneuver) to the
+    /// noise of its reading as fitted. Output error takes the inputs as exact; noise of
+    /// standard deviation n on an input moved by s RMS attenuates its derivatives by
+    /// n^2 / (s^2 + n^2) (errors in variables), so 3 keeps that below 10%. Logged commands
+    /// held between samples have no noise, and any motion identifies.
+    pub min_input_snr: f64,
     /// Largest correlation two inputs of an axis may have over the maneuvers before they
     /// are refused as moved together.
     pub max_input_correlation: f64,
-    /// Width of the centred moving average applied twice (a zero-phase triangular filter)
-    /// to the measured inputs [samples]; 1 turns it off. Output error treats the inputs as
-    /// exact, and potentiometer noise of 0.7 deg (the thesis's surface sensor) is as large as
-    /// a doublet's spread over a maneuver, which biases every control derivative towards zero
-    /// (errors in variables); five samples at 50 Hz cut the noise by 2.7 and pass the
-    /// aircraft's modes (-3 dB near 4.5 Hz).
-    pub input_smoothing_samples: usize,
+    /// How each input is taken between samples ([`crate::inputs`]): detected per input by
+    /// default.
+    pub input_hold: HoldChoice,
+    /// Whether each input is smoothed before the fit ([`crate::inputs`]): chosen per input
+    /// by default (none for held commands and noise-free readings).
+    pub input_smoothing: SmoothingChoice,
     /// Fit the accelerometers too: a_x, a_z (longitudinal) and a_y (lateral) as extra
     /// outputs that share the force rows' parameters (they sharpen X_u, X_w, Z_de, Y_v ...).
     pub accel_outputs: bool,
@@ -50,6 +56,9 @@ pub struct IdentifyConfig {
     pub fixed: Vec<EntryValue>,
     /// Entries estimated although the default structure fixes them (at zero start).
     pub freed: Vec<Entry>,
+    /// Whether the gravity and Euler-kinematic terms beyond the linear ones enter as a known
+    /// forcing from the measured attitude and rates ([`crate::kinematics`]).
+    pub kinematics: Kinematics,
 }
 
 /// A model entry by name: `A[row_state, column_state]` or `B[row_state, input]`.
@@ -111,13 +120,14 @@ impl Default for IdentifyConfig {
             oe: OeConfig::default(),
             trim_window_s: None,
             windows_s: Vec::new(),
-            min_surface_rms_rad: 0.2f64.to_radians(),
-            min_rpm_rms: 10.0,
+            min_input_snr: 3.0,
             max_input_correlation: 0.95,
-            input_smoothing_samples: 5,
+            input_hold: HoldChoice::Auto,
+            input_smoothing: SmoothingChoice::Auto,
             accel_outputs: false,
             fixed: Vec::new(),
             freed: Vec::new(),
+            kinematics: Kinematics::Linear,
         }
     }
 }
@@ -209,12 +219,33 @@ pub struct AxisFit {
     pub metrics: Vec<OutputMetrics>,
     /// Maneuvers fitted: (flight index, start [s], end [s]).
     pub windows: Vec<(usize, f64, f64)>,
+    /// Where each flight's trim came from, in flight order.
+    pub trim_sources: Vec<TrimSource>,
+    /// The kinematics the fit was made with.
+    pub kinematics: Kinematics,
+    /// How each flight's inputs were taken between samples and smoothed, in flight order.
+    pub input_treatments: Vec<Vec<InputTreatment>>,
     /// Airspeed range over the maneuvers [m/s].
     pub airspeed_range_mps: [f64; 2],
     /// Things a user should know (correlated parameters, weak excitation).
     pub warnings: Vec<String>,
     /// Correlation matrix of the shared (A, B) parameters, in theta order.
     pub correlation: DMatrix<f64>,
+}
+
+/// The factor by which [`smooth_twice`] of `width` scales white noise: the norm of its
+/// triangular kernel, the box of `width` convolved with itself over `width^2`.
+fn smoothing_noise_gain(width: usize) -> f64 {
+    if width <= 1 {
+        return 1.0;
+    }
+    let w = width as f64;
+    let sum_sq: f64 = (1..=width)
+        .map(|k| (k as f64 / (w * w)).powi(2))
+        .sum::<f64>()
+        * 2.0
+        - (1.0 / w).powi(2);
+    sum_sq.sqrt()
 }
 
 /// Centred moving average of odd width `width`, twice: zero phase, triangular weights.
@@ -236,17 +267,13 @@ pub(crate) fn smooth_twice(x: &[f64], width: usize) -> Vec<f64> {
     pass(&pass(x))
 }
 
-/// The input held over [t_k, t_k+1]: the mean of the samples at its ends.
-///
-/// Surface positions are samples of a continuous signal (the servo moves between log
-/// samples), not values held by the flight computer; holding u_k over the interval would
-/// delay the input by half a sample (10 ms at 50 Hz, 0.07 rad of phase at the short period),
-/// which biases M_q and Z_de. The interval mean is exact to second order for a signal that
-/// is smooth between samples.
-pub(crate) fn interval_input(u: &[f64], k: usize) -> f64 {
-    match u.get(k + 1) {
-        Some(next) => 0.5 * (u[k] + next),
-        None => u[k],
+/// `[V, alpha, beta]` [m/s, rad] as air data.
+pub(crate) fn air_data(v_alpha_beta: &[f64; 3]) -> AirData {
+    let [airspeed_mps, alpha_rad, beta_rad] = *v_alpha_beta;
+    AirData {
+        airspeed_mps,
+        alpha_rad,
+        beta_rad,
     }
 }
 
@@ -261,7 +288,13 @@ pub(crate) fn file_name(log: &FlightLog) -> String {
 
 struct FlightPrep {
     signals: AxisSignals,
+    /// Noise standard deviation of each input as fitted (the raw reading's, times the
+    /// smoothing's white-noise gain), in the input's unit.
+    input_noise: Vec<f64>,
+    /// How each input is taken between samples and smoothed.
+    treatments: Vec<InputTreatment>,
     trim_window: Window,
+    trim_source: TrimSource,
     windows: Vec<Window>,
     /// Accelerometer columns used as extra outputs (empty unless asked for).
     accel: Vec<Vec<f64>>,
@@ -304,17 +337,20 @@ pub(crate) fn maneuver_windows(raw: &AxisSignals, cfg: &IdentifyConfig) -> Vec<W
     }
 }
 
+/// The axis's signals raw and with each input smoothed as its treatment says, and the
+/// treatments.
 pub(crate) fn smoothed_signals(
     axis: Axis,
     log: &FlightLog,
     cfg: &IdentifyConfig,
-) -> Result<(AxisSignals, AxisSignals), IdentifyError> {
+) -> Result<(AxisSignals, AxisSignals, Vec<InputTreatment>), IdentifyError> {
     let raw = axis_signals(axis, log)?;
+    let treatments = treat_inputs(&raw, cfg.input_hold, cfg.input_smoothing);
     let mut smoothed = raw.clone();
-    for u in &mut smoothed.u {
-        *u = smooth_twice(u, cfg.input_smoothing_samples);
+    for (u, tr) in smoothed.u.iter_mut().zip(&treatments) {
+        *u = smooth_twice(u, tr.smoothing_samples);
     }
-    Ok((raw, smoothed))
+    Ok((raw, smoothed, treatments))
 }
 
 fn prepare_flight(
@@ -324,18 +360,34 @@ fn prepare_flight(
 ) -> Result<FlightPrep, IdentifyError> {
     // Trim and maneuver edges come from the raw inputs (smoothing would blur the edges the
     // splitter looks for); the fit uses the smoothed ones.
-    let (raw, signals) = smoothed_signals(axis, log, cfg)?;
-    let trim_window = match cfg.trim_window_s {
-        Some((t0, t1)) => window_of_times(&signals.time_s, t0, t1),
-        None => auto_trim_window(&raw).ok_or_else(|| IdentifyError::NoTrim {
-            file: file_name(log),
-        })?,
+    let (raw, signals, treatments) = smoothed_signals(axis, log, cfg)?;
+    let n_samples = signals.time_s.len();
+    let span_of = |w: Window| (signals.time_s[w.start], signals.time_s[w.end.max(1) - 1]);
+    let (trim_window, trim_source) = match cfg.trim_window_s {
+        Some((t0, t1)) => {
+            let w = window_of_times(&signals.time_s, t0, t1);
+            if w.end <= w.start + 10 {
+                return Err(IdentifyError::NoTrim {
+                    file: file_name(log),
+                });
+            }
+            let (t0_s, t1_s) = span_of(w);
+            (w, TrimSource::Given { t0_s, t1_s })
+        }
+        None => match auto_trim_window(&raw).filter(|w| w.end > w.start + 10) {
+            Some(w) => {
+                let (t0_s, t1_s) = span_of(w);
+                (w, TrimSource::QuietSegment { t0_s, t1_s })
+            }
+            None => (
+                Window {
+                    start: 0,
+                    end: n_samples,
+                },
+                TrimSource::RecordMean,
+            ),
+        },
     };
-    if trim_window.end <= trim_window.start + 10 {
-        return Err(IdentifyError::NoTrim {
-            file: file_name(log),
-        });
-    }
     let windows = maneuver_windows(&raw, cfg);
     let accel = if cfg.accel_outputs {
         let names: Vec<&str> = accel_columns(axis).iter().map(|(n, _)| *n).collect();
@@ -347,12 +399,60 @@ fn prepare_flight(
     } else {
         Vec::new()
     };
+    let input_noise = treatments
+        .iter()
+        .map(|tr| tr.noise * smoothing_noise_gain(tr.smoothing_samples))
+        .collect();
     Ok(FlightPrep {
         signals,
+        input_noise,
+        treatments,
         trim_window,
+        trim_source,
         windows,
         accel,
     })
+}
+
+/// Where a flight's trim came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TrimSource {
+    /// The quiet segment before the first input [s].
+    QuietSegment {
+        /// Start [s].
+        t0_s: f64,
+        /// End [s].
+        t1_s: f64,
+    },
+    /// The window the user gave (`trim_window_s`) [s].
+    Given {
+        /// Start [s].
+        t0_s: f64,
+        /// End [s].
+        t1_s: f64,
+    },
+    /// The mean over the whole record: it has no quiet segment of [`MIN_QUIET_S`] before its
+    /// first input (a record that begins at the input). Each maneuver's initial state and
+    /// bias take up the offset of this trim from the true one.
+    RecordMean,
+}
+
+impl std::fmt::Display for TrimSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::QuietSegment { t0_s, t1_s } => {
+                write!(
+                    f,
+                    "the quiet segment {t0_s:.2}-{t1_s:.2} s before the first input"
+                )
+            }
+            Self::Given { t0_s, t1_s } => write!(f, "the given window {t0_s:.2}-{t1_s:.2} s"),
+            Self::RecordMean => write!(
+                f,
+                "the record's mean (no quiet segment of {MIN_QUIET_S} s before the first input; each maneuver's initial state and bias take up the offset)"
+            ),
+        }
+    }
 }
 
 fn check_uniform(time_s: &[f64], w: Window, dt: f64, file: &str) -> Result<(), IdentifyError> {
@@ -408,6 +508,10 @@ pub fn identify_axis(
     // excited, even though its RMS over all of them is small.
     let mut input_rms = vec![0.0f64; m];
     let mut v_range = [f64::INFINITY, f64::NEG_INFINITY];
+    // Per flight: the air data [V, alpha, beta] and gyro means over its trim window; per
+    // maneuver: its flight and window (for the kinematic forcing, once the trim is known).
+    let mut flight_trims: Vec<([f64; 3], [f64; 3])> = Vec::new();
+    let mut maneuver_spans: Vec<(usize, Window)> = Vec::new();
     for (f, prep) in preps.iter().enumerate() {
         let s = &prep.signals;
         if s.inputs != inputs {
@@ -433,6 +537,15 @@ pub fn identify_axis(
             mean_over(&s.alpha_rad, tw),
             mean_over(&s.beta_rad, tw),
         ];
+        let gyro_mean = |name: &str| flights[f].column(name).map_or(0.0, |x| mean_over(x, tw));
+        flight_trims.push((
+            air_trim,
+            [
+                gyro_mean(aerofit_flightlog::columns::GYRO_X),
+                gyro_mean(aerofit_flightlog::columns::GYRO_Y),
+                gyro_mean(aerofit_flightlog::columns::GYRO_Z),
+            ],
+        ));
         let flight_trim: Vec<f64> = air_trim
             .iter()
             .chain(&z_trim)
@@ -459,7 +572,7 @@ pub fn identify_axis(
                 }
             });
             let u = DMatrix::from_fn(len, m, |k, j| {
-                interval_input(&s.u[j], w.start + k) - u_trim[j]
+                interval_value(&s.u[j], w.start + k, prep.treatments[j].hold) - u_trim[j]
             });
             for (rms, column) in input_rms.iter_mut().zip(u.column_iter()) {
                 *rms = rms.max((column.norm_squared() / len as f64).sqrt());
@@ -468,6 +581,7 @@ pub fn identify_axis(
                 v_range = [v_range[0].min(*v), v_range[1].max(*v)];
             }
             windows.push((f, s.time_s[w.start], s.time_s[w.end - 1]));
+            maneuver_spans.push((f, *w));
             maneuvers.push(Maneuver { dt_s: dt, u, z });
         }
     }
@@ -477,32 +591,33 @@ pub fn identify_axis(
             files: flights.iter().map(file_name).collect(),
         });
     }
+    // The largest noise any flight's reading of each input has.
+    let input_noise: Vec<f64> = (0..m)
+        .map(|j| preps.iter().map(|p| p.input_noise[j]).fold(0.0, f64::max))
+        .collect();
     for (j, name) in inputs.iter().enumerate() {
-        let rms = input_rms[j];
-        let surface = !matches!(*name, "rpm" | "thrust_n");
-        let needed = if surface {
-            cfg.min_surface_rms_rad
-        } else {
-            cfg.min_rpm_rms
-        };
-        if rms < needed {
-            let (shown, unit, advice) = if surface {
+        let (rms, noise) = (input_rms[j], input_noise[j]);
+        if rms <= cfg.min_input_snr * noise || rms == 0.0 {
+            let surface = !matches!(*name, "rpm" | "thrust_n");
+            let (scale, unit, advice) = if surface {
                 (
-                    rms.to_degrees(),
+                    180.0 / std::f64::consts::PI,
                     "deg",
-                    "a doublet or 3-2-1-1 of 3-5 deg is needed",
+                    "a doublet or 3-2-1-1 well above the noise is needed",
                 )
             } else {
                 (
-                    rms,
+                    1.0,
                     if *name == "rpm" { "rpm" } else { "N" },
-                    "a throttle step of a few percent is needed",
+                    "a throttle step well above the noise is needed",
                 )
             };
             return Err(IdentifyError::NoExcitation {
                 axis: axis_key,
                 input: (*name).to_owned(),
-                rms: shown,
+                rms: rms * scale,
+                noise: noise * scale,
+                snr: cfg.min_input_snr,
                 unit,
                 advice,
             });
@@ -554,14 +669,15 @@ pub fn identify_axis(
         ),
     };
     let (mut structure, mut a_fixed, mut b_fixed) = axis_structure(axis, &inputs, theta0, phi0);
+    // Body air velocity at trim from the air data (the lateral trim has no u, w).
+    let uvw0 = air_data(&[
+        trim_of("airspeed_mps"),
+        trim_of("alpha_rad"),
+        trim_of("beta_rad"),
+    ])
+    .uvw();
+    let (u0, w0) = (uvw0.x, uvw0.z);
     if cfg.accel_outputs {
-        // Body air velocity at trim from the air data (the lateral trim has no u, w).
-        let (v0, a0, b0) = (
-            trim_of("airspeed_mps"),
-            trim_of("alpha_rad"),
-            trim_of("beta_rad"),
-        );
-        let (u0, w0) = (v0 * a0.cos() * b0.cos(), v0 * a0.sin() * b0.cos());
         structure.extra_outputs = accel_columns(axis)
             .iter()
             .map(|&(name, row)| crate::ExtraOutput {
@@ -595,19 +711,52 @@ pub fn identify_axis(
             }
         }
     }
+    // The kinematic forcing as pseudo-inputs with fixed unit gains, one per state row; the
+    // accelerometer outputs, which the model predicts through the force rows, have the
+    // forcing's share added to their measurement (specific force excludes gravity and the
+    // kinematic terms, a = x_dot_row - f_row + the linear offsets).
+    let mut fit_structure = structure.clone();
+    if cfg.kinematics == Kinematics::Nonlinear {
+        let forcings: Vec<Vec<[f64; 4]>> = preps
+            .iter()
+            .zip(&flight_trims)
+            .enumerate()
+            .map(|(f, (prep, (air, pqr0)))| {
+                let trim = KinematicTrim {
+                    theta0_rad: theta0,
+                    phi0_rad: phi0,
+                    uvw0_mps: air_data(air).uvw().into(),
+                    pqr0_radps: *pqr0,
+                };
+                forcing(axis, &flights[f], &prep.signals, &trim)
+            })
+            .collect();
+        for (man, &(f, w)) in maneuvers.iter_mut().zip(&maneuver_spans) {
+            let fo = &forcings[f];
+            man.u = with_forcing(&man.u, fo, w.start);
+            for (q, e) in structure.extra_outputs.iter().enumerate() {
+                for k in 0..man.z.nrows() {
+                    man.z[(k, n + q)] += fo[w.start + k][e.row];
+                }
+            }
+        }
+        fit_structure.inputs.extend(forcing_names(axis));
+        b_fixed = with_forcing_gains(&b_fixed);
+    }
     let template = Parameters {
         a: a_fixed,
         b: b_fixed,
         bias: vec![DVector::zeros(n); maneuvers.len()],
         x0: vec![DVector::zeros(n); maneuvers.len()],
     };
-    let ee = equation_error(&structure, &template, &maneuvers);
-    let oe = fit_observed(&structure, &ee, &maneuvers, &cfg.oe, observer).map_err(|source| {
-        IdentifyError::Oe {
-            axis: axis_key,
-            source,
-        }
-    })?;
+    let ee = equation_error(&fit_structure, &template, &maneuvers);
+    let oe =
+        fit_observed(&fit_structure, &ee, &maneuvers, &cfg.oe, observer).map_err(|source| {
+            IdentifyError::Oe {
+                axis: axis_key,
+                source,
+            }
+        })?;
     let p = &oe.params;
     let mut a_std = DMatrix::zeros(n, n);
     let mut b_std = DMatrix::zeros(n, m);
@@ -632,7 +781,7 @@ pub fn identify_axis(
     let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n_out];
     let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n_out];
     for (k, man) in maneuvers.iter().enumerate() {
-        let y = crate::simulate_outputs(&structure, p, k, man);
+        let y = crate::simulate_outputs(&fit_structure, p, k, man);
         for j in 0..n_out {
             z_all[j].extend(man.z.column(j).iter());
             y_all[j].extend(y.column(j).iter());
@@ -647,12 +796,23 @@ pub fn identify_axis(
     let metrics = (0..n_out)
         .map(|j| output_metrics(output_names[j], &z_all[j], &y_all[j]))
         .collect();
-    let (correlation, warnings) = correlations(&oe, structure.n_shared());
+    let (correlation, mut warnings) = correlations(&oe, structure.n_shared());
+    warnings.extend(crate::plausibility::plausibility_warnings(
+        axis,
+        &structure.states,
+        &structure.inputs,
+        &p.a,
+        &a_std,
+        &p.b.columns(0, m).into_owned(),
+        &b_std,
+        u0,
+        w0,
+    ));
     Ok(AxisFit {
         axis,
         trim,
         a: p.a.clone(),
-        b: p.b.clone(),
+        b: p.b.columns(0, m).into_owned(),
         bias,
         a_std,
         b_std,
@@ -660,6 +820,9 @@ pub fn identify_axis(
         equation_error: ee,
         metrics,
         windows,
+        trim_sources: preps.iter().map(|p| p.trim_source.clone()).collect(),
+        kinematics: cfg.kinematics,
+        input_treatments: preps.iter().map(|p| p.treatments.clone()).collect(),
         airspeed_range_mps: v_range,
         warnings,
         correlation,
@@ -669,7 +832,7 @@ pub fn identify_axis(
 }
 
 /// Pitch trim for the lateral kinematics, from the flights' attitude when they have it.
-fn flights_theta_hint(flights: &[FlightLog]) -> Option<f64> {
+pub(crate) fn flights_theta_hint(flights: &[FlightLog]) -> Option<f64> {
     let theta = flights.first()?.column(aerofit_flightlog::columns::THETA)?;
     let n = theta.len().min(250);
     Some(theta[..n].iter().sum::<f64>() / n as f64)
@@ -720,5 +883,28 @@ impl AxisFit {
     /// A trim value of the fit by name.
     pub fn trim_value(&self, name: &str) -> Option<f64> {
         self.trim.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The smoothing's white-noise gain is the norm of its impulse response: smoothing a
+    /// unit impulse gives the kernel itself (5 samples: 0.369, the 2.7-fold noise cut).
+    #[test]
+    fn the_smoothing_noise_gain_is_the_norm_of_its_kernel() {
+        for width in [1usize, 3, 5, 9] {
+            let mut impulse = vec![0.0; 64];
+            impulse[32] = 1.0;
+            let kernel = smooth_twice(&impulse, width);
+            let norm = kernel.iter().map(|h| h * h).sum::<f64>().sqrt();
+            let gain = smoothing_noise_gain(width);
+            assert!(
+                (norm - gain).abs() < 1e-12,
+                "width {width}: {norm} vs {gain}"
+            );
+        }
+        assert!((smoothing_noise_gain(5) - 0.3688).abs() < 1e-4);
     }
 }

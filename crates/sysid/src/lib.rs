@@ -27,8 +27,11 @@ mod discretise;
 mod equation_error;
 mod error;
 mod identify;
+pub mod inputs;
+pub mod kinematics;
 mod model_file;
 mod oe;
+pub mod plausibility;
 pub mod prepare;
 mod sensitivity;
 mod stats;
@@ -38,7 +41,9 @@ mod validate;
 pub use discretise::{Discrete, discretise};
 pub use equation_error::equation_error;
 pub use error::{IdentifyError, OeError};
-pub use identify::{AxisFit, Entry, EntryValue, IdentifyConfig, axis_structure, identify_axis};
+pub use identify::{
+    AxisFit, Entry, EntryValue, IdentifyConfig, TrimSource, axis_structure, identify_axis,
+};
 pub use model_file::{assemble_model, identify_model};
 pub use oe::{
     IterationReport, Maneuver, Observer, OeConfig, OeResult, Silent, StopReason, fit, fit_observed,

@@ -30,6 +30,12 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
         .map(|f| f.airspeed_range_mps[1])
         .fold(f64::NEG_INFINITY, f64::max);
     let mut model = LinearModel::new(aircraft, trim, [low, high]);
+    // The kinematics of the fits (all axes are fitted with the same settings); linear, the
+    // thesis's form, is left unsaid so that such files stay as they were.
+    model.kinematics = fits
+        .iter()
+        .map(|f| f.kinematics)
+        .find(|k| *k == aerofit_model::Kinematics::Nonlinear);
     let mut fit_json = serde_json::Map::new();
     for fit in fits {
         let am = fit.axis_model();
@@ -44,6 +50,16 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
                 "iterations": fit.oe.iterations,
                 "cost_history": fit.oe.cost_history,
                 "r_hat": fit.oe.r_hat.iter().collect::<Vec<_>>(),
+                "trim_sources": fit.trim_sources.iter().map(ToString::to_string).collect::<Vec<_>>(),
+                "inputs": fit.input_treatments.iter().enumerate().flat_map(|(f, ts)| ts.iter().map(move |t| json!({
+                    "flight": f,
+                    "input": t.input,
+                    "hold": t.hold.to_string(),
+                    "smoothing_samples": t.smoothing_samples,
+                    "repeat_share": t.repeat_share,
+                    "sharp_steps": t.sharp_steps,
+                    "noise": t.noise,
+                }))).collect::<Vec<_>>(),
                 "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
                 "warnings": fit.warnings,
                 "correlation": {

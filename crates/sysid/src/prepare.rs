@@ -136,12 +136,16 @@ pub fn axis_signals(axis: Axis, log: &FlightLog) -> Result<AxisSignals, FlightLo
 /// (1.4826 MAD / sqrt 2), insensitive to the steps of a doublet.
 pub fn noise_std(x: &[f64]) -> f64 {
     let mut d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
-    if d.is_empty() {
-        return 0.0;
+    median_of(&mut d).map_or(0.0, |median| 1.4826 * median / std::f64::consts::SQRT_2)
+}
+
+/// The median of `x` (the upper one of an even count), reordering it; `None` when empty.
+pub(crate) fn median_of(x: &mut [f64]) -> Option<f64> {
+    if x.is_empty() {
+        return None;
     }
-    let mid = d.len() / 2;
-    let (_, median, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
-    1.4826 * *median / std::f64::consts::SQRT_2
+    let mid = x.len() / 2;
+    Some(*x.select_nth_unstable_by(mid, f64::total_cmp).1)
 }
 
 /// Smallest input step that counts as a maneuver: 0.5 deg for surfaces, 30 rpm, 5 N.
@@ -253,16 +257,15 @@ pub fn split_maneuvers(signals: &AxisSignals, cfg: &SegmentConfig) -> Vec<Window
 /// Median sample interval [s].
 pub fn median_dt(time_s: &[f64]) -> f64 {
     let mut d: Vec<f64> = time_s.windows(2).map(|w| w[1] - w[0]).collect();
-    if d.is_empty() {
-        return f64::NAN;
-    }
-    let mid = d.len() / 2;
-    *d.select_nth_unstable_by(mid, f64::total_cmp).1
+    median_of(&mut d).unwrap_or(f64::NAN)
 }
+
+/// The shortest quiet lead-in taken as the trim [s].
+pub const MIN_QUIET_S: f64 = 2.0;
 
 /// The trim window: from the start of the flight to 1 s before the first input edge.
 ///
-/// Returns `None` when that leaves under 2 s.
+/// Returns `None` when that leaves under [`MIN_QUIET_S`].
 pub fn auto_trim_window(signals: &AxisSignals) -> Option<Window> {
     let dt = median_dt(&signals.time_s);
     let first_edge = signals
@@ -272,7 +275,7 @@ pub fn auto_trim_window(signals: &AxisSignals) -> Option<Window> {
         .filter_map(|(u, name)| input_edges(u, name).first().copied())
         .min()?;
     let end = first_edge.saturating_sub((1.0 / dt).round() as usize);
-    (end as f64 * dt >= 2.0).then_some(Window { start: 0, end })
+    (end as f64 * dt >= MIN_QUIET_S).then_some(Window { start: 0, end })
 }
 
 /// Window of samples with time in [t0, t1].

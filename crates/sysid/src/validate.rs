@@ -1,7 +1,11 @@
 //! Validation: a model's prediction of a flight it was not fitted to.
 
 use crate::identify::{
-    IdentifyConfig, file_name, interval_input, maneuver_windows, smoothed_signals,
+    IdentifyConfig, air_data, file_name, flights_theta_hint, maneuver_windows, smoothed_signals,
+};
+use crate::inputs::interval_value;
+use crate::kinematics::{
+    KinematicTrim, Kinematics, forcing, forcing_names, with_forcing, with_forcing_gains,
 };
 use crate::prepare::median_dt;
 use crate::stats::{OutputMetrics, output_metrics};
@@ -71,7 +75,7 @@ pub fn validate_axis_traces(
     cfg: &IdentifyConfig,
     initial_state: InitialState,
 ) -> Result<Validation, IdentifyError> {
-    let (raw, signals) = smoothed_signals(axis, log, cfg)?;
+    let (raw, signals, treatments) = smoothed_signals(axis, log, cfg)?;
     let windows = maneuver_windows(&raw, cfg);
     let axis_key = axis.key();
     if windows.is_empty() {
@@ -120,14 +124,44 @@ pub fn validate_axis_traces(
                 dt_s: dt,
                 z: DMatrix::from_fn(len, n, |k, j| signals.z[j][w.start + k] - z_trim[j]),
                 u: DMatrix::from_fn(len, m, |k, j| {
-                    interval_input(&signals.u[input_index[j]], w.start + k) - u_trim[j]
+                    let i = input_index[j];
+                    interval_value(&signals.u[i], w.start + k, treatments[i].hold) - u_trim[j]
                 }),
             }
         })
         .collect();
+    let mut maneuvers = maneuvers;
+    let mut inputs = model.inputs.clone();
+    let mut b = model.b_matrix();
+    if cfg.kinematics == Kinematics::Nonlinear {
+        // The same forcing identification fits with, about the model's trim (its body rates
+        // trim at zero: a gyro bias stays in the measured rates).
+        let trim = |name: &str| trim_of(name).unwrap_or(0.0);
+        let theta0 = trim_of("theta_rad")
+            .or_else(|| flights_theta_hint(std::slice::from_ref(log)))
+            .unwrap_or(0.0);
+        let kin = KinematicTrim {
+            theta0_rad: theta0,
+            phi0_rad: if axis == Axis::Lateral {
+                trim("phi_rad")
+            } else {
+                0.0
+            },
+            uvw0_mps: air_data(&[trim("airspeed_mps"), trim("alpha_rad"), trim("beta_rad")])
+                .uvw()
+                .into(),
+            pqr0_radps: [0.0; 3],
+        };
+        let fo = forcing(axis, log, &signals, &kin);
+        for (man, w) in maneuvers.iter_mut().zip(&windows) {
+            man.u = with_forcing(&man.u, &fo, w.start);
+        }
+        inputs.extend(forcing_names(axis));
+        b = with_forcing_gains(&b);
+    }
     let structure = Structure {
         states: model.states.clone(),
-        inputs: model.inputs.clone(),
+        inputs,
         free_a: Vec::new(),
         free_b: Vec::new(),
         free_bias: vec![0, 1, 2],
@@ -137,7 +171,7 @@ pub fn validate_axis_traces(
     let bias0 = model.bias_vector();
     let start = Parameters {
         a: model.a_matrix(),
-        b: model.b_matrix(),
+        b,
         bias: vec![bias0; maneuvers.len()],
         x0: maneuvers
             .iter()

@@ -1,16 +1,20 @@
-//! Independent data: the JSBSim flights in ../shared/flights, made with a simulator nobody
+//! Independent data: the JSBSim flights in flights/jsbsim, made with a simulator nobody
 //! on the team wrote.
 
 use aerofit_model::Axis;
+use aerofit_sysid::kinematics::Kinematics;
 use aerofit_sysid::{IdentifyConfig, Silent, identify_axis, validate_axis};
 
 fn flight(name: &str) -> aerofit_flightlog::FlightLog {
-    let path = aerofit_testkit::shared_flights_dir().join(name);
+    let path = aerofit_testkit::jsbsim_flight(name);
     aerofit_flightlog::read(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn holdout_theil(id: &[&str], holdout: &str) -> Vec<(String, f64)> {
-    let cfg = IdentifyConfig::default();
+fn holdout_theil(id: &[&str], holdout: &str, kinematics: Kinematics) -> Vec<(String, f64)> {
+    let cfg = IdentifyConfig {
+        kinematics,
+        ..IdentifyConfig::default()
+    };
     let logs: Vec<_> = id.iter().map(|n| flight(n)).collect();
     let hold = flight(holdout);
     let mut out = Vec::new();
@@ -38,7 +42,52 @@ const THEIL_ACCEPT: f64 = 0.3;
 
 #[test]
 fn jsbsim_c172_model_from_45_mps_predicts_the_50_mps_holdout() {
-    for (output, u) in holdout_theil(&["c172p_v45_all.csv"], "c172p_v50_holdout.csv") {
+    for (output, u) in holdout_theil(&["c172p_v45_all"], "c172p_v50_holdout", Kinematics::Linear) {
         assert!(u <= THEIL_ACCEPT, "holdout {output}: Theil U {u:.3}");
+    }
+}
+
+/// The Ultra Stick 120 model from the 18 m/s flight predicts the 18 m/s mixed flight (turns
+/// and doublets in a 3 m/s wind with light Dryden turbulence) on the rates, within issue
+/// 17's line of 0.3. Both flights bank to 20-40 deg between the doublets; with the linear
+/// kinematics the pitch rate's Theil U is 0.48, with the gravity, Euler and rate-velocity
+/// terms beyond the linear ones in the fit and the prediction (`Kinematics::Nonlinear`) 0.17.
+#[test]
+fn jsbsim_us120_model_from_18_mps_predicts_the_turbulent_18_mps_flight_on_the_rates() {
+    for (output, u) in holdout_theil(
+        &["us120_v18_all"],
+        "us120_v18_mixed_wind3S_turb",
+        Kinematics::Nonlinear,
+    ) {
+        if output.ends_with("_radps") {
+            assert!(u <= THEIL_ACCEPT, "holdout {output}: Theil U {u:.3}");
+        }
+    }
+}
+
+/// Issue 17: no identification flight may end in "no convergence". The 15 m/s Ultra Stick
+/// 120 and the 22 m/s Ultra Stick 25e flights, which creep for 30 iterations with the
+/// linear kinematics (the maneuvers bank to 40 deg), converge on both axes with the
+/// nonlinear ones, and fit their rates with Theil U under the acceptance line.
+#[test]
+fn jsbsim_ultra_stick_flights_at_the_envelope_edges_converge_with_nonlinear_kinematics() {
+    let cfg = IdentifyConfig {
+        kinematics: Kinematics::Nonlinear,
+        ..IdentifyConfig::default()
+    };
+    for name in ["us120_v15_all", "us25e_v22_all"] {
+        let log = flight(name);
+        for axis in [Axis::Longitudinal, Axis::Lateral] {
+            let fit = identify_axis(axis, std::slice::from_ref(&log), &cfg, &mut Silent)
+                .unwrap_or_else(|e| panic!("{name} {axis:?}: {e}"));
+            for m in fit.metrics.iter().filter(|m| m.name.ends_with("_radps")) {
+                assert!(
+                    m.theil_u <= THEIL_ACCEPT,
+                    "{name} {}: Theil U {:.3}",
+                    m.name,
+                    m.theil_u
+                );
+            }
+        }
     }
 }
