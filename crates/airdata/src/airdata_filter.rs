@@ -516,7 +516,7 @@ impl AirDataFilter {
     pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
         // Jacobian, and the model's parameter error, at the start of the step.
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
-        let mut f_dd = model.dynamic_jacobian(&c);
+        let mut f_dd = model.dynamic_jacobian(&c, &self.v_body_mps, &self.omega_radps);
         let (k_air, f_vel_att) = self.air_mass_coupling(&c);
         let mut b = f_dd.fixed_view_mut::<3, 3>(ix::VEL, ix::ATT);
         b += f_vel_att;
@@ -671,7 +671,7 @@ impl AirDataFilter {
     fn jacobian(&self, model: &ModelDynamics, c_ned_body: &Matrix3<f64>) -> ErrorCovariance {
         let mut f = ErrorCovariance::zeros();
         f.fixed_view_mut::<9, 9>(0, 0)
-            .copy_from(&model.dynamic_jacobian(c_ned_body));
+            .copy_from(&model.dynamic_jacobian(c_ned_body, &self.v_body_mps, &self.omega_radps));
         let (k_air, f_vel_att) = self.air_mass_coupling(c_ned_body);
         let mut b = f.fixed_view_mut::<3, 3>(ix::VEL, ix::ATT);
         b += f_vel_att;
@@ -1450,13 +1450,13 @@ mod tests {
         h_nav
             .fixed_view_mut::<3, 3>(3, ix::ATT_CORR)
             .fill_with_identity();
+        // The model's specific-force Jacobian, checked here against the finite difference.
+        let (d_vel, d_rate) = m.specific_force_jacobian(&base.v_body_mps, &base.omega_radps);
         let mut h_force = SMatrix::<f64, 3, { ix::N }>::zeros();
-        h_force
-            .fixed_view_mut::<3, 3>(0, ix::VEL)
-            .copy_from(&(m.a_vv + base.omega_radps.cross_matrix()));
+        h_force.fixed_view_mut::<3, 3>(0, ix::VEL).copy_from(&d_vel);
         h_force
             .fixed_view_mut::<3, 3>(0, ix::RATE)
-            .copy_from(&(m.a_vw - base.v_body_mps.cross_matrix()));
+            .copy_from(&d_rate);
         h_force
             .fixed_view_mut::<3, 3>(0, ix::AERO_FORCE)
             .fill_with_identity();

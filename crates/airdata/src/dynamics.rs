@@ -11,9 +11,14 @@
 //!    which are the small-angle gravity terms, are replaced by
 //!    `g_B(phi, theta) - g_B(phi_trim, theta_trim)`;
 //! 3. aerodynamic bias states `b_Aero` added to the six rows (3.44)-(3.49) (held by the filter).
+//! 4. for a model identified with nonlinear kinematics (`kinematics: nonlinear` in its
+//!    file), the rate-velocity product in full: `-(d_omega x dV)` beyond the linear terms
+//!    that `A_VV` and `A_Vw` hold, as the identifier's forcing had it (the model is used
+//!    as it was identified; a thesis-form model's A holds what the data put there).
 //!
 //! $$ \dot V_B = A_{VV}\,\delta V + A_{V\omega}\,\delta\omega + B_V\,\delta U + b_V
-//!    + g_B(\phi,\theta) - g_B(\bar\phi,\bar\theta) + b_{Aero,V} \qquad (3.51) $$
+//!    + g_B(\phi,\theta) - g_B(\bar\phi,\bar\theta) \,[-\,\delta\omega\times\delta V]
+//!    + b_{Aero,V} \qquad (3.51) $$
 //!
 //! $$ \dot\omega = A_{\omega V}\,\delta V + A_{\omega\omega}\,\delta\omega + B_\omega\,\delta U
 //!    + b_\omega + b_{Aero,\omega} \qquad (3.52) $$
@@ -76,8 +81,13 @@ pub struct ModelDynamics {
     pub u_trim: Inputs,
     /// Trim true airspeed \[m/s\] (the scheduling variable).
     pub airspeed_trim_mps: f64,
-    /// Airspeed envelope of the identification data \[m/s\].
-    pub envelope_airspeed_mps: [f64; 2],
+    /// Airspeed envelope of the identification data \[m/s\]; `None` when the model file has
+    /// none (written by hand).
+    pub envelope_airspeed_mps: Option<[f64; 2]>,
+    /// Whether the rate-velocity product beyond its linear terms, `-(d_omega x dV)`, is
+    /// carried: for a model identified with that term as a known forcing (the model file's
+    /// `kinematics: nonlinear`); a thesis-form model has whatever of it the data put into A.
+    pub rate_velocity_product: bool,
 }
 
 /// Which flight-log column each packed input slot reads (None: the model has no such input).
@@ -203,7 +213,8 @@ impl ModelDynamics {
             theta_trim_rad: trim("theta_rad")?,
             u_trim,
             airspeed_trim_mps: trim("airspeed_mps")?,
-            envelope_airspeed_mps: model.envelope.airspeed_mps,
+            envelope_airspeed_mps: model.envelope_airspeed_mps(),
+            rate_velocity_product: model.kinematics() == aerofit_model::Kinematics::Nonlinear,
         };
         dynamics.offset = dynamics.full_state_offset();
         Ok((dynamics, InputColumns(columns)))
@@ -264,14 +275,43 @@ impl ModelDynamics {
     }
 
     /// d(specific force)/d(\[V_B, omega\]) (3x6): `[A_VV + [omega x], A_Vw - [V_B x]]`.
+    /// With the rate-velocity product carried, the state-dependent parts cancel to the
+    /// trim's: `[A_VV + [omega_trim x], A_Vw - [V_trim x]]`.
     pub fn specific_force_jacobian(
         &self,
         v_body_mps: &Vector3<f64>,
         omega_radps: &Vector3<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
+        let (d_vel, d_rate) = self.product_jacobian(v_body_mps, omega_radps);
         (
-            self.a_vv + omega_radps.cross_matrix(),
-            self.a_vw - v_body_mps.cross_matrix(),
+            self.a_vv + omega_radps.cross_matrix() + d_vel,
+            self.a_vw - v_body_mps.cross_matrix() + d_rate,
+        )
+    }
+
+    /// `dw x dV` (with `d` the perturbation from the trim) when the model carries the
+    /// rate-velocity product ([`ModelDynamics::rate_velocity_product`]), else zero: the
+    /// derivative subtracts it. -omega x V_B = -(omega_trim + dw) x (V_trim + dV); A_VV
+    /// and A_Vw hold the linear part, and this is the rest.
+    fn product_term(&self, v_body_mps: &Vector3<f64>, omega_radps: &Vector3<f64>) -> Vector3<f64> {
+        if !self.rate_velocity_product {
+            return Vector3::zeros();
+        }
+        (omega_radps - self.omega_trim_radps).cross(&(v_body_mps - self.v_trim_body_mps))
+    }
+
+    /// d(-(dw x dV))/dV = -[dw x] and d(-(dw x dV))/d omega = [dV x], or zeros.
+    fn product_jacobian(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+    ) -> (Matrix3<f64>, Matrix3<f64>) {
+        if !self.rate_velocity_product {
+            return (Matrix3::zeros(), Matrix3::zeros());
+        }
+        (
+            -(omega_radps - self.omega_trim_radps).cross_matrix(),
+            (v_body_mps - self.v_trim_body_mps).cross_matrix(),
         )
     }
 
@@ -282,11 +322,22 @@ impl ModelDynamics {
     ///
     /// Gravity in body axes is `g_B = C_body_ned g_N`, and with the NED attitude error
     /// `C_true = (I + [eps x]) C_hat`, `d(g_B)/d(eps) = C_body_ned [g_N x]` (C.5); the attitude
-    /// error is driven by the body-rate error, `eps_dot = C_ned_body d_omega` (C.7).
-    pub fn dynamic_jacobian(&self, c_ned_body: &Matrix3<f64>) -> SMatrix<f64, 9, 9> {
+    /// error is driven by the body-rate error, `eps_dot = C_ned_body d_omega` (C.7). A
+    /// carried rate-velocity product `-(d_omega x dV)` adds `-[d_omega x]` to the `V_B`
+    /// column and `[dV x]` to the `omega` column, at the state (`v_body_mps`,
+    /// `omega_radps`).
+    pub fn dynamic_jacobian(
+        &self,
+        c_ned_body: &Matrix3<f64>,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+    ) -> SMatrix<f64, 9, 9> {
+        let (d_vel, d_rate) = self.product_jacobian(v_body_mps, omega_radps);
         let mut f = SMatrix::<f64, 9, 9>::zeros();
-        f.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.a_vv);
-        f.fixed_view_mut::<3, 3>(0, 3).copy_from(&self.a_vw);
+        f.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(self.a_vv + d_vel));
+        f.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(self.a_vw + d_rate));
         f.fixed_view_mut::<3, 3>(3, 0).copy_from(&self.a_wv);
         f.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.a_ww);
         let g_ned = Vector3::new(0.0, 0.0, G0_MPS2);
@@ -319,7 +370,8 @@ impl ModelDynamics {
         let mut x_dot = self.b * u + self.offset;
         let v_dot = self.a_vv * v_body_mps
             + self.a_vw * omega_radps
-            + gravity_body_mps2(phi_rad, theta_rad);
+            + gravity_body_mps2(phi_rad, theta_rad)
+            - self.product_term(v_body_mps, omega_radps);
         let w_dot = self.a_wv * v_body_mps + self.a_ww * omega_radps;
         for k in 0..3 {
             x_dot[k] += v_dot[k];
@@ -355,14 +407,12 @@ impl ModelDynamics {
             .copy_from(&(omega_radps - self.omega_trim_radps));
         let du = u - self.u_trim;
         let airspeed = v_body_mps.norm();
-        let [low, high] = self.envelope_airspeed_mps;
+        // An unknown envelope gives no extrapolation error: nothing is known to lie beyond it.
         let r = extrapolation_scale
-            * if airspeed > high {
-                (airspeed / high).powi(2) - 1.0
-            } else if airspeed < low {
-                1.0 - (airspeed / low).powi(2)
-            } else {
-                0.0
+            * match self.envelope_airspeed_mps {
+                Some([_, high]) if airspeed > high => (airspeed / high).powi(2) - 1.0,
+                Some([low, _]) if airspeed < low => 1.0 - (airspeed / low).powi(2),
+                _ => 0.0,
             };
         let a6 = self.a6();
         let mut var = SVector::<f64, 6>::zeros();
@@ -417,16 +467,11 @@ impl ModelDynamics {
             theta_trim_rad: mix(self.theta_trim_rad, other.theta_trim_rad),
             u_trim: self.u_trim.lerp(&other.u_trim, t),
             airspeed_trim_mps: mix(self.airspeed_trim_mps, other.airspeed_trim_mps),
-            envelope_airspeed_mps: [
-                mix(
-                    self.envelope_airspeed_mps[0],
-                    other.envelope_airspeed_mps[0],
-                ),
-                mix(
-                    self.envelope_airspeed_mps[1],
-                    other.envelope_airspeed_mps[1],
-                ),
-            ],
+            rate_velocity_product: self.rate_velocity_product,
+            envelope_airspeed_mps: match (self.envelope_airspeed_mps, other.envelope_airspeed_mps) {
+                (Some([l0, h0]), Some([l1, h1])) => Some([mix(l0, l1), mix(h0, h1)]),
+                _ => None,
+            },
         }
     }
 }
@@ -449,6 +494,77 @@ mod tests {
         // 90 deg bank: all of gravity along the right wing.
         let g = gravity_body_mps2(std::f64::consts::FRAC_PI_2, 0.0);
         assert!((g - Vector3::new(0.0, G0_MPS2, 0.0)).norm() < 1e-12);
+    }
+
+    /// A model identified with nonlinear kinematics carries the rate-velocity product: far
+    /// from trim, `V_B_dot` has `-(d_omega x dV)` beyond the thesis form, the dynamic
+    /// Jacobian's velocity rows match central differences of the derivative in `V_B` and
+    /// `omega`, and the specific-force Jacobian those of the specific force (whose
+    /// state-dependent kinematic parts then cancel to the trim's).
+    #[test]
+    fn the_rate_velocity_product_and_its_jacobians_match_finite_differences() {
+        let mut model = us120_model();
+        model.kinematics = Some(aerofit_model::Kinematics::Nonlinear);
+        let (d, _) = ModelDynamics::from_model(&model, "us120").unwrap();
+        assert!(d.rate_velocity_product);
+        let (mut thesis_form, _) = ModelDynamics::from_model(&us120_model(), "us120").unwrap();
+        assert!(!thesis_form.rate_velocity_product);
+        let v = d.v_trim_body_mps + Vector3::new(-2.0, 1.5, 0.8);
+        let w = d.omega_trim_radps + Vector3::new(0.3, -0.2, 0.4);
+        let (phi, theta) = (0.4, 0.1);
+        let u = Inputs::zeros();
+        let product = (w - d.omega_trim_radps).cross(&(v - d.v_trim_body_mps));
+        let diff =
+            thesis_form.derivative(&v, &w, phi, theta, &u) - d.derivative(&v, &w, phi, theta, &u);
+        assert!((diff.fixed_rows::<3>(0) - product).norm() < 1e-12, "{diff}");
+        assert!(diff.fixed_rows::<3>(3).norm() < 1e-12);
+        thesis_form.rate_velocity_product = true;
+        assert_eq!(
+            thesis_form.derivative(&v, &w, phi, theta, &u),
+            d.derivative(&v, &w, phi, theta, &u)
+        );
+
+        let q = UnitQuaternion::from_euler_angles(phi, theta, 0.2);
+        let c = q.to_rotation_matrix().into_inner();
+        let f = d.dynamic_jacobian(&c, &v, &w);
+        let (h_vel, h_rate) = d.specific_force_jacobian(&v, &w);
+        let eps = 1e-6;
+        for j in 0..6 {
+            let mut dx = SVector::<f64, 6>::zeros();
+            dx[j] = eps;
+            let (dv, dw) = (
+                dx.fixed_rows::<3>(0).into_owned(),
+                dx.fixed_rows::<3>(3).into_owned(),
+            );
+            let num = (d.derivative(&(v + dv), &(w + dw), phi, theta, &u)
+                - d.derivative(&(v - dv), &(w - dw), phi, theta, &u))
+                / (2.0 * eps);
+            let zero = SVector::<f64, 6>::zeros();
+            let num_f = (d.specific_force(&(v + dv), &(w + dw), &q, &u, &zero)
+                - d.specific_force(&(v - dv), &(w - dw), &q, &u, &zero))
+                / (2.0 * eps);
+            for i in 0..6 {
+                assert!(
+                    (num[i] - f[(i, j)]).abs() < 1e-6,
+                    "F[{i},{j}]: {} vs {}",
+                    num[i],
+                    f[(i, j)]
+                );
+            }
+            let h = if j < 3 {
+                h_vel.column(j)
+            } else {
+                h_rate.column(j - 3)
+            };
+            for i in 0..3 {
+                assert!(
+                    (num_f[i] - h[i]).abs() < 1e-6,
+                    "H[{i},{j}]: {} vs {}",
+                    num_f[i],
+                    h[i]
+                );
+            }
+        }
     }
 
     /// Near trim the 6-DoF form with nonlinear gravity is the model file's two axes: its
@@ -584,7 +700,9 @@ mod tests {
             "no standard errors"
         );
         let (w0, u0) = (m.omega_trim_radps, m.u_trim);
-        let [_, high] = m.envelope_airspeed_mps;
+        let [_, high] = m
+            .envelope_airspeed_mps
+            .expect("the identified model has an envelope");
         let inside = m.v_trim_body_mps + Vector3::new(0.5 * (high - m.airspeed_trim_mps), 0.0, 0.0);
         assert_eq!(
             m.parameter_error_variance(&inside, &w0, &u0, 1.0),

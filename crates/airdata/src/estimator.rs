@@ -297,6 +297,10 @@ pub struct Estimator<'s, T> {
     u_prev: Inputs,
     /// Per GPS column, whether any row had a value.
     gps_seen: [bool; 6],
+    /// When Filter 2's covariance broke down \[s\]: from then on only Filter 1 runs (no
+    /// rows reach the sink), so that the end of the run can say whether inconsistent input
+    /// broke it, from the whole flight's GPS evidence.
+    filter2_failed_at_s: Option<f64>,
     driver: Driver,
 }
 
@@ -382,6 +386,7 @@ impl<'s, T> Estimator<'s, T> {
             inputs: InputTracker::new(schedule.input_columns()),
             u_prev: Inputs::zeros(),
             gps_seen: [false; 6],
+            filter2_failed_at_s: None,
             driver,
         })
     }
@@ -411,7 +416,9 @@ impl<'s, T> Estimator<'s, T> {
     /// # Errors
     /// A GPS or input column with no sample in the whole flight (`file` names the flight);
     /// no alignment; an INS that rejected most GPS fixes (the IMU and GPS columns disagree);
-    /// a numerical failure, or the sink's error.
+    /// a numerical failure (Filter 2's breaks down are told here, after Filter 1 has run to
+    /// the end, so that inconsistent input is named as the cause when it is one; no row
+    /// after the breakdown reached the sink), or the sink's error.
     pub fn finish(
         mut self,
         file: &str,
@@ -446,20 +453,27 @@ impl<'s, T> Estimator<'s, T> {
                 min_speed_mps: ALIGN_MIN_SPEED_MPS,
             });
         }
-        // An INS that rejects a large share of the GPS fixes is not being fed what the log's
-        // column names promise (a gyro in deg/s, an accelerometer in g): say so rather than
-        // hand over estimates built on it.
+        if let Some(e) = self.inconsistent_input(file) {
+            return Err(e);
+        }
+        match self.filter2_failed_at_s {
+            Some(time_s) => Err(AirDataError::CovarianceNotPositiveDefinite { time_s }),
+            None => Ok(self.run.summary),
+        }
+    }
+
+    /// An INS that rejects a large share of the GPS fixes is not being fed what the log's
+    /// column names promise (a gyro in deg/s, an accelerometer in g): the error that says
+    /// so, rather than hand over estimates built on it (`file` names the flight).
+    fn inconsistent_input(&self, file: &str) -> Option<AirDataError> {
         let s = self.run.summary;
-        if s.gps_fixes >= 20
-            && s.gps_rejected as f64 > MAX_GPS_REJECTED_FRACTION * s.gps_fixes as f64
-        {
-            return Err(AirDataError::ImuGpsInconsistent {
+        (s.gps_fixes >= 20
+            && s.gps_rejected as f64 > MAX_GPS_REJECTED_FRACTION * s.gps_fixes as f64)
+            .then(|| AirDataError::ImuGpsInconsistent {
                 file: file.to_owned(),
                 rejected: s.gps_rejected,
                 fixes: s.gps_fixes,
-            });
-        }
-        Ok(s)
+            })
     }
 
     /// One cleaned row through the filters.
@@ -492,8 +506,17 @@ impl<'s, T> Estimator<'s, T> {
                 if accepted {
                     c.last_gps_s = t;
                 }
+                if self.filter2_failed_at_s.is_some() {
+                    return Ok(());
+                }
                 let ctx = RowContext::new(r, t - c.last_gps_s, &self.inputs);
-                let stepped = step_cascade(c, accepted, run, &ctx, &row)?;
+                let stepped = match step_cascade(c, accepted, run, &ctx, &row) {
+                    Err(AirDataError::CovarianceNotPositiveDefinite { time_s }) => {
+                        self.filter2_failed_at_s = Some(time_s);
+                        return Ok(());
+                    }
+                    other => other?,
+                };
                 (ctx, stepped)
             }
             Driver::Single(sf) => {

@@ -154,27 +154,24 @@ impl ModelSchedule {
         self.models[0].airspeed_trim_mps
     }
 
-    /// Whether `airspeed_mps` lies inside some model's envelope.
+    /// Whether `airspeed_mps` lies inside some model's envelope. A model whose envelope is
+    /// unknown (a file without one) holds everywhere: nothing is flagged against it.
     pub fn inside_envelope(&self, airspeed_mps: f64) -> bool {
         self.models.iter().any(|m| {
-            let [low, high] = m.envelope_airspeed_mps;
-            (low..=high).contains(&airspeed_mps)
+            m.envelope_airspeed_mps
+                .is_none_or(|[low, high]| (low..=high).contains(&airspeed_mps))
         })
     }
 
-    /// The union of the models' airspeed envelopes \[m/s\].
-    pub fn envelope_mps(&self) -> [f64; 2] {
-        let low = self
-            .models
-            .iter()
-            .map(|m| m.envelope_airspeed_mps[0])
-            .fold(f64::INFINITY, f64::min);
-        let high = self
-            .models
-            .iter()
-            .map(|m| m.envelope_airspeed_mps[1])
-            .fold(f64::NEG_INFINITY, f64::max);
-        [low, high]
+    /// The union of the models' airspeed envelopes \[m/s\], or `None` when some model's
+    /// envelope is unknown.
+    pub fn envelope_mps(&self) -> Option<[f64; 2]> {
+        let mut union = [f64::INFINITY, f64::NEG_INFINITY];
+        for m in &self.models {
+            let [low, high] = m.envelope_airspeed_mps?;
+            union = [union[0].min(low), union[1].max(high)];
+        }
+        Some(union)
     }
 
     /// A cursor that remembers the last choice (for the hysteresis of `nearest`).

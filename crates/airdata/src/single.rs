@@ -127,7 +127,7 @@ impl SingleFilter {
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
         let mut f = Mat18::zeros();
         f.fixed_view_mut::<9, 9>(ix::VEL, ix::VEL)
-            .copy_from(&model.dynamic_jacobian(&c));
+            .copy_from(&model.dynamic_jacobian(&c, &self.v_body_mps, &self.omega_radps));
         f[(ix::WIND + 2, ix::WIND + 2)] = -1.0 / self.tuning.wind_d.tau_s;
         (self.v_body_mps, self.omega_radps, self.quat_ned_body) = model.midpoint_step(
             (&self.v_body_mps, &self.omega_radps, &self.quat_ned_body),

@@ -5,100 +5,9 @@
 //! default in place.
 //!
 //! The defaults are the thesis's flight-test values (4.29), (5.1), (5.2) in SI units, except
-//! where our measurements showed them unable to hold the error inside its 3 sigma. Those were
-//! chosen on simulated tuning flights (Ultra Stick 120 and Cessna 172: doublets, 45 deg
-//! turns, sweeps and mixed flights with winds and seeds the bundled flights do not use),
-//! never on the flights the tests judge:
-//!
-//! | setting | thesis (5.2) | default | why |
-//! |---|---|---|---|
-//! | `aero_force_bias` | 0.05 m/s^2, 50 s | 0.5 m/s^2, 10 s | in a 45 deg turn the linear model's force error reaches 1.3 m/s^2 within seconds (measured with the true linearisation); the thesis value lets it through and the gate then rejects every update |
-//! | `aero_moment_bias`, `aero_yaw_moment_bias` | 0.05 deg/s^2, 50 s | 0.2 rad/s^2, 10 s | the same in roll reversals; see below for the yaw moment |
-//! | `attitude_correlated` | 0.01 deg, 100 s | 0.005 deg, 20 s | with the specific-force update the attitude is held by Filter 1; a looser correlated error lets beta drift; 20 s with the correlated share below |
-//! | specific-force update | (none) | on | `alpha` in turns: 0.2 deg RMS instead of 0.9 |
-//! | `filter1_attitude_correlated_share` | (none: all white) | 0.9 | see below |
-//! | `model_parameter_error_scale`, `_tau_s` | (none) | 3, 2 s | see below |
-//!
-//! `filter1_attitude_correlated_share` takes that share of Filter 1's attitude covariance as
-//! a correlated error carried by `b_att` instead of white noise: Filter 1's attitude error is
-//! mostly the slowly varying part it shares with its accelerometer and gyro biases, so 2.5
-//! updates a second of it are not independent, and averaging them made Filter 2 sure of a
-//! heading or pitch that was off by Filter 1's whole error (a crosswind or a vertical wind it
-//! then held with confidence).
-//!
-//! `model_parameter_error_scale` takes the model's own parameter standard errors (the model
-//! file's `a_std`, `b_std`, Cramer-Rao bounds corrected for coloured residuals) as what the
-//! linear model may be wrong by: at a perturbation `dx`, `du` from its trim that is a force
-//! and moment error of variance `sum_j (s sigma_A,ij dx_j)^2 + sum_k (s sigma_B,ik du_k)^2`,
-//! which drives the `b_Aero` states as a Gauss-Markov process of correlation time
-//! `model_parameter_error_tau_s` (`AirDataFilter::predict`). At trim it adds nothing; in a
-//! doublet or off the trim speed it frees the bias states to take up the model's error
-//! instead of the filter explaining it as wind or sideslip. The Cramer-Rao bounds do not see
-//! the linear model's structural error (a nonlinear aircraft), hence the scale; only `s^2 /
-//! tau` matters to first order. Scale 0 turns it off.
-//!
-//! Measured on 14 simulated tuning flights (`crates/airdata/tuning/`, `table.sh`: Ultra
-//! Stick holdouts, turns, mixed and turbulent flights and a sweep, Cessna holdouts at 50 and
-//! 55 m/s, a sweep, a mixed flight and turns; seeds, winds and speeds the bundled flights do
-//! not use; the Cessna with the bundled set), as entries of V, alpha, beta below 99% inside
-//! 3 sigma (of 42), the worst such entry and the mean RMS errors:
-//!
-//! | tuning | below 99% | worst | RMS V \[m/s\] | alpha \[deg\] | beta \[deg\] |
-//! |---|---|---|---|---|---|
-//! | neither (the previous defaults) | 15 | 72.3% | 0.346 | 0.296 | 0.683 |
-//! | share 0.9 only (with `attitude_correlated.tau_s`, `wind_d.tau_s` 20 s) | 13 | 69.4% | 0.332 | 0.252 | 0.696 |
-//! | scale 4, tau 2 s only (`attitude_correlated.tau_s` 100 s) | 3 | 90.4% | 0.319 | 0.344 | 0.654 |
-//! | share 0.9, scale 2 | 2 | 95.4% | 0.271 | 0.296 | 0.605 |
-//! | share 0.9, scale 3 (default) | 1 | 98.9% | 0.252 | 0.286 | 0.580 |
-//! | share 0.9, scale 4 | 1 | 98.6% | 0.266 | 0.295 | 0.574 |
-//! | share 0.9, scale 5 | 2 | 98.7% | 0.275 | 0.294 | 0.574 |
-//!
-//! (The two turbulent flights ran with the light-turbulence preset of the time; with the
-//! present one, below, and the air-mass coupling of `airdata_filter`, the default row reads 1,
-//! 98.9%, 0.214, 0.271, 0.521.)
-//!
-//! The yaw-moment bias at the thesis value (0.05 deg/s^2, 50 s) also measures better in calm
-//! air, now that the parameter-error noise takes up the manoeuvres' model error: on the 14
-//! flights 1 entry below 99%, worst 98.7%, RMS V 0.252 m/s, alpha 0.284 deg, beta 0.489 deg.
-//! It is not the calm default because it helps a single model flown off its trim more than
-//! a model set: on the bundled Ultra Stick speed sweep the 19 m/s model's beta below 15 m/s
-//! falls from 0.65 to 0.60 deg while the set's stays at 0.31 deg, and the set would no
-//! longer halve it, which the model-set acceptance asks. (The same holds, more strongly,
-//! for looser roll and pitch biases: 0.2 rad/s^2 over 3 s gives 0 of 42 entries below 99%
-//! and the single model 0.52 deg there.) Set `aero_yaw_moment_bias` in a tuning file to
-//! use it.
-//!
-//! The aero biases are held in calm air (random walks: the estimate kept, the covariance
-//! driven with `2 std^2 / tau`), and revert in turbulence (`aero_bias_reverts`, see
-//! [`AirDataTuning::for_turbulence`]), where the pitch moment also has a held constant mean
-//! (`aero_pitch_moment_mean_std_radps2`, thesis (3.46)). Reverting with the calm default's
-//! std and tau also measures better in calm air: on the 14 flights (the two turbulent ones
-//! with the light preset before the mean) RMS V 0.226 -> 0.209 m/s, alpha 0.278 ->
-//! 0.218 deg, beta 0.521 -> 0.429 deg, but 2 entries below 99% instead of 1 (the worst entry
-//! 98.9% in both; alpha on the Ultra Stick holdouts). They are not the calm default yet: the
-//! calm flights' acceptance (model sets, JSBSim Cessna) was measured with held biases and
-//! has not been measured again. A tuning file turns them on.
-//!
-//! `model_extrapolation_error_scale` (0 by default) adds, where the airspeed has left the
-//! model's identified envelope, a share `|(V / V_e)^2 - 1|` of every entry itself to that
-//! error (derivatives go with the dynamic pressure; `V_e` the nearer envelope end). With 1:
-//! the Cessna 60 m/s holdout with the 45 m/s model alone, V inside 3 sigma 0 -> 87%, RMS
-//! 5.2 -> 2.7 m/s, beta inside 12 -> 42%; the Cessna sweep with that model, RMS V 0.58 ->
-//! 0.34 m/s; the Ultra Stick sweep with the 19 m/s model, beta 0.61 -> 0.44 deg (0.65 ->
-//! 0.46 deg below 15 m/s); the 14 tuning flights (with the bundled sets, so mostly inside
-//! their envelopes) 0 entries below 99%, worst 99.1%. Off by default: it acts only where
-//! the estimator already flags every row (`out_of_envelope`) and a model set is the remedy,
-//! and it rests on these few measurements. (With it on, the 19 m/s model alone has beta
-//! 0.46 deg below 15 m/s on the sweep against the set's 0.31 deg; 0.65 deg without it.)
-//!
-//! In light turbulence (the [`Turbulence::Light`] preset) the share is off and the scale
-//! 1.5 (see [`AirDataTuning::for_turbulence`]): there the perturbations are the gusts', and on
-//! the turbulent tuning flight of seed 26 share 0.9 took RMS V from 0.79 to 0.88 m/s, and
-//! scale 3 on top of it to 1.13 m/s.
-//!
-//! Reading of the extracted text: (5.2) gives `sigma_L = sigma_M = sigma_N = 0.05 /sec^2`
-//! with the degree sign lost; (5.1) gives the same states' initial sigma as `0.2 deg/sec^2`,
-//! so both are read as deg/s^2.
+//! where measurement showed them unable to hold the error inside its 3 sigma; each field says
+//! its meaning, unit and default. The measurements behind every departure are in the crate's
+//! `README.md`, and `crates/airdata/tuning/` remakes the tuning flights and the table.
 
 use serde::{Deserialize, Serialize};
 
@@ -121,7 +30,8 @@ impl GaussMarkov {
     }
 }
 
-/// Filter 2 tuning. Every field has the thesis default; see the module docs.
+/// Filter 2 tuning. Every field has the thesis default or the departure the crate README
+/// gives the measurements for.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AirDataTuning {
@@ -141,7 +51,7 @@ pub struct AirDataTuning {
     /// Correlated attitude error of Filter 1 \[rad\] ((5.2): 0.01 deg, 100 s; default 0.005 deg).
     pub attitude_correlated: GaussMarkov,
     /// Aerodynamic force bias X_b, Y_b, Z_b \[m/s^2\] ((5.2): 0.05 m/s^2, 50 s; default 0.5,
-    /// 10 s, see the module docs).
+    /// 10 s, see the crate README).
     pub aero_force_bias: GaussMarkov,
     /// Aerodynamic side-force bias Y_b \[m/s^2\] (the thesis has one setting for all three
     /// forces; the side force's model error is the smallest, and holding it tighter lets the
