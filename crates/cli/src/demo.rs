@@ -6,7 +6,7 @@
 //! Prints two tables (models, estimates) and writes the models, the sets, every estimate
 //! CSV and `summary.json` under `--out`.
 
-use crate::estimate::{Evaluation, estimate_to_file};
+use crate::estimate::{Evaluation, error_stats, estimate_to_file};
 use crate::exit::{Failure, bad_input, other};
 use crate::identify::{build_model, read_flights};
 use aerofit_airdata::{
@@ -160,15 +160,23 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .map_err(|e| other(anyhow!("cannot create {}: {e}", dir.display())))?;
     }
     let mut summary = json!({"models": [], "estimates": []});
-    println!(
-        "{:<14} {:>7} {:>5} {:>9} {:>10}  model file",
-        "aircraft", "trim", "iter", "id U", "holdout U"
-    );
+    // The tables are printed at the end, after the progress line has gone, and the paths
+    // written after the tables.
+    let mut model_lines = Vec::new();
     let mut estimate_lines = Vec::new();
+    let mut reports_written = 0usize;
+    let steps: usize = AIRCRAFT
+        .iter()
+        .map(|a| a.id_flights.len() + a.holdouts.len() + 2 * a.estimate.len())
+        .sum();
+    let mut progress = crate::progress::Progress::new("demo", Some(steps as u64));
+    let mut step = 0u64;
     for aircraft in &AIRCRAFT {
         // Identify at each trim.
         let mut models = Vec::new();
         for (k, id) in aircraft.id_flights.iter().enumerate() {
+            progress.set(step, &format!("identify {id}"));
+            step += 1;
             let path = args.flights.join(id);
             let flights = read_flights(std::slice::from_ref(&path))?;
             let (model, fits) = build_model(
@@ -192,7 +200,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 &args
                     .out
                     .join(format!("identify_{}_v{trim:.0}.html", aircraft.name)),
+                &IdentifyConfig::default(),
             )?;
+            reports_written += 1;
             let id_u = fits
                 .iter()
                 .flat_map(|f| f.metrics.iter().map(|m| m.theil_u))
@@ -200,6 +210,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             let iterations = fits.iter().map(|f| f.oe.iterations).max().unwrap_or(0);
             let mut holdout_u = None;
             for (holdout, _) in aircraft.holdouts.iter().filter(|(_, i)| *i == k) {
+                progress.set(step, &format!("validate on {holdout}"));
+                step += 1;
                 let path = args.flights.join(holdout);
                 let log = crate::identify::with_ins_attitude(
                     read_flights(std::slice::from_ref(&path))?.remove(0),
@@ -208,6 +220,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                     &model,
                     &log,
                     aerofit_sysid::InitialState::Reestimated,
+                    &IdentifyConfig::default(),
                 )?;
                 let u = results
                     .iter()
@@ -224,16 +237,17 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                         .out
                         .join(format!("validate_{}", holdout.replace(".parquet", ".html"))),
                 )?;
+                reports_written += 1;
             }
-            println!(
+            model_lines.push(format!(
                 "{:<14} {:>7.1} {:>5} {:>9.3} {:>10}  {}",
                 aircraft.name,
                 trim,
                 iterations,
                 id_u,
                 holdout_u.map_or("-".to_owned(), |u| format!("{u:.3}")),
-                models_dir.join(&file).display()
-            );
+                file
+            ));
             summary["models"]
                 .as_array_mut()
                 .expect("invariant: models is an array")
@@ -278,6 +292,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 ..EstimatorConfig::default()
             };
             for (label, schedule) in &schedules {
+                progress.set(step, &format!("estimate on {flight} ({label})"));
+                step += 1;
                 let csv = args.out.join(format!(
                     "{}_{}.csv",
                     flight.trim_end_matches(".parquet"),
@@ -289,13 +305,16 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                     schedule,
                     &cfg,
                     &csv,
-                    aerofit_airdata::DEFAULT_SETTLE_S,
-                    if flight.contains("sweep") {
-                        std::slice::from_ref(&aircraft.slow_band_mps)
-                    } else {
-                        &[]
-                    },
+                    error_stats(
+                        aerofit_airdata::DEFAULT_SETTLE_S,
+                        if flight.contains("sweep") {
+                            std::slice::from_ref(&aircraft.slow_band_mps)
+                        } else {
+                            &[]
+                        },
+                    ),
                     Some(&mut trace),
+                    None,
                 )?;
                 let evaluation = evaluation
                     .ok_or_else(|| other(anyhow!("{flight}: no truth columns to compare with")))?;
@@ -319,6 +338,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                     ),
                     &report,
                 )?;
+                reports_written += 1;
                 let (line, value) = estimate_row(flight, label, &evaluation);
                 estimate_lines.push(line);
                 summary["estimates"]
@@ -328,6 +348,20 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             }
         }
     }
+    let summary_path = args.out.join("summary.json");
+    write_text(
+        &summary_path,
+        &serde_json::to_string_pretty(&summary).map_err(other)?,
+    )?;
+    progress.finish();
+    println!(
+        "{:<14} {:>7} {:>5} {:>9} {:>10}  model file",
+        "aircraft", "trim", "iter", "id U", "holdout U"
+    );
+    for line in &model_lines {
+        println!("{line}");
+    }
+    println!("(worst Theil U over the outputs on the identification flight and on the holdout)");
     println!();
     println!(
         "{:<34} {:<10} {:>7} {:>8} {:>7} {:>9} {:>11}",
@@ -340,14 +374,16 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         "(RMS errors against the simulator's truth after the first {} s; \"in 3 sig\" is the worst of V, alpha, beta; \"slow\" is the sweep below 15 m/s (Ultra Stick) or 48 m/s (Cessna))",
         aerofit_airdata::DEFAULT_SETTLE_S
     );
-    let summary_path = args.out.join("summary.json");
-    write_text(
-        &summary_path,
-        &serde_json::to_string_pretty(&summary).map_err(other)?,
-    )?;
+    println!();
     println!(
-        "models and sets under {}, estimates and summary.json under {}",
-        models_dir.display(),
+        "wrote {} models and {} sets to {}",
+        model_lines.len(),
+        AIRCRAFT.len(),
+        models_dir.display()
+    );
+    println!(
+        "wrote {} estimate CSVs, {reports_written} HTML reports and summary.json to {}",
+        estimate_lines.len(),
         args.out.display()
     );
     Ok(())

@@ -284,20 +284,19 @@ pub const CHUNK_ROWS: usize = 4096;
 
 /// Runs the estimator on a flight that comes in `chunks` (a whole log is one), writing
 /// estimate-v1 rows to `output` atomically and returning the summary and the error
-/// statistics (when the flight has a reference). Nothing is kept per row but the optional
+/// statistics (`stats`, empty, says what to leave out and which bands to add; they come back
+/// filled when the flight has a reference). Nothing is kept per row but the optional
 /// report `trace` (decimated).
 pub fn estimate_to_file<L: std::borrow::Borrow<FlightLog>>(
     chunks: impl IntoIterator<Item = Result<L, aerofit_flightlog::FlightLogError>>,
     schedule: &ModelSchedule,
     cfg: &EstimatorConfig,
     output: &Path,
-    settle_s: f64,
-    bands: &[[f64; 2]],
+    mut stats: ErrorStats,
     mut trace: Option<&mut crate::reports::EstimateTrace>,
+    mut progress: Option<&mut crate::progress::Progress>,
 ) -> Result<(RunSummary, Option<Evaluation>), Failure> {
-    let mut stats = bands
-        .iter()
-        .fold(ErrorStats::new(settle_s), |s, b| s.with_band(*b));
+    let mut rows_done = 0u64;
     let mut reference_kind: Option<ReferenceKind> = None;
     let mut result: Option<Result<RunSummary, AirDataError>> = None;
     aerofit_flightlog::write_file_atomic(output, |file| {
@@ -321,6 +320,12 @@ pub fn estimate_to_file<L: std::borrow::Borrow<FlightLog>>(
                 }
                 if let Some(t) = trace.as_deref_mut() {
                     t.add(row);
+                }
+                rows_done += 1;
+                if let Some(p) = progress.as_deref_mut()
+                    && rows_done.is_multiple_of(512)
+                {
+                    p.set(rows_done, &format!("rows, t = {:.0} s", row.time_s));
                 }
                 csv_row(row, &mut line);
                 w.write_all(line.as_bytes())
@@ -351,6 +356,13 @@ pub fn estimate_to_file<L: std::borrow::Borrow<FlightLog>>(
         summary,
         kind.map(|reference| Evaluation { stats, reference }),
     ))
+}
+
+/// Empty error statistics that leave out the first `settle_s` and add the airspeed `bands`.
+pub fn error_stats(settle_s: f64, bands: &[[f64; 2]]) -> ErrorStats {
+    bands
+        .iter()
+        .fold(ErrorStats::new(settle_s), |s, b| s.with_band(*b))
 }
 
 /// The report's summary table: per quantity the reference and the error statistics.
@@ -425,6 +437,13 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         None => preset,
     };
     let (schedule, aircraft) = read_schedule(&args.model)?;
+    let envelope = schedule.envelope_mps();
+    if envelope.is_none() {
+        eprintln!(
+            "note: {}: a model has no envelope; the envelope is unknown, so no row is flagged out_of_envelope against it",
+            args.model.display()
+        );
+    }
     let cfg = EstimatorConfig {
         tuning,
         architecture,
@@ -446,11 +465,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             &schedule,
             &cfg,
             &args.output,
-            args.settle_s,
-            &bands,
+            error_stats(args.settle_s, &bands),
             None,
+            Some(&mut crate::progress::Progress::new("estimate", None)),
         )?;
-        return finish(args, &summary, stats.as_ref());
+        return finish(args, &summary, stats.as_ref(), envelope);
     };
     // The report plots the flight's own columns too, so the log is read whole.
     let log = aerofit_flightlog::read(&args.flight).map_err(bad_input)?;
@@ -463,9 +482,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         &schedule,
         &cfg,
         &args.output,
-        args.settle_s,
-        &bands,
+        error_stats(args.settle_s, &bands),
         Some(&mut trace),
+        Some(&mut crate::progress::Progress::new("estimate", None)),
     )?;
     let rows = stats.as_ref().map(summary_rows).unwrap_or_default();
     let names: Vec<String> = (0..schedule.models().len())
@@ -476,19 +495,26 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         report,
     )?;
     eprintln!("wrote {}", report.display());
-    finish(args, &summary, stats.as_ref())
+    finish(args, &summary, stats.as_ref(), envelope)
 }
 
-/// Prints the `--json` statistics and the closing line.
-fn finish(args: &Args, summary: &RunSummary, stats: Option<&Evaluation>) -> Result<(), Failure> {
+/// Prints the `--json` statistics (with the model's airspeed envelope, `null` when unknown)
+/// and the closing line.
+fn finish(
+    args: &Args,
+    summary: &RunSummary,
+    stats: Option<&Evaluation>,
+    envelope: Option<[f64; 2]>,
+) -> Result<(), Failure> {
     if args.json {
-        let v = stats_json(
+        let mut v = stats_json(
             &args.flight,
             &args.model,
             &args.architecture,
             summary,
             stats.map(|e| (&e.stats, e.reference)),
         );
+        v["envelope_airspeed_mps"] = json!(envelope);
         println!("{}", serde_json::to_string_pretty(&v).map_err(other)?);
     }
     eprintln!(

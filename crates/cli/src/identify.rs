@@ -7,6 +7,8 @@ use aerofit_model::{Axis, LinearModel};
 use aerofit_sysid::{
     AxisFit, Entry, EntryValue, IdentifyConfig, IdentifyError, IterationReport, Observer,
     assemble_model, identify_axis,
+    inputs::{HoldChoice, SmoothingChoice},
+    kinematics::Kinematics,
 };
 use anyhow::anyhow;
 use serde_json::json;
@@ -46,6 +48,65 @@ pub struct Args {
     /// `B[q_radps,rpm]` (repeatable).
     #[arg(long = "free")]
     free: Vec<String>,
+    /// Gravity and kinematics: `nonlinear` adds the terms the linear model's fixed entries
+    /// leave out (bank, pitch excursions, rate-velocity products) as a known forcing from
+    /// the measured attitude, rates and air data, so that A and B hold the aerodynamics, and
+    /// marks the model file so that validate and estimate complete it the same way; `linear`
+    /// fits the thesis's linear model as it stands.
+    #[arg(long, value_enum, default_value_t = KinematicsArg::Linear)]
+    kinematics: KinematicsArg,
+    /// How the inputs are taken between samples: `auto` holds an input whose steps are
+    /// mostly exact repeats (a logged command) and interval-averages one sampled
+    /// continuously (a surface position); `zoh` or `linear` for all.
+    #[arg(long = "input-hold", value_enum, default_value_t = HoldArg::Auto)]
+    input_hold: HoldArg,
+    /// Input smoothing: `auto` (none for held commands and noise-free readings, else a
+    /// 5-sample zero-phase smoothing), `none`, or a cut-off in Hz.
+    #[arg(long = "input-smoothing", default_value = "auto")]
+    input_smoothing: String,
+}
+
+/// `--input-hold`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HoldArg {
+    /// Detected per input.
+    Auto,
+    /// Every input held between samples.
+    Zoh,
+    /// Every input interval-averaged.
+    Linear,
+}
+
+/// Parses `--input-smoothing`: `auto`, `none` or a cut-off frequency in Hz.
+fn parse_smoothing(text: &str) -> Result<SmoothingChoice, Failure> {
+    match text.trim() {
+        "auto" => Ok(SmoothingChoice::Auto),
+        "none" => Ok(SmoothingChoice::None),
+        hz => match hz.parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => Ok(SmoothingChoice::CutoffHz(v)),
+            _ => Err(bad_input(anyhow!(
+                "--input-smoothing {text:?}: expected auto, none or a cut-off frequency in Hz"
+            ))),
+        },
+    }
+}
+
+/// `--kinematics` of `identify` and `validate`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KinematicsArg {
+    /// The nonlinear gravity and kinematic terms as a known forcing.
+    Nonlinear,
+    /// The linear model's fixed entries only.
+    Linear,
+}
+
+impl From<KinematicsArg> for Kinematics {
+    fn from(k: KinematicsArg) -> Self {
+        match k {
+            KinematicsArg::Nonlinear => Self::Nonlinear,
+            KinematicsArg::Linear => Self::Linear,
+        }
+    }
 }
 
 /// Names every axis knows, for checking `--fix` / `--free` entries.
@@ -121,7 +182,7 @@ impl Observer for Progress {
 }
 
 /// Reads flights, naming the file in every error; each must span at least
-/// [`MIN_FLIGHT_S`] (a trim segment and one maneuver).
+/// [`MIN_FLIGHT_S`] (one maneuver).
 pub fn read_flights(paths: &[PathBuf]) -> Result<Vec<FlightLog>, Failure> {
     paths
         .iter()
@@ -134,9 +195,9 @@ pub fn read_flights(paths: &[PathBuf]) -> Result<Vec<FlightLog>, Failure> {
         .collect()
 }
 
-/// The shortest flight that identification or validation takes [s]: a quiet trim segment
-/// and one maneuver with its response.
-pub const MIN_FLIGHT_S: f64 = 10.0;
+/// The shortest flight that identification or validation takes [s]: one maneuver of a
+/// few seconds with its response (a record need not begin with a quiet trim segment).
+pub const MIN_FLIGHT_S: f64 = 5.0;
 
 /// Gives a flight without `phi_rad` / `theta_rad` the attitude of the INS/GPS filter
 /// (cli-v1: identify needs attitude "either the phi_rad/theta_rad columns or GPS, from which
@@ -190,6 +251,14 @@ fn summary_table(fit: &AxisFit) -> String {
         fit.windows.len(),
         fit.oe.iterations
     );
+    for (f, source) in fit.trim_sources.iter().enumerate() {
+        out.push_str(&format!("  trim of flight {f}: {source}\n"));
+    }
+    for (f, treatments) in fit.input_treatments.iter().enumerate() {
+        for tr in treatments {
+            out.push_str(&format!("  input of flight {f}: {tr}\n"));
+        }
+    }
     out.push_str(&format!(
         "  {:<28} {:>14} {:>12} {:>8}\n",
         "parameter", "estimate", "std error", "std %"
@@ -241,7 +310,23 @@ pub fn build_model(
         let mut progress = Progress { axis: axis.key() };
         let mut silent = aerofit_sysid::Silent;
         let observer: &mut dyn Observer = if verbose { &mut progress } else { &mut silent };
-        fits.push(identify_axis(axis, flights, cfg, observer).map_err(classify)?);
+        fits.push(identify_axis(axis, flights, cfg, observer).map_err(|e| {
+            // A linear-kinematics fit that creeps is most often one whose maneuvers bank or
+            // pitch far from the trim: name the setting that models that.
+            let creeps = matches!(
+                e,
+                IdentifyError::Oe {
+                    source: aerofit_sysid::OeError::NotConverged { .. },
+                    ..
+                }
+            );
+            if creeps && cfg.kinematics == Kinematics::Linear {
+                eprintln!(
+                    "hint: if the maneuvers bank or pitch far from the trim, --kinematics nonlinear fits the gravity and kinematic terms the linear model lacks"
+                );
+            }
+            classify(e)
+        })?);
     }
     let aircraft = flights
         .first()
@@ -267,8 +352,15 @@ pub fn build_model(
             "axes": axes.iter().map(|a| a.key()).collect::<Vec<_>>(),
             "trim_window_s": cfg.trim_window_s,
             "windows_s": cfg.windows_s,
-            "input_smoothing_samples": cfg.input_smoothing_samples,
+            "input_hold": format!("{:?}", cfg.input_hold).to_lowercase(),
+            "input_smoothing": match cfg.input_smoothing {
+                SmoothingChoice::Auto => json!("auto"),
+                SmoothingChoice::None => json!("none"),
+                SmoothingChoice::CutoffHz(hz) => json!({"cutoff_hz": hz}),
+                SmoothingChoice::Samples(w) => json!({"samples": w}),
+            },
             "accel_outputs": cfg.accel_outputs,
+            "kinematics": cfg.kinematics.to_string(),
             "fixed": cfg.fixed.iter().map(|f| json!({"entry": f.entry.to_string(), "value": f.value})).collect::<Vec<_>>(),
             "freed": cfg.freed.iter().map(ToString::to_string).collect::<Vec<_>>(),
             "max_iterations": cfg.oe.max_iterations,
@@ -286,6 +378,7 @@ pub fn write_identification_report(
     flights: &[FlightLog],
     paths: &[PathBuf],
     path: &std::path::Path,
+    cfg: &IdentifyConfig,
 ) -> Result<(), Failure> {
     let mut validations = Vec::new();
     for (log, p) in flights.iter().zip(paths) {
@@ -293,18 +386,19 @@ pub fn write_identification_report(
             || p.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
         );
-        for (axis, v) in
-            crate::validate::validate_flight(model, log, aerofit_sysid::InitialState::Reestimated)?
-        {
+        for (axis, v) in crate::validate::validate_flight(
+            model,
+            log,
+            aerofit_sysid::InitialState::Reestimated,
+            cfg,
+        )? {
             validations.push((name.clone(), axis, v));
         }
     }
     crate::reports::write(
         crate::reports::identification(model, fits, &validations),
         path,
-    )?;
-    eprintln!("wrote {}", path.display());
-    Ok(())
+    )
 }
 
 /// Parses `--axes`.
@@ -352,8 +446,24 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .iter()
             .map(|f| parse_entry(f, "--free"))
             .collect::<Result<_, _>>()?,
+        kinematics: args.kinematics.into(),
+        input_hold: match args.input_hold {
+            HoldArg::Auto => HoldChoice::Auto,
+            HoldArg::Zoh => HoldChoice::Zoh,
+            HoldArg::Linear => HoldChoice::Linear,
+        },
+        input_smoothing: parse_smoothing(&args.input_smoothing)?,
         ..IdentifyConfig::default()
     };
+    eprintln!(
+        "kinematics: {} ({})",
+        cfg.kinematics,
+        match cfg.kinematics {
+            Kinematics::Nonlinear =>
+                "gravity and Euler kinematics beyond the linear terms, from the measured attitude and rates, as a known forcing",
+            Kinematics::Linear => "the linear model's fixed gravity and kinematic entries only",
+        }
+    );
     let flights = read_flights(&args.flights)?
         .into_iter()
         .map(with_ins_attitude)
@@ -371,7 +481,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     }
     eprintln!("wrote {}", args.output.display());
     if let Some(path) = &args.report {
-        write_identification_report(&model, &fits, &flights, &args.flights, path)?;
+        write_identification_report(&model, &fits, &flights, &args.flights, path, &cfg)?;
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -4,10 +4,12 @@
 //! calls the libraries, and writes its outputs atomically. Exit status: 0 success, 2 bad usage
 //! or bad input, 1 any other failure (cli-v1).
 
+mod convert;
 mod demo;
 mod estimate;
 mod exit;
 mod identify;
+mod progress;
 mod provenance;
 mod reports;
 mod schedule;
@@ -16,9 +18,12 @@ mod validate;
 
 use clap::{Parser, Subcommand};
 
+/// `aerofit --version`: the crate version and the commit it was built from (`build.rs`).
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (", env!("AEROFIT_COMMIT"), ")");
+
 /// Aircraft system identification and synthetic air data from test flights.
 #[derive(Parser, Debug)]
-#[command(name = "aerofit", version, about, long_about = None)]
+#[command(name = "aerofit", version = VERSION, about, long_about = None)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -38,6 +43,9 @@ enum Command {
     Estimate(estimate::Args),
     /// Run the whole job on the flights bundled in `flights/` and print a summary.
     Demo(demo::Args),
+    /// Bring a log into flight-log-v1: other column names and units through a mapping, or
+    /// CSV (also .csv.gz, .csv.zst) to Parquet and back.
+    Convert(convert::Args),
 }
 
 fn main() {
@@ -49,6 +57,7 @@ fn main() {
         Command::Schedule(args) => schedule::run(&args),
         Command::Estimate(args) => estimate::run(&args),
         Command::Demo(args) => demo::run(&args),
+        Command::Convert(args) => convert::run(&args),
     };
     if let Err(failure) = outcome {
         eprintln!("aerofit: {failure}");

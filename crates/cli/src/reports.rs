@@ -128,10 +128,9 @@ pub fn identification(
 ) -> Report {
     let mut r = Report::new(&format!("Identification: {}", model.aircraft));
     r.paragraph(&format!(
-        "Trim airspeed {:.2} m/s; envelope {:.2} to {:.2} m/s. Output-error method (thesis Sec. 3.2.2) with Cramer-Rao standard errors corrected for coloured residuals.",
+        "Trim airspeed {:.2} m/s; {}. Output-error method (thesis Sec. 3.2.2) with Cramer-Rao standard errors corrected for coloured residuals.",
         model.trim.get("airspeed_mps").unwrap_or(f64::NAN),
-        model.envelope.airspeed_mps[0],
-        model.envelope.airspeed_mps[1]
+        model.envelope_phrase()
     ));
     for fit in fits {
         r.heading(&format!(
@@ -194,10 +193,9 @@ pub fn identification(
 pub fn validation(model: &LinearModel, results: &[(String, Axis, Validation)]) -> Report {
     let mut r = Report::new(&format!("Validation: {}", model.aircraft));
     r.paragraph(&format!(
-        "Model trimmed at {:.2} m/s (envelope {:.2} to {:.2} m/s), simulated from each flight's measured inputs and compared with its measured outputs, as perturbations from the model's trim. Theil U at or below 0.25-0.3 is the field's acceptance line.",
+        "Model trimmed at {:.2} m/s ({}), simulated from each flight's measured inputs and compared with its measured outputs, as perturbations from the model's trim. Theil U at or below 0.25-0.3 is the field's acceptance line.",
         model.trim.get("airspeed_mps").unwrap_or(f64::NAN),
-        model.envelope.airspeed_mps[0],
-        model.envelope.airspeed_mps[1]
+        model.envelope_phrase()
     ));
     for (flight, axis, v) in results {
         r.heading(&format!("{flight}: {} axis", axis.key()));

@@ -1,7 +1,7 @@
 //! `aerofit validate`: does the model predict flights it was not fitted to?
 
 use crate::exit::{Failure, bad_input, other};
-use crate::identify::{read_flights, with_ins_attitude};
+use crate::identify::{KinematicsArg, parse_window, read_flights, with_ins_attitude};
 use crate::reports;
 use aerofit_flightlog::{FlightLog, columns as col};
 use aerofit_model::{Axis, LinearModel};
@@ -31,6 +31,14 @@ pub struct Args {
     /// of starting from the first measured sample.
     #[arg(long = "reestimate-initial")]
     reestimate_initial: bool,
+    /// Maneuver window T0:T1 [s], repeatable (applied to every flight), as `identify` takes
+    /// it; default: split by input activity.
+    #[arg(long = "window")]
+    windows: Vec<String>,
+    /// Gravity and Euler kinematics, as `identify` takes them; default: the model file's
+    /// own (`kinematics`, absent meaning linear), the way it was identified.
+    #[arg(long, value_enum)]
+    kinematics: Option<KinematicsArg>,
 }
 
 /// Reads a linear model, naming the file in errors.
@@ -77,17 +85,19 @@ fn classify(e: IdentifyError) -> Failure {
 }
 
 /// Validates every axis of `model` on `log`.
+/// `cfg` gives the maneuver windows (empty: split by input activity) and the kinematics.
 pub fn validate_flight(
     model: &LinearModel,
     log: &FlightLog,
     initial: InitialState,
+    cfg: &IdentifyConfig,
 ) -> Result<Vec<(Axis, Validation)>, Failure> {
     let trim_of = |name: &str| model.trim_value(name);
     [Axis::Longitudinal, Axis::Lateral]
         .into_iter()
         .filter_map(|axis| model.axis(axis).map(|m| (axis, m)))
         .map(|(axis, m)| {
-            validate_axis_traces(axis, m, &trim_of, log, &IdentifyConfig::default(), initial)
+            validate_axis_traces(axis, m, &trim_of, log, cfg, initial)
                 .map(|v| (axis, v))
                 .map_err(classify)
         })
@@ -102,6 +112,17 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     } else {
         InitialState::FromData
     };
+    let cfg = IdentifyConfig {
+        windows_s: args
+            .windows
+            .iter()
+            .map(|w| parse_window(w, "--window"))
+            .collect::<Result<Vec<_>, _>>()?,
+        kinematics: args
+            .kinematics
+            .map_or_else(|| model.kinematics(), Into::into),
+        ..IdentifyConfig::default()
+    };
     let flights = read_flights(&args.flights)?
         .into_iter()
         .map(with_ins_attitude)
@@ -109,19 +130,29 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let mut out = Vec::new();
     let mut report_results = Vec::new();
     let mut worst = 0.0f64;
-    let [low, high] = model.envelope.airspeed_mps;
+    let envelope = model.envelope_airspeed_mps();
+    if envelope.is_none() {
+        eprintln!(
+            "note: {} has no envelope: the envelope is unknown, so no flight is flagged as outside it",
+            args.model.display()
+        );
+    }
     for log in &flights {
         crate::estimate::check_aircraft(log, &model.aircraft, &args.model)?;
     }
     for (path, log) in args.flights.iter().zip(&flights) {
-        let results = validate_flight(&model, log, initial)?;
+        let results = validate_flight(&model, log, initial, &cfg)?;
         let trim_mps = median_airspeed_mps(log);
-        let outside = trim_mps.is_some_and(|v| !(low..=high).contains(&v));
+        let outside = match (trim_mps, envelope) {
+            (Some(v), Some([low, high])) => !(low..=high).contains(&v),
+            _ => false,
+        };
         if outside {
             eprintln!(
-                "warning: {} flies at {:.2} m/s, outside the model's envelope {low:.2} to {high:.2} m/s",
+                "warning: {} flies at {:.2} m/s, outside the model's {}",
                 path.display(),
-                trim_mps.unwrap_or(f64::NAN)
+                trim_mps.unwrap_or(f64::NAN),
+                model.envelope_phrase()
             );
         }
         let mut outputs = Map::new();
@@ -159,7 +190,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         eprintln!("wrote {}", report.display());
     }
     if args.json {
-        let v = json!({"flights": out, "worst_theil_u": worst});
+        let v =
+            json!({"flights": out, "worst_theil_u": worst, "envelope_known": envelope.is_some()});
         println!("{}", serde_json::to_string_pretty(&v).map_err(other)?);
     }
     Ok(())

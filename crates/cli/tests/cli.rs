@@ -210,6 +210,20 @@ fn demo_runs_and_prints_the_summary_table() {
             .any(|l| l.starts_with("us120_sweep_21_13.parquet") && l.contains(" set ")),
         "{table}"
     );
+    // The paths follow the tables, none between their rows, and nothing is drawn on a pipe
+    // (no progress line).
+    let lines: Vec<&str> = table.lines().collect();
+    let first_wrote = lines
+        .iter()
+        .position(|l| l.starts_with("wrote "))
+        .expect("the paths written");
+    let last_row = lines
+        .iter()
+        .rposition(|l| l.starts_with("us120_") || l.starts_with("c172_"))
+        .expect("table rows");
+    assert!(first_wrote > last_row, "{table}");
+    let err = stderr(&out);
+    assert!(!err.contains("wrote") && !err.contains('\r'), "{err}");
     let model =
         std::fs::read_to_string(dir.join("models/ultrastick120_v19.json")).expect("model written");
     aerofit_model::LinearModel::from_json_str(&model, "demo").expect("loads");
@@ -263,7 +277,9 @@ fn identify_writes_a_model_that_loads_and_names_its_inputs() {
             .as_str()
             .is_some_and(|h| h.len() == 64)
     );
-    let [low, high] = model.envelope.airspeed_mps;
+    let [low, high] = model
+        .envelope_airspeed_mps()
+        .expect("an identified model has an envelope");
     assert!(low < 19.0 && high > 19.0, "envelope {low}..{high}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,0 +1,75 @@
+//! `--kinematics nonlinear` end to end (issue 17): the identifier fits the gravity,
+//! Euler-kinematic and rate-velocity terms beyond the linear ones as a known forcing, the
+//! model file says so, and the estimator completes the model the same way.
+
+mod common;
+use common::{aerofit, root, stderr, temp_dir};
+
+use std::path::Path;
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+#[test]
+fn issue_17_a_nonlinear_kinematics_model_is_marked_estimates_and_is_not_mixed_into_a_set() {
+    let dir = temp_dir("kinematics");
+    let model = dir.join("v19_nonlinear.json");
+    let out = aerofit(&[
+        "identify",
+        s(&root().join("flights/us120_v19_id.parquet")),
+        "-o",
+        s(&model),
+        "--kinematics",
+        "nonlinear",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("kinematics: nonlinear"),
+        "{}",
+        stderr(&out)
+    );
+    let text = std::fs::read_to_string(&model).expect("model written");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    assert_eq!(v["kinematics"], "nonlinear");
+    assert_eq!(v["provenance"]["settings"]["kinematics"], "nonlinear");
+
+    // On the holdout (other input shapes), against the simulator's truth: issue 4's limits
+    // near trim, and the filter's own 3 sigma.
+    let est = dir.join("est.csv");
+    let out = aerofit(&[
+        "estimate",
+        "--model",
+        s(&model),
+        s(&root().join("flights/us120_v19_holdout.parquet")),
+        "-o",
+        s(&est),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    for (key, limit) in [
+        ("airspeed_mps", 0.5),
+        ("alpha_rad", 0.5f64.to_radians()),
+        ("beta_rad", 1.0f64.to_radians()),
+    ] {
+        let rms = e[key]["rms"].as_f64().expect("rms");
+        let inside = e[key]["inside_3sigma"].as_f64().expect("inside");
+        assert!(rms <= limit, "{key}: RMS {rms} > {limit}");
+        assert!(inside >= 0.99, "{key}: {inside} inside 3 sigma");
+    }
+
+    // A set is completed one way: a nonlinear-kinematics model beside thesis-form ones is
+    // refused, naming the setting.
+    let out = aerofit(&[
+        "schedule",
+        s(&root().join("models/ultrastick120_v16.json")),
+        s(&model),
+        "-o",
+        s(&dir.join("set.json")),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("kinematics"), "{}", stderr(&out));
+    assert!(!dir.join("set.json").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
