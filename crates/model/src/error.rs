@@ -106,18 +106,20 @@ pub enum ModelError {
         /// `longitudinal` or `lateral`.
         axis: &'static str,
     },
-    /// The file asks for something this build cannot do faithfully (a non-zero
-    /// `input_delay_s`), so it is refused rather than run without it.
-    #[error("{source_name}: {axis}.{field}: {message}")]
-    NotSupported {
+    /// An input delay is negative or longer than [`crate::MAX_INPUT_DELAY_S`].
+    #[error(
+        "{source_name}: {axis}.input_delay_s: {delay_s} s on `{input}` must lie in [0, {max}] s",
+        max = crate::linear::MAX_INPUT_DELAY_S
+    )]
+    Delay {
         /// File the text came from.
         source_name: String,
         /// `longitudinal` or `lateral`.
         axis: &'static str,
-        /// The key.
-        field: &'static str,
-        /// What this build does not do, and what would let it load.
-        message: String,
+        /// The input.
+        input: String,
+        /// The delay found [s].
+        delay_s: f64,
     },
     /// A model set breaks the rules of model-file-v1.
     #[error("{source_name}: {message}")]

@@ -70,6 +70,13 @@ pub struct AxisModel {
     /// Cramer-Rao standard errors of `bias`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bias_std: Option<Vec<f64>>,
+    /// Pure time delay of each input [s], one per input (model-file-v1 `input_delay_s`):
+    /// `u(t - delay)` drives the model. Absent means zero delays.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_delay_s: Option<Vec<f64>>,
+    /// Standard errors of `input_delay_s` [s] (extension; 0 for a delay held fixed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_delay_std_s: Option<Vec<f64>>,
     /// Keys this version does not know, kept for round trips.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
@@ -91,6 +98,13 @@ impl AxisModel {
         DVector::from_column_slice(&self.bias)
     }
 
+    /// Each input's delay [s], in `inputs` order (zeros where the file gives none).
+    pub fn input_delays_s(&self) -> Vec<f64> {
+        self.input_delay_s
+            .clone()
+            .unwrap_or_else(|| vec![0.0; self.inputs.len()])
+    }
+
     /// An axis model from matrices (no standard errors).
     pub fn from_matrices(
         states: &[&str],
@@ -108,6 +122,8 @@ impl AxisModel {
             a_std: None,
             b_std: None,
             bias_std: None,
+            input_delay_s: None,
+            input_delay_std_s: None,
             extra: Map::new(),
         }
     }
@@ -157,39 +173,30 @@ impl AxisModel {
         if let Some(bias_std) = &self.bias_std {
             check_vec(bias_std, n, key, "bias_std", source_name)?;
         }
-        self.check_no_input_delay(key, m, source_name)
-    }
-
-    /// model-file-v1's optional `input_delay_s` (one per input, seconds): this build does not
-    /// apply delays yet, so only all-zero delays load; a non-zero one is refused rather than
-    /// silently dropped.
-    fn check_no_input_delay(
-        &self,
-        axis: &'static str,
-        n_inputs: usize,
-        source_name: &str,
-    ) -> Result<(), ModelError> {
-        let Some(value) = self.extra.get("input_delay_s") else {
-            return Ok(());
-        };
-        let refuse = |message: String| ModelError::NotSupported {
-            source_name: source_name.to_owned(),
-            axis,
-            field: "input_delay_s",
-            message,
-        };
-        let delays: Vec<f64> = serde_json::from_value(value.clone())
-            .map_err(|e| refuse(format!("expected a list of seconds, one per input: {e}")))?;
-        check_vec(&delays, n_inputs, axis, "input_delay_s", source_name)?;
-        match delays.iter().position(|d| d.abs() > 0.0) {
-            Some(k) => Err(refuse(format!(
-                "{} s on `{}`: this aerofit does not apply input delays yet; set it to 0 to use the model without the delay",
-                delays[k], self.inputs[k]
-            ))),
-            None => Ok(()),
+        if let Some(delays) = &self.input_delay_s {
+            check_vec(delays, m, key, "input_delay_s", source_name)?;
+            if let Some(k) = delays
+                .iter()
+                .position(|d| !(0.0..=MAX_INPUT_DELAY_S).contains(d))
+            {
+                return Err(ModelError::Delay {
+                    source_name: source_name.to_owned(),
+                    axis: key,
+                    input: self.inputs[k].clone(),
+                    delay_s: delays[k],
+                });
+            }
         }
+        if let Some(std) = &self.input_delay_std_s {
+            check_vec(std, m, key, "input_delay_std_s", source_name)?;
+        }
+        Ok(())
     }
 }
+
+/// Longest input delay a model may carry [s]: real chains lag 10-100 ms (surface sensors,
+/// AHRS filters, pneumatic lines); a second is a misplaced time base, not a delay.
+pub const MAX_INPUT_DELAY_S: f64 = 1.0;
 
 fn rows_to_matrix(rows: &[Vec<f64>], ncols: usize) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j])
@@ -434,6 +441,19 @@ impl LinearModel {
             Some([low, high]) => format!("envelope {low:.2} to {high:.2} m/s"),
             None => "envelope unknown (the model file has none)".to_owned(),
         }
+    }
+
+    /// `input delays: elevator_rad 30.1 ms`, naming each input with a non-zero delay, or
+    /// `None` when the model has none.
+    pub fn delay_phrase(&self) -> Option<String> {
+        let delays: Vec<String> = [self.longitudinal.as_ref(), self.lateral.as_ref()]
+            .into_iter()
+            .flatten()
+            .flat_map(|axis| axis.inputs.iter().zip(axis.input_delays_s()))
+            .filter(|(_, d)| *d > 0.0)
+            .map(|(name, d)| format!("{name} {:.1} ms", 1e3 * d))
+            .collect();
+        (!delays.is_empty()).then(|| format!("input delays: {}", delays.join(", ")))
     }
 
     /// The axis model, if present.
@@ -686,20 +706,35 @@ mod tests {
     }
 
     #[test]
-    fn a_nonzero_input_delay_is_refused_and_a_zero_one_loads() {
+    fn input_delays_load_one_per_input_and_negative_or_long_ones_are_refused() {
         let with = |delays: &str| {
             HAND_WRITTEN.replace(
                 "[0.0,0.0]]\n  }",
                 &format!("[0.0,0.0]], \"input_delay_s\": {delays}\n  }}"),
             )
         };
-        assert!(LinearModel::from_json_str(&with("[0.0, 0.0]"), "m.json").is_ok());
-        let err = LinearModel::from_json_str(&with("[0.0, 0.05]"), "m.json").expect_err("refused");
-        let msg = err.to_string();
-        assert!(
-            msg.contains("input_delay_s") && msg.contains("rudder_rad"),
-            "{msg}"
+        let model = LinearModel::from_json_str(&with("[0.0, 0.05]"), "m.json").expect("loads");
+        let lat = model.lateral.as_ref().expect("lateral");
+        assert_eq!(lat.input_delays_s(), vec![0.0, 0.05]);
+        let text = model.to_json_string().expect("valid");
+        assert_eq!(
+            LinearModel::from_json_str(&text, "t").expect("reads"),
+            model
         );
+        let without = LinearModel::from_json_str(HAND_WRITTEN, "m.json").expect("loads");
+        assert_eq!(
+            without.lateral.expect("lateral").input_delays_s(),
+            vec![0.0, 0.0]
+        );
+        for bad in ["[0.0, -0.01]", "[0.0, 2.0]"] {
+            let msg = LinearModel::from_json_str(&with(bad), "m.json")
+                .expect_err("refused")
+                .to_string();
+            assert!(
+                msg.contains("input_delay_s") && msg.contains("rudder_rad"),
+                "{msg}"
+            );
+        }
         assert!(LinearModel::from_json_str(&with("[0.0]"), "m.json").is_err());
     }
 }
