@@ -31,11 +31,39 @@ pub(crate) fn coloured_residual_std(
     evaluation: &Evaluation,
     m_inv: &DMatrix<f64>,
 ) -> DVector<f64> {
-    let n = structure.n_out();
-    let n_theta = evaluation.information.nrows();
+    let passes: Vec<ParameterPass<'_>> = evaluation
+        .passes
+        .iter()
+        .enumerate()
+        .map(|(k, pass)| ParameterPass {
+            rows_t: &pass.rows_t,
+            residual: &pass.residual,
+            local: Propagator::local(structure, k),
+        })
+        .collect();
+    coloured_std(structure.n_out(), &passes, m_inv)
+}
+
+/// One maneuver's weighted sensitivities (`rows_t`, local parameters by `n_out` samples'
+/// columns, as [`crate::sensitivity::WeightedPass`]), its weighted residuals, and the global
+/// index of each local parameter.
+pub(crate) struct ParameterPass<'a> {
+    pub(crate) rows_t: &'a DMatrix<f64>,
+    pub(crate) residual: &'a DVector<f64>,
+    pub(crate) local: Vec<usize>,
+}
+
+/// [`coloured_residual_std`] over any parameter set: `m_inv` is the inverse information
+/// matrix of all the parameters the passes' `local` indices name.
+pub(crate) fn coloured_std(
+    n: usize,
+    passes: &[ParameterPass<'_>],
+    m_inv: &DMatrix<f64>,
+) -> DVector<f64> {
+    let n_theta = m_inv.nrows();
     let mut middle = DMatrix::zeros(n_theta, n_theta);
-    for (k, pass) in evaluation.passes.iter().enumerate() {
-        let local = Propagator::local(structure, k);
+    for pass in passes {
+        let local = &pass.local;
         let n_local = local.len();
         let len = pass.residual.len() / n;
         for i in 0..n {

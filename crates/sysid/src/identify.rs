@@ -1,5 +1,6 @@
 //! Identifying one axis from flights: trim, maneuvers, equation-error start, output error.
 
+use crate::delay::{DelayChoice, DelayData, DelayEstimate, DelayStatus, continued, fit_delays};
 use crate::inputs::{HoldChoice, InputTreatment, SmoothingChoice, interval_value, treat_inputs};
 use crate::kinematics::{
     KinematicTrim, Kinematics, forcing, forcing_names, with_forcing, with_forcing_gains,
@@ -10,8 +11,8 @@ use crate::prepare::{
 };
 use crate::stats::{OutputMetrics, output_metrics};
 use crate::{
-    IdentifyError, Maneuver, Observer, OeConfig, OeResult, Parameters, Structure, equation_error,
-    fit_observed,
+    IdentifyError, Maneuver, Observer, OeConfig, OeResult, Parameters, Silent, Structure,
+    equation_error, fit_observed,
 };
 use aerofit_core::AirData;
 use aerofit_flightlog::FlightLog;
@@ -59,6 +60,11 @@ pub struct IdentifyConfig {
     /// Whether the gravity and Euler-kinematic terms beyond the linear ones enter as a known
     /// forcing from the measured attitude and rates ([`crate::kinematics`]).
     pub kinematics: Kinematics,
+    /// Whether the inputs' pure time delays are estimated ([`crate::delay`]); off by default
+    /// (see the README's status for what delays do on the JSBSim flights).
+    pub input_delay: DelayChoice,
+    /// Delays held at the user's values [s], by input name (they are not estimated).
+    pub given_delays_s: Vec<(String, f64)>,
 }
 
 /// A model entry by name: `A[row_state, column_state]` or `B[row_state, input]`.
@@ -128,6 +134,8 @@ impl Default for IdentifyConfig {
             fixed: Vec::new(),
             freed: Vec::new(),
             kinematics: Kinematics::Linear,
+            input_delay: DelayChoice::Off,
+            given_delays_s: Vec::new(),
         }
     }
 }
@@ -225,6 +233,8 @@ pub struct AxisFit {
     pub kinematics: Kinematics,
     /// How each flight's inputs were taken between samples and smoothed, in flight order.
     pub input_treatments: Vec<Vec<InputTreatment>>,
+    /// Each input's delay, in input order.
+    pub delays: Vec<DelayEstimate>,
     /// Airspeed range over the maneuvers [m/s].
     pub airspeed_range_mps: [f64; 2],
     /// Things a user should know (correlated parameters, weak excitation).
@@ -512,6 +522,9 @@ pub fn identify_axis(
     // maneuver: its flight and window (for the kinematic forcing, once the trim is known).
     let mut flight_trims: Vec<([f64; 3], [f64; 3])> = Vec::new();
     let mut maneuver_spans: Vec<(usize, Window)> = Vec::new();
+    // Per flight and input: the interval values over the whole record, about the flight's
+    // trim, from which a delayed maneuver takes its inputs.
+    let mut histories: Vec<Vec<Vec<f64>>> = Vec::new();
     for (f, prep) in preps.iter().enumerate() {
         let s = &prep.signals;
         if s.inputs != inputs {
@@ -558,6 +571,15 @@ pub fn identify_axis(
         for (acc, v) in trim_sum.iter_mut().zip(&flight_trim) {
             *acc += v / preps.len() as f64;
         }
+        histories.push(
+            (0..m)
+                .map(|j| {
+                    (0..s.u[j].len())
+                        .map(|k| interval_value(&s.u[j], k, prep.treatments[j].hold) - u_trim[j])
+                        .collect()
+                })
+                .collect(),
+        );
         let dt = median_dt(&s.time_s);
         for w in &prep.windows {
             check_uniform(&s.time_s, *w, dt, &file_name(&flights[f]))?;
@@ -749,14 +771,42 @@ pub fn identify_axis(
         bias: vec![DVector::zeros(n); maneuvers.len()],
         x0: vec![DVector::zeros(n); maneuvers.len()],
     };
+    let delay_data = DelayData {
+        structure: &fit_structure,
+        histories: &histories,
+        starts: &maneuver_spans
+            .iter()
+            .map(|&(f, w)| (f, w.start))
+            .collect::<Vec<_>>(),
+        n_inputs: m,
+    };
+    let mut delays_s = vec![0.0; m];
+    let mut given = vec![false; m];
+    for (name, value) in &cfg.given_delays_s {
+        if let Some(j) = inputs.iter().position(|i| i == name) {
+            delays_s[j] = *value;
+            given[j] = true;
+        }
+    }
+    if delays_s.iter().any(|d| *d != 0.0) {
+        delay_data.apply(&mut maneuvers, &delays_s);
+    }
     let ee = equation_error(&fit_structure, &template, &maneuvers);
-    let oe =
-        fit_observed(&fit_structure, &ee, &maneuvers, &cfg.oe, observer).map_err(|source| {
-            IdentifyError::Oe {
-                axis: axis_key,
-                source,
-            }
-        })?;
+    let oe_err = |source| IdentifyError::Oe {
+        axis: axis_key,
+        source,
+    };
+    let oe = fit_observed(&fit_structure, &ee, &maneuvers, &cfg.oe, observer).map_err(oe_err)?;
+    let (oe, delays) = fit_input_delays(
+        &delay_data,
+        &mut maneuvers,
+        oe,
+        delays_s,
+        &given,
+        &inputs,
+        cfg,
+    )
+    .map_err(oe_err)?;
     let p = &oe.params;
     let mut a_std = DMatrix::zeros(n, n);
     let mut b_std = DMatrix::zeros(n, m);
@@ -823,12 +873,89 @@ pub fn identify_axis(
         trim_sources: preps.iter().map(|p| p.trim_source.clone()).collect(),
         kinematics: cfg.kinematics,
         input_treatments: preps.iter().map(|p| p.treatments.clone()).collect(),
+        delays,
         airspeed_range_mps: v_range,
         warnings,
         correlation,
         structure,
         oe,
     })
+}
+
+/// The inputs' delays by [`crate::delay`]: with `DelayChoice::Auto`, every input not given
+/// is estimated, and one the data place to no better than half a sample, or whose estimate
+/// lies within two standard errors of 0, is held at 0 and the rest estimated again.
+fn fit_input_delays(
+    data: &DelayData<'_>,
+    maneuvers: &mut [Maneuver],
+    mut oe: OeResult,
+    mut delays_s: Vec<f64>,
+    given: &[bool],
+    inputs: &[&str],
+    cfg: &IdentifyConfig,
+) -> Result<(OeResult, Vec<DelayEstimate>), crate::OeError> {
+    let m = inputs.len();
+    let dt = maneuvers.first().map_or(0.0, |man| man.dt_s);
+    let mut status: Vec<(DelayStatus, f64)> = (0..m)
+        .map(|j| match (&cfg.input_delay, given[j]) {
+            (_, true) => (DelayStatus::Given, 0.0),
+            (DelayChoice::Off, false) => (DelayStatus::Off, 0.0),
+            (DelayChoice::Auto, false) => (DelayStatus::Estimated, 0.0),
+        })
+        .collect();
+    let mut which: Vec<usize> = (0..m)
+        .filter(|&j| status[j].0 == DelayStatus::Estimated)
+        .collect();
+    while !which.is_empty() {
+        let fit = fit_delays(
+            data,
+            maneuvers,
+            oe.clone(),
+            delays_s.clone(),
+            &which,
+            &cfg.oe,
+        )?;
+        let mut held = Vec::new();
+        for (e, &j) in which.iter().enumerate() {
+            let (tau, sd) = (fit.delays_s[j], fit.std_s[e]);
+            status[j].1 = sd;
+            if sd.is_nan() || sd > 0.5 * dt {
+                held.push((j, DelayStatus::NotIdentifiable));
+            } else if tau < 2.0 * sd {
+                held.push((j, DelayStatus::NotSignificant { estimate_s: tau }));
+            }
+        }
+        if held.is_empty() {
+            oe = fit.oe;
+            delays_s = fit.delays_s;
+            break;
+        }
+        // Hold those at 0 and fit the others again, from this fit's parameters.
+        delays_s = fit.delays_s;
+        for (j, st) in held {
+            delays_s[j] = 0.0;
+            status[j].0 = st;
+            which.retain(|&i| i != j);
+        }
+        data.apply(maneuvers, &delays_s);
+        let refit = fit_observed(
+            data.structure,
+            &fit.oe.params,
+            maneuvers,
+            &cfg.oe,
+            &mut Silent,
+        )?;
+        oe = continued(fit.oe, refit);
+    }
+    let estimates = (0..m)
+        .map(|j| DelayEstimate {
+            input: inputs[j].to_owned(),
+            delay_s: delays_s[j],
+            std_s: status[j].1,
+            status: status[j].0.clone(),
+        })
+        .collect();
+    Ok((oe, estimates))
 }
 
 /// Pitch trim for the lateral kinematics, from the flights' attitude when they have it.
@@ -877,6 +1004,22 @@ impl AxisFit {
         m.a_std = Some(rows(&self.a_std));
         m.b_std = Some(rows(&self.b_std));
         m.bias_std = Some(self.bias_std.iter().copied().collect());
+        if self.delays.iter().all(|d| d.status == DelayStatus::Off) {
+            return m;
+        }
+        m.input_delay_s = Some(self.delays.iter().map(|d| d.delay_s).collect());
+        m.input_delay_std_s = Some(
+            self.delays
+                .iter()
+                .map(|d| {
+                    if d.status == DelayStatus::Estimated {
+                        d.std_s
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        );
         m
     }
 

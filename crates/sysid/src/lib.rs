@@ -23,6 +23,7 @@
 #![deny(missing_docs)]
 
 mod crb;
+pub mod delay;
 mod discretise;
 mod equation_error;
 mod error;

@@ -60,6 +60,12 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
                     "sharp_steps": t.sharp_steps,
                     "noise": t.noise,
                 }))).collect::<Vec<_>>(),
+                "input_delays": fit.delays.iter().map(|d| json!({
+                    "input": d.input,
+                    "delay_s": d.delay_s,
+                    "std_s": d.std_s,
+                    "status": d.to_string(),
+                })).collect::<Vec<_>>(),
                 "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
                 "warnings": fit.warnings,
                 "correlation": {

@@ -1,5 +1,6 @@
 //! Validation: a model's prediction of a flight it was not fitted to.
 
+use crate::delay::delayed;
 use crate::identify::{
     IdentifyConfig, air_data, file_name, flights_theta_hint, maneuver_windows, smoothed_signals,
 };
@@ -116,6 +117,16 @@ pub fn validate_axis_traces(
             })
         })?;
     let dt = median_dt(&signals.time_s);
+    // Each input over the whole record about the trim, delayed as the model says.
+    let delay_samples: Vec<f64> = model.input_delays_s().iter().map(|d| d / dt).collect();
+    let histories: Vec<Vec<f64>> = (0..m)
+        .map(|j| {
+            let i = input_index[j];
+            (0..signals.u[i].len())
+                .map(|k| interval_value(&signals.u[i], k, treatments[i].hold) - u_trim[j])
+                .collect()
+        })
+        .collect();
     let maneuvers: Vec<Maneuver> = windows
         .iter()
         .map(|w| {
@@ -124,8 +135,7 @@ pub fn validate_axis_traces(
                 dt_s: dt,
                 z: DMatrix::from_fn(len, n, |k, j| signals.z[j][w.start + k] - z_trim[j]),
                 u: DMatrix::from_fn(len, m, |k, j| {
-                    let i = input_index[j];
-                    interval_value(&signals.u[i], w.start + k, treatments[i].hold) - u_trim[j]
+                    delayed(&histories[j], w.start + k, delay_samples[j])
                 }),
             }
         })

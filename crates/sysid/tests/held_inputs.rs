@@ -7,8 +7,11 @@
 
 use aerofit_flightlog::FlightLog;
 use aerofit_model::Axis;
+use aerofit_sysid::delay::{DelayChoice, DelayStatus};
 use aerofit_sysid::inputs::{HoldChoice, InputHold, SmoothingChoice};
-use aerofit_sysid::{IdentifyConfig, Maneuver, Parameters, Silent, identify_axis, simulate};
+use aerofit_sysid::{
+    IdentifyConfig, Maneuver, Parameters, Silent, identify_axis, simulate, validate_axis,
+};
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -55,6 +58,16 @@ fn truth() -> (DMatrix<f64>, DMatrix<f64>) {
 /// A 100 s record: 4 s of trim, then doublets and 3-2-1-1s of 0.35-0.6 s on the elevator and
 /// rpm steps, each followed by its free response; commands held between samples.
 fn flight(seed: u64) -> FlightLog {
+    delayed_flight(seed, 0)
+}
+
+/// Substeps of the truth simulation per logged sample, so that a delay of a fraction of a
+/// sample is simulated exactly.
+const SUBSTEPS: usize = 4;
+
+/// [`flight`] with the logged elevator command reaching the aircraft `delay_substeps` x
+/// DT_S / SUBSTEPS later (held between its samples all the same).
+fn delayed_flight(seed: u64, delay_substeps: usize) -> FlightLog {
     let n = 5000;
     let pulse = |t: f64, t0: f64, width: f64, pattern: &[f64]| -> f64 {
         let k = ((t - t0) / width).floor();
@@ -86,15 +99,22 @@ fn flight(seed: u64) -> FlightLog {
         bias: vec![DVector::zeros(4)],
         x0: vec![DVector::zeros(4)],
     };
-    let x = simulate(
+    // The truth at SUBSTEPS times the log's rate, each logged command held over its sample
+    // interval and the elevator's shifted by the delay.
+    let fine = DMatrix::from_fn(n * SUBSTEPS, 2, |i, j| {
+        let lag = if j == 0 { delay_substeps } else { 0 };
+        i.checked_sub(lag).map_or(0.0, |i| u[(i / SUBSTEPS, j)])
+    });
+    let x_fine = simulate(
         &p,
         0,
         &Maneuver {
-            dt_s: DT_S,
-            u: u.clone(),
-            z: DMatrix::zeros(n, 4),
+            dt_s: DT_S / SUBSTEPS as f64,
+            u: fine,
+            z: DMatrix::zeros(n * SUBSTEPS, 4),
         },
     );
+    let x = DMatrix::from_fn(n, 4, |i, j| x_fine[(i * SUBSTEPS, j)]);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut noise = |j: usize| {
         let z: f64 = StandardNormal.sample(&mut rng);
@@ -127,10 +147,19 @@ fn flight(seed: u64) -> FlightLog {
 /// Share of the free entries within 3 of their own standard errors of the truth, over the
 /// seeds, with `cfg`.
 fn within_3_sigma(cfg: &IdentifyConfig, seeds: std::ops::Range<u64>) -> f64 {
+    within_3_sigma_of(cfg, seeds, flight)
+}
+
+/// [`within_3_sigma`] on the flights `make` simulates for each seed.
+fn within_3_sigma_of(
+    cfg: &IdentifyConfig,
+    seeds: std::ops::Range<u64>,
+    make: impl Fn(u64) -> FlightLog,
+) -> f64 {
     let (a_true, b_true) = truth();
     let (mut inside, mut total) = (0usize, 0usize);
     for seed in seeds {
-        let fit = identify_axis(Axis::Longitudinal, &[flight(seed)], cfg, &mut Silent)
+        let fit = identify_axis(Axis::Longitudinal, &[make(seed)], cfg, &mut Silent)
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         for &(i, j) in &fit.structure.free_a {
             total += 1;
@@ -178,4 +207,71 @@ fn held_commands_are_detected_and_the_truth_is_recovered_within_its_standard_err
         100.0 * as_positions
     );
     assert!(share >= 0.9, "{:.1}% within 3 sigma", 100.0 * share);
+}
+
+/// Issue 17, item 2: the elevator command reaches the aircraft 30 ms (1.5 samples) after it
+/// is logged. With the delays estimated (`--input-delay auto`) the identifier estimates that delay within 3 of its standard
+/// errors of the truth on every seed, holds the rpm's (none) at 0 or finds it within 3 sigma
+/// of 0, and recovers A and B as it does without a delay; with the delays off the same fit
+/// leaves fewer entries within their standard errors of the truth.
+#[test]
+fn a_fractional_input_delay_is_estimated_with_its_standard_error() {
+    let auto = IdentifyConfig {
+        input_delay: DelayChoice::Auto,
+        ..IdentifyConfig::default()
+    };
+    let delay_s = 6.0 * DT_S / SUBSTEPS as f64;
+    let delayed = |seed: u64| delayed_flight(seed, 6);
+    for seed in 0..5 {
+        let fit = identify_axis(Axis::Longitudinal, &[delayed(seed)], &auto, &mut Silent)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let (elevator, rpm) = (&fit.delays[0], &fit.delays[1]);
+        eprintln!("seed {seed}: {elevator}; {rpm}");
+        assert_eq!(elevator.status, DelayStatus::Estimated, "{elevator}");
+        assert!(
+            (elevator.delay_s - delay_s).abs() <= 3.0 * elevator.std_s && elevator.std_s < 0.005,
+            "{elevator}"
+        );
+        assert!(rpm.delay_s <= 3.0 * rpm.std_s, "{rpm}");
+        if seed == 0 {
+            // validate applies the model's delays: on another delayed flight the pitch rate
+            // is predicted better with them than with the same model's delays removed.
+            let trim = |name: &str| fit.trim_value(name);
+            let theil_q = |model: &aerofit_model::AxisModel| {
+                validate_axis(
+                    Axis::Longitudinal,
+                    model,
+                    &trim,
+                    &delayed(99),
+                    &IdentifyConfig::default(),
+                )
+                .expect("validates")[2]
+                    .theil_u
+            };
+            let model = fit.axis_model();
+            let without = aerofit_model::AxisModel {
+                input_delay_s: None,
+                ..model.clone()
+            };
+            let (with_q, without_q) = (theil_q(&model), theil_q(&without));
+            eprintln!("holdout q Theil U: {with_q:.3} with the delay, {without_q:.3} without");
+            assert!(with_q < 0.9 * without_q, "{with_q} against {without_q}");
+        }
+    }
+    let share = within_3_sigma_of(&auto, 0..10, delayed);
+    let ignored = within_3_sigma_of(
+        &IdentifyConfig {
+            input_delay: DelayChoice::Off,
+            ..IdentifyConfig::default()
+        },
+        0..10,
+        delayed,
+    );
+    eprintln!(
+        "30 ms elevator delay: {:.1}% of free entries within 3 sigma (delays off: {:.1}%)",
+        100.0 * share,
+        100.0 * ignored
+    );
+    assert!(share >= 0.9, "{:.1}% within 3 sigma", 100.0 * share);
+    assert!(ignored < share, "{ignored} against {share}");
 }

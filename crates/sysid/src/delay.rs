@@ -1,0 +1,424 @@
+//! Pure time delays of the inputs (issue 17): the logged value of an input acts on the
+//! aircraft a delay tau later (surface-position sensors, AHRS filters, a command that reaches
+//! the surface after the servo's dead time), and a fit that ignores tau biases the damping
+//! and control derivatives. Each input's tau is a parameter of the output-error fit, estimated
+//! with its Cramer-Rao standard error where the data identify it, and otherwise held at 0.
+//!
+//! The delayed input over sample interval k is the interval value (see [`crate::inputs`])
+//! tau earlier, interpolated between samples (a fractional delay): with s = tau / dt = m + f,
+//!
+//! $$ u_\tau[k] = (1 - f)\,u[k - m] + f\,u[k - m - 1] $$
+//!
+//! which is exact for a command held between samples. The output sensitivity to tau_j is the
+//! model's response to d u_tau / d tau_j = (u[k - m - 1] - u[k - m]) / dt through B's column
+//! j, so tau joins the Gauss-Newton iteration as one more column of S. The fit alternates a
+//! Gauss-Newton step on the delays, taken on the Schur complement of the joint information
+//! matrix (so that the step allows for A and B moving with it), with the output-error fit of
+//! the other parameters at the new delays, until the delay step is below 5% of its standard
+//! error. The standard errors of every parameter then come from the joint information matrix,
+//! corrected for coloured residuals like the rest ([`crate::crb`]).
+
+use crate::crb::{ParameterPass, coloured_std, pseudo_inverse, pseudo_inverse_blocked};
+use crate::discretise::discretise;
+use crate::sensitivity::{Propagator, evaluate};
+use crate::{Maneuver, OeConfig, OeError, OeResult, Parameters, Silent, Structure, fit_observed};
+use nalgebra::{DMatrix, DVector};
+
+/// Upper end of the delays searched [s]: real chains lag 10-100 ms.
+pub const MAX_SEARCH_DELAY_S: f64 = 0.25;
+
+/// Delay steps below this fraction of their standard error end the iteration.
+const STEP_OVER_STD_TOL: f64 = 0.05;
+
+/// Most delay steps, each followed by a refit of the other parameters.
+const MAX_DELAY_STEPS: usize = 12;
+
+/// How the inputs' delays are treated.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum DelayChoice {
+    /// Each input's delay estimated where the data identify it, otherwise held at 0.
+    Auto,
+    /// Every delay held at 0 (unless given).
+    #[default]
+    Off,
+}
+
+/// What the fit concluded about one input's delay.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DelayStatus {
+    /// Estimated: `std_s` is its standard error.
+    Estimated,
+    /// Held at 0: the data place it only to `std_s`, more than half a sample interval.
+    NotIdentifiable,
+    /// Held at 0: the estimate lies within two standard errors of 0 (or below it).
+    NotSignificant {
+        /// The free estimate [s].
+        estimate_s: f64,
+    },
+    /// Held at the value the user gave.
+    Given,
+    /// Delays turned off (`--input-delay none`).
+    Off,
+}
+
+/// One input's delay in a fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DelayEstimate {
+    /// The input (flight-log column).
+    pub input: String,
+    /// The delay the model carries [s].
+    pub delay_s: f64,
+    /// Its standard error [s], or for a delay held at 0 the standard error it would have had
+    /// (0 where none was computed: given or off).
+    pub std_s: f64,
+    /// How it was reached.
+    pub status: DelayStatus,
+}
+
+impl std::fmt::Display for DelayEstimate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let ms = |s: f64| 1e3 * s;
+        match &self.status {
+            DelayStatus::Estimated => write!(
+                f,
+                "{}: delay {:.1} +- {:.1} ms (estimated)",
+                self.input,
+                ms(self.delay_s),
+                ms(self.std_s)
+            ),
+            DelayStatus::NotIdentifiable => write!(
+                f,
+                "{}: delay held at 0: the data place it only to +- {:.1} ms, more than half a sample",
+                self.input,
+                ms(self.std_s)
+            ),
+            DelayStatus::NotSignificant { estimate_s } => write!(
+                f,
+                "{}: delay held at 0: estimated {:.1} +- {:.1} ms, not distinguishable from 0",
+                self.input,
+                ms(*estimate_s),
+                ms(self.std_s)
+            ),
+            DelayStatus::Given => write!(
+                f,
+                "{}: delay {:.1} ms (given)",
+                self.input,
+                ms(self.delay_s)
+            ),
+            DelayStatus::Off => write!(f, "{}: delay 0 (delays off)", self.input),
+        }
+    }
+}
+
+/// `x` at interval `k` delayed by `s` samples (fractional), indices clamped to the record.
+pub(crate) fn delayed(x: &[f64], k: usize, s: f64) -> f64 {
+    let (m, f) = split(s);
+    (1.0 - f) * at(x, k as isize - m) + f * at(x, k as isize - m - 1)
+}
+
+/// d [`delayed`] / ds (the right derivative at whole samples).
+pub(crate) fn delayed_rate(x: &[f64], k: usize, s: f64) -> f64 {
+    let (m, _) = split(s);
+    at(x, k as isize - m - 1) - at(x, k as isize - m)
+}
+
+fn split(s: f64) -> (isize, f64) {
+    let m = s.floor();
+    (m as isize, s - m)
+}
+
+fn at(x: &[f64], i: isize) -> f64 {
+    x[i.clamp(0, x.len() as isize - 1) as usize]
+}
+
+/// The data a delay fit needs beyond the maneuvers: each flight's interval input values
+/// (perturbations from trim) over the whole record, so that a delayed maneuver reaches
+/// before its own first sample, and where each maneuver starts.
+pub(crate) struct DelayData<'a> {
+    /// The fit's structure (its first `n_inputs` inputs are the delayed ones).
+    pub(crate) structure: &'a Structure,
+    /// `[flight][input][sample]` interval values, perturbations from trim.
+    pub(crate) histories: &'a [Vec<Vec<f64>>],
+    /// Per maneuver: its flight and its first sample in that flight.
+    pub(crate) starts: &'a [(usize, usize)],
+    /// Number of real (delayed) inputs.
+    pub(crate) n_inputs: usize,
+}
+
+impl DelayData<'_> {
+    /// Writes the inputs delayed by `delays_s` into the maneuvers' first `n_inputs` columns.
+    pub(crate) fn apply(&self, maneuvers: &mut [Maneuver], delays_s: &[f64]) {
+        for (man, &(f, start)) in maneuvers.iter_mut().zip(self.starts) {
+            let dt = man.dt_s;
+            for (j, &tau) in delays_s.iter().enumerate().take(self.n_inputs) {
+                let history = &self.histories[f][j];
+                for k in 0..man.u.nrows() {
+                    man.u[(k, j)] = delayed(history, start + k, tau / dt);
+                }
+            }
+        }
+    }
+
+    /// Per maneuver, the outputs' sensitivities to the delays of `which`, weighted by
+    /// R^-1/2, in the layout of [`crate::sensitivity::WeightedPass::rows_t`].
+    fn sensitivities(
+        &self,
+        p: &Parameters,
+        maneuvers: &[Maneuver],
+        delays_s: &[f64],
+        which: &[usize],
+        r: &DVector<f64>,
+    ) -> Vec<DMatrix<f64>> {
+        let st = self.structure;
+        let (n, n_out) = (st.n(), st.n_out());
+        let w_sqrt = r.map(|x| 1.0 / x.sqrt());
+        maneuvers
+            .iter()
+            .zip(self.starts)
+            .map(|(man, &(f, start))| {
+                let dt = man.dt_s;
+                let d = discretise(&p.a, &p.b, &DVector::zeros(n), dt);
+                let len = man.u.nrows();
+                let mut s = DMatrix::zeros(which.len(), len * n_out);
+                for (e, &j) in which.iter().enumerate() {
+                    let history = &self.histories[f][j];
+                    let gamma = d.gamma.column(j);
+                    let mut x = DVector::zeros(n);
+                    for k in 0..len {
+                        let du = delayed_rate(history, start + k, delays_s[j] / dt) / dt;
+                        for i in 0..n {
+                            s[(e, k * n_out + i)] = w_sqrt[i] * x[i];
+                        }
+                        for (q, out) in st.extra_outputs.iter().enumerate() {
+                            let c = p.a.row(out.row).transpose() + &out.c_offset;
+                            let y = c.dot(&x) + p.b[(out.row, j)] * du;
+                            s[(e, k * n_out + n + q)] = w_sqrt[n + q] * y;
+                        }
+                        x = &d.phi * &x + gamma * du;
+                    }
+                }
+                s
+            })
+            .collect()
+    }
+}
+
+/// The joint information of the fit's parameters and the delays of `which`, ordered
+/// [shared A and B, the delays, per-maneuver parameters], with its gradient and passes.
+struct Joint {
+    information: DMatrix<f64>,
+    gradient: DVector<f64>,
+    /// Per maneuver: its weighted sensitivities over [its local parameters, the delays].
+    rows_t: Vec<DMatrix<f64>>,
+    residuals: Vec<DVector<f64>>,
+    locals: Vec<Vec<usize>>,
+}
+
+fn joint(
+    data: &DelayData<'_>,
+    oe: &OeResult,
+    maneuvers: &[Maneuver],
+    delays_s: &[f64],
+    which: &[usize],
+) -> Result<Joint, OeError> {
+    let st = data.structure;
+    let ev = evaluate(st, &oe.params, maneuvers, &oe.r_hat)
+        .map_err(|why| OeError::Diverged { iteration: 0, why })?;
+    let (n_shared, q) = (st.n_shared(), which.len());
+    let n_theta = ev.information.nrows();
+    let to_joint = |i: usize| if i < n_shared { i } else { i + q };
+    let mut information = DMatrix::zeros(n_theta + q, n_theta + q);
+    let mut gradient = DVector::zeros(n_theta + q);
+    for i in 0..n_theta {
+        gradient[to_joint(i)] = ev.gradient[i];
+        for j in 0..n_theta {
+            information[(to_joint(i), to_joint(j))] = ev.information[(i, j)];
+        }
+    }
+    let s_tau = data.sensitivities(&oe.params, maneuvers, delays_s, which, &oe.r_hat);
+    let mut rows_t = Vec::with_capacity(maneuvers.len());
+    let mut residuals = Vec::with_capacity(maneuvers.len());
+    let mut locals = Vec::with_capacity(maneuvers.len());
+    for (k, (pass, s)) in ev.passes.into_iter().zip(s_tau).enumerate() {
+        let local: Vec<usize> = Propagator::local(st, k)
+            .into_iter()
+            .map(to_joint)
+            .chain(n_shared..n_shared + q)
+            .collect();
+        let tau_tau = &s * s.transpose();
+        let theta_tau = &pass.rows_t * s.transpose();
+        let g_tau = &s * &pass.residual;
+        let n_local = pass.rows_t.nrows();
+        for e in 0..q {
+            gradient[n_shared + e] += g_tau[e];
+            for e2 in 0..q {
+                information[(n_shared + e, n_shared + e2)] += tau_tau[(e, e2)];
+            }
+            for a in 0..n_local {
+                let g = local[a];
+                information[(g, n_shared + e)] += theta_tau[(a, e)];
+                information[(n_shared + e, g)] += theta_tau[(a, e)];
+            }
+        }
+        let mut stacked = DMatrix::zeros(n_local + q, s.ncols());
+        stacked.rows_mut(0, n_local).copy_from(&pass.rows_t);
+        stacked.rows_mut(n_local, q).copy_from(&s);
+        rows_t.push(stacked);
+        residuals.push(pass.residual);
+        locals.push(local);
+    }
+    Ok(Joint {
+        information,
+        gradient,
+        rows_t,
+        residuals,
+        locals,
+    })
+}
+
+/// `refit`, started from `before`'s parameters, with the iterations and cost history of both.
+pub(crate) fn continued(before: OeResult, mut refit: OeResult) -> OeResult {
+    refit.iterations += before.iterations;
+    let mut history = before.cost_history;
+    history.append(&mut refit.cost_history);
+    refit.cost_history = history;
+    refit
+}
+
+/// The maximum-likelihood cost (N/2) ln det R of a fit.
+fn ml_cost(oe: &OeResult, maneuvers: &[Maneuver]) -> f64 {
+    let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
+    0.5 * n_total as f64 * oe.r_hat.iter().map(|v| v.ln()).sum::<f64>()
+}
+
+/// The result of [`fit_delays`].
+pub(crate) struct DelayFit {
+    /// The output-error fit at the final delays, with standard errors from the joint
+    /// information matrix.
+    pub(crate) oe: OeResult,
+    /// Every input's delay [s] (those not in `which` as given).
+    pub(crate) delays_s: Vec<f64>,
+    /// Standard errors of the delays of `which` [s], in that order.
+    pub(crate) std_s: Vec<f64>,
+}
+
+/// Estimates the delays of the inputs `which`, starting from `delays_s` (the others are held
+/// at their values there) and from the fit `oe` made at those delays; `maneuvers` end
+/// carrying the inputs at the final delays.
+///
+/// # Errors
+/// An output-error failure of one of the refits.
+pub(crate) fn fit_delays(
+    data: &DelayData<'_>,
+    maneuvers: &mut [Maneuver],
+    mut oe: OeResult,
+    mut delays_s: Vec<f64>,
+    which: &[usize],
+    cfg: &OeConfig,
+) -> Result<DelayFit, OeError> {
+    let st = data.structure;
+    let (n_shared, q) = (st.n_shared(), which.len());
+    for _ in 0..MAX_DELAY_STEPS {
+        let j = joint(data, &oe, maneuvers, &delays_s, which)?;
+        // The delay block of the joint inverse is the inverse of the Schur complement, and
+        // its rows give the delay step with A, B and the maneuvers' parameters free.
+        let (inv, _) = pseudo_inverse_blocked(
+            &j.information,
+            n_shared + q,
+            st.n_per_maneuver(),
+            cfg.svd_cutoff,
+        );
+        let step: Vec<f64> = (0..q)
+            .map(|e| inv.row(n_shared + e).dot(&j.gradient.transpose()))
+            .collect();
+        let std: Vec<f64> = (0..q)
+            .map(|e| inv[(n_shared + e, n_shared + e)].max(0.0).sqrt())
+            .collect();
+        let small = step
+            .iter()
+            .zip(&std)
+            .all(|(d, s)| d.abs() <= STEP_OVER_STD_TOL * s.max(f64::MIN_POSITIVE));
+        if small {
+            break;
+        }
+        let cost_before = ml_cost(&oe, maneuvers);
+        let mut accepted = false;
+        let mut scale = 1.0;
+        for _ in 0..4 {
+            let mut trial = delays_s.clone();
+            for (e, &i) in which.iter().enumerate() {
+                trial[i] = (delays_s[i] + scale * step[e]).clamp(0.0, MAX_SEARCH_DELAY_S);
+            }
+            data.apply(maneuvers, &trial);
+            if let Ok(refit) = fit_observed(st, &oe.params, maneuvers, cfg, &mut Silent)
+                && ml_cost(&refit, maneuvers) <= cost_before
+            {
+                oe = continued(oe, refit);
+                delays_s = trial;
+                accepted = true;
+                break;
+            }
+            scale *= 0.5;
+        }
+        if !accepted {
+            data.apply(maneuvers, &delays_s);
+            break;
+        }
+    }
+    // Standard errors of everything from the joint information, coloured-residual
+    // corrected; theta's go back into the fit in its own order.
+    let j = joint(data, &oe, maneuvers, &delays_s, which)?;
+    let (inv, _) = pseudo_inverse(&j.information, cfg.svd_cutoff);
+    let passes: Vec<ParameterPass<'_>> = j
+        .rows_t
+        .iter()
+        .zip(&j.residuals)
+        .zip(&j.locals)
+        .map(|((rows_t, residual), local)| ParameterPass {
+            rows_t,
+            residual,
+            local: local.clone(),
+        })
+        .collect();
+    let coloured = coloured_std(st.n_out(), &passes, &inv);
+    let white = inv.diagonal().map(|v| v.max(0.0).sqrt());
+    let n_theta = oe.theta.len();
+    let from_joint = |i: usize| if i < n_shared { i } else { i + q };
+    oe.theta_std = DVector::from_fn(n_theta, |i, _| coloured[from_joint(i)]);
+    oe.theta_std_white = DVector::from_fn(n_theta, |i, _| white[from_joint(i)]);
+    let std_s = (0..q).map(|e| coloured[n_shared + e]).collect();
+    Ok(DelayFit {
+        oe,
+        delays_s,
+        std_s,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A held step delayed by 1.5 samples is half way up over the interval one sample after
+    /// the step and whole the next; its rate in s is the step itself there.
+    #[test]
+    fn a_fractional_delay_interpolates_between_samples() {
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-15;
+        let step = [0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0];
+        let shifted: Vec<f64> = (0..step.len()).map(|k| delayed(&step, k, 1.5)).collect();
+        let expected = [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0];
+        assert!(
+            shifted.iter().zip(expected).all(|(a, b)| close(*a, b)),
+            "{shifted:?}"
+        );
+        assert!(close(delayed_rate(&step, 4, 1.5), -1.0));
+        assert!(close(delayed_rate(&step, 6, 1.5), 0.0));
+        // Whole samples shift exactly; before the record the first sample holds.
+        assert!(close(delayed(&step, 3, 2.0), 0.0));
+        assert!(close(delayed(&step, 5, 2.0), 1.0));
+        assert!(close(delayed(&[5.0, 6.0], 0, 3.0), 5.0));
+        // The rate is the derivative of the interpolation within a sample.
+        let h = 1e-6;
+        let fd = (delayed(&step, 4, 1.3 + h) - delayed(&step, 4, 1.3 - h)) / (2.0 * h);
+        assert!((fd - delayed_rate(&step, 4, 1.3)).abs() < 1e-9);
+    }
+}
