@@ -79,6 +79,9 @@ pub struct ModelDynamics {
     pub theta_trim_rad: f64,
     /// Trim inputs, packed.
     pub u_trim: Inputs,
+    /// Each packed input's pure delay \[s\] (the model file's `input_delay_s`; 0 for an input
+    /// the model lacks): `u(t - delay)` drives the dynamics.
+    pub input_delay_s: Inputs,
     /// Trim true airspeed \[m/s\] (the scheduling variable).
     pub airspeed_trim_mps: f64,
     /// Airspeed envelope of the identification data \[m/s\]; `None` when the model file has
@@ -176,7 +179,9 @@ impl ModelDynamics {
         let mut bias = SVector::<f64, 6>::zeros();
         let mut columns: [Option<String>; N_INPUTS] = Default::default();
         let mut u_trim = Inputs::zeros();
+        let mut input_delay_s = Inputs::zeros();
         for (axis, rows) in [(lon, lon_rows), (lat, lat_rows)] {
+            let delays = axis.input_delays_s();
             for (j, name) in axis.inputs.iter().enumerate() {
                 let slot = input_slot(name).ok_or_else(|| ModelError::Parse {
                     source_name: source_name.to_owned(),
@@ -191,6 +196,7 @@ impl ModelDynamics {
                     }
                 }
                 u_trim[slot] = trim(name)?;
+                input_delay_s[slot] = delays[j];
                 columns[slot] = Some(name.clone());
             }
             for &(row6, row_axis) in &rows {
@@ -212,6 +218,7 @@ impl ModelDynamics {
             phi_trim_rad: trim("phi_rad")?,
             theta_trim_rad: trim("theta_rad")?,
             u_trim,
+            input_delay_s,
             airspeed_trim_mps: trim("airspeed_mps")?,
             envelope_airspeed_mps: model.envelope_airspeed_mps(),
             rate_velocity_product: model.kinematics() == aerofit_model::Kinematics::Nonlinear,
@@ -466,6 +473,7 @@ impl ModelDynamics {
             phi_trim_rad: mix(self.phi_trim_rad, other.phi_trim_rad),
             theta_trim_rad: mix(self.theta_trim_rad, other.theta_trim_rad),
             u_trim: self.u_trim.lerp(&other.u_trim, t),
+            input_delay_s: self.input_delay_s.lerp(&other.input_delay_s, t),
             airspeed_trim_mps: mix(self.airspeed_trim_mps, other.airspeed_trim_mps),
             rate_velocity_product: self.rate_velocity_product,
             envelope_airspeed_mps: match (self.envelope_airspeed_mps, other.envelope_airspeed_mps) {

@@ -131,11 +131,22 @@ struct InputTracker {
     last_propulsion_s: Option<f64>,
     /// Time of the flight's first row \[s\].
     first_time_s: Option<f64>,
+    /// The inputs in force at recent rows, (time \[s\], inputs), oldest first, reaching
+    /// back the longest input delay of the models (empty when no model has a delay).
+    history: std::collections::VecDeque<(f64, Inputs)>,
+    /// The longest input delay of the models \[s\].
+    max_delay_s: f64,
 }
 
+/// Most rows the input history keeps, whatever the row rate: the estimator's memory stays
+/// fixed (at 1 kHz this still spans the largest delay a model file may carry).
+const MAX_HISTORY_ROWS: usize = 1024;
+
 impl InputTracker {
-    fn new(columns: &InputColumns) -> Self {
+    fn new(columns: &InputColumns, max_delay_s: f64) -> Self {
         Self {
+            history: std::collections::VecDeque::new(),
+            max_delay_s,
             present: std::array::from_fn(|i| columns.0[i].is_some()),
             seen: [false; N_INPUTS],
             held: Inputs::zeros(),
@@ -168,7 +179,40 @@ impl InputTracker {
             }
         }
         self.previous = Some(*raw);
+        if self.max_delay_s > 0.0 {
+            // Keep one row at or before the longest delay back, so that every delayed time
+            // has a row on each side (or the oldest row, at the start).
+            self.history.push_back((time_s, self.held));
+            while self.history.len() > MAX_HISTORY_ROWS
+                || (self.history.len() > 1 && self.history[1].0 <= time_s - self.max_delay_s)
+            {
+                self.history.pop_front();
+            }
+        }
         self.held
+    }
+
+    /// The inputs in force `delay_s` (per slot) before `time_s`, linear between rows (the
+    /// same interpolation the model time update makes between rows); the oldest row's
+    /// before the history begins. Without delays, the inputs in force now.
+    fn delayed(&self, time_s: f64, delay_s: &Inputs) -> Inputs {
+        let Some(&(_, newest)) = self.history.back() else {
+            return self.held;
+        };
+        Inputs::from_fn(|i, _| {
+            let t = time_s - delay_s[i];
+            let Some(k) = self.history.iter().rposition(|(tk, _)| *tk <= t) else {
+                return self.history[0].1[i];
+            };
+            match self.history.get(k + 1) {
+                Some(&(t1, u1)) => {
+                    let (t0, u0) = self.history[k];
+                    let w = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
+                    u0[i] + w * (u1[i] - u0[i])
+                }
+                None => newest[i],
+            }
+        })
     }
 
     /// Whether every input the model has has had a sample.
@@ -383,7 +427,7 @@ impl<'s, T> Estimator<'s, T> {
                 airspeed_mps: 0.0,
             },
             lookahead: Lookahead::default(),
-            inputs: InputTracker::new(schedule.input_columns()),
+            inputs: InputTracker::new(schedule.input_columns(), schedule.max_input_delay_s()),
             u_prev: Inputs::zeros(),
             gps_seen: [false; 6],
             filter2_failed_at_s: None,
@@ -484,7 +528,10 @@ impl<'s, T> Estimator<'s, T> {
         sink: &mut impl FnMut(&EstimateRow, T) -> Result<(), AirDataError>,
     ) -> Result<(), AirDataError> {
         let t = r.imu.time_s;
-        let u_now = self.inputs.update(t, &r.raw.inputs);
+        self.inputs.update(t, &r.raw.inputs);
+        // The inputs that act now: each one's logged value its delay ago.
+        let delays = self.run.schedule.input_delays_at(self.run.airspeed_mps);
+        let u_now = self.inputs.delayed(t, &delays);
         let u_prev = std::mem::replace(&mut self.u_prev, u_now);
         let row = RowInputs {
             ready: self.inputs.all_seen(),

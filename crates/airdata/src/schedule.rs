@@ -19,7 +19,7 @@
 //! flown at one altitude, so `q_bar` is taken proportional to `V^2`.
 
 use crate::AirDataError;
-use crate::dynamics::{InputColumns, ModelDynamics};
+use crate::dynamics::{InputColumns, Inputs, ModelDynamics};
 use aerofit_model::ModelSet;
 
 /// How a set blends its models between two trims.
@@ -147,6 +147,38 @@ impl ModelSchedule {
     /// The models, sorted by trim airspeed.
     pub fn models(&self) -> &[ModelDynamics] {
         &self.models
+    }
+
+    /// Each packed input's delay \[s\] at `airspeed_mps`: the models' delays interpolated
+    /// linearly in trim airspeed, held beyond the end trims. (The delays of one aircraft's
+    /// models differ by little, so the blend need not follow the schedule's own
+    /// interpolation.)
+    pub fn input_delays_at(&self, airspeed_mps: f64) -> Inputs {
+        let models = &self.models;
+        let n = models.len();
+        let trim = |i: usize| models[i].airspeed_trim_mps;
+        if n == 1 || airspeed_mps.is_nan() || airspeed_mps <= trim(0) {
+            return models[0].input_delay_s;
+        }
+        if airspeed_mps >= trim(n - 1) {
+            return models[n - 1].input_delay_s;
+        }
+        let j = (0..n - 1)
+            .rev()
+            .find(|&j| trim(j) <= airspeed_mps)
+            .unwrap_or(0);
+        let t = (airspeed_mps - trim(j)) / (trim(j + 1) - trim(j));
+        models[j]
+            .input_delay_s
+            .lerp(&models[j + 1].input_delay_s, t)
+    }
+
+    /// The longest delay of any input of any model \[s\].
+    pub fn max_input_delay_s(&self) -> f64 {
+        self.models
+            .iter()
+            .map(|m| m.input_delay_s.max())
+            .fold(0.0, f64::max)
     }
 
     /// Lowest trim airspeed \[m/s\].

@@ -444,6 +444,13 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             args.model.display()
         );
     }
+    let max_delay_s = schedule.max_input_delay_s();
+    if max_delay_s > 0.0 {
+        eprintln!(
+            "input delays: up to {:.1} ms (the models' input_delay_s): each input acts its delay after it is logged",
+            1e3 * max_delay_s
+        );
+    }
     let cfg = EstimatorConfig {
         tuning,
         architecture,

@@ -6,7 +6,9 @@ use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, LinearModel};
 use aerofit_sysid::{
     AxisFit, Entry, EntryValue, IdentifyConfig, IdentifyError, IterationReport, Observer,
-    assemble_model, identify_axis,
+    assemble_model,
+    delay::DelayChoice,
+    identify_axis,
     inputs::{HoldChoice, SmoothingChoice},
     kinematics::Kinematics,
 };
@@ -64,6 +66,47 @@ pub struct Args {
     /// 5-sample zero-phase smoothing), `none`, or a cut-off in Hz.
     #[arg(long = "input-smoothing", default_value = "auto")]
     input_smoothing: String,
+    /// Input time delays: `auto` estimates each input's pure delay where the data identify
+    /// it (else holds it at 0 and says so), `none` (the default) holds every delay at 0, and
+    /// `INPUT=SECONDS` holds one input's delay at a value (repeatable, beside either).
+    #[arg(long = "input-delay", default_value = "none")]
+    input_delay: Vec<String>,
+}
+
+/// Parses `--input-delay`: `auto`, `none`, or `INPUT=SECONDS` entries.
+fn parse_delays(items: &[String]) -> Result<(DelayChoice, Vec<(String, f64)>), Failure> {
+    let mut choice = DelayChoice::Off;
+    let mut given = Vec::new();
+    for item in items {
+        match item.trim() {
+            "auto" => choice = DelayChoice::Auto,
+            "none" => {}
+            entry => {
+                let parsed = entry.split_once('=').and_then(|(name, v)| {
+                    let v: f64 = v.trim().parse().ok()?;
+                    (v.is_finite() && (0.0..=aerofit_model::MAX_INPUT_DELAY_S).contains(&v))
+                        .then(|| (name.trim().to_owned(), v))
+                });
+                let Some((name, v)) = parsed.filter(|(name, _)| {
+                    [
+                        "elevator_rad",
+                        "aileron_rad",
+                        "rudder_rad",
+                        "rpm",
+                        "thrust_n",
+                    ]
+                    .contains(&name.as_str())
+                }) else {
+                    return Err(bad_input(anyhow!(
+                        "--input-delay `{entry}`: expected auto, none or INPUT=SECONDS with an input column and a delay from 0 to {} s, e.g. elevator_rad=0.04",
+                        aerofit_model::MAX_INPUT_DELAY_S
+                    )));
+                };
+                given.push((name, v));
+            }
+        }
+    }
+    Ok((choice, given))
 }
 
 /// `--input-hold`.
@@ -259,6 +302,9 @@ fn summary_table(fit: &AxisFit) -> String {
             out.push_str(&format!("  input of flight {f}: {tr}\n"));
         }
     }
+    for delay in &fit.delays {
+        out.push_str(&format!("  {delay}\n"));
+    }
     out.push_str(&format!(
         "  {:<28} {:>14} {:>12} {:>8}\n",
         "parameter", "estimate", "std error", "std %"
@@ -361,6 +407,11 @@ pub fn build_model(
             },
             "accel_outputs": cfg.accel_outputs,
             "kinematics": cfg.kinematics.to_string(),
+            "input_delay": match cfg.input_delay {
+                DelayChoice::Auto => "auto",
+                DelayChoice::Off => "none",
+            },
+            "given_delays_s": cfg.given_delays_s.iter().map(|(n, v)| json!({"input": n, "delay_s": v})).collect::<Vec<_>>(),
             "fixed": cfg.fixed.iter().map(|f| json!({"entry": f.entry.to_string(), "value": f.value})).collect::<Vec<_>>(),
             "freed": cfg.freed.iter().map(ToString::to_string).collect::<Vec<_>>(),
             "max_iterations": cfg.oe.max_iterations,
@@ -424,6 +475,7 @@ pub fn parse_axes(axes: &[String]) -> Result<Vec<Axis>, Failure> {
 /// Runs `aerofit identify`.
 pub fn run(args: &Args) -> Result<(), Failure> {
     let axes = parse_axes(&args.axes)?;
+    let (input_delay, given_delays_s) = parse_delays(&args.input_delay)?;
     let cfg = IdentifyConfig {
         windows_s: args
             .windows
@@ -453,6 +505,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             HoldArg::Linear => HoldChoice::Linear,
         },
         input_smoothing: parse_smoothing(&args.input_smoothing)?,
+        input_delay,
+        given_delays_s,
         ..IdentifyConfig::default()
     };
     eprintln!(

@@ -137,6 +137,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             args.model.display()
         );
     }
+    if let Some(delays) = model.delay_phrase() {
+        eprintln!("{delays} (the model's input_delay_s, applied)");
+    }
     for log in &flights {
         crate::estimate::check_aircraft(log, &model.aircraft, &args.model)?;
     }
