@@ -8,7 +8,7 @@ use aerofit_sysid::{
     AxisFit, Entry, EntryValue, IdentifyConfig, IdentifyError, IterationReport, Observer,
     assemble_model,
     delay::DelayChoice,
-    identify_axis,
+    identify_axes,
     inputs::{HoldChoice, SmoothingChoice},
     kinematics::Kinematics,
 };
@@ -54,9 +54,10 @@ pub struct Args {
     /// leave out (bank, pitch excursions, rate-velocity products) as a known forcing from
     /// the measured attitude, rates and air data, so that A and B hold the aerodynamics, and
     /// marks the model file so that validate and estimate complete it the same way; `linear`
-    /// fits the thesis's linear model as it stands.
-    #[arg(long, value_enum, default_value_t = KinematicsArg::Linear)]
-    kinematics: KinematicsArg,
+    /// fits the thesis's linear model as it stands; `auto` fits it linear, and nonlinear
+    /// where the linear fit of some axis does not converge, and says so.
+    #[arg(long, value_enum, default_value_t = KinematicsChoiceArg::Auto)]
+    kinematics: KinematicsChoiceArg,
     /// How the inputs are taken between samples: `auto` holds an input whose steps are
     /// mostly exact repeats (a logged command) and interval-averages one sampled
     /// continuously (a surface position); `zoh` or `linear` for all.
@@ -134,7 +135,18 @@ fn parse_smoothing(text: &str) -> Result<SmoothingChoice, Failure> {
     }
 }
 
-/// `--kinematics` of `identify` and `validate`.
+/// `--kinematics` of `identify`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KinematicsChoiceArg {
+    /// Linear, and nonlinear where a linear fit does not converge.
+    Auto,
+    /// The nonlinear gravity and kinematic terms as a known forcing.
+    Nonlinear,
+    /// The linear model's fixed entries only.
+    Linear,
+}
+
+/// `--kinematics` of `validate`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KinematicsArg {
     /// The nonlinear gravity and kinematic terms as a known forcing.
@@ -351,28 +363,32 @@ pub fn build_model(
             .collect();
         log.require(&needed).map_err(bad_input)?;
     }
-    let mut fits = Vec::new();
-    for &axis in axes {
-        let mut progress = Progress { axis: axis.key() };
-        let mut silent = aerofit_sysid::Silent;
-        let observer: &mut dyn Observer = if verbose { &mut progress } else { &mut silent };
-        fits.push(identify_axis(axis, flights, cfg, observer).map_err(|e| {
-            // A linear-kinematics fit that creeps is most often one whose maneuvers bank or
-            // pitch far from the trim: name the setting that models that.
-            let creeps = matches!(
-                e,
-                IdentifyError::Oe {
-                    source: aerofit_sysid::OeError::NotConverged { .. },
-                    ..
-                }
-            );
-            if creeps && cfg.kinematics == Kinematics::Linear {
-                eprintln!(
-                    "hint: if the maneuvers bank or pitch far from the trim, --kinematics nonlinear fits the gravity and kinematic terms the linear model lacks"
-                );
+    let fits = identify_axes(flights, axes, cfg, &mut |axis| -> Box<dyn Observer> {
+        if verbose {
+            Box::new(Progress { axis: axis.key() })
+        } else {
+            Box::new(aerofit_sysid::Silent)
+        }
+    })
+    .map_err(|e| {
+        // A linear-kinematics fit that creeps is most often one whose maneuvers bank or
+        // pitch far from the trim: name the setting that models that.
+        let creeps = matches!(
+            e,
+            IdentifyError::Oe {
+                source: aerofit_sysid::OeError::NotConverged { .. },
+                ..
             }
-            classify(e)
-        })?);
+        );
+        if creeps && cfg.kinematics == Kinematics::Linear {
+            eprintln!(
+                "hint: if the maneuvers bank or pitch far from the trim, --kinematics nonlinear fits the gravity and kinematic terms the linear model lacks"
+            );
+        }
+        classify(e)
+    })?;
+    if verbose && let Some(reason) = fits.iter().find_map(|f| f.kinematics_reason.as_ref()) {
+        eprintln!("note: {reason}");
     }
     let aircraft = flights
         .first()
@@ -406,7 +422,11 @@ pub fn build_model(
                 SmoothingChoice::Samples(w) => json!({"samples": w}),
             },
             "accel_outputs": cfg.accel_outputs,
-            "kinematics": cfg.kinematics.to_string(),
+            "kinematics": if cfg.kinematics_fallback && cfg.kinematics == Kinematics::Linear {
+                "auto".to_owned()
+            } else {
+                cfg.kinematics.to_string()
+            },
             "input_delay": match cfg.input_delay {
                 DelayChoice::Auto => "auto",
                 DelayChoice::Off => "none",
@@ -498,7 +518,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .iter()
             .map(|f| parse_entry(f, "--free"))
             .collect::<Result<_, _>>()?,
-        kinematics: args.kinematics.into(),
+        kinematics: match args.kinematics {
+            KinematicsChoiceArg::Nonlinear => Kinematics::Nonlinear,
+            KinematicsChoiceArg::Auto | KinematicsChoiceArg::Linear => Kinematics::Linear,
+        },
+        kinematics_fallback: args.kinematics == KinematicsChoiceArg::Auto,
         input_hold: match args.input_hold {
             HoldArg::Auto => HoldChoice::Auto,
             HoldArg::Zoh => HoldChoice::Zoh,
@@ -510,12 +534,14 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         ..IdentifyConfig::default()
     };
     eprintln!(
-        "kinematics: {} ({})",
-        cfg.kinematics,
-        match cfg.kinematics {
-            Kinematics::Nonlinear =>
-                "gravity and Euler kinematics beyond the linear terms, from the measured attitude and rates, as a known forcing",
-            Kinematics::Linear => "the linear model's fixed gravity and kinematic entries only",
+        "kinematics: {}",
+        match args.kinematics {
+            KinematicsChoiceArg::Nonlinear =>
+                "nonlinear (gravity and Euler kinematics beyond the linear terms, from the measured attitude and rates, as a known forcing)",
+            KinematicsChoiceArg::Linear =>
+                "linear (the linear model's fixed gravity and kinematic entries only)",
+            KinematicsChoiceArg::Auto =>
+                "auto (linear; nonlinear, every axis, where a linear fit does not converge)",
         }
     );
     let flights = read_flights(&args.flights)?

@@ -12,7 +12,7 @@ fn s(p: &Path) -> &str {
 }
 
 #[test]
-fn issue_17_a_nonlinear_kinematics_model_is_marked_estimates_and_is_not_mixed_into_a_set() {
+fn issue_17_a_nonlinear_kinematics_model_is_marked_estimates_and_schedules_beside_linear_ones() {
     let dir = temp_dir("kinematics");
     let model = dir.join("v19_nonlinear.json");
     let out = aerofit(&[
@@ -59,17 +59,37 @@ fn issue_17_a_nonlinear_kinematics_model_is_marked_estimates_and_is_not_mixed_in
         assert!(inside >= 0.99, "{key}: {inside} inside 3 sigma");
     }
 
-    // A set is completed one way: a nonlinear-kinematics model beside thesis-form ones is
-    // refused, naming the setting.
+    // A set may mix the two kinds (`--kinematics auto` makes nonlinear models only where the
+    // linear fit does not converge): between a thesis-form model and a nonlinear one the
+    // estimator blends the rate-velocity product with the models, and the holdout still
+    // meets the same limits.
+    let set = dir.join("set.json");
     let out = aerofit(&[
         "schedule",
         s(&root().join("models/ultrastick120_v16.json")),
         s(&model),
         "-o",
-        s(&dir.join("set.json")),
+        s(&set),
     ]);
-    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    assert!(stderr(&out).contains("kinematics"), "{}", stderr(&out));
-    assert!(!dir.join("set.json").exists());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = aerofit(&[
+        "estimate",
+        "--model",
+        s(&set),
+        s(&root().join("flights/us120_v19_holdout.parquet")),
+        "-o",
+        s(&est),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    for (key, limit) in [
+        ("airspeed_mps", 0.5),
+        ("alpha_rad", 0.5f64.to_radians()),
+        ("beta_rad", 1.0f64.to_radians()),
+    ] {
+        let rms = e[key]["rms"].as_f64().expect("rms");
+        assert!(rms <= limit, "mixed set, {key}: RMS {rms} > {limit}");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

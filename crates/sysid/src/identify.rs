@@ -60,6 +60,10 @@ pub struct IdentifyConfig {
     /// Whether the gravity and Euler-kinematic terms beyond the linear ones enter as a known
     /// forcing from the measured attitude and rates ([`crate::kinematics`]).
     pub kinematics: Kinematics,
+    /// With `kinematics` linear: whether an identification the linear kinematics leave
+    /// unconverged on some axis is made again, every axis, with the nonlinear ones
+    /// ([`crate::identify_axes`]; `--kinematics auto`).
+    pub kinematics_fallback: bool,
     /// Whether the inputs' pure time delays are estimated ([`crate::delay`]); off by default
     /// (see the README's status for what delays do on the JSBSim flights).
     pub input_delay: DelayChoice,
@@ -134,6 +138,7 @@ impl Default for IdentifyConfig {
             fixed: Vec::new(),
             freed: Vec::new(),
             kinematics: Kinematics::Linear,
+            kinematics_fallback: true,
             input_delay: DelayChoice::Off,
             given_delays_s: Vec::new(),
         }
@@ -231,6 +236,8 @@ pub struct AxisFit {
     pub trim_sources: Vec<TrimSource>,
     /// The kinematics the fit was made with.
     pub kinematics: Kinematics,
+    /// Why they differ from the ones asked for, if they do.
+    pub kinematics_reason: Option<String>,
     /// How each flight's inputs were taken between samples and smoothed, in flight order.
     pub input_treatments: Vec<Vec<InputTreatment>>,
     /// Each input's delay, in input order.
@@ -872,6 +879,7 @@ pub fn identify_axis(
         windows,
         trim_sources: preps.iter().map(|p| p.trim_source.clone()).collect(),
         kinematics: cfg.kinematics,
+        kinematics_reason: None,
         input_treatments: preps.iter().map(|p| p.treatments.clone()).collect(),
         delays,
         airspeed_range_mps: v_range,

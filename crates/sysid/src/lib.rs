@@ -45,7 +45,7 @@ pub use error::{IdentifyError, OeError};
 pub use identify::{
     AxisFit, Entry, EntryValue, IdentifyConfig, TrimSource, axis_structure, identify_axis,
 };
-pub use model_file::{assemble_model, identify_model};
+pub use model_file::{assemble_model, identify_axes, identify_model};
 pub use oe::{
     IterationReport, Maneuver, Observer, OeConfig, OeResult, Silent, StopReason, fit, fit_observed,
     simulate, simulate_outputs,

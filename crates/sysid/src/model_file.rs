@@ -1,6 +1,7 @@
 //! From axis fits to an `aerofit-linear-model` (model-file-v1).
 
-use crate::{AxisFit, IdentifyConfig, IdentifyError, Silent, identify_axis};
+use crate::kinematics::Kinematics;
+use crate::{AxisFit, IdentifyConfig, IdentifyError, Observer, OeError, Silent, identify_axis};
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, LinearModel, Trim};
 use serde_json::json;
@@ -50,6 +51,8 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
                 "iterations": fit.oe.iterations,
                 "cost_history": fit.oe.cost_history,
                 "r_hat": fit.oe.r_hat.iter().collect::<Vec<_>>(),
+                "kinematics": fit.kinematics.to_string(),
+                "kinematics_reason": fit.kinematics_reason,
                 "trim_sources": fit.trim_sources.iter().map(ToString::to_string).collect::<Vec<_>>(),
                 "inputs": fit.input_treatments.iter().enumerate().flat_map(|(f, ts)| ts.iter().map(move |t| json!({
                     "flight": f,
@@ -83,6 +86,57 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
     model
 }
 
+/// Identifies `axes` from `flights`, each axis reported to its own `observer_for(axis)`.
+///
+/// With linear kinematics and `cfg.kinematics_fallback`, an identification that does not
+/// converge on some axis is made again, every axis, with the nonlinear kinematics
+/// ([`crate::kinematics`]): such a record banks or pitches farther from its trim than the
+/// linear model's fixed entries describe, and one model file has one kind of kinematics.
+/// Each fit's `kinematics_reason` then says why.
+///
+/// # Errors
+/// As [`identify_axis`].
+pub fn identify_axes(
+    flights: &[FlightLog],
+    axes: &[Axis],
+    cfg: &IdentifyConfig,
+    observer_for: &mut dyn FnMut(Axis) -> Box<dyn Observer>,
+) -> Result<Vec<AxisFit>, IdentifyError> {
+    let mut fit_all = |cfg: &IdentifyConfig| {
+        axes.iter()
+            .map(|&axis| {
+                identify_axis(axis, flights, cfg, observer_for(axis).as_mut())
+                    .map_err(|e| (axis, e))
+            })
+            .collect::<Result<Vec<_>, _>>()
+    };
+    match fit_all(cfg) {
+        Ok(fits) => Ok(fits),
+        Err((
+            axis,
+            IdentifyError::Oe {
+                source: source @ OeError::NotConverged { .. },
+                ..
+            },
+        )) if cfg.kinematics == Kinematics::Linear && cfg.kinematics_fallback => {
+            let reason = format!(
+                "with the linear kinematics the {} axis ended in {source}; identified with the nonlinear kinematics instead",
+                axis.key()
+            );
+            let nonlinear = IdentifyConfig {
+                kinematics: Kinematics::Nonlinear,
+                ..cfg.clone()
+            };
+            let mut fits = fit_all(&nonlinear).map_err(|(_, e)| e)?;
+            for fit in &mut fits {
+                fit.kinematics_reason = Some(reason.clone());
+            }
+            Ok(fits)
+        }
+        Err((_, e)) => Err(e),
+    }
+}
+
 /// Identifies `axes` from `flights` and assembles the model (no progress output): the fit
 /// `aerofit identify` makes, for tools that call it without the CLI.
 ///
@@ -93,10 +147,7 @@ pub fn identify_model(
     axes: &[Axis],
     cfg: &IdentifyConfig,
 ) -> Result<(LinearModel, Vec<AxisFit>), IdentifyError> {
-    let fits = axes
-        .iter()
-        .map(|&axis| identify_axis(axis, flights, cfg, &mut Silent))
-        .collect::<Result<Vec<_>, _>>()?;
+    let fits = identify_axes(flights, axes, cfg, &mut |_| Box::new(Silent))?;
     let aircraft = flights
         .first()
         .and_then(|f| f.meta())

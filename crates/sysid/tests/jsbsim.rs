@@ -3,7 +3,7 @@
 
 use aerofit_model::Axis;
 use aerofit_sysid::kinematics::Kinematics;
-use aerofit_sysid::{IdentifyConfig, Silent, identify_axis, validate_axis};
+use aerofit_sysid::{IdentifyConfig, Silent, identify_axes, identify_axis, validate_axis};
 
 fn flight(name: &str) -> aerofit_flightlog::FlightLog {
     let path = aerofit_testkit::jsbsim_flight(name);
@@ -66,20 +66,25 @@ fn jsbsim_us120_model_from_18_mps_predicts_the_turbulent_18_mps_flight_on_the_ra
 }
 
 /// Issue 17: no identification flight may end in "no convergence". The 15 m/s Ultra Stick
-/// 120 and the 22 m/s Ultra Stick 25e flights, which creep for 30 iterations with the
-/// linear kinematics (the maneuvers bank to 40 deg), converge on both axes with the
-/// nonlinear ones, and fit their rates with Theil U under the acceptance line.
+/// 120 and the 22 m/s Ultra Stick 25e longitudinal fits creep for 30 iterations with the
+/// linear kinematics (the maneuvers bank to 40 deg); with the default options the identifier
+/// says so and identifies both axes with the nonlinear kinematics, which converge and fit
+/// the rates with Theil U under the acceptance line.
 #[test]
-fn jsbsim_ultra_stick_flights_at_the_envelope_edges_converge_with_nonlinear_kinematics() {
-    let cfg = IdentifyConfig {
-        kinematics: Kinematics::Nonlinear,
-        ..IdentifyConfig::default()
-    };
+fn jsbsim_ultra_stick_flights_at_the_envelope_edges_converge_with_the_defaults() {
     for name in ["us120_v15_all", "us25e_v22_all"] {
         let log = flight(name);
-        for axis in [Axis::Longitudinal, Axis::Lateral] {
-            let fit = identify_axis(axis, std::slice::from_ref(&log), &cfg, &mut Silent)
-                .unwrap_or_else(|e| panic!("{name} {axis:?}: {e}"));
+        let fits = identify_axes(
+            std::slice::from_ref(&log),
+            &[Axis::Longitudinal, Axis::Lateral],
+            &IdentifyConfig::default(),
+            &mut |_| Box::new(Silent),
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        for fit in &fits {
+            assert_eq!(fit.kinematics, Kinematics::Nonlinear, "{name}");
+            let reason = fit.kinematics_reason.as_deref().unwrap_or_default();
+            assert!(reason.contains("longitudinal"), "{name}: {reason}");
             for m in fit.metrics.iter().filter(|m| m.name.ends_with("_radps")) {
                 assert!(
                     m.theil_u <= THEIL_ACCEPT,
