@@ -87,10 +87,12 @@ pub struct ModelDynamics {
     /// Airspeed envelope of the identification data \[m/s\]; `None` when the model file has
     /// none (written by hand).
     pub envelope_airspeed_mps: Option<[f64; 2]>,
-    /// Whether the rate-velocity product beyond its linear terms, `-(d_omega x dV)`, is
-    /// carried: for a model identified with that term as a known forcing (the model file's
-    /// `kinematics: nonlinear`); a thesis-form model has whatever of it the data put into A.
-    pub rate_velocity_product: bool,
+    /// How much of the rate-velocity product beyond its linear terms, `-(d_omega x dV)`, is
+    /// carried: 1 for a model identified with that term as a known forcing (the model file's
+    /// `kinematics: nonlinear`), 0 for a thesis-form model (which has whatever of it the data
+    /// put into A), and between the two in a blend of one of each (the blend's derivative
+    /// being the blend of the two models' derivatives).
+    pub rate_velocity_product: f64,
 }
 
 /// Which flight-log column each packed input slot reads (None: the model has no such input).
@@ -221,7 +223,11 @@ impl ModelDynamics {
             input_delay_s,
             airspeed_trim_mps: trim("airspeed_mps")?,
             envelope_airspeed_mps: model.envelope_airspeed_mps(),
-            rate_velocity_product: model.kinematics() == aerofit_model::Kinematics::Nonlinear,
+            rate_velocity_product: if model.kinematics() == aerofit_model::Kinematics::Nonlinear {
+                1.0
+            } else {
+                0.0
+            },
         };
         dynamics.offset = dynamics.full_state_offset();
         Ok((dynamics, InputColumns(columns)))
@@ -301,10 +307,11 @@ impl ModelDynamics {
     /// derivative subtracts it. -omega x V_B = -(omega_trim + dw) x (V_trim + dV); A_VV
     /// and A_Vw hold the linear part, and this is the rest.
     fn product_term(&self, v_body_mps: &Vector3<f64>, omega_radps: &Vector3<f64>) -> Vector3<f64> {
-        if !self.rate_velocity_product {
+        if self.rate_velocity_product == 0.0 {
             return Vector3::zeros();
         }
         (omega_radps - self.omega_trim_radps).cross(&(v_body_mps - self.v_trim_body_mps))
+            * self.rate_velocity_product
     }
 
     /// d(-(dw x dV))/dV = -[dw x] and d(-(dw x dV))/d omega = [dV x], or zeros.
@@ -313,12 +320,13 @@ impl ModelDynamics {
         v_body_mps: &Vector3<f64>,
         omega_radps: &Vector3<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
-        if !self.rate_velocity_product {
+        if self.rate_velocity_product == 0.0 {
             return (Matrix3::zeros(), Matrix3::zeros());
         }
+        let weight = self.rate_velocity_product;
         (
-            -(omega_radps - self.omega_trim_radps).cross_matrix(),
-            (v_body_mps - self.v_trim_body_mps).cross_matrix(),
+            -(omega_radps - self.omega_trim_radps).cross_matrix() * weight,
+            (v_body_mps - self.v_trim_body_mps).cross_matrix() * weight,
         )
     }
 
@@ -475,7 +483,7 @@ impl ModelDynamics {
             u_trim: self.u_trim.lerp(&other.u_trim, t),
             input_delay_s: self.input_delay_s.lerp(&other.input_delay_s, t),
             airspeed_trim_mps: mix(self.airspeed_trim_mps, other.airspeed_trim_mps),
-            rate_velocity_product: self.rate_velocity_product,
+            rate_velocity_product: mix(self.rate_velocity_product, other.rate_velocity_product),
             envelope_airspeed_mps: match (self.envelope_airspeed_mps, other.envelope_airspeed_mps) {
                 (Some([l0, h0]), Some([l1, h1])) => Some([mix(l0, l1), mix(h0, h1)]),
                 _ => None,
@@ -514,9 +522,9 @@ mod tests {
         let mut model = us120_model();
         model.kinematics = Some(aerofit_model::Kinematics::Nonlinear);
         let (d, _) = ModelDynamics::from_model(&model, "us120").unwrap();
-        assert!(d.rate_velocity_product);
+        assert!((d.rate_velocity_product - 1.0).abs() < f64::EPSILON);
         let (mut thesis_form, _) = ModelDynamics::from_model(&us120_model(), "us120").unwrap();
-        assert!(!thesis_form.rate_velocity_product);
+        assert!(thesis_form.rate_velocity_product.abs() < f64::EPSILON);
         let v = d.v_trim_body_mps + Vector3::new(-2.0, 1.5, 0.8);
         let w = d.omega_trim_radps + Vector3::new(0.3, -0.2, 0.4);
         let (phi, theta) = (0.4, 0.1);
@@ -526,7 +534,15 @@ mod tests {
             thesis_form.derivative(&v, &w, phi, theta, &u) - d.derivative(&v, &w, phi, theta, &u);
         assert!((diff.fixed_rows::<3>(0) - product).norm() < 1e-12, "{diff}");
         assert!(diff.fixed_rows::<3>(3).norm() < 1e-12);
-        thesis_form.rate_velocity_product = true;
+        // Half way between the two, half the product.
+        let half = thesis_form.lerp(&d, 0.5);
+        let diff_half = thesis_form.derivative(&v, &w, phi, theta, &u)
+            - half.derivative(&v, &w, phi, theta, &u);
+        assert!(
+            (diff_half.fixed_rows::<3>(0) - 0.5 * product).norm() < 1e-12,
+            "{diff_half}"
+        );
+        thesis_form.rate_velocity_product = 1.0;
         assert_eq!(
             thesis_form.derivative(&v, &w, phi, theta, &u),
             d.derivative(&v, &w, phi, theta, &u)

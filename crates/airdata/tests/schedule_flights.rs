@@ -9,7 +9,7 @@ use aerofit_airdata::{
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, LinearModel, ModelSet};
 use aerofit_sysid::{IdentifyConfig, identify_model};
-use aerofit_testkit::bundled_flights_dir;
+use aerofit_testkit::{bundled_flights_dir, jsbsim_flight};
 
 /// The bundled Ultra Stick identification flights, one per trim (13-22 m/s).
 const ULTRA_STICK_TRIMS: [&str; 4] = [
@@ -221,6 +221,62 @@ fn cessna_sweep_set_meets_the_limits() {
             "{q} inside 3 sigma {:.2}%",
             100.0 * s.fraction_inside_3sigma()
         );
+    }
+}
+
+/// Issue 17 on independent data: the JSBSim Ultra Stick 120 set, identified with the default
+/// options from the calm flights at 15, 18 and 21 m/s (the 15 m/s longitudinal fit does not
+/// converge with the linear kinematics, so that model is identified with the nonlinear ones
+/// beside two thesis-form models), on JSBSim's 20 -> 13 m/s sweep with 45 deg turns: issue
+/// 5's sweep limits, below 15 m/s as over the whole flight.
+#[test]
+fn jsbsim_ultra_stick_set_from_the_default_identification_meets_the_sweep_limits() {
+    let models: Vec<(String, LinearModel)> = ["us120_v15_all", "us120_v18_all", "us120_v21_all"]
+        .iter()
+        .map(|name| {
+            let log = aerofit_flightlog::read(&jsbsim_flight(name)).expect("bundled flight");
+            let (model, fits) = identify_model(
+                &[log],
+                &[Axis::Longitudinal, Axis::Lateral],
+                &IdentifyConfig::default(),
+            )
+            .unwrap_or_else(|e| panic!("identifying {name}: {e}"));
+            if *name == "us120_v15_all" {
+                assert!(fits[0].kinematics_reason.is_some(), "{name}: fell back");
+            }
+            ((*name).to_owned(), model)
+        })
+        .collect();
+    let set = ModelSet::new(models, "airspeed_mps", "linear", false).expect("a consistent set");
+    let log = aerofit_flightlog::read(&jsbsim_flight("us120_sweep_v20_13_turns45"))
+        .expect("bundled flight");
+    let (s, _) = run(
+        &log,
+        &ModelSchedule::from_set(&set, "set").expect("set"),
+        [0.0, 15.0],
+    );
+    let slow = &s.bands[0];
+    assert!(
+        slow.beta.count() > 1000,
+        "the sweep spends time below 15 m/s"
+    );
+    for (band, [v, alpha, beta]) in [
+        ("whole flight", [s.airspeed, s.alpha, s.beta]),
+        ("below 15 m/s", [slow.airspeed, slow.alpha, slow.beta]),
+    ] {
+        assert!(
+            deg(alpha.rms()) <= 0.7 && deg(beta.rms()) <= 1.5,
+            "{band}: alpha {:.2} deg, beta {:.2} deg",
+            deg(alpha.rms()),
+            deg(beta.rms())
+        );
+        for (q, e) in [("V", v), ("alpha", alpha), ("beta", beta)] {
+            assert!(
+                e.fraction_inside_3sigma() >= 0.99,
+                "{band}: {q} inside 3 sigma {:.2}%",
+                100.0 * e.fraction_inside_3sigma()
+            );
+        }
     }
 }
 

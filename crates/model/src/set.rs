@@ -122,7 +122,7 @@ impl ModelSet {
     }
 
     /// Checks everything model-file-v1 asks of a set: at least one model, each a valid
-    /// model with both axes; one aircraft and one kinematics; the same states and inputs in
+    /// model with both axes; one aircraft; the same states and inputs in
     /// every model; trims sorted and distinct; envelopes that meet or overlap (unless gaps
     /// are allowed); a known schedule.
     ///
@@ -170,14 +170,6 @@ impl ModelSet {
                 return fail(format!(
                     "{name} is of aircraft `{}`, {} of `{}`: a set holds one aircraft",
                     m.aircraft, names[0], first.aircraft
-                ));
-            }
-            if m.kinematics() != first.kinematics() {
-                return fail(format!(
-                    "{name} was identified with {} kinematics, {} with {}: a set's models are completed one way (identify them with the same --kinematics)",
-                    m.kinematics(),
-                    names[0],
-                    first.kinematics()
                 ));
             }
             for axis in [Axis::Longitudinal, Axis::Lateral] {
