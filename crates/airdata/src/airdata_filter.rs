@@ -500,6 +500,12 @@ impl AirDataFilter {
         self.input_noise.use_thrust(&self.tuning);
     }
 
+    /// Uses `std` (the input's unit) as the fourth input's noise: for N1 or a throttle
+    /// command, whose noise the model file records from the identification data.
+    pub fn use_propulsion_noise_std(&mut self, std: f64) {
+        self.input_noise.set_propulsion_std(std);
+    }
+
     /// Marks a surface input (packed slot 0-2) as frozen or live: a frozen reading says
     /// nothing of where the surface is, so its noise becomes
     /// [`FROZEN_INPUT_STD_RAD`](crate::estimator::FROZEN_INPUT_STD_RAD).

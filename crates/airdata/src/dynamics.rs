@@ -28,7 +28,8 @@
 //! The moment rows' attitude columns (`M_theta`, `L_phi`, `N_phi`) have no physics behind them
 //! (the identifier's Appendix C structure holds them at zero) and are not used either.
 //!
-//! Inputs are packed in a fixed order, `[elevator, aileron, rudder, rpm or thrust]`; an input
+//! Inputs are packed in a fixed order, `[elevator, aileron, rudder, propulsion]` (the
+//! propulsion input is rpm, thrust, N1 or throttle, whichever the model has); an input
 //! the model does not have has a zero column.
 
 use aerofit_core::G0_MPS2;
@@ -79,6 +80,10 @@ pub struct ModelDynamics {
     pub theta_trim_rad: f64,
     /// Trim inputs, packed.
     pub u_trim: Inputs,
+    /// For a propulsion input without a tuning value of its own (N1, throttle): the noise
+    /// per sample the identifier measured on it (0 where the model file records none), in
+    /// its unit; `None` for rpm and thrust, whose noise the tuning gives.
+    pub propulsion_noise_std: Option<f64>,
     /// Each packed input's pure delay \[s\] (the model file's `input_delay_s`; 0 for an input
     /// the model lacks): `u(t - delay)` drives the dynamics.
     pub input_delay_s: Inputs,
@@ -113,7 +118,7 @@ fn input_slot(name: &str) -> Option<usize> {
         "elevator_rad" => Some(0),
         "aileron_rad" => Some(1),
         "rudder_rad" => Some(2),
-        "rpm" | "thrust_n" => Some(3),
+        name if aerofit_model::PROPULSION_INPUTS.contains(&name) => Some(3),
         _ => None,
     }
 }
@@ -182,6 +187,15 @@ impl ModelDynamics {
         let mut columns: [Option<String>; N_INPUTS] = Default::default();
         let mut u_trim = Inputs::zeros();
         let mut input_delay_s = Inputs::zeros();
+        let propulsion_noise_std = lon
+            .inputs
+            .iter()
+            .find(|name| matches!(name.as_str(), "engine_n1_pct" | "throttle"))
+            .map(|name| {
+                model
+                    .identified_input_noise(Axis::Longitudinal, name)
+                    .unwrap_or(0.0)
+            });
         for (axis, rows) in [(lon, lon_rows), (lat, lat_rows)] {
             let delays = axis.input_delays_s();
             for (j, name) in axis.inputs.iter().enumerate() {
@@ -221,6 +235,7 @@ impl ModelDynamics {
             theta_trim_rad: trim("theta_rad")?,
             u_trim,
             input_delay_s,
+            propulsion_noise_std,
             airspeed_trim_mps: trim("airspeed_mps")?,
             envelope_airspeed_mps: model.envelope_airspeed_mps(),
             rate_velocity_product: if model.kinematics() == aerofit_model::Kinematics::Nonlinear {
@@ -482,6 +497,10 @@ impl ModelDynamics {
             theta_trim_rad: mix(self.theta_trim_rad, other.theta_trim_rad),
             u_trim: self.u_trim.lerp(&other.u_trim, t),
             input_delay_s: self.input_delay_s.lerp(&other.input_delay_s, t),
+            propulsion_noise_std: match (self.propulsion_noise_std, other.propulsion_noise_std) {
+                (Some(a), Some(b)) => Some(mix(a, b)),
+                (a, b) => a.or(b),
+            },
             airspeed_trim_mps: mix(self.airspeed_trim_mps, other.airspeed_trim_mps),
             rate_velocity_product: mix(self.rate_velocity_product, other.rate_velocity_product),
             envelope_airspeed_mps: match (self.envelope_airspeed_mps, other.envelope_airspeed_mps) {

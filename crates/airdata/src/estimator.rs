@@ -356,6 +356,9 @@ struct Run<'s> {
     summary: RunSummary,
     /// The model's propulsion input is thrust, not rpm.
     uses_thrust: bool,
+    /// The propulsion input's noise where it is N1 or throttle (the largest any model of
+    /// the set records), in its unit.
+    propulsion_noise_std: Option<f64>,
     /// The previous estimate's airspeed (the scheduling variable) \[m/s\].
     airspeed_mps: f64,
 }
@@ -424,6 +427,11 @@ impl<'s, T> Estimator<'s, T> {
                 scheduler: schedule.cursor(),
                 summary: RunSummary::default(),
                 uses_thrust: schedule.input_columns().0[3].as_deref() == Some("thrust_n"),
+                propulsion_noise_std: schedule
+                    .models()
+                    .iter()
+                    .filter_map(|m| m.propulsion_noise_std)
+                    .reduce(f64::max),
                 airspeed_mps: 0.0,
             },
             lookahead: Lookahead::default(),
@@ -649,6 +657,9 @@ fn step_cascade(
         if run.uses_thrust {
             f2.use_thrust_input();
         }
+        if let Some(std) = run.propulsion_noise_std {
+            f2.use_propulsion_noise_std(std);
+        }
         run.summary.start_time_s = Some(t);
         *last_update_s = t;
         let air = f2.estimate();
@@ -716,6 +727,9 @@ fn step_single(
         );
         if run.uses_thrust {
             f.use_thrust_input();
+        }
+        if let Some(std) = run.propulsion_noise_std {
+            f.use_propulsion_noise_std(std);
         }
         run.summary.start_time_s = Some(ctx.time_s);
         let air = f.estimate();

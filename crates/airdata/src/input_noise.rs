@@ -28,6 +28,13 @@ impl InputNoise {
         self.nominal[3] = self.var[3];
     }
 
+    /// The fourth input's noise given directly (a jet's N1 or a throttle command, whose
+    /// noise the identifier measured), in the input's unit.
+    pub(crate) fn set_propulsion_std(&mut self, std: f64) {
+        self.var[3] = std * std;
+        self.nominal[3] = self.var[3];
+    }
+
     /// Marks a surface (packed slot 0-2) as frozen or live: a frozen reading says nothing of
     /// where the surface is, so its noise becomes
     /// [`FROZEN_INPUT_STD_RAD`](crate::estimator::FROZEN_INPUT_STD_RAD).

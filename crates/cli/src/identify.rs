@@ -89,14 +89,9 @@ fn parse_delays(items: &[String]) -> Result<(DelayChoice, Vec<(String, f64)>), F
                         .then(|| (name.trim().to_owned(), v))
                 });
                 let Some((name, v)) = parsed.filter(|(name, _)| {
-                    [
-                        "elevator_rad",
-                        "aileron_rad",
-                        "rudder_rad",
-                        "rpm",
-                        "thrust_n",
-                    ]
-                    .contains(&name.as_str())
+                    [Axis::Longitudinal, Axis::Lateral]
+                        .iter()
+                        .any(|axis| axis.input_names().contains(&name.as_str()))
                 }) else {
                     return Err(bad_input(anyhow!(
                         "--input-delay `{entry}`: expected auto, none or INPUT=SECONDS with an input column and a delay from 0 to {} s, e.g. elevator_rad=0.04",
@@ -168,11 +163,12 @@ impl From<KinematicsArg> for Kinematics {
 fn entry_exists(entry: &Entry) -> bool {
     [Axis::Longitudinal, Axis::Lateral].iter().any(|axis| {
         let states = axis.states();
-        let inputs: &[&str] = match axis {
-            Axis::Longitudinal => &["elevator_rad", "rpm", "thrust_n"],
-            Axis::Lateral => &["aileron_rad", "rudder_rad"],
+        let inputs = axis.input_names();
+        let columns: &[&str] = if entry.matrix == 'A' {
+            &states
+        } else {
+            &inputs
         };
-        let columns: &[&str] = if entry.matrix == 'A' { &states } else { inputs };
         states.contains(&entry.row.as_str()) && columns.contains(&entry.column.as_str())
     })
 }

@@ -40,6 +40,8 @@ pub const RUDDER: &str = "rudder_rad";
 pub const RPM: &str = "rpm";
 /// Thrust, N, where the aircraft measures or models it instead of rpm.
 pub const THRUST_N: &str = "thrust_n";
+/// Fan speed N1 of a jet, % (mean of the engines), where neither rpm nor thrust is logged.
+pub const ENGINE_N1: &str = "engine_n1_pct";
 /// Throttle command, 0..1.
 pub const THROTTLE: &str = "throttle";
 
@@ -163,6 +165,7 @@ pub const SENSORS: &[&str] = &[
     RUDDER,
     RPM,
     THRUST_N,
+    ENGINE_N1,
     THROTTLE,
     GPS_LAT_DEG,
     GPS_LON_DEG,
@@ -195,7 +198,7 @@ mod tests {
     #[test]
     fn counts_match_the_spec() {
         assert_eq!(TRUTH.len(), 19);
-        assert_eq!(SENSORS.len(), 25);
+        assert_eq!(SENSORS.len(), 26);
         assert_eq!(SPARSE.len(), 7);
         assert!(GPS.iter().all(|c| is_sparse(c)));
     }
@@ -207,7 +210,9 @@ mod tests {
         let n = all.len();
         all.dedup();
         assert_eq!(all.len(), n, "duplicate column name");
-        let unit_suffixes = ["_s", "_radps", "_mps2", "_rad", "_deg", "_m", "_mps", "_n"];
+        let unit_suffixes = [
+            "_s", "_radps", "_mps2", "_rad", "_deg", "_m", "_mps", "_n", "_pct",
+        ];
         for name in SENSORS.iter().chain(TRUTH) {
             let unitless = *name == RPM || *name == THROTTLE;
             assert!(

@@ -37,7 +37,7 @@ mod trim;
 pub use error::ModelError;
 pub use linear::{
     Axis, AxisModel, Envelope, FORMAT_LINEAR_MODEL, Kinematics, LinearModel, MAX_INPUT_DELAY_S,
-    Provenance, SCHEMA_VERSION,
+    PROPULSION_INPUTS, Provenance, SCHEMA_VERSION,
 };
 pub use set::{FORMAT_MODEL_SET, ModelSet, SCHEDULE_INTERPOLATIONS, SCHEDULE_VARIABLES, Schedule};
 pub use trim::Trim;

@@ -11,6 +11,11 @@ pub const FORMAT_LINEAR_MODEL: &str = "aerofit-linear-model";
 /// The schema version this build writes and reads.
 pub const SCHEMA_VERSION: u32 = 1;
 
+/// The propulsion inputs of the longitudinal axis, in the order flight-log-v1 takes the
+/// first one a log has: propeller rpm, thrust, a jet's fan speed N1, the throttle command.
+/// Each enters the X row only (it acts through the CG).
+pub const PROPULSION_INPUTS: [&str; 4] = ["rpm", "thrust_n", "engine_n1_pct", "throttle"];
+
 /// The two decoupled axes of model-file-v1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Axis {
@@ -37,10 +42,16 @@ impl Axis {
         }
     }
 
+    /// Every input name the axis may have (model-file-v1), required ones first.
+    pub fn input_names(self) -> Vec<&'static str> {
+        let (required, optional) = self.allowed_inputs();
+        required.iter().chain(optional).copied().collect()
+    }
+
     /// The inputs the axis may have: every one of `required`, and any of `optional`.
     fn allowed_inputs(self) -> (&'static [&'static str], &'static [&'static str]) {
         match self {
-            Axis::Longitudinal => (&["elevator_rad"], &["rpm", "thrust_n"]),
+            Axis::Longitudinal => (&["elevator_rad"], &PROPULSION_INPUTS),
             Axis::Lateral => (&["aileron_rad", "rudder_rad"], &[]),
         }
     }
@@ -381,6 +392,21 @@ impl LinearModel {
     /// say).
     pub fn kinematics(&self) -> Kinematics {
         self.kinematics.unwrap_or(Kinematics::Linear)
+    }
+
+    /// The largest per-sample noise the identifier measured on `input` of `axis` over its
+    /// flights (`fit.<axis>.inputs[].noise`, in the input's unit), if the file records it.
+    pub fn identified_input_noise(&self, axis: Axis, input: &str) -> Option<f64> {
+        self.fit
+            .as_ref()?
+            .get(axis.key())?
+            .get("inputs")?
+            .as_array()?
+            .iter()
+            .filter(|entry| entry.get("input").and_then(Value::as_str) == Some(input))
+            .filter_map(|entry| entry.get("noise").and_then(Value::as_f64))
+            .filter(|noise| noise.is_finite() && *noise >= 0.0)
+            .reduce(f64::max)
     }
 
     /// Parses and checks a model file's text; `source_name` names it in errors.

@@ -627,7 +627,7 @@ pub fn identify_axis(
     for (j, name) in inputs.iter().enumerate() {
         let (rms, noise) = (input_rms[j], input_noise[j]);
         if rms <= cfg.min_input_snr * noise || rms == 0.0 {
-            let surface = !matches!(*name, "rpm" | "thrust_n");
+            let surface = !aerofit_model::PROPULSION_INPUTS.contains(name);
             let (scale, unit, advice) = if surface {
                 (
                     180.0 / std::f64::consts::PI,
@@ -637,7 +637,12 @@ pub fn identify_axis(
             } else {
                 (
                     1.0,
-                    if *name == "rpm" { "rpm" } else { "N" },
+                    match *name {
+                        "rpm" => "rpm",
+                        "thrust_n" => "N",
+                        "engine_n1_pct" => "% N1",
+                        _ => "(throttle fraction)",
+                    },
                     "a throttle step well above the noise is needed",
                 )
             };

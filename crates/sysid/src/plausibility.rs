@@ -27,6 +27,28 @@ const LONGITUDINAL_SIGNS: &[SignRule] = &[
         -1.0,
         "elevator power M_de (trailing edge down pitches the nose down)",
     ),
+    (
+        'B',
+        "u_mps",
+        "rpm",
+        1.0,
+        "thrust derivative X_rpm (more rpm, more thrust)",
+    ),
+    ('B', "u_mps", "thrust_n", 1.0, "thrust derivative X_thrust"),
+    (
+        'B',
+        "u_mps",
+        "engine_n1_pct",
+        1.0,
+        "thrust derivative X_N1 (more fan speed, more thrust)",
+    ),
+    (
+        'B',
+        "u_mps",
+        "throttle",
+        1.0,
+        "thrust derivative X_throttle (more throttle, more thrust)",
+    ),
 ];
 
 const LATERAL_SIGNS: &[SignRule] = &[

@@ -37,15 +37,12 @@ pub fn required_columns(axis: Axis, log: &FlightLog) -> Vec<&'static str> {
     }
 }
 
-/// The propulsion input the flight has: rpm, else thrust, else none (a glide).
+/// The propulsion input the flight has: the first of rpm, thrust, N1 and throttle it logs
+/// ([`aerofit_model::PROPULSION_INPUTS`]), else none (a glide).
 pub fn propulsion_input(log: &FlightLog) -> Option<&'static str> {
-    if log.has(col::RPM) {
-        Some(col::RPM)
-    } else if log.has(col::THRUST_N) {
-        Some(col::THRUST_N)
-    } else {
-        None
-    }
+    aerofit_model::PROPULSION_INPUTS
+        .into_iter()
+        .find(|name| log.has(name))
 }
 
 /// One axis of one flight: full-valued signals on the flight's time base.

@@ -96,3 +96,65 @@ fn jsbsim_ultra_stick_flights_at_the_envelope_edges_converge_with_the_defaults()
         }
     }
 }
+
+/// The flight with its rpm column replaced by `name` = `values`.
+fn with_propulsion(
+    log: &aerofit_flightlog::FlightLog,
+    name: &str,
+    values: Vec<f64>,
+) -> aerofit_flightlog::FlightLog {
+    let mut out = aerofit_flightlog::FlightLog::new(log.time_s().to_vec()).expect("time");
+    for column in log.column_names() {
+        if !matches!(column, "time_s" | "rpm" | "throttle" | "engine_n1_pct") {
+            out.push_column(column, log.column(column).expect("column").to_vec())
+                .expect("column");
+        }
+    }
+    out.push_column(name, values).expect("propulsion column");
+    out
+}
+
+/// Issue 18, item 5: a jet logs its fan speed N1 and many logs only the throttle command;
+/// either is the propulsion input where no rpm or thrust is logged, entering the X row only,
+/// and X comes out with the sign of thrust. N1 here is the JSBSim Ultra Stick 120's logged
+/// propeller speed (held between its 5 Hz samples) in percent of 10,000 rpm: a shaft speed
+/// in percent of a reference, which is what N1 is.
+#[test]
+fn n1_or_throttle_is_the_propulsion_input_where_no_rpm_is_logged() {
+    let log = flight("us120_v18_all");
+    let rpm = log.column("rpm").expect("rpm");
+    let mut held = f64::NAN;
+    let first = rpm
+        .iter()
+        .copied()
+        .find(|v| v.is_finite())
+        .expect("an rpm sample");
+    let n1: Vec<f64> = rpm
+        .iter()
+        .map(|v| {
+            if v.is_finite() {
+                held = *v;
+            }
+            100.0 * if held.is_finite() { held } else { first } / 10_000.0
+        })
+        .collect();
+    let throttle = log.column("throttle").expect("throttle").to_vec();
+    for (name, values) in [("engine_n1_pct", n1), ("throttle", throttle)] {
+        let flight = with_propulsion(&log, name, values);
+        let fit = identify_axis(
+            Axis::Longitudinal,
+            std::slice::from_ref(&flight),
+            &IdentifyConfig::default(),
+            &mut Silent,
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(fit.structure.inputs[1], name);
+        let (x, std) = (fit.b[(0, 1)], fit.b_std[(0, 1)]);
+        assert!(x > 3.0 * std, "{name}: X = {x:.4e} +- {std:.2e}");
+        assert!(
+            !fit.structure.free_b.contains(&(1, 1)) && !fit.structure.free_b.contains(&(2, 1)),
+            "{name} enters X only"
+        );
+        eprintln!("{name}: X = {x:.4e} +- {std:.2e}");
+    }
+}
