@@ -31,6 +31,21 @@ fn identify(path: &Path) -> LinearModel {
     .0
 }
 
+/// The model identified from `path` with its sideslip vane removed (issue 18): the lateral
+/// axis fitted to p, r, phi and a_y, v unmeasured.
+fn identify_without_beta(path: &Path) -> LinearModel {
+    let mut log = read(path);
+    log.remove_column(aerofit_flightlog::columns::BETA)
+        .expect("the flight has a beta vane");
+    identify_model(
+        &[log],
+        &[Axis::Longitudinal, Axis::Lateral],
+        &IdentifyConfig::default(),
+    )
+    .unwrap_or_else(|e| panic!("identifying {} without beta: {e}", path.display()))
+    .0
+}
+
 /// The model `aerofit identify` makes from the bundled 19 m/s identification flight.
 fn us120_model() -> &'static LinearModel {
     static MODEL: OnceLock<LinearModel> = OnceLock::new();
@@ -144,6 +159,24 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
     assert_near_trim_accuracy("holdout", &s);
     assert_wind_converged("holdout", &s);
     assert_inside_3sigma("holdout", &s, 0.99);
+}
+
+/// Issue 18: a lateral model identified without a sideslip vane drives the estimator to
+/// issue 4's limits near trim on the calm holdout and in sustained turns, inside its bounds.
+#[test]
+fn a_model_identified_without_a_beta_vane_meets_the_near_trim_limits() {
+    let model = identify_without_beta(&bundled_flights_dir().join("us120_v19_id.parquet"));
+    for name in ["us120_v19_holdout.parquet", "us120_v19_turns.parquet"] {
+        let (_, s) = estimate(&bundled(name), &model, &EstimatorConfig::default());
+        eprintln!(
+            "{name} (vaneless model): V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg",
+            s.airspeed.rms(),
+            s.alpha.rms().to_degrees(),
+            s.beta.rms().to_degrees()
+        );
+        assert_near_trim_accuracy(name, &s);
+        assert_inside_3sigma(name, &s, 0.99);
+    }
 }
 
 /// Issue 4's light-turbulence case: V (0.41 m/s), alpha (0.39 deg), beta (0.62 deg), the
@@ -288,10 +321,24 @@ fn estimates_do_not_depend_on_air_data_or_truth_columns() {
 /// tests).
 #[test]
 fn jsbsim_cessna_meets_its_limits() {
+    check_jsbsim_cessna(jsbsim_c172_model(), jsbsim_c172_v60_model(), "with vanes");
+}
+
+/// The same with both models identified without the sideslip vane (issue 18).
+#[test]
+fn jsbsim_cessna_meets_its_limits_with_models_identified_without_a_beta_vane() {
+    check_jsbsim_cessna(
+        &identify_without_beta(&jsbsim_flight("c172p_v45_all")),
+        &identify_without_beta(&jsbsim_flight("c172p_v60_all")),
+        "without a beta vane",
+    );
+}
+
+fn check_jsbsim_cessna(v45: &LinearModel, v60: &LinearModel, label: &str) {
     let set = ModelSet::new(
         vec![
-            ("c172p_v45".to_owned(), jsbsim_c172_model().clone()),
-            ("c172p_v60".to_owned(), jsbsim_c172_v60_model().clone()),
+            ("c172p_v45".to_owned(), v45.clone()),
+            ("c172p_v60".to_owned(), v60.clone()),
         ],
         "airspeed_mps",
         "linear",
@@ -300,8 +347,8 @@ fn jsbsim_cessna_meets_its_limits() {
     .expect("a consistent set");
     let set = ModelSchedule::from_set(&set, "c172p set").expect("the set has both axes");
     for (name, schedule) in [
-        ("c172p_v45_all", schedule(jsbsim_c172_model())),
-        ("c172p_v60_all", schedule(jsbsim_c172_v60_model())),
+        ("c172p_v45_all", schedule(v45)),
+        ("c172p_v60_all", schedule(v60)),
         ("c172p_v50_holdout", set.clone()),
         ("c172p_v50_mixed_wind5N", set.clone()),
     ] {
@@ -315,9 +362,10 @@ fn jsbsim_cessna_meets_its_limits() {
             s.alpha.rms().to_degrees(),
             s.beta.rms().to_degrees(),
         );
+        eprintln!("{name} ({label}): V {v:.2} m/s, alpha {a:.2} deg, beta {b:.2} deg");
         assert!(
             v <= 1.0 && a <= 0.7 && b <= 1.5,
-            "{name}: V {v:.2} m/s, alpha {a:.2} deg, beta {b:.2} deg"
+            "{name} ({label}): V {v:.2} m/s, alpha {a:.2} deg, beta {b:.2} deg"
         );
         assert_inside_3sigma(name, &s, 0.99);
     }

@@ -21,6 +21,10 @@ pub struct Args {
     /// Aircraft name to record in the sidecar (which model files the flight goes with).
     #[arg(long)]
     aircraft: Option<String>,
+    /// Columns to leave out (repeatable, or comma-separated): a log as it would be without
+    /// a sensor, e.g. `--drop beta_rad` for an aircraft with no sideslip vane.
+    #[arg(long, value_delimiter = ',')]
+    drop: Vec<String>,
 }
 
 /// Runs `aerofit convert`.
@@ -42,6 +46,20 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         }
         None => aerofit_flightlog::read(&args.input).map_err(bad_input)?,
     };
+    for name in &args.drop {
+        if name == aerofit_flightlog::columns::TIME_S {
+            return Err(bad_input(anyhow!(
+                "--drop {name}: a flight log cannot be without its time base"
+            )));
+        }
+        if log.remove_column(name).is_none() {
+            return Err(bad_input(anyhow!(
+                "--drop {name}: {} has no such column (it has {})",
+                args.input.display(),
+                log.column_names().join(", ")
+            )));
+        }
+    }
     if let Some(aircraft) = &args.aircraft {
         let mut meta = log.meta().cloned().unwrap_or_else(Meta::default);
         meta.aircraft = Some(aircraft.clone());

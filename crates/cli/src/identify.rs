@@ -332,7 +332,7 @@ fn summary_table(fit: &AxisFit) -> String {
     }
     for m in &fit.metrics {
         out.push_str(&format!(
-            "  fit {:<10} RMS {:.3e}  Theil U {:.3}  R^2 {:.3}\n",
+            "  fit {:<12} RMS {:.3e}  Theil U {:.3}  R^2 {:.3}\n",
             m.name, m.rms, m.theil_u, m.r2
         ));
     }

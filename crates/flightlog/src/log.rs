@@ -215,6 +215,15 @@ impl FlightLog {
         Ok(())
     }
 
+    /// Removes a column and returns its values (`None` if it is absent, or for `time_s`,
+    /// which a log cannot be without). What a flight with a sensor removed looks like: a
+    /// beta vane that was never fitted, or a reading the user does not trust.
+    pub fn remove_column(&mut self, name: &str) -> Option<Vec<f64>> {
+        let i = self.index(name).filter(|&i| i > 0)?;
+        self.names.remove(i);
+        Some(self.columns.remove(i))
+    }
+
     fn index(&self, name: &str) -> Option<usize> {
         self.names.iter().position(|n| n == name)
     }
@@ -459,6 +468,18 @@ mod tests {
         assert_eq!(log.column_names(), vec!["time_s", "a"]);
         assert_eq!(log.len(), 2);
         assert!(!log.is_empty());
+    }
+
+    #[test]
+    fn remove_column_returns_the_values_and_keeps_the_time_base() {
+        let mut log = FlightLog::new(vec![0.0, 1.0]).expect("valid time");
+        log.push_column("a", vec![1.0, 2.0]).expect("fits");
+        log.push_column("b", vec![3.0, 4.0]).expect("fits");
+        assert_eq!(log.remove_column("a"), Some(vec![1.0, 2.0]));
+        assert_eq!(log.remove_column("a"), None);
+        assert_eq!(log.remove_column("time_s"), None);
+        assert_eq!(log.column_names(), vec!["time_s", "b"]);
+        assert_eq!(log.column("b"), Some(&[3.0, 4.0][..]));
     }
 
     #[test]

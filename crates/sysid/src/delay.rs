@@ -171,7 +171,13 @@ impl DelayData<'_> {
     ) -> Vec<DMatrix<f64>> {
         let st = self.structure;
         let (n, n_out) = (st.n(), st.n_out());
-        let w_sqrt = r.map(|x| 1.0 / x.sqrt());
+        let w_sqrt = DVector::from_fn(r.len(), |i, _| {
+            if st.is_measured(i) {
+                1.0 / r[i].sqrt()
+            } else {
+                0.0
+            }
+        });
         maneuvers
             .iter()
             .zip(self.starts)

@@ -199,6 +199,7 @@ pub fn axis_structure(
         free_bias: vec![0, 1, 2],
         estimate_x0: true,
         extra_outputs: Vec::new(),
+        unmeasured: Vec::new(),
     };
     (structure, a, DMatrix::zeros(4, m))
 }
@@ -318,7 +319,7 @@ struct FlightPrep {
 }
 
 /// The accelerometer axes that measure an axis's force rows, with the row they measure.
-fn accel_columns(axis: Axis) -> &'static [(&'static str, usize)] {
+pub(crate) fn accel_columns(axis: Axis) -> &'static [(&'static str, usize)] {
     use aerofit_flightlog::columns as col;
     match axis {
         Axis::Longitudinal => &[(col::ACCEL_X, 0), (col::ACCEL_Z, 1)],
@@ -330,7 +331,14 @@ fn accel_columns(axis: Axis) -> &'static [(&'static str, usize)] {
 /// linearised about the trim (flight-log-v1 body axes):
 /// a_x = u_dot + w q + g cos(theta) theta, a_z = w_dot - u q + g sin(theta) cos(phi) theta,
 /// a_y = v_dot - w p + u r - g cos(theta) cos(phi) phi.
-fn accel_offset(axis: Axis, name: &str, u0: f64, w0: f64, theta0: f64, phi0: f64) -> DVector<f64> {
+pub(crate) fn accel_offset(
+    axis: Axis,
+    name: &str,
+    u0: f64,
+    w0: f64,
+    theta0: f64,
+    phi0: f64,
+) -> DVector<f64> {
     use aerofit_flightlog::columns as col;
     let v = match (axis, name) {
         (Axis::Longitudinal, col::ACCEL_X) => [0.0, 0.0, w0, G_MPS2 * theta0.cos()],
@@ -374,6 +382,7 @@ fn prepare_flight(
     axis: Axis,
     log: &FlightLog,
     cfg: &IdentifyConfig,
+    with_accel: bool,
 ) -> Result<FlightPrep, IdentifyError> {
     // Trim and maneuver edges come from the raw inputs (smoothing would blur the edges the
     // splitter looks for); the fit uses the smoothed ones.
@@ -406,7 +415,7 @@ fn prepare_flight(
         },
     };
     let windows = maneuver_windows(&raw, cfg);
-    let accel = if cfg.accel_outputs {
+    let accel = if with_accel {
         let names: Vec<&str> = accel_columns(axis).iter().map(|(n, _)| *n).collect();
         log.require(&names)?;
         names
@@ -504,9 +513,16 @@ pub fn identify_axis(
     cfg: &IdentifyConfig,
     observer: &mut dyn Observer,
 ) -> Result<AxisFit, IdentifyError> {
+    // Without a sideslip vane on some flight, v is not measured on any: the lateral axis is
+    // fitted to p, r, phi and a_y (issue 18).
+    let vaneless = axis == Axis::Lateral
+        && flights
+            .iter()
+            .any(|log| !log.has(aerofit_flightlog::columns::BETA));
+    let with_accel = cfg.accel_outputs || vaneless;
     let preps = flights
         .iter()
-        .map(|log| prepare_flight(axis, log, cfg))
+        .map(|log| prepare_flight(axis, log, cfg, with_accel))
         .collect::<Result<Vec<_>, _>>()?;
     let axis_key = axis.key();
     let Some(first) = preps.first() else {
@@ -711,7 +727,7 @@ pub fn identify_axis(
     ])
     .uvw();
     let (u0, w0) = (uvw0.x, uvw0.z);
-    if cfg.accel_outputs {
+    if with_accel {
         structure.extra_outputs = accel_columns(axis)
             .iter()
             .map(|&(name, row)| crate::ExtraOutput {
@@ -720,6 +736,34 @@ pub fn identify_axis(
                 c_offset: accel_offset(axis, name, u0, w0, theta0, phi0),
             })
             .collect();
+    }
+    let mut vaneless_note = None;
+    if vaneless {
+        structure.unmeasured = vec![0];
+        // A constant offset of an unmeasured v, with the row biases shifted by A's v
+        // column, leaves every output as it was: the v row's bias is held at 0, so the
+        // sideslip's level is the one at which the side force balances.
+        structure.free_bias.retain(|&i| i != 0);
+        // The equation-error start needs a v: where the flight has no vane, it is the
+        // lateral specific force's v_dot integrated over the maneuver.
+        let c_offset = structure.extra_outputs[0].c_offset.clone();
+        for (man, &(f, _)) in maneuvers.iter_mut().zip(&maneuver_spans) {
+            if !preps[f].signals.unmeasured.is_empty() {
+                let v = reconstructed_state(man, n, &c_offset);
+                man.z.column_mut(0).copy_from_slice(&v);
+            }
+        }
+        let without: Vec<String> = flights
+            .iter()
+            .filter(|log| !log.has(aerofit_flightlog::columns::BETA))
+            .map(file_name)
+            .collect();
+        vaneless_note = Some(format!(
+            "no sideslip vane ({} has no {}): v is not measured; the lateral axis is fitted to p, r, phi and {}, and the sideslip trim is 0",
+            without.join(", "),
+            aerofit_flightlog::columns::BETA,
+            aerofit_flightlog::columns::ACCEL_Y,
+        ));
     }
     // The user's fixed and freed entries override the default structure.
     for ev in &cfg.fixed {
@@ -856,9 +900,11 @@ pub fn identify_axis(
         .chain(structure.extra_outputs.iter().map(|e| e.name.as_str()))
         .collect();
     let metrics = (0..n_out)
+        .filter(|&j| structure.is_measured(j))
         .map(|j| output_metrics(output_names[j], &z_all[j], &y_all[j]))
         .collect();
     let (correlation, mut warnings) = correlations(&oe, structure.n_shared());
+    warnings.extend(vaneless_note);
     warnings.extend(crate::plausibility::plausibility_warnings(
         axis,
         &structure.states,
@@ -893,6 +939,34 @@ pub fn identify_axis(
         structure,
         oe,
     })
+}
+
+/// A state the flight does not measure, reconstructed from the specific force that carries
+/// it, for the equation-error start: x_dot_0 = a - c_offset . x (the output's own
+/// linearised kinematics, [`accel_offset`]), integrated over the maneuver from 0 with the
+/// trapezoidal rule, less its least-squares line (an accelerometer bias integrates to a
+/// ramp, and the perturbation's mean and slope are the initial state's and bias's to take).
+fn reconstructed_state(man: &Maneuver, n: usize, c_offset: &DVector<f64>) -> Vec<f64> {
+    let len = man.z.nrows();
+    let rate = |k: usize| man.z[(k, n)] - (1..n).map(|j| c_offset[j] * man.z[(k, j)]).sum::<f64>();
+    let mut x = vec![0.0; len];
+    for k in 1..len {
+        x[k] = x[k - 1] + 0.5 * man.dt_s * (rate(k - 1) + rate(k));
+    }
+    // Least-squares line through (k, x_k), removed.
+    let kbar = (len as f64 - 1.0) / 2.0;
+    let xbar = x.iter().sum::<f64>() / len as f64;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (k, xk) in x.iter().enumerate() {
+        let dk = k as f64 - kbar;
+        sxy += dk * (xk - xbar);
+        sxx += dk * dk;
+    }
+    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    x.iter()
+        .enumerate()
+        .map(|(k, xk)| xk - xbar - slope * (k as f64 - kbar))
+        .collect()
 }
 
 /// The inputs' delays by [`crate::delay`]: with `DelayChoice::Auto`, every input not given

@@ -212,6 +212,7 @@ mod tests {
             airspeed_mps: vec![19.0; n],
             alpha_rad: vec![0.0; n],
             beta_rad: vec![0.0; n],
+            unmeasured: Vec::new(),
         }
     }
 

@@ -169,6 +169,7 @@ mod tests {
             airspeed_mps: vec![v_mps; n],
             alpha_rad: vec![alpha; n],
             beta_rad: vec![0.0; n],
+            unmeasured: Vec::new(),
         }
     }
 

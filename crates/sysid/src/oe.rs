@@ -2,7 +2,7 @@
 #![allow(non_snake_case)]
 
 use crate::crb::{coloured_residual_std, crb_std, pseudo_inverse_blocked, singular};
-use crate::sensitivity::{Evaluation, cost, evaluate, residual_covariance};
+use crate::sensitivity::{Evaluation, cost, evaluate, measured_r, residual_covariance};
 pub use crate::sensitivity::{simulate, simulate_outputs};
 use crate::{OeError, Parameters, Structure};
 use nalgebra::{DMatrix, DVector};
@@ -265,7 +265,7 @@ pub fn fit_observed(
         theta = new_theta;
         p = new_p;
         // (3.42) from the accepted step's residuals.
-        let r_new = (rss / n_total as f64).map(|x| x.max(R_FLOOR));
+        let r_new = measured_r(structure, (rss / n_total as f64).map(|x| x.max(R_FLOOR)));
         last_r_change = (0..n)
             .map(|i| ((r_new[i] - r[i]) / r[i]).abs())
             .fold(0.0, f64::max);
@@ -393,6 +393,7 @@ mod tests {
                 row: 0,
                 c_offset: DVector::from_vec(vec![0.3, -0.1]),
             }],
+            unmeasured: Vec::new(),
         };
         let p = Parameters {
             a: DMatrix::from_row_slice(2, 2, &[-0.5, 1.0, -2.0, -0.8]),

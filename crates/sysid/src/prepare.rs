@@ -6,7 +6,9 @@ use aerofit_model::Axis;
 /// What an axis needs from a flight, and how its outputs are formed.
 ///
 /// Longitudinal z = [u, w, q, theta] with u = V cos(alpha) cos(beta), w = V sin(alpha)
-/// cos(beta) from the air data; lateral z = [v, p, r, phi], v = V sin(beta).
+/// cos(beta) from the air data; lateral z = [v, p, r, phi], v = V sin(beta). A lateral axis
+/// without a sideslip vane needs the lateral accelerometer instead: v is then not measured,
+/// and a_y carries it ([`AxisSignals::unmeasured`]).
 pub fn required_columns(axis: Axis, log: &FlightLog) -> Vec<&'static str> {
     match axis {
         Axis::Longitudinal => {
@@ -29,7 +31,11 @@ pub fn required_columns(axis: Axis, log: &FlightLog) -> Vec<&'static str> {
             col::AILERON,
             col::RUDDER,
             col::AIRSPEED,
-            col::BETA,
+            if log.has(col::BETA) {
+                col::BETA
+            } else {
+                col::ACCEL_Y
+            },
             col::GYRO_X,
             col::GYRO_Z,
             col::PHI,
@@ -64,6 +70,9 @@ pub struct AxisSignals {
     pub alpha_rad: Vec<f64>,
     /// Sideslip [rad] (zero when the flight has no beta).
     pub beta_rad: Vec<f64>,
+    /// States this flight does not measure (the lateral v without a beta vane), whose `z`
+    /// column is zero.
+    pub unmeasured: Vec<usize>,
 }
 
 /// Reads an axis's signals from a checked flight.
@@ -76,11 +85,20 @@ pub fn axis_signals(axis: Axis, log: &FlightLog) -> Result<AxisSignals, FlightLo
     let get =
         |name: &str| -> Vec<f64> { log.column(name).map(<[f64]>::to_vec).unwrap_or_default() };
     let v = get(col::AIRSPEED);
-    let alpha = get(col::ALPHA);
-    let beta = if log.has(col::BETA) {
-        get(col::BETA)
+    // The lateral axis does not need an alpha vane; without one its trim takes u0 = V.
+    let or_zero = |name: &str| {
+        if log.has(name) {
+            get(name)
+        } else {
+            vec![0.0; log.len()]
+        }
+    };
+    let alpha = or_zero(col::ALPHA);
+    let beta = or_zero(col::BETA);
+    let unmeasured = if axis == Axis::Lateral && !log.has(col::BETA) {
+        vec![0]
     } else {
-        vec![0.0; log.len()]
+        Vec::new()
     };
     let (states, z, inputs): (Vec<&'static str>, Vec<Vec<f64>>, Vec<&'static str>) = match axis {
         Axis::Longitudinal => {
@@ -126,6 +144,7 @@ pub fn axis_signals(axis: Axis, log: &FlightLog) -> Result<AxisSignals, FlightLo
         airspeed_mps: v,
         alpha_rad: alpha,
         beta_rad: beta,
+        unmeasured,
     })
 }
 

@@ -141,7 +141,15 @@ pub(crate) fn cost(
     for (k, m) in maneuvers.iter().enumerate() {
         let y = simulate_outputs(structure, p, k, m);
         let v = &m.z - &y;
-        for ((col, rr), acc) in v.column_iter().zip(r.iter()).zip(rss.iter_mut()) {
+        for (i, ((col, rr), acc)) in v
+            .column_iter()
+            .zip(r.iter())
+            .zip(rss.iter_mut())
+            .enumerate()
+        {
+            if !structure.is_measured(i) {
+                continue;
+            }
             let sq = col.norm_squared();
             j += 0.5 * sq / rr;
             *acc += sq;
@@ -417,7 +425,14 @@ pub(crate) fn evaluate(
     let n_theta = structure.n_theta(maneuvers.len());
     let n_local = structure.n_shared() + structure.n_per_maneuver();
     let prop = Propagator::new(structure, p, maneuvers[0].dt_s);
-    let r_inv = r.map(|x| 1.0 / x);
+    // An unmeasured state's output has no weight.
+    let r_inv = DVector::from_fn(r.len(), |i, _| {
+        if structure.is_measured(i) {
+            1.0 / r[i]
+        } else {
+            0.0
+        }
+    });
     let w_sqrt = r_inv.map(f64::sqrt);
     // Maneuvers are independent given theta: each is run on its own thread (rayon), and
     // the per-maneuver sums are added in maneuver order, so the result does not depend on
@@ -516,5 +531,14 @@ pub(crate) fn residual_covariance(
     if !r.iter().all(|x| x.is_finite()) {
         return Err("non-finite residuals".to_owned());
     }
-    Ok(r.map(|x| x.max(R_FLOOR)))
+    Ok(measured_r(structure, r.map(|x| x.max(R_FLOOR))))
+}
+
+/// `r` with the entry of every unmeasured output set to 1 (no weight is taken from it, and
+/// it adds nothing to ln det R).
+pub(crate) fn measured_r(structure: &Structure, mut r: DVector<f64>) -> DVector<f64> {
+    for &i in &structure.unmeasured {
+        r[i] = 1.0;
+    }
+    r
 }

@@ -22,6 +22,9 @@ pub struct Structure {
     pub estimate_x0: bool,
     /// Outputs beyond the states (accelerometers), each a row of the state equation.
     pub extra_outputs: Vec<ExtraOutput>,
+    /// States without a measurement (a sideslip with no vane): their output columns carry no
+    /// weight in the fit (R^-1 = 0), and the state is seen only through the other outputs.
+    pub unmeasured: Vec<usize>,
 }
 
 /// An output that measures one row of the state equation plus known kinematic terms:
@@ -62,6 +65,12 @@ impl Structure {
     /// Number of outputs: the states, then the extra outputs.
     pub fn n_out(&self) -> usize {
         self.n() + self.extra_outputs.len()
+    }
+
+    /// Whether output `i` is measured (every extra output is; a state unless listed in
+    /// [`Structure::unmeasured`]).
+    pub fn is_measured(&self, i: usize) -> bool {
+        !self.unmeasured.contains(&i)
     }
 
     /// Number of inputs m.

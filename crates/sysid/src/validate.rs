@@ -2,7 +2,8 @@
 
 use crate::delay::delayed;
 use crate::identify::{
-    IdentifyConfig, air_data, file_name, flights_theta_hint, maneuver_windows, smoothed_signals,
+    IdentifyConfig, accel_columns, accel_offset, air_data, file_name, flights_theta_hint,
+    maneuver_windows, smoothed_signals,
 };
 use crate::inputs::interval_value;
 use crate::kinematics::{
@@ -10,7 +11,7 @@ use crate::kinematics::{
 };
 use crate::prepare::median_dt;
 use crate::stats::{OutputMetrics, output_metrics};
-use crate::{IdentifyError, Maneuver, Parameters, Structure, fit_observed, simulate};
+use crate::{ExtraOutput, IdentifyError, Maneuver, Parameters, Structure, fit_observed, simulate};
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, AxisModel};
 use nalgebra::DMatrix;
@@ -127,13 +128,54 @@ pub fn validate_axis_traces(
                 .collect()
         })
         .collect();
+    // A state the flight does not measure (v without a beta vane) is seen through the
+    // specific force that carries it, as in identification.
+    let trim = |name: &str| trim_of(name).unwrap_or(0.0);
+    let theta0 = trim_of("theta_rad")
+        .or_else(|| flights_theta_hint(std::slice::from_ref(log)))
+        .unwrap_or(0.0);
+    let phi0 = if axis == Axis::Lateral {
+        trim("phi_rad")
+    } else {
+        0.0
+    };
+    let uvw0 = air_data(&[trim("airspeed_mps"), trim("alpha_rad"), trim("beta_rad")]).uvw();
+    let extra_outputs: Vec<ExtraOutput> = if signals.unmeasured.is_empty() {
+        Vec::new()
+    } else {
+        accel_columns(axis)
+            .iter()
+            .map(|&(name, row)| ExtraOutput {
+                name: name.to_owned(),
+                row,
+                c_offset: accel_offset(axis, name, uvw0.x, uvw0.z, theta0, phi0),
+            })
+            .collect()
+    };
+    let accel: Vec<&[f64]> = extra_outputs
+        .iter()
+        .map(|e| log.column(&e.name).unwrap_or_default())
+        .collect();
+    // Specific force about its mean over the record: the bias each maneuver re-estimates
+    // takes up the rest.
+    let accel_mean: Vec<f64> = accel
+        .iter()
+        .map(|a| a.iter().sum::<f64>() / a.len().max(1) as f64)
+        .collect();
+    let n_out = n + extra_outputs.len();
     let maneuvers: Vec<Maneuver> = windows
         .iter()
         .map(|w| {
             let len = w.end - w.start;
             Maneuver {
                 dt_s: dt,
-                z: DMatrix::from_fn(len, n, |k, j| signals.z[j][w.start + k] - z_trim[j]),
+                z: DMatrix::from_fn(len, n_out, |k, j| {
+                    if j < n {
+                        signals.z[j][w.start + k] - z_trim[j]
+                    } else {
+                        accel[j - n][w.start + k] - accel_mean[j - n]
+                    }
+                }),
                 u: DMatrix::from_fn(len, m, |k, j| {
                     delayed(&histories[j], w.start + k, delay_samples[j])
                 }),
@@ -146,25 +188,20 @@ pub fn validate_axis_traces(
     if cfg.kinematics == Kinematics::Nonlinear {
         // The same forcing identification fits with, about the model's trim (its body rates
         // trim at zero: a gyro bias stays in the measured rates).
-        let trim = |name: &str| trim_of(name).unwrap_or(0.0);
-        let theta0 = trim_of("theta_rad")
-            .or_else(|| flights_theta_hint(std::slice::from_ref(log)))
-            .unwrap_or(0.0);
         let kin = KinematicTrim {
             theta0_rad: theta0,
-            phi0_rad: if axis == Axis::Lateral {
-                trim("phi_rad")
-            } else {
-                0.0
-            },
-            uvw0_mps: air_data(&[trim("airspeed_mps"), trim("alpha_rad"), trim("beta_rad")])
-                .uvw()
-                .into(),
+            phi0_rad: phi0,
+            uvw0_mps: uvw0.into(),
             pqr0_radps: [0.0; 3],
         };
         let fo = forcing(axis, log, &signals, &kin);
         for (man, w) in maneuvers.iter_mut().zip(&windows) {
             man.u = with_forcing(&man.u, &fo, w.start);
+            for (q, e) in extra_outputs.iter().enumerate() {
+                for k in 0..man.z.nrows() {
+                    man.z[(k, n + q)] += fo[w.start + k][e.row];
+                }
+            }
         }
         inputs.extend(forcing_names(axis));
         b = with_forcing_gains(&b);
@@ -174,9 +211,12 @@ pub fn validate_axis_traces(
         inputs,
         free_a: Vec::new(),
         free_b: Vec::new(),
-        free_bias: vec![0, 1, 2],
+        // As in identification, the bias of an unmeasured state's row is held (it and a
+        // constant offset of the state are not told apart).
+        free_bias: (0..3).filter(|i| !signals.unmeasured.contains(i)).collect(),
         estimate_x0: true,
-        extra_outputs: Vec::new(),
+        extra_outputs,
+        unmeasured: signals.unmeasured.clone(),
     };
     let bias0 = model.bias_vector();
     let start = Parameters {
@@ -185,7 +225,13 @@ pub fn validate_axis_traces(
         bias: vec![bias0; maneuvers.len()],
         x0: maneuvers
             .iter()
-            .map(|man| man.z.row(0).transpose())
+            .map(|man| {
+                let mut x0 = man.z.row(0).columns(0, n).transpose();
+                for &i in &structure.unmeasured {
+                    x0[i] = 0.0;
+                }
+                x0
+            })
             .collect(),
     };
     let params = match initial_state {
@@ -210,8 +256,15 @@ pub fn validate_axis_traces(
         }
         traces.push(ManeuverTrace {
             time_s: signals.time_s[w.start..w.end].to_vec(),
+            // An unmeasured state's trace is empty (NaN).
             measured: (0..n)
-                .map(|j| man.z.column(j).iter().copied().collect())
+                .map(|j| {
+                    if structure.is_measured(j) {
+                        man.z.column(j).iter().copied().collect()
+                    } else {
+                        vec![f64::NAN; man.z.nrows()]
+                    }
+                })
                 .collect(),
             model: (0..n)
                 .map(|j| y.column(j).iter().copied().collect())
@@ -220,6 +273,7 @@ pub fn validate_axis_traces(
     }
     Ok(Validation {
         metrics: (0..n)
+            .filter(|&j| structure.is_measured(j))
             .map(|j| output_metrics(&model.states[j], &z_all[j], &y_all[j]))
             .collect(),
         maneuvers: traces,

@@ -44,6 +44,7 @@ fn structure() -> Structure {
         free_bias: vec![0, 1, 2],
         estimate_x0: true,
         extra_outputs: Vec::new(),
+        unmeasured: Vec::new(),
     }
 }
 
