@@ -31,6 +31,14 @@ pub struct OeConfig {
     pub r_rel_tol: f64,
     /// Singular values of M below this fraction of the largest are cut (SVD pseudo-inverse).
     pub svd_cutoff: f64,
+    /// Also converged when this many accepted steps in a row each lowered the
+    /// maximum-likelihood cost by less than `stall_cost` (with R settled): the cost has
+    /// stopped improving, though the Gauss-Newton step still points along a flat valley.
+    pub stall_iterations: usize,
+    /// The cost decrease, in log-likelihood units, below which a step counts as stalled.
+    /// A decrease of 0.01 is what a move of 0.14 standard errors along the best-determined
+    /// direction gives (2 dJ = (step / sigma)^2).
+    pub stall_cost: f64,
 }
 
 impl Default for OeConfig {
@@ -41,6 +49,8 @@ impl Default for OeConfig {
             step_over_std_tol: 0.01,
             r_rel_tol: 1e-3,
             svd_cutoff: 1e-10,
+            stall_iterations: 3,
+            stall_cost: 0.01,
         }
     }
 }
@@ -79,10 +89,21 @@ impl Observer for Silent {
 }
 
 /// Why the iteration stopped.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StopReason {
     /// Cost, parameters and R all converged.
     Converged,
+    /// The cost stopped improving ([`OeConfig::stall_iterations`] steps each under
+    /// [`OeConfig::stall_cost`]) while the Gauss-Newton step would still move a parameter by
+    /// `step_over_std` standard errors: a flat valley of the cost, whose poorly determined
+    /// directions the correlations name.
+    Stalled {
+        /// Largest |step| / standard error of the step not taken.
+        step_over_std: f64,
+    },
+    /// No step along the Gauss-Newton direction lowered the cost: at the minimum to
+    /// rounding.
+    NoDescent,
 }
 
 /// The identified model and its statistics.
@@ -131,7 +152,9 @@ const LM_MU_MAX: f64 = 1e3;
 /// re-estimated from the residuals after every step, $R = \mathrm{diag}(\frac1N\sum v v^\top)$
 /// (3.42), and the fit stops when the last step's relative cost change and relative change
 /// of R are below their tolerances and the Gauss-Newton step from the current parameters
-/// would move none of them by more than its tolerance in standard errors. The result (its
+/// would move none of them by more than its tolerance in standard errors, or when the cost
+/// has stopped improving for [`OeConfig::stall_iterations`] steps ([`StopReason::Stalled`]).
+/// The result (its
 /// parameters, M, and both kinds of standard error) is that of the one evaluation that
 /// passed the test; [`OeResult::iterations`] counts the steps taken.
 ///
@@ -175,6 +198,8 @@ pub fn fit_observed(
     let mut cost_history = Vec::new();
     let mut last_rel_change = f64::INFINITY;
     let mut last_r_change = f64::INFINITY;
+    // Accepted steps in a row that lowered the cost by less than `stall_cost`.
+    let mut stalled_steps = 0;
     let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
     let ml_cost = |r: &DVector<f64>| 0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>();
     // Evaluation `iteration` is at the parameters after `iteration - 1` accepted steps; the
@@ -209,6 +234,13 @@ pub fn fit_observed(
             && step_over_std(&step) < config.step_over_std_tol
         {
             return Ok(fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv));
+        }
+        if config.stall_iterations > 0 && stalled_steps >= config.stall_iterations {
+            let mut result = fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv);
+            result.stop_reason = StopReason::Stalled {
+                step_over_std: step_over_std(&step),
+            };
+            return Ok(result);
         }
         if iteration > config.max_iterations {
             break;
@@ -253,7 +285,9 @@ pub fn fit_observed(
         let Some((new_theta, new_p, rss)) = accepted else {
             // No descent along the Gauss-Newton direction: at the minimum to rounding.
             cost_history.push(ml_cost(&r));
-            return Ok(fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv));
+            let mut result = fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv);
+            result.stop_reason = StopReason::NoDescent;
+            return Ok(result);
         };
         let gradient_scaled = ev
             .gradient
@@ -277,6 +311,12 @@ pub fn fit_observed(
         last_rel_change = cost_history.last().map_or(f64::INFINITY, |&c: &f64| {
             (c - cost_now).abs() / c.abs().max(1.0)
         });
+        let decrease = cost_history.last().map_or(f64::INFINITY, |&c| c - cost_now);
+        if decrease < config.stall_cost && last_r_change < config.r_rel_tol {
+            stalled_steps += 1;
+        } else {
+            stalled_steps = 0;
+        }
         cost_history.push(cost_now);
         observer.iteration(&IterationReport {
             iteration,
@@ -390,7 +430,7 @@ mod tests {
             // An accelerometer-like output on row 0, so its sensitivities are checked too.
             extra_outputs: vec![crate::ExtraOutput {
                 name: "a1".to_owned(),
-                row: 0,
+                row: Some(0),
                 c_offset: DVector::from_vec(vec![0.3, -0.1]),
             }],
             unmeasured: Vec::new(),
