@@ -31,18 +31,20 @@ fn identify(path: &Path) -> LinearModel {
     .0
 }
 
-/// The model identified from `path` with its sideslip vane removed (issue 18): the lateral
-/// axis fitted to p, r, phi and a_y, v unmeasured.
-fn identify_without_beta(path: &Path) -> LinearModel {
+/// The model identified from `path` with `vanes` removed (issue 18): without beta the
+/// lateral axis is fitted to p, r, phi and a_y (v unmeasured), without alpha the
+/// longitudinal one to q, theta, a_x, a_z and V (u, w unmeasured).
+fn identify_without(path: &Path, vanes: &[&str]) -> LinearModel {
     let mut log = read(path);
-    log.remove_column(aerofit_flightlog::columns::BETA)
-        .expect("the flight has a beta vane");
+    for vane in vanes {
+        log.remove_column(vane).expect("the flight has the vane");
+    }
     identify_model(
         &[log],
         &[Axis::Longitudinal, Axis::Lateral],
         &IdentifyConfig::default(),
     )
-    .unwrap_or_else(|e| panic!("identifying {} without beta: {e}", path.display()))
+    .unwrap_or_else(|e| panic!("identifying {} without {vanes:?}: {e}", path.display()))
     .0
 }
 
@@ -161,21 +163,26 @@ fn still_air_holdout_is_accurate_and_the_wind_converges() {
     assert_inside_3sigma("holdout", &s, 0.99);
 }
 
-/// Issue 18: a lateral model identified without a sideslip vane drives the estimator to
-/// issue 4's limits near trim on the calm holdout and in sustained turns, inside its bounds.
+/// Issue 18: models identified without a sideslip vane, and without both vanes, drive the
+/// estimator to issue 4's limits near trim on the calm holdout and in sustained turns,
+/// inside its bounds.
 #[test]
-fn a_model_identified_without_a_beta_vane_meets_the_near_trim_limits() {
-    let model = identify_without_beta(&bundled_flights_dir().join("us120_v19_id.parquet"));
-    for name in ["us120_v19_holdout.parquet", "us120_v19_turns.parquet"] {
-        let (_, s) = estimate(&bundled(name), &model, &EstimatorConfig::default());
-        eprintln!(
-            "{name} (vaneless model): V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg",
-            s.airspeed.rms(),
-            s.alpha.rms().to_degrees(),
-            s.beta.rms().to_degrees()
-        );
-        assert_near_trim_accuracy(name, &s);
-        assert_inside_3sigma(name, &s, 0.99);
+fn models_identified_without_vanes_meet_the_near_trim_limits() {
+    use aerofit_flightlog::columns::{ALPHA, BETA};
+    for vanes in [&[BETA][..], &[BETA, ALPHA][..]] {
+        let model = identify_without(&bundled_flights_dir().join("us120_v19_id.parquet"), vanes);
+        for name in ["us120_v19_holdout.parquet", "us120_v19_turns.parquet"] {
+            let (_, s) = estimate(&bundled(name), &model, &EstimatorConfig::default());
+            let label = format!("{name} (model without {vanes:?})");
+            eprintln!(
+                "{label}: V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg",
+                s.airspeed.rms(),
+                s.alpha.rms().to_degrees(),
+                s.beta.rms().to_degrees()
+            );
+            assert_near_trim_accuracy(&label, &s);
+            assert_inside_3sigma(&label, &s, 0.99);
+        }
     }
 }
 
@@ -324,13 +331,14 @@ fn jsbsim_cessna_meets_its_limits() {
     check_jsbsim_cessna(jsbsim_c172_model(), jsbsim_c172_v60_model(), "with vanes");
 }
 
-/// The same with both models identified without the sideslip vane (issue 18).
+/// The same with both models identified without their vanes (issue 18).
 #[test]
-fn jsbsim_cessna_meets_its_limits_with_models_identified_without_a_beta_vane() {
+fn jsbsim_cessna_meets_its_limits_with_models_identified_without_vanes() {
+    use aerofit_flightlog::columns::{ALPHA, BETA};
     check_jsbsim_cessna(
-        &identify_without_beta(&jsbsim_flight("c172p_v45_all")),
-        &identify_without_beta(&jsbsim_flight("c172p_v60_all")),
-        "without a beta vane",
+        &identify_without(&jsbsim_flight("c172p_v45_all"), &[BETA, ALPHA]),
+        &identify_without(&jsbsim_flight("c172p_v60_all"), &[BETA, ALPHA]),
+        "without vanes",
     );
 }
 

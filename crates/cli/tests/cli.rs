@@ -301,11 +301,12 @@ fn identify_refuses_flights_it_cannot_use() {
     ]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(!model_path.exists());
-    // A flight without alpha: bad input (exit 2) naming the missing column.
-    let no_alpha = bundled_without(&dir, &["alpha_rad"], "no_alpha.csv");
+    // A flight without alpha identifies from its accelerometers; without them too it is
+    // bad input (exit 2) naming the missing columns.
+    let no_alpha = bundled_without(&dir, &["alpha_rad", "accel_x_mps2"], "no_alpha.csv");
     let out = aerofit(&["identify", no_alpha.to_str().expect("utf-8"), "-o", m]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    assert!(stderr(&out).contains("alpha_rad"), "{}", stderr(&out));
+    assert!(stderr(&out).contains("accel_x_mps2"), "{}", stderr(&out));
     assert!(!model_path.exists());
     std::fs::remove_dir_all(&dir).ok();
 }

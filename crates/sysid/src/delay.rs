@@ -186,6 +186,11 @@ impl DelayData<'_> {
                 let d = discretise(&p.a, &p.b, &DVector::zeros(n), dt);
                 let len = man.u.nrows();
                 let mut s = DMatrix::zeros(which.len(), len * n_out);
+                let extras: Vec<(DVector<f64>, DVector<f64>)> = st
+                    .extra_outputs
+                    .iter()
+                    .map(|out| (out.c_row(&p.a), out.d_row(&p.b)))
+                    .collect();
                 for (e, &j) in which.iter().enumerate() {
                     let history = &self.histories[f][j];
                     let gamma = d.gamma.column(j);
@@ -195,9 +200,8 @@ impl DelayData<'_> {
                         for i in 0..n {
                             s[(e, k * n_out + i)] = w_sqrt[i] * x[i];
                         }
-                        for (q, out) in st.extra_outputs.iter().enumerate() {
-                            let c = p.a.row(out.row).transpose() + &out.c_offset;
-                            let y = c.dot(&x) + p.b[(out.row, j)] * du;
+                        for (q, (c, d)) in extras.iter().enumerate() {
+                            let y = c.dot(&x) + d[j] * du;
                             s[(e, k * n_out + n + q)] = w_sqrt[n + q] * y;
                         }
                         x = &d.phi * &x + gamma * du;

@@ -314,7 +314,8 @@ struct FlightPrep {
     trim_window: Window,
     trim_source: TrimSource,
     windows: Vec<Window>,
-    /// Accelerometer columns used as extra outputs (empty unless asked for).
+    /// The extra outputs' columns ([`extra_output_columns`]): the accelerometers, and the
+    /// airspeed of a longitudinal axis without an alpha vane.
     accel: Vec<Vec<f64>>,
 }
 
@@ -324,6 +325,86 @@ pub(crate) fn accel_columns(axis: Axis) -> &'static [(&'static str, usize)] {
     match axis {
         Axis::Longitudinal => &[(col::ACCEL_X, 0), (col::ACCEL_Z, 1)],
         Axis::Lateral => &[(col::ACCEL_Y, 0)],
+    }
+}
+
+/// The flight-log columns an axis is fitted to beyond its states: none by default; the
+/// accelerometers with `accel_outputs` or where a state is not measured; and, for a
+/// longitudinal axis without an alpha vane (u, w unmeasured), the airspeed.
+pub(crate) fn extra_output_columns(axis: Axis, vaneless: bool, accel: bool) -> Vec<&'static str> {
+    let mut names: Vec<&'static str> = if vaneless || accel {
+        accel_columns(axis).iter().map(|(n, _)| *n).collect()
+    } else {
+        Vec::new()
+    };
+    if vaneless && axis == Axis::Longitudinal {
+        names.push(aerofit_flightlog::columns::AIRSPEED);
+    }
+    names
+}
+
+/// The extra outputs of `names` ([`extra_output_columns`]) about a trim of body air
+/// velocity `uvw0` [m/s], pitch `theta0` and bank `phi0` [rad]: each accelerometer through its
+/// force row ([`accel_offset`]); the airspeed, linearised, dV = (u0 du + v0 dv + w0 dw) / V0
+/// with no row of its own.
+pub(crate) fn extra_outputs(
+    axis: Axis,
+    names: &[&str],
+    uvw0: [f64; 3],
+    theta0: f64,
+    phi0: f64,
+) -> Vec<crate::ExtraOutput> {
+    let [u0, v0, w0] = uvw0;
+    names
+        .iter()
+        .map(|&name| {
+            if name == aerofit_flightlog::columns::AIRSPEED {
+                let v_mps = (u0 * u0 + v0 * v0 + w0 * w0).sqrt().max(f64::MIN_POSITIVE);
+                let c = match axis {
+                    Axis::Longitudinal => [u0 / v_mps, w0 / v_mps, 0.0, 0.0],
+                    Axis::Lateral => [v0 / v_mps, 0.0, 0.0, 0.0],
+                };
+                crate::ExtraOutput {
+                    name: name.to_owned(),
+                    row: None,
+                    c_offset: DVector::from_column_slice(&c),
+                }
+            } else {
+                let row = accel_columns(axis)
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, row)| *row);
+                crate::ExtraOutput {
+                    name: name.to_owned(),
+                    row,
+                    c_offset: accel_offset(axis, name, u0, w0, theta0, phi0),
+                }
+            }
+        })
+        .collect()
+}
+
+/// The states an axis cannot measure on some of `flights`: the lateral v without a beta
+/// vane, the longitudinal u and w without an alpha vane (issue 18).
+pub(crate) fn unmeasured_states(axis: Axis, flights: &[FlightLog]) -> Vec<usize> {
+    use aerofit_flightlog::columns as col;
+    let lacks = |name: &str| flights.iter().any(|log| !log.has(name));
+    match axis {
+        Axis::Lateral if lacks(col::BETA) => vec![0],
+        Axis::Longitudinal if lacks(col::ALPHA) => vec![0, 1],
+        _ => Vec::new(),
+    }
+}
+
+/// The bias row held at 0 where states are unmeasured: a constant offset of the unmeasured
+/// states that leaves the measured outputs unchanged (any v offset; a (u, w) offset along
+/// the constant airspeed), with the row biases shifted by A times it, leaves every output as
+/// it was. Holding the side-force (v) or the normal-force (w) row's bias settles it: the
+/// offset is then the one at which that force balances.
+pub(crate) fn held_bias_row(axis: Axis) -> usize {
+    match axis {
+        Axis::Lateral => 0,
+        Axis::Longitudinal => 1,
     }
 }
 
@@ -382,7 +463,7 @@ fn prepare_flight(
     axis: Axis,
     log: &FlightLog,
     cfg: &IdentifyConfig,
-    with_accel: bool,
+    extra_columns: &[&str],
 ) -> Result<FlightPrep, IdentifyError> {
     // Trim and maneuver edges come from the raw inputs (smoothing would blur the edges the
     // splitter looks for); the fit uses the smoothed ones.
@@ -415,16 +496,11 @@ fn prepare_flight(
         },
     };
     let windows = maneuver_windows(&raw, cfg);
-    let accel = if with_accel {
-        let names: Vec<&str> = accel_columns(axis).iter().map(|(n, _)| *n).collect();
-        log.require(&names)?;
-        names
-            .iter()
-            .map(|n| log.column(n).map(<[f64]>::to_vec).unwrap_or_default())
-            .collect()
-    } else {
-        Vec::new()
-    };
+    log.require(extra_columns)?;
+    let accel = extra_columns
+        .iter()
+        .map(|n| log.column(n).map(<[f64]>::to_vec).unwrap_or_default())
+        .collect();
     let input_noise = treatments
         .iter()
         .map(|tr| tr.noise * smoothing_noise_gain(tr.smoothing_samples))
@@ -513,16 +589,14 @@ pub fn identify_axis(
     cfg: &IdentifyConfig,
     observer: &mut dyn Observer,
 ) -> Result<AxisFit, IdentifyError> {
-    // Without a sideslip vane on some flight, v is not measured on any: the lateral axis is
-    // fitted to p, r, phi and a_y (issue 18).
-    let vaneless = axis == Axis::Lateral
-        && flights
-            .iter()
-            .any(|log| !log.has(aerofit_flightlog::columns::BETA));
-    let with_accel = cfg.accel_outputs || vaneless;
+    // Without a vane on some flight, its states are not measured on any: the lateral axis
+    // is fitted to p, r, phi and a_y, the longitudinal to V, q, theta, a_x, a_z (issue 18).
+    let unmeasured = unmeasured_states(axis, flights);
+    let vaneless = !unmeasured.is_empty();
+    let extra_columns = extra_output_columns(axis, vaneless, cfg.accel_outputs);
     let preps = flights
         .iter()
-        .map(|log| prepare_flight(axis, log, cfg, with_accel))
+        .map(|log| prepare_flight(axis, log, cfg, &extra_columns))
         .collect::<Result<Vec<_>, _>>()?;
     let axis_key = axis.key();
     let Some(first) = preps.first() else {
@@ -727,43 +801,63 @@ pub fn identify_axis(
     ])
     .uvw();
     let (u0, w0) = (uvw0.x, uvw0.z);
-    if with_accel {
-        structure.extra_outputs = accel_columns(axis)
-            .iter()
-            .map(|&(name, row)| crate::ExtraOutput {
-                name: name.to_owned(),
-                row,
-                c_offset: accel_offset(axis, name, u0, w0, theta0, phi0),
-            })
-            .collect();
-    }
+    structure.extra_outputs = extra_outputs(axis, &extra_columns, uvw0.into(), theta0, phi0);
     let mut vaneless_note = None;
     if vaneless {
-        structure.unmeasured = vec![0];
-        // A constant offset of an unmeasured v, with the row biases shifted by A's v
-        // column, leaves every output as it was: the v row's bias is held at 0, so the
-        // sideslip's level is the one at which the side force balances.
-        structure.free_bias.retain(|&i| i != 0);
-        // The equation-error start needs a v: where the flight has no vane, it is the
-        // lateral specific force's v_dot integrated over the maneuver.
-        let c_offset = structure.extra_outputs[0].c_offset.clone();
-        for (man, &(f, _)) in maneuvers.iter_mut().zip(&maneuver_spans) {
-            if !preps[f].signals.unmeasured.is_empty() {
-                let v = reconstructed_state(man, n, &c_offset);
-                man.z.column_mut(0).copy_from_slice(&v);
+        use aerofit_flightlog::columns as col;
+        structure.unmeasured = unmeasured;
+        let held = held_bias_row(axis);
+        structure.free_bias.retain(|&i| i != held);
+        // The equation-error start needs the unmeasured states. u and w come from the
+        // airspeed and the flight-path alpha (prepare); where the flight has no beta vane,
+        // v is the lateral specific force's v_dot integrated over the maneuver.
+        if axis == Axis::Lateral {
+            let c_offset = structure.extra_outputs[0].c_offset.clone();
+            for (man, &(f, _)) in maneuvers.iter_mut().zip(&maneuver_spans) {
+                if !preps[f].signals.unmeasured.is_empty() {
+                    let v = reconstructed_state(man, n, &c_offset);
+                    man.z.column_mut(0).copy_from_slice(&v);
+                }
             }
         }
+        let vane = match axis {
+            Axis::Lateral => col::BETA,
+            Axis::Longitudinal => col::ALPHA,
+        };
         let without: Vec<String> = flights
             .iter()
-            .filter(|log| !log.has(aerofit_flightlog::columns::BETA))
+            .filter(|log| !log.has(vane))
             .map(file_name)
             .collect();
-        vaneless_note = Some(format!(
-            "no sideslip vane ({} has no {}): v is not measured; the lateral axis is fitted to p, r, phi and {}, and the sideslip trim is 0",
-            without.join(", "),
-            aerofit_flightlog::columns::BETA,
-            aerofit_flightlog::columns::ACCEL_Y,
-        ));
+        let measured: Vec<&str> = structure
+            .states
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| structure.is_measured(*i))
+            .map(|(_, s)| s.as_str())
+            .chain(structure.extra_outputs.iter().map(|e| e.name.as_str()))
+            .collect();
+        vaneless_note = Some(match axis {
+            Axis::Lateral => format!(
+                "no sideslip vane ({} has no {vane}): v is not measured; the lateral axis is fitted to {}, and the sideslip trim is 0",
+                without.join(", "),
+                measured.join(", "),
+            ),
+            Axis::Longitudinal => format!(
+                "no alpha vane ({} has no {vane}): u and w are not measured; the longitudinal axis is fitted to {}, and the trim alpha is the still-air one from {}",
+                without.join(", "),
+                measured.join(", "),
+                if flights.iter().all(|log| {
+                    [col::GPS_VN, col::GPS_VE, col::GPS_VD, col::PSI]
+                        .iter()
+                        .all(|c| log.has(c))
+                }) {
+                    "the GPS velocity in body axes"
+                } else {
+                    "theta - gamma, or theta where a flight has no GPS velocity (level flight assumed)"
+                },
+            ),
+        });
     }
     // The user's fixed and freed entries override the default structure.
     for ev in &cfg.fixed {
@@ -814,7 +908,9 @@ pub fn identify_axis(
             man.u = with_forcing(&man.u, fo, w.start);
             for (q, e) in structure.extra_outputs.iter().enumerate() {
                 for k in 0..man.z.nrows() {
-                    man.z[(k, n + q)] += fo[w.start + k][e.row];
+                    if let Some(row) = e.row {
+                        man.z[(k, n + q)] += fo[w.start + k][row];
+                    }
                 }
             }
         }
@@ -905,6 +1001,12 @@ pub fn identify_axis(
         .collect();
     let (correlation, mut warnings) = correlations(&oe, structure.n_shared());
     warnings.extend(vaneless_note);
+    if let crate::StopReason::Stalled { step_over_std } = oe.stop_reason {
+        warnings.push(format!(
+            "converged because the cost stopped improving ({} steps in a row under {} in log-likelihood), though a Gauss-Newton step would still move a parameter by {step_over_std:.2} standard errors: the cost is flat along the correlated directions named here",
+            cfg.oe.stall_iterations, cfg.oe.stall_cost
+        ));
+    }
     warnings.extend(crate::plausibility::plausibility_warnings(
         axis,
         &structure.states,

@@ -8,17 +8,17 @@ use aerofit_model::Axis;
 /// Longitudinal z = [u, w, q, theta] with u = V cos(alpha) cos(beta), w = V sin(alpha)
 /// cos(beta) from the air data; lateral z = [v, p, r, phi], v = V sin(beta). A lateral axis
 /// without a sideslip vane needs the lateral accelerometer instead: v is then not measured,
-/// and a_y carries it ([`AxisSignals::unmeasured`]).
+/// and a_y carries it ([`AxisSignals::unmeasured`]); a longitudinal axis without an alpha
+/// vane needs a_x and a_z, and u, w are seen through them and the airspeed.
 pub fn required_columns(axis: Axis, log: &FlightLog) -> Vec<&'static str> {
     match axis {
         Axis::Longitudinal => {
-            let mut c = vec![
-                col::ELEVATOR,
-                col::AIRSPEED,
-                col::ALPHA,
-                col::GYRO_Y,
-                col::THETA,
-            ];
+            let mut c = vec![col::ELEVATOR, col::AIRSPEED, col::GYRO_Y, col::THETA];
+            if log.has(col::ALPHA) {
+                c.push(col::ALPHA);
+            } else {
+                c.extend([col::ACCEL_X, col::ACCEL_Z]);
+            }
             if log.has(col::BETA) {
                 c.push(col::BETA);
             }
@@ -66,12 +66,15 @@ pub struct AxisSignals {
     pub u: Vec<Vec<f64>>,
     /// True airspeed [m/s] (for the envelope and the trim).
     pub airspeed_mps: Vec<f64>,
-    /// Angle of attack [rad].
+    /// Angle of attack [rad]; without an alpha vane, the flight-path one
+    /// ([`flight_path_alpha`]).
     pub alpha_rad: Vec<f64>,
     /// Sideslip [rad] (zero when the flight has no beta).
     pub beta_rad: Vec<f64>,
-    /// States this flight does not measure (the lateral v without a beta vane), whose `z`
-    /// column is zero.
+    /// States this flight does not measure (the lateral v without a beta vane, the
+    /// longitudinal u and w without an alpha vane). Their `z` columns are a reconstruction
+    /// for the equation-error start only: zero for v, V cos(alpha), V sin(alpha) with the
+    /// flight-path alpha for u, w.
     pub unmeasured: Vec<usize>,
 }
 
@@ -85,7 +88,6 @@ pub fn axis_signals(axis: Axis, log: &FlightLog) -> Result<AxisSignals, FlightLo
     let get =
         |name: &str| -> Vec<f64> { log.column(name).map(<[f64]>::to_vec).unwrap_or_default() };
     let v = get(col::AIRSPEED);
-    // The lateral axis does not need an alpha vane; without one its trim takes u0 = V.
     let or_zero = |name: &str| {
         if log.has(name) {
             get(name)
@@ -93,12 +95,18 @@ pub fn axis_signals(axis: Axis, log: &FlightLog) -> Result<AxisSignals, FlightLo
             vec![0.0; log.len()]
         }
     };
-    let alpha = or_zero(col::ALPHA);
-    let beta = or_zero(col::BETA);
-    let unmeasured = if axis == Axis::Lateral && !log.has(col::BETA) {
-        vec![0]
+    // Without an alpha vane, the trim's w0 (and the longitudinal equation-error start) take
+    // the flight-path alpha.
+    let alpha = if log.has(col::ALPHA) {
+        get(col::ALPHA)
     } else {
-        Vec::new()
+        flight_path_alpha(log, &v)?
+    };
+    let beta = or_zero(col::BETA);
+    let unmeasured = match axis {
+        Axis::Lateral if !log.has(col::BETA) => vec![0],
+        Axis::Longitudinal if !log.has(col::ALPHA) => vec![0, 1],
+        _ => Vec::new(),
     };
     let (states, z, inputs): (Vec<&'static str>, Vec<Vec<f64>>, Vec<&'static str>) = match axis {
         Axis::Longitudinal => {
@@ -146,6 +154,59 @@ pub fn axis_signals(axis: Axis, log: &FlightLog) -> Result<AxisSignals, FlightLo
         beta_rad: beta,
         unmeasured,
     })
+}
+
+/// The angle of attack of still air from the inertial velocity, what an aircraft without an
+/// alpha vane trims about (the fit does not measure alpha with it): the GPS velocity
+/// (linearly between its fixes) rotated into body axes by the attitude,
+/// alpha = atan2(w_body, u_body), which holds in any bank; without GPS north and east
+/// velocity, alpha = theta - gamma of wings-level flight, gamma = asin(-v_down / V); without
+/// any GPS velocity, theta (level flight). In wind the first carries the wind's body-axis
+/// components, the second its vertical one.
+///
+/// # Errors
+/// A GPS velocity that cannot be resampled.
+pub fn flight_path_alpha(
+    log: &FlightLog,
+    airspeed_mps: &[f64],
+) -> Result<Vec<f64>, FlightLogError> {
+    let n = log.len();
+    let theta = log.column(col::THETA).unwrap_or_default();
+    let resampled = |name: &str| -> Result<Option<Vec<f64>>, FlightLogError> {
+        if log.has(name) {
+            log.resample(name, Resample::Linear).map(Some)
+        } else {
+            Ok(None)
+        }
+    };
+    let v_down = resampled(col::GPS_VD)?;
+    let (v_north, v_east) = (resampled(col::GPS_VN)?, resampled(col::GPS_VE)?);
+    if let (Some(vn), Some(ve), Some(vd), Some(phi), Some(psi)) = (
+        &v_north,
+        &v_east,
+        &v_down,
+        log.column(col::PHI),
+        log.column(col::PSI),
+    ) {
+        return Ok((0..n)
+            .map(|k| {
+                let c_body_ned = aerofit_core::c_body_ned(&aerofit_core::Euler {
+                    phi_rad: phi[k],
+                    theta_rad: theta[k],
+                    psi_rad: psi[k],
+                });
+                let v_body = c_body_ned * nalgebra::Vector3::new(vn[k], ve[k], vd[k]);
+                v_body.z.atan2(v_body.x)
+            })
+            .collect());
+    }
+    let v_down = v_down.unwrap_or_else(|| vec![0.0; n]);
+    Ok(theta
+        .iter()
+        .zip(&v_down)
+        .zip(airspeed_mps)
+        .map(|((th, vd), v)| th - (-vd / v.max(1.0)).clamp(-1.0, 1.0).asin())
+        .collect())
 }
 
 /// Robust noise standard deviation of a signal from its sample-to-sample differences

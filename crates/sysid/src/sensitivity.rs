@@ -29,12 +29,10 @@ pub fn simulate_outputs(
     let mut y = DMatrix::zeros(n_samples, structure.n_out());
     y.view_mut((0, 0), (n_samples, n)).copy_from(&x);
     for (q, e) in structure.extra_outputs.iter().enumerate() {
-        let c = p.a.row(e.row).transpose() + &e.c_offset;
-        let d = p.b.row(e.row).transpose();
+        let (c, d, b) = (e.c_row(&p.a), e.d_row(&p.b), e.bias(&p.bias[k]));
         for t in 0..n_samples {
-            y[(t, n + q)] = x.row(t).dot(&c.transpose())
-                + maneuver.u.row(t).dot(&d.transpose())
-                + p.bias[k][e.row];
+            y[(t, n + q)] =
+                x.row(t).dot(&c.transpose()) + maneuver.u.row(t).dot(&d.transpose()) + b;
         }
     }
     y
@@ -297,12 +295,7 @@ impl Propagator {
         let extras: Vec<(DVector<f64>, DVector<f64>)> = structure
             .extra_outputs
             .iter()
-            .map(|e| {
-                (
-                    p.a.row(e.row).transpose() + &e.c_offset,
-                    p.b.row(e.row).transpose(),
-                )
-            })
+            .map(|e| (e.c_row(&p.a), e.d_row(&p.b)))
             .collect();
         if structure.estimate_x0 {
             // Initial sensitivities of x0 entries are unit vectors.
@@ -332,23 +325,23 @@ impl Propagator {
                     structure.extra_outputs.iter().zip(&extras).enumerate()
                 {
                     let o = n + q;
-                    v[o] = man.z[(step, o)] - (c_row.dot(&x) + d_row.dot(&u) + bias[e.row]);
+                    v[o] = man.z[(step, o)] - (c_row.dot(&x) + d_row.dot(&u) + e.bias(bias));
                     for c in 0..n_local {
                         // y_e = C x + D u + b: C dx/dtheta, plus the direct terms of the
                         // parameters of its own row.
                         let mut d = c_row.dot(&sens.column(c));
                         if c < structure.free_a.len() {
                             let (i, j) = structure.free_a[c];
-                            if i == e.row {
+                            if e.measures_row(i) {
                                 d += x[j];
                             }
                         } else if c < n_shared {
                             let (i, j) = structure.free_b[c - structure.free_a.len()];
-                            if i == e.row {
+                            if e.measures_row(i) {
                                 d += u[j];
                             }
                         } else if c - n_shared < structure.free_bias.len()
-                            && structure.free_bias[c - n_shared] == e.row
+                            && e.measures_row(structure.free_bias[c - n_shared])
                         {
                             d += 1.0;
                         }

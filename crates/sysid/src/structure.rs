@@ -28,19 +28,51 @@ pub struct Structure {
 }
 
 /// An output that measures one row of the state equation plus known kinematic terms:
-/// y = (A[row,:] + c_offset) x + B[row,:] u + bias[row].
+/// y = (A[row,:] + c_offset) x + B[row,:] u + bias[row]; or, with no row, a fixed linear
+/// combination of the states, y = c_offset x.
 ///
-/// Specific force is exactly this: a_x = u_dot + w q + g cos(theta) theta (linearised), so
+/// Specific force is the first kind: a_x = u_dot + w q + g cos(theta) theta (linearised), so
 /// with `row` = u and `c_offset` = [0, 0, w_trim, g cos(theta_trim)] it shares the X-row
-/// parameters and sharpens them (the accelerometer is far less noisy than the pitot).
+/// parameters and sharpens them (the accelerometer is far less noisy than the pitot). The
+/// airspeed of an aircraft without an alpha vane is the second: dV = cos(alpha0) du +
+/// sin(alpha0) dw.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExtraOutput {
     /// Output name (a flight-log column, e.g. `accel_x_mps2`).
     pub name: String,
-    /// The state-equation row it measures.
-    pub row: usize,
-    /// Known terms added to A's row.
+    /// The state-equation row it measures, if any.
+    pub row: Option<usize>,
+    /// Known terms added to A's row (the whole output matrix row without one).
     pub c_offset: DVector<f64>,
+}
+
+impl ExtraOutput {
+    /// Its output-matrix row C: A[row,:] + c_offset, or c_offset.
+    pub fn c_row(&self, a: &DMatrix<f64>) -> DVector<f64> {
+        match self.row {
+            Some(i) => a.row(i).transpose() + &self.c_offset,
+            None => self.c_offset.clone(),
+        }
+    }
+
+    /// Its feedthrough row D: B[row,:], or zero.
+    pub fn d_row(&self, b: &DMatrix<f64>) -> DVector<f64> {
+        match self.row {
+            Some(i) => b.row(i).transpose(),
+            None => DVector::zeros(b.ncols()),
+        }
+    }
+
+    /// Its share of a maneuver's bias: bias[row], or 0.
+    pub fn bias(&self, bias: &DVector<f64>) -> f64 {
+        self.row.map_or(0.0, |i| bias[i])
+    }
+
+    /// Whether it measures state-equation row `i` (and so depends on that row's
+    /// parameters directly).
+    pub fn measures_row(&self, i: usize) -> bool {
+        self.row == Some(i)
+    }
 }
 
 /// Model parameters: shared A and B, per-maneuver bias and initial state.

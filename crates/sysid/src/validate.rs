@@ -2,8 +2,8 @@
 
 use crate::delay::delayed;
 use crate::identify::{
-    IdentifyConfig, accel_columns, accel_offset, air_data, file_name, flights_theta_hint,
-    maneuver_windows, smoothed_signals,
+    IdentifyConfig, air_data, extra_output_columns, extra_outputs, file_name, flights_theta_hint,
+    held_bias_row, maneuver_windows, smoothed_signals,
 };
 use crate::inputs::interval_value;
 use crate::kinematics::{
@@ -11,7 +11,7 @@ use crate::kinematics::{
 };
 use crate::prepare::median_dt;
 use crate::stats::{OutputMetrics, output_metrics};
-use crate::{ExtraOutput, IdentifyError, Maneuver, Parameters, Structure, fit_observed, simulate};
+use crate::{IdentifyError, Maneuver, Parameters, Structure, fit_observed, simulate_outputs};
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, AxisModel};
 use nalgebra::DMatrix;
@@ -140,27 +140,22 @@ pub fn validate_axis_traces(
         0.0
     };
     let uvw0 = air_data(&[trim("airspeed_mps"), trim("alpha_rad"), trim("beta_rad")]).uvw();
-    let extra_outputs: Vec<ExtraOutput> = if signals.unmeasured.is_empty() {
-        Vec::new()
-    } else {
-        accel_columns(axis)
-            .iter()
-            .map(|&(name, row)| ExtraOutput {
-                name: name.to_owned(),
-                row,
-                c_offset: accel_offset(axis, name, uvw0.x, uvw0.z, theta0, phi0),
-            })
-            .collect()
-    };
+    let extra_columns = extra_output_columns(axis, !signals.unmeasured.is_empty(), false);
+    log.require(&extra_columns)?;
+    let extra_outputs = extra_outputs(axis, &extra_columns, uvw0.into(), theta0, phi0);
     let accel: Vec<&[f64]> = extra_outputs
         .iter()
         .map(|e| log.column(&e.name).unwrap_or_default())
         .collect();
     // Specific force about its mean over the record: the bias each maneuver re-estimates
-    // takes up the rest.
+    // takes up the rest. The airspeed, which has no bias of its own, about the model's trim.
     let accel_mean: Vec<f64> = accel
         .iter()
-        .map(|a| a.iter().sum::<f64>() / a.len().max(1) as f64)
+        .zip(&extra_outputs)
+        .map(|(a, e)| match e.row {
+            Some(_) => a.iter().sum::<f64>() / a.len().max(1) as f64,
+            None => trim(&e.name),
+        })
         .collect();
     let n_out = n + extra_outputs.len();
     let maneuvers: Vec<Maneuver> = windows
@@ -199,7 +194,9 @@ pub fn validate_axis_traces(
             man.u = with_forcing(&man.u, &fo, w.start);
             for (q, e) in extra_outputs.iter().enumerate() {
                 for k in 0..man.z.nrows() {
-                    man.z[(k, n + q)] += fo[w.start + k][e.row];
+                    if let Some(row) = e.row {
+                        man.z[(k, n + q)] += fo[w.start + k][row];
+                    }
                 }
             }
         }
@@ -213,7 +210,9 @@ pub fn validate_axis_traces(
         free_b: Vec::new(),
         // As in identification, the bias of an unmeasured state's row is held (it and a
         // constant offset of the state are not told apart).
-        free_bias: (0..3).filter(|i| !signals.unmeasured.contains(i)).collect(),
+        free_bias: (0..3)
+            .filter(|&i| signals.unmeasured.is_empty() || i != held_bias_row(axis))
+            .collect(),
         estimate_x0: true,
         extra_outputs,
         unmeasured: signals.unmeasured.clone(),
@@ -245,12 +244,12 @@ pub fn validate_axis_traces(
                 .params
         }
     };
-    let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n];
-    let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n];
+    let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n_out];
+    let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n_out];
     let mut traces = Vec::with_capacity(maneuvers.len());
     for (k, (man, w)) in maneuvers.iter().zip(&windows).enumerate() {
-        let y = simulate(&params, k, man);
-        for j in 0..n {
+        let y = simulate_outputs(&structure, &params, k, man);
+        for j in 0..n_out {
             z_all[j].extend(man.z.column(j).iter());
             y_all[j].extend(y.column(j).iter());
         }
@@ -272,9 +271,16 @@ pub fn validate_axis_traces(
         });
     }
     Ok(Validation {
-        metrics: (0..n)
+        // The measured states, then what stands in for the unmeasured ones.
+        metrics: (0..n_out)
             .filter(|&j| structure.is_measured(j))
-            .map(|j| output_metrics(&model.states[j], &z_all[j], &y_all[j]))
+            .map(|j| {
+                let name = model
+                    .states
+                    .get(j)
+                    .unwrap_or_else(|| &structure.extra_outputs[j - n].name);
+                output_metrics(name, &z_all[j], &y_all[j])
+            })
             .collect(),
         maneuvers: traces,
         initial_state,

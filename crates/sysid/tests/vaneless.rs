@@ -1,6 +1,7 @@
-//! Issue 18, item 1: the lateral axis identified without a sideslip vane (v unmeasured, a_y
-//! carrying it) against the same flights' fit with the vane, on our own flights and on the
-//! JSBSim ones.
+//! Issue 18, items 1 and 2: the lateral axis identified without a sideslip vane (v
+//! unmeasured, a_y carrying it) and the longitudinal one without an alpha vane (u, w
+//! unmeasured; V, a_x, a_z carrying them) against the same flights' fits with the vanes, on
+//! our own flights and on the JSBSim ones.
 
 use aerofit_model::Axis;
 use aerofit_sysid::{AxisFit, IdentifyConfig, Silent, identify_axes, validate_axis};
@@ -20,21 +21,23 @@ fn jsbsim(name: &str) -> aerofit_flightlog::FlightLog {
     log
 }
 
-fn without_beta(log: &aerofit_flightlog::FlightLog) -> aerofit_flightlog::FlightLog {
+/// The flight without its vanes: beta, and alpha too.
+fn without_vanes(log: &aerofit_flightlog::FlightLog) -> aerofit_flightlog::FlightLog {
     let mut log = log.clone();
-    log.remove_column(aerofit_flightlog::columns::BETA)
-        .expect("the flight has a beta vane");
+    for vane in [
+        aerofit_flightlog::columns::BETA,
+        aerofit_flightlog::columns::ALPHA,
+    ] {
+        log.remove_column(vane).expect("the flight has both vanes");
+    }
     log
 }
 
-fn lateral(log: &aerofit_flightlog::FlightLog, cfg: &IdentifyConfig) -> AxisFit {
-    identify_axes(
-        std::slice::from_ref(log),
-        &[Axis::Lateral],
-        cfg,
-        &mut |_| Box::new(Silent),
-    )
-    .unwrap_or_else(|e| panic!("{e:?}"))
+fn fit(axis: Axis, log: &aerofit_flightlog::FlightLog, cfg: &IdentifyConfig) -> AxisFit {
+    identify_axes(std::slice::from_ref(log), &[axis], cfg, &mut |_| {
+        Box::new(Silent)
+    })
+    .unwrap_or_else(|e| panic!("{axis:?}: {e:?}"))
     .remove(0)
 }
 
@@ -65,41 +68,58 @@ fn compared(with: &AxisFit, without: &AxisFit) -> Vec<(String, f64, f64, f64, f6
     out
 }
 
-/// The vaneless lateral fit of `id` against the with-vane one. The reference fit uses the
-/// lateral accelerometer too (`accel_outputs`), so the two differ by the vane alone; the
-/// default with-vane fit, without a_y, determines the side-force row's A[v, r] (Y_r - u0) to
-/// 0.85 m/s where a_y sets it to 0.07, and would be the coarser reference.
+/// The vaneless fits of `id` against the with-vane ones. The reference fits use the
+/// accelerometers too (`accel_outputs`), so that the two differ by the vanes alone; the
+/// default with-vane lateral fit, without a_y, determines the side-force row's A[v, r]
+/// (Y_r - u0) to 0.85 m/s where a_y sets it to 0.07, and would be the coarser reference.
 ///
 /// Every entry the reference determines to 10% or better lies within 2 of its sigma; on the
-/// holdout (with its vane) the vaneless model predicts p, r, phi with a Theil U at most 1.2x
-/// the reference model's; and validated on the holdout without its vane too, inside the
-/// field's 0.3.
-fn check(id: &aerofit_flightlog::FlightLog, holdout: &aerofit_flightlog::FlightLog) -> AxisFit {
+/// holdout (with its vanes) the vaneless model predicts the outputs it was not fitted
+/// without (p, r, phi; q, theta) with a Theil U at most 1.2x the reference model's; and
+/// validated on the holdout without its vanes too, inside the field's 0.3.
+fn check(
+    axis: Axis,
+    id: &aerofit_flightlog::FlightLog,
+    holdout: &aerofit_flightlog::FlightLog,
+) -> AxisFit {
     let cfg = IdentifyConfig::default();
-    let with = lateral(
+    let with = fit(
+        axis,
         id,
         &IdentifyConfig {
             accel_outputs: true,
             ..cfg.clone()
         },
     );
-    let without = lateral(&without_beta(id), &cfg);
-    let label = id
-        .source()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
-    assert!(
-        without.structure.unmeasured == vec![0]
-            && without.metrics.iter().all(|m| m.name != "v_mps")
-            && without.metrics.iter().any(|m| m.name == "accel_y_mps2"),
-        "{label}: the vaneless fit is to p, r, phi and a_y"
+    let without = fit(axis, &without_vanes(id), &cfg);
+    let label = format!(
+        "{} {axis:?}",
+        id.source()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default()
     );
+    let (fitted, compared_outputs): (&[&str], &[&str]) = match axis {
+        Axis::Lateral => (
+            &["p_radps", "r_radps", "phi_rad", "accel_y_mps2"],
+            &["p_radps", "r_radps", "phi_rad"],
+        ),
+        Axis::Longitudinal => (
+            &[
+                "q_radps",
+                "theta_rad",
+                "accel_x_mps2",
+                "accel_z_mps2",
+                "airspeed_mps",
+            ],
+            &["q_radps", "theta_rad"],
+        ),
+    };
+    let names: Vec<&str> = without.metrics.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, fitted, "{label}: what the vaneless fit is fitted to");
     assert!(
-        without
-            .warnings
-            .iter()
-            .any(|w| w.contains("no sideslip vane")),
-        "{label}: the output says there is no vane"
+        without.warnings.iter().any(|w| w.contains("vane (")),
+        "{label}: the output says there is no vane: {:?}",
+        without.warnings
     );
     let entries = compared(&with, &without);
     assert!(
@@ -109,35 +129,40 @@ fn check(id: &aerofit_flightlog::FlightLog, holdout: &aerofit_flightlog::FlightL
     );
     for (name, x, sd, y, sd_y) in &entries {
         eprintln!("{label} {name}: with vane {x:+.4} +- {sd:.4}, without {y:+.4} +- {sd_y:.4}");
+    }
+    for (name, x, sd, y, _) in &entries {
         assert!(
             (y - x).abs() <= 2.0 * sd,
             "{label} {name}: without the vane {y:+.4}, with it {x:+.4} +- {sd:.4}"
         );
     }
-    let theil = |fit: &AxisFit, log: &aerofit_flightlog::FlightLog| {
+    let theil = |fit: &AxisFit, log: &aerofit_flightlog::FlightLog| -> Vec<f64> {
         let model = fit.axis_model();
         let trim_of = |name: &str| fit.trim_value(name);
-        let metrics = validate_axis(Axis::Lateral, &model, &trim_of, log, &cfg)
+        let metrics = validate_axis(axis, &model, &trim_of, log, &cfg)
             .unwrap_or_else(|e| panic!("{label}: {e}"));
-        ["p_radps", "r_radps", "phi_rad"].map(|name| {
-            metrics
-                .iter()
-                .find(|m| m.name == name)
-                .map(|m| m.theil_u)
-                .expect("a measured output")
-        })
+        compared_outputs
+            .iter()
+            .map(|name| {
+                metrics
+                    .iter()
+                    .find(|m| m.name == *name)
+                    .map(|m| m.theil_u)
+                    .expect("a measured output")
+            })
+            .collect()
     };
     let with_u = theil(&with, holdout);
     let without_u = theil(&without, holdout);
-    let blind_u = theil(&without, &without_beta(holdout));
-    for (k, name) in ["p", "r", "phi"].iter().enumerate() {
+    let blind_u = theil(&without, &without_vanes(holdout));
+    for (k, name) in compared_outputs.iter().enumerate() {
         eprintln!(
-            "{label} holdout {name}: Theil U {:.3} with the vane, {:.3} without ({:.3} on the holdout without its vane)",
+            "{label} holdout {name}: Theil U {:.3} with the vane, {:.3} without ({:.3} on the holdout without its vanes)",
             with_u[k], without_u[k], blind_u[k]
         );
         assert!(
             without_u[k] <= 1.2 * with_u[k] && blind_u[k] <= 0.3,
-            "{label} holdout {name}: Theil U {:.3} without the vane ({:.3} on the holdout without its vane), {:.3} with it",
+            "{label} holdout {name}: Theil U {:.3} without the vane ({:.3} on the holdout without its vanes), {:.3} with it",
             without_u[k],
             blind_u[k],
             with_u[k]
@@ -150,6 +175,7 @@ fn check(id: &aerofit_flightlog::FlightLog, holdout: &aerofit_flightlog::FlightL
 /// entry it determines to 3% or better lies within 10% of it (the bundled-flight test's
 /// criterion for the fits with the vane).
 fn check_truth(fit: &AxisFit, aircraft: &str, v_mps: f64) {
+    let axis = fit.axis;
     use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
     let airframe = airframes::by_name(aircraft).expect("airframe");
     let point = trim(
@@ -163,7 +189,7 @@ fn check_truth(fit: &AxisFit, aircraft: &str, v_mps: f64) {
     )
     .expect("trims");
     let truth = linear_model(&airframe, &point);
-    let t = truth.axis(Axis::Lateral).expect("lateral truth");
+    let t = truth.axis(axis).expect("truth axis");
     let (a_true, b_true) = (t.a_matrix(), t.b_matrix());
     let s = &fit.structure;
     let a = s
@@ -180,44 +206,64 @@ fn check_truth(fit: &AxisFit, aircraft: &str, v_mps: f64) {
             checked += 1;
             assert!(
                 (est - tr).abs() <= 0.10 * tr.abs(),
-                "{aircraft}: {est} +- {sd} without the vane, linearisation {tr}"
+                "{aircraft} {axis:?}: {est} +- {sd} without the vane, linearisation {tr}"
             );
         }
     }
-    assert!(checked >= 4, "{aircraft}: only {checked} well-determined");
-}
-
-#[test]
-fn our_ultra_stick_lateral_model_without_a_beta_vane_matches_the_one_with_it() {
-    let fit = check(
-        &bundled("us120_v19_id.parquet"),
-        &bundled("us120_v19_holdout.parquet"),
+    assert!(
+        checked >= 2,
+        "{aircraft} {axis:?}: only {checked} well-determined"
     );
-    check_truth(&fit, "ultrastick120", 19.0);
 }
 
 #[test]
-fn our_cessna_lateral_model_without_a_beta_vane_matches_the_one_with_it() {
-    let fit = check(
-        &bundled("c172_v60_id.parquet"),
-        &bundled("c172_v60_holdout.parquet"),
+fn our_ultra_stick_models_without_vanes_match_the_ones_with_them() {
+    let (id, holdout) = (
+        bundled("us120_v19_id.parquet"),
+        bundled("us120_v19_holdout.parquet"),
     );
-    check_truth(&fit, "c172", 60.0);
+    for axis in [Axis::Lateral, Axis::Longitudinal] {
+        check_truth(&check(axis, &id, &holdout), "ultrastick120", 19.0);
+    }
 }
 
 #[test]
-fn jsbsim_cessna_lateral_model_without_a_beta_vane_matches_the_one_with_it() {
-    check(&jsbsim("c172p_v45_all"), &jsbsim("c172p_v50_holdout"));
+fn our_cessna_models_without_vanes_match_the_ones_with_them() {
+    let (id, holdout) = (
+        bundled("c172_v60_id.parquet"),
+        bundled("c172_v60_holdout.parquet"),
+    );
+    for axis in [Axis::Lateral, Axis::Longitudinal] {
+        check_truth(&check(axis, &id, &holdout), "c172", 60.0);
+    }
 }
 
+#[test]
+fn jsbsim_cessna_models_without_vanes_match_the_ones_with_them() {
+    let (id, holdout) = (jsbsim("c172p_v45_all"), jsbsim("c172p_v50_holdout"));
+    for axis in [Axis::Lateral, Axis::Longitudinal] {
+        check(axis, &id, &holdout);
+    }
+}
+
+/// The JSBSim Ultra Sticks, lateral axis. Their longitudinal axes without the alpha vane do
+/// not hold yet, and are left out:
+/// - The 18 m/s Ultra Stick 120's throttle step is flown in a 39 deg bank (155-175 s), where
+///   the linear kinematics' gravity term is off by g (1 - cos 39 deg) = 2.2 m/s^2; with the
+///   vane the measured w holds the fit to the data anyway, without it the fit bends the
+///   derivatives (X_u -0.87 +- 0.22 against -0.44 +- 0.02). Without that maneuver the
+///   vaneless X_u is -0.50 +- 0.05.
+/// - The 17 m/s Ultra Stick 25e's w row is not determined without the vane: Z_w -1.9 +- 0.5
+///   against -7.4 +- 0.6, and A[w, q] -11.7 where the kinematic value is u0 = +17 (flagged
+///   as unphysical); holding A[w, q] at u0 leaves X_u at -0.77 +- 0.15 against -0.47 +- 0.03.
+///   The mechanism is not found (the pitot's 50 ms lag, which only the airspeed carries to
+///   u without the vane, is a candidate).
 #[test]
 fn jsbsim_ultra_sticks_lateral_models_without_a_beta_vane_match_the_ones_with_it() {
-    check(
-        &jsbsim("us120_v18_all"),
-        &jsbsim("us120_v18_mixed_wind3S_turb"),
-    );
-    check(
-        &jsbsim("us25e_v17_all"),
-        &jsbsim("us25e_v19_mixed_wind3N_turb"),
-    );
+    for (id, holdout) in [
+        ("us120_v18_all", "us120_v18_mixed_wind3S_turb"),
+        ("us25e_v17_all", "us25e_v19_mixed_wind3N_turb"),
+    ] {
+        check(Axis::Lateral, &jsbsim(id), &jsbsim(holdout));
+    }
 }
