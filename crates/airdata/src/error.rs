@@ -7,6 +7,14 @@ pub enum AirDataError {
     /// The flight log lacks what the estimator needs, or holds bad values.
     #[error(transparent)]
     FlightLog(#[from] aerofit_flightlog::FlightLogError),
+    /// The single filter's only aiding is GPS velocity, and a fix has none.
+    #[error(
+        "the single filter needs GPS velocity (gps_vn_mps, gps_ve_mps, gps_vd_mps), and the fix at t = {time_s:.2} s has none; the cascaded filter (the default) updates on position alone"
+    )]
+    SingleNeedsGpsVelocity {
+        /// Time of the fix [s].
+        time_s: f64,
+    },
     /// No GPS fix with which to start the INS.
     #[error("{file}: no GPS fix with velocity above {min_speed_mps} m/s to align the INS on")]
     NoAlignment {

@@ -107,6 +107,8 @@ pub struct RunSummary {
     pub gps_rejected: u64,
     /// GPS fixes Filter 1 saw.
     pub gps_fixes: u64,
+    /// Of which without velocity: Filter 1 updated on their position alone.
+    pub gps_position_only_fixes: u64,
     /// IMU samples replaced as single-sample spikes.
     pub imu_spikes: u64,
     /// Rows with the airspeed outside the envelope.
@@ -466,7 +468,8 @@ impl<'s, T> Estimator<'s, T> {
     /// Takes the flight's last row and ends the run.
     ///
     /// # Errors
-    /// A GPS or input column with no sample in the whole flight (`file` names the flight);
+    /// A GPS position or input column with no sample in the whole flight, or a GPS velocity
+    /// component where the others have samples (`file` names the flight);
     /// no alignment; an INS that rejected most GPS fixes (the IMU and GPS columns disagree);
     /// a numerical failure (Filter 2's breaks down are told here, after Filter 1 has run to
     /// the end, so that inconsistent input is named as the cause when it is one; no row
@@ -480,7 +483,9 @@ impl<'s, T> Estimator<'s, T> {
             self.take(&r, tag, sink)?;
         }
         let columns = self.run.schedule.input_columns();
-        let never: Vec<String> = (0..6)
+        // GPS velocity may be absent altogether (position-only receivers), not in part.
+        let no_velocity = self.gps_seen[3..].iter().all(|seen| !seen);
+        let never: Vec<String> = (0..if no_velocity { 3 } else { 6 })
             .filter(|&i| !self.gps_seen[i])
             .map(|i| aerofit_flightlog::columns::GPS[i].to_owned())
             .chain(
@@ -558,6 +563,7 @@ impl<'s, T> Estimator<'s, T> {
                 s.gps_fixes += u64::from(gps.is_some());
                 s.imu_spikes += u64::from(r.spike);
                 s.gps_rejected += u64::from(gps.is_some() && !accepted);
+                s.gps_position_only_fixes = c.ins.position_only_fixes();
                 if accepted {
                     c.last_gps_s = t;
                 }
@@ -576,6 +582,9 @@ impl<'s, T> Estimator<'s, T> {
             }
             Driver::Single(sf) => {
                 let fix = sf.frame.fix(&r.raw);
+                if fix.is_some_and(|f| !f.has_velocity) {
+                    return Err(AirDataError::SingleNeedsGpsVelocity { time_s: t });
+                }
                 if !sf.reached_alignment {
                     if !fix.is_some_and(|f| f.v_ned_mps.xy().norm() >= ALIGN_MIN_SPEED_MPS) {
                         return Ok(());

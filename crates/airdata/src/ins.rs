@@ -77,20 +77,37 @@ impl Default for InsConfig {
             init_heading_std_rad: 15f64.to_radians(),
             init_accel_bias_std_mps2: 0.1,
             init_gyro_bias_std_radps: 0.5f64.to_radians(),
-            gate_chi2: 27.86,
+            gate_chi2: DEFAULT_GATE_CHI2,
             recover_after_rejections: 10,
         }
     }
 }
+
+/// The default chi-square gate of a GPS update (6 degrees of freedom, tail 1e-4).
+const DEFAULT_GATE_CHI2: f64 = 27.86;
 
 /// A GPS fix in the local NED frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpsFix {
     /// Position, NED \[m\].
     pub pos_ned_m: Vector3<f64>,
-    /// Velocity, NED \[m/s\].
+    /// Velocity, NED \[m/s\]: measured, or with `has_velocity` false, the mean velocity
+    /// between this fix and one [`DERIVED_VELOCITY_BASELINE_S`] or more earlier (for the
+    /// alignment's heading and the airborne test only; never a measurement).
     pub v_ned_mps: Vector3<f64>,
+    /// Whether the receiver gave the velocity (false for a log of GPS position alone).
+    pub has_velocity: bool,
 }
+
+/// The baseline \[s\] over which a velocity is derived from GPS positions where the log has
+/// none: long enough that the positions' white error (0.5-2 m) leaves a velocity good to
+/// about a metre per second, for a heading to align on at flying speed.
+pub const DERIVED_VELOCITY_BASELINE_S: f64 = 2.0;
+
+/// The chi-square gate of a position-only update (3 degrees of freedom) with the same tail
+/// probability, 1e-4, as [`InsConfig::gate_chi2`]'s default of 27.86 for position and
+/// velocity (6).
+const GATE_CHI2_POSITION_ONLY: f64 = 21.11;
 
 /// The record of one measurement update (PX4's aid-source record).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -257,15 +274,23 @@ impl Ins {
                 cfg.gps_pos_std_d_m,
             ],
         );
-        set(
-            &mut p,
-            idx::VEL,
+        // A velocity derived from positions: the difference of two fixes' errors over the
+        // baseline.
+        let derived_std = std::f64::consts::SQRT_2 / DERIVED_VELOCITY_BASELINE_S;
+        let vel_std = if fix.has_velocity {
             [
                 cfg.gps_vel_std_ne_mps,
                 cfg.gps_vel_std_ne_mps,
                 cfg.gps_vel_std_d_mps,
-            ],
-        );
+            ]
+        } else {
+            [
+                derived_std * cfg.gps_pos_std_ne_m,
+                derived_std * cfg.gps_pos_std_ne_m,
+                derived_std * cfg.gps_pos_std_d_m,
+            ]
+        };
+        set(&mut p, idx::VEL, vel_std);
         set(
             &mut p,
             idx::ATT,
@@ -350,6 +375,9 @@ impl Ins {
     /// $$ \nu = z - h(\hat x),\ S = HPH^\top + R,\ K = PH^\top S^{-1},\
     ///    P = (I-KH)P(I-KH)^\top + KRK^\top $$
     pub fn update_gps(&mut self, fix: &GpsFix) -> Innovation {
+        if !fix.has_velocity {
+            return self.update_gps_position(fix);
+        }
         let mut nu = SVector::<f64, 6>::zeros();
         nu.fixed_rows_mut::<3>(0)
             .copy_from(&(fix.pos_ned_m - self.pos_ned_m));
@@ -368,7 +396,18 @@ impl Ins {
             c.gps_vel_std_d_mps.powi(2),
         ]);
         let R = SMatrix::<f64, 6, 6>::from_diagonal(&r_diag);
-        let (mut dx, mut innovation) = joseph_update(&mut self.p, &nu, &H, &R, self.cfg.gate_chi2);
+        self.gated_update(&nu, &H, &R, self.cfg.gate_chi2)
+    }
+
+    /// The gated Joseph update of innovation `nu`, and the recovery from a run of rejections.
+    fn gated_update<const M: usize>(
+        &mut self,
+        nu: &SVector<f64, M>,
+        H: &SMatrix<f64, M, { idx::N }>,
+        R: &SMatrix<f64, M, M>,
+        gate_chi2: f64,
+    ) -> Innovation {
+        let (mut dx, mut innovation) = joseph_update(&mut self.p, nu, H, R, gate_chi2);
         if dx.is_some() {
             self.rejections_in_a_row = 0;
         } else {
@@ -378,9 +417,9 @@ impl Ins {
             self.rejections_in_a_row += 1;
             if self.rejections_in_a_row >= self.cfg.recover_after_rejections {
                 let hph = H * self.p * H.transpose();
-                if let Some(scale) = consistent_scale(&nu, &hph, &R) {
+                if let Some(scale) = consistent_scale(nu, &hph, R) {
                     self.p *= scale;
-                    (dx, innovation) = joseph_update(&mut self.p, &nu, &H, &R, f64::INFINITY);
+                    (dx, innovation) = joseph_update(&mut self.p, nu, H, R, f64::INFINITY);
                     innovation.inflated = true;
                     self.rejections_in_a_row = 0;
                 }
@@ -390,6 +429,23 @@ impl Ins {
             self.inject(&dx);
         }
         innovation
+    }
+
+    /// [`Ins::update_gps`] for a fix without velocity: position alone (3 rows of H), gated
+    /// at the same tail probability. The velocity is then observed only through the
+    /// positions' change.
+    fn update_gps_position(&mut self, fix: &GpsFix) -> Innovation {
+        let nu: SVector<f64, 3> = fix.pos_ned_m - self.pos_ned_m;
+        let mut H = SMatrix::<f64, 3, { idx::N }>::zeros();
+        H.fixed_view_mut::<3, 3>(0, idx::POS).fill_with_identity();
+        let c = &self.cfg;
+        let R = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::<f64, 3>::new(
+            c.gps_pos_std_ne_m.powi(2),
+            c.gps_pos_std_ne_m.powi(2),
+            c.gps_pos_std_d_m.powi(2),
+        ));
+        let gate = c.gate_chi2 * GATE_CHI2_POSITION_ONLY / DEFAULT_GATE_CHI2;
+        self.gated_update(&nu, &H, &R, gate)
     }
 
     /// Error reset \[thesis (4.27)\]: fold the error estimate into the nominal state. The
@@ -492,6 +548,7 @@ mod tests {
         let fix = GpsFix {
             pos_ned_m: Vector3::new(10.0, -5.0, -300.0),
             v_ned_mps: Vector3::new(15.0, 8.0, -1.0),
+            has_velocity: true,
         };
         let mut base = Ins::align(InsConfig::default(), &fix, &Vector3::new(0.5, 0.3, -9.7));
         base.accel_bias_mps2 = Vector3::new(0.02, -0.03, 0.01);

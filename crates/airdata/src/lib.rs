@@ -56,8 +56,9 @@ pub use evaluation::{
 };
 pub use ins::{GpsFix, Innovation, Ins, InsConfig, InsEstimate, idx};
 pub use run::{
-    ACCEL_SPIKE_MPS2, ALIGN_MIN_SPEED_MPS, CleanRow, GYRO_SPIKE_RADPS, ImuSample, InsStep,
-    InsStream, InsTrack, Lookahead, NedFrame, SensorColumns, SensorRow, needed_columns, run_ins,
+    ACCEL_SPIKE_MPS2, ALIGN_MIN_SPEED_MPS, CleanRow, GPS_VELOCITY, GYRO_SPIKE_RADPS, ImuSample,
+    InsStep, InsStream, InsTrack, Lookahead, NedFrame, SensorColumns, SensorRow, needed_columns,
+    run_ins,
 };
 pub use schedule::{
     ActiveModels, Interpolation, ModelSchedule, SCHEDULE_SMOOTHING_TAU_S, ScheduleCursor,

@@ -6,6 +6,7 @@
 //! flight.
 
 use crate::dynamics::{InputColumns, Inputs, N_INPUTS};
+use crate::ins::DERIVED_VELOCITY_BASELINE_S;
 use crate::{AirDataError, GpsFix, Innovation, Ins, InsConfig, InsEstimate};
 use aerofit_core::{GeodeticOrigin, ned_from_geodetic};
 use aerofit_flightlog::{FlightLog, columns as col};
@@ -43,9 +44,14 @@ pub struct SensorRow {
 }
 
 impl SensorRow {
-    /// Whether the row has a complete GPS fix.
+    /// Whether the row has a GPS fix (its position; the velocity may be absent).
     pub fn has_fix(&self) -> bool {
-        self.gps.iter().all(|x| x.is_finite())
+        self.gps[..3].iter().all(|x| x.is_finite())
+    }
+
+    /// Whether the row's fix has a velocity.
+    pub fn has_gps_velocity(&self) -> bool {
+        self.gps[3..].iter().all(|x| x.is_finite())
     }
 }
 
@@ -69,6 +75,10 @@ impl<'a> SensorColumns<'a> {
     /// [`AirDataError::FlightLog`].
     pub fn new(log: &'a FlightLog, inputs: &InputColumns) -> Result<Self, AirDataError> {
         log.require(&needed_columns(inputs))?;
+        // GPS velocity is optional (position-only receivers), but all of it or none.
+        if GPS_VELOCITY.iter().any(|c| log.has(c)) {
+            log.require(GPS_VELOCITY)?;
+        }
         let column = |n: &str| log.column(n).unwrap_or(&[]);
         Ok(Self {
             first_row: log.first_row(),
@@ -98,17 +108,21 @@ impl<'a> SensorColumns<'a> {
             time_s: self.time_s[i],
             gyro_radps: v3(&self.gyro),
             accel_mps2: v3(&self.accel),
-            gps: self.gps.map(|c| c[i]),
+            gps: self.gps.map(|c| c.get(i).copied().unwrap_or(f64::NAN)),
             inputs: Inputs::from_fn(|j, _| self.inputs[j].map_or(f64::NAN, |c| c[i])),
         }
     }
 }
 
-/// Every column the estimator reads with `inputs` for its model: IMU, GPS, the inputs.
+/// The GPS velocity columns, which a log of GPS position alone does not have.
+pub const GPS_VELOCITY: &[&str] = &[col::GPS_VN, col::GPS_VE, col::GPS_VD];
+
+/// Every column the estimator needs with `inputs` for its model: IMU, GPS position, the
+/// inputs. It reads the GPS velocity too where the log has it ([`GPS_VELOCITY`]).
 pub fn needed_columns(inputs: &InputColumns) -> Vec<&str> {
     col::IMU
         .iter()
-        .chain(col::GPS)
+        .chain(&col::GPS[..3])
         .copied()
         .chain(inputs.0.iter().flatten().map(String::as_str))
         .collect()
@@ -242,6 +256,10 @@ impl<T> Lookahead<T> {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NedFrame {
     origin: Option<GeodeticOrigin>,
+    /// For fixes without velocity: the fix the next derived velocity starts from (time [s],
+    /// position NED [m]), and the last velocity derived.
+    anchor: Option<(f64, Vector3<f64>)>,
+    derived_v_ned_mps: Option<Vector3<f64>>,
 }
 
 impl NedFrame {
@@ -257,9 +275,28 @@ impl NedFrame {
             lon_deg: g[1],
             alt_m: g[2],
         });
+        let pos_ned_m = ned_from_geodetic(&origin, g[0], g[1], g[2]);
+        if row.has_gps_velocity() {
+            return Some(GpsFix {
+                pos_ned_m,
+                v_ned_mps: Vector3::new(g[3], g[4], g[5]),
+                has_velocity: true,
+            });
+        }
+        // Position alone: a velocity from the positions over the baseline, once there is one
+        // (zero before, which no alignment takes).
+        match self.anchor {
+            Some((t0, p0)) if row.time_s - t0 >= DERIVED_VELOCITY_BASELINE_S => {
+                self.derived_v_ned_mps = Some((pos_ned_m - p0) / (row.time_s - t0));
+                self.anchor = Some((row.time_s, pos_ned_m));
+            }
+            Some(_) => {}
+            None => self.anchor = Some((row.time_s, pos_ned_m)),
+        }
         Some(GpsFix {
-            pos_ned_m: ned_from_geodetic(&origin, g[0], g[1], g[2]),
-            v_ned_mps: Vector3::new(g[3], g[4], g[5]),
+            pos_ned_m,
+            v_ned_mps: self.derived_v_ned_mps.unwrap_or_else(Vector3::zeros),
+            has_velocity: false,
         })
     }
 
@@ -289,6 +326,8 @@ pub struct InsStream {
     cfg: InsConfig,
     frame: NedFrame,
     ins: Option<Ins>,
+    /// Fixes without velocity since the alignment (updated on position alone).
+    position_only_fixes: u64,
 }
 
 impl InsStream {
@@ -298,7 +337,14 @@ impl InsStream {
             cfg: cfg.clone(),
             frame: NedFrame::default(),
             ins: None,
+            position_only_fixes: 0,
         }
+    }
+
+    /// How many fixes since the alignment had no velocity (Filter 1 updated on their
+    /// position alone).
+    pub fn position_only_fixes(&self) -> u64 {
+        self.position_only_fixes
     }
 
     /// The filter, once aligned.
@@ -328,6 +374,7 @@ impl InsStream {
             return Ok(InsStep::Waiting); // unreachable: an aligned filter has a previous row
         };
         ins.predict(&gyro, &accel, dt);
+        self.position_only_fixes += u64::from(fix.is_some_and(|f| !f.has_velocity));
         let innovation = fix.map(|fix| ins.update_gps(&fix));
         if ins
             .covariance()

@@ -186,6 +186,48 @@ fn models_identified_without_vanes_meet_the_near_trim_limits() {
     }
 }
 
+/// Issue 19, item 3: a log of GPS position alone (no `gps_v*` columns). Filter 1 updates on
+/// the positions, aligns its heading on their change over 2 s, and says how many fixes it
+/// took so; the air data stay inside their 3-sigma bounds. They are less accurate than with
+/// the GPS velocity, the more so in straight flight, where the heading is seen only through
+/// the positions' slow change: on the still-air holdout alpha 0.47 deg and beta 1.03 deg
+/// against 0.29 and 0.70, in the 45 deg turns 0.32 and 0.46 against 0.25 and 0.25.
+#[test]
+fn gps_position_alone_keeps_the_air_data_inside_their_bounds() {
+    for name in ["us120_v19_holdout.parquet", "us120_v19_turns.parquet"] {
+        let mut log = bundled(name);
+        let (_, with) = estimate(&log, us120_model(), &EstimatorConfig::default());
+        eprintln!(
+            "{name} (GPS velocity): V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg",
+            with.airspeed.rms(),
+            with.alpha.rms().to_degrees(),
+            with.beta.rms().to_degrees(),
+        );
+        for c in aerofit_airdata::GPS_VELOCITY {
+            log.remove_column(c).expect("the flight has GPS velocity");
+        }
+        let (summary, s) = estimate(&log, us120_model(), &EstimatorConfig::default());
+        let label = format!("{name} (GPS position alone)");
+        eprintln!(
+            "{label}: V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg, wind N {:.3} E {:.3} m/s",
+            s.airspeed.rms(),
+            s.alpha.rms().to_degrees(),
+            s.beta.rms().to_degrees(),
+            s.wind[0].rms(),
+            s.wind[1].rms()
+        );
+        eprintln!(
+            "{label}: inside 3 sigma {:.4} / {:.4} / {:.4}",
+            s.airspeed.fraction_inside_3sigma(),
+            s.alpha.fraction_inside_3sigma(),
+            s.beta.fraction_inside_3sigma()
+        );
+        assert!(summary.gps_fixes > 100, "{summary:?}");
+        assert_eq!(summary.gps_position_only_fixes, summary.gps_fixes);
+        assert_inside_3sigma(&label, &s, 0.99);
+    }
+}
+
 /// Issue 4's light-turbulence case: V (0.41 m/s), alpha (0.39 deg), beta (0.62 deg), the
 /// wind (0.39 / 0.34 m/s north / east) and the 3-sigma bounds (99.9% and more). What it
 /// took (`AirDataTuning::for_turbulence`, measured on six other turbulent flights):

@@ -225,6 +225,8 @@ pub fn stats_json(
         "updates": summary.updates,
         "rejected_updates": summary.rejected_updates,
         "gps_rejected": summary.gps_rejected,
+        "gps_fixes": summary.gps_fixes,
+        "gps_position_only_fixes": summary.gps_position_only_fixes,
         "out_of_envelope_rows": summary.out_of_envelope_rows,
     });
     if let Some((s, reference)) = stats {
@@ -265,7 +267,8 @@ fn estimator_failure(e: AirDataError) -> Failure {
         | AirDataError::Model(_)
         | AirDataError::Tuning { .. }
         | AirDataError::NoAlignment { .. }
-        | AirDataError::ImuGpsInconsistent { .. } => bad_input(e),
+        | AirDataError::ImuGpsInconsistent { .. }
+        | AirDataError::SingleNeedsGpsVelocity { .. } => bad_input(e),
         _ => other(e),
     }
 }
@@ -513,6 +516,12 @@ fn finish(
     stats: Option<&Evaluation>,
     envelope: Option<[f64; 2]>,
 ) -> Result<(), Failure> {
+    if summary.gps_position_only_fixes > 0 {
+        eprintln!(
+            "note: GPS without velocity on {} of {} fixes: Filter 1 updated on their position alone (the log has no gps_vn_mps, gps_ve_mps, gps_vd_mps)",
+            summary.gps_position_only_fixes, summary.gps_fixes
+        );
+    }
     if args.json {
         let mut v = stats_json(
             &args.flight,

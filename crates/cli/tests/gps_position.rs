@@ -1,0 +1,69 @@
+//! Issue 19, item 3, through the command line: a log of GPS position alone estimates with
+//! the cascaded filter and says so; the single filter, whose only aiding is GPS velocity,
+//! refuses it with a bad-input exit.
+
+mod common;
+use common::{aerofit, root, stderr, temp_dir};
+
+use std::path::Path;
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+#[test]
+fn issue_19_gps_position_alone_estimates_and_says_so() {
+    let dir = temp_dir("gps-position");
+    let flight = dir.join("position_only.parquet");
+    let out = aerofit(&[
+        "convert",
+        s(&root().join("flights/us120_v19_turns.parquet")),
+        "-o",
+        s(&flight),
+        "--drop",
+        "gps_vn_mps,gps_ve_mps,gps_vd_mps",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let model = root().join("models/ultrastick120_v19.json");
+    let out = aerofit(&[
+        "estimate",
+        "--model",
+        s(&model),
+        s(&flight),
+        "-o",
+        s(&dir.join("est.csv")),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("GPS without velocity"),
+        "{}",
+        stderr(&out)
+    );
+    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let fixes = e["gps_fixes"].as_u64().expect("fixes");
+    assert!(fixes > 100 && e["gps_position_only_fixes"].as_u64() == Some(fixes));
+    // Against the simulator's truth, inside the filter's own bounds.
+    for key in ["airspeed_mps", "alpha_rad", "beta_rad"] {
+        let inside = e[key]["inside_3sigma"].as_f64().expect("inside");
+        assert!(inside >= 0.99, "{key}: {inside} inside 3 sigma");
+    }
+
+    let out = aerofit(&[
+        "estimate",
+        "--model",
+        s(&model),
+        s(&flight),
+        "-o",
+        s(&dir.join("single.csv")),
+        "--architecture",
+        "single",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("single filter needs GPS velocity"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!dir.join("single.csv").exists(), "no partial output");
+}
