@@ -23,7 +23,8 @@ pub const DEFAULT_SETTLE_S: f64 = 30.0;
 pub enum ReferenceKind {
     /// `truth_airspeed_mps`, `truth_alpha_rad`, `truth_beta_rad`, `truth_wind_*`.
     Truth,
-    /// `airspeed_mps`, `alpha_rad`, `beta_rad` (no wind reference).
+    /// Whichever of `airspeed_mps`, `alpha_rad`, `beta_rad` the flight has (no wind
+    /// reference): an aircraft's own air-data computer, often without a sideslip vane.
     AirData,
 }
 
@@ -31,14 +32,15 @@ pub enum ReferenceKind {
 #[derive(Clone, Copy, Debug)]
 pub struct Reference<'a> {
     kind: ReferenceKind,
-    airspeed: &'a [f64],
-    alpha: &'a [f64],
-    beta: &'a [f64],
+    airspeed: Option<&'a [f64]>,
+    alpha: Option<&'a [f64]>,
+    beta: Option<&'a [f64]>,
     wind: Option<[&'a [f64]; 3]>,
 }
 
 impl<'a> Reference<'a> {
-    /// The truth columns if the flight has them, else the air data columns, else `None`.
+    /// The truth columns if the flight has them, else whichever air data columns it has (a
+    /// quantity without one is not compared), else `None`.
     pub fn from_log(log: &'a FlightLog) -> Option<Self> {
         let get = |n: &str| log.column(n);
         if let (Some(v), Some(a), Some(b)) = (
@@ -56,22 +58,20 @@ impl<'a> Reference<'a> {
             };
             return Some(Self {
                 kind: ReferenceKind::Truth,
-                airspeed: v,
-                alpha: a,
-                beta: b,
+                airspeed: Some(v),
+                alpha: Some(a),
+                beta: Some(b),
                 wind,
             });
         }
-        match (get(col::AIRSPEED), get(col::ALPHA), get(col::BETA)) {
-            (Some(v), Some(a), Some(b)) => Some(Self {
-                kind: ReferenceKind::AirData,
-                airspeed: v,
-                alpha: a,
-                beta: b,
-                wind: None,
-            }),
-            _ => None,
-        }
+        let (airspeed, alpha, beta) = (get(col::AIRSPEED), get(col::ALPHA), get(col::BETA));
+        (airspeed.is_some() || alpha.is_some() || beta.is_some()).then_some(Self {
+            kind: ReferenceKind::AirData,
+            airspeed,
+            alpha,
+            beta,
+            wind: None,
+        })
     }
 
     /// Which columns these are.
@@ -83,9 +83,9 @@ impl<'a> Reference<'a> {
     pub fn at(&self, i: usize) -> ReferenceRow {
         ReferenceRow {
             kind: self.kind,
-            airspeed_mps: self.airspeed[i],
-            alpha_rad: self.alpha[i],
-            beta_rad: self.beta[i],
+            airspeed_mps: self.airspeed.map_or(f64::NAN, |c| c[i]),
+            alpha_rad: self.alpha.map_or(f64::NAN, |c| c[i]),
+            beta_rad: self.beta.map_or(f64::NAN, |c| c[i]),
             wind_ned_mps: self.wind.map(|w| w.map(|c| c[i])),
         }
     }
@@ -96,7 +96,8 @@ impl<'a> Reference<'a> {
 pub struct ReferenceRow {
     /// Which columns they are from.
     pub kind: ReferenceKind,
-    /// Airspeed \[m/s\].
+    /// Airspeed \[m/s\] (`NaN` where the flight has no reference for it, as for the
+    /// angles).
     pub airspeed_mps: f64,
     /// Angle of attack \[rad\].
     pub alpha_rad: f64,

@@ -236,9 +236,17 @@ pub fn stats_json(
             "settle_s": s.settle_s,
             "from_time_s": s.from_time_s,
         });
-        v["airspeed_mps"] = quantity_json(&s.airspeed);
-        v["alpha_rad"] = quantity_json(&s.alpha);
-        v["beta_rad"] = quantity_json(&s.beta);
+        // A quantity the flight has no reference for (an air-data computer without a
+        // sideslip vane) is left out.
+        for (key, q) in [
+            ("airspeed_mps", &s.airspeed),
+            ("alpha_rad", &s.alpha),
+            ("beta_rad", &s.beta),
+        ] {
+            if q.count() > 0 {
+                v[key] = quantity_json(q);
+            }
+        }
         v["bands"] = Value::Array(
             s.bands
                 .iter()

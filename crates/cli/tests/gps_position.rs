@@ -67,3 +67,39 @@ fn issue_19_gps_position_alone_estimates_and_says_so() {
     );
     assert!(!dir.join("single.csv").exists(), "no partial output");
 }
+
+/// Issue 19: `--json` compares against whichever air-data columns a flight has. A record from
+/// an air-data computer without a sideslip vane (and no simulator truth) gets airspeed and
+/// alpha statistics against it, and no beta ones.
+#[test]
+fn issue_19_json_compares_against_the_air_data_columns_there_are() {
+    let dir = temp_dir("adc-reference");
+    let flight = dir.join("adc.parquet");
+    let out = aerofit(&[
+        "convert",
+        s(&root().join("flights/us120_v19_holdout.parquet")),
+        "-o",
+        s(&flight),
+        "--drop",
+        "truth_airspeed_mps,truth_alpha_rad,truth_beta_rad,beta_rad",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = aerofit(&[
+        "estimate",
+        "--model",
+        s(&root().join("models/ultrastick120_v19.json")),
+        s(&flight),
+        "-o",
+        s(&dir.join("est.csv")),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(e["reference"], "air data");
+    assert!(e.get("beta_rad").is_none(), "no beta reference: {e}");
+    for key in ["airspeed_mps", "alpha_rad"] {
+        let n = e[key]["samples"].as_u64().expect("samples");
+        let rms = e[key]["rms"].as_f64().expect("rms");
+        assert!(n > 1000 && rms.is_finite(), "{key}: {n} samples, RMS {rms}");
+    }
+}
