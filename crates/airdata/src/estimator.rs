@@ -56,6 +56,8 @@ pub struct EstimatorConfig {
     pub tuning: AirDataTuning,
     /// Filter structure.
     pub architecture: Architecture,
+    /// The windowed chi-square test of the innovations behind the `consistent` flag.
+    pub consistency: crate::ConsistencyConfig,
 }
 
 /// One output sample of the estimator (estimate-v1 row plus health).
@@ -86,6 +88,10 @@ pub struct EstimateRow {
     pub out_of_envelope: bool,
     /// The model(s) of the set in use.
     pub active: ActiveModels,
+    /// Whether the recent innovations are consistent with the filter's covariance (the
+    /// windowed chi-square test of [`crate::ConsistencyMonitor`]); `None` until the window
+    /// holds enough updates. Where it is false the bounds should not be trusted.
+    pub consistent: Option<bool>,
 }
 
 /// What a run did, beyond the rows.
@@ -113,6 +119,10 @@ pub struct RunSummary {
     pub imu_spikes: u64,
     /// Rows with the airspeed outside the envelope.
     pub out_of_envelope_rows: u64,
+    /// Rows the consistency test gave a verdict on.
+    pub consistency_checked_rows: u64,
+    /// Of `consistency_checked_rows`, those flagged inconsistent.
+    pub inconsistent_rows: u64,
 }
 
 /// The model's inputs row by row: sparse ones (rpm) held between samples, and how long each
@@ -363,6 +373,8 @@ struct Run<'s> {
     propulsion_noise_std: Option<f64>,
     /// The previous estimate's airspeed (the scheduling variable) \[m/s\].
     airspeed_mps: f64,
+    /// The windowed test of the updates' innovations.
+    consistency: crate::ConsistencyMonitor,
 }
 
 /// A row's inputs as the filter steps take them.
@@ -435,6 +447,7 @@ impl<'s, T> Estimator<'s, T> {
                     .filter_map(|m| m.propulsion_noise_std)
                     .reduce(f64::max),
                 airspeed_mps: 0.0,
+                consistency: crate::ConsistencyMonitor::new(cfg.consistency.clone()),
             },
             lookahead: Lookahead::default(),
             inputs: InputTracker::new(schedule.input_columns(), schedule.max_input_delay_s()),
@@ -605,9 +618,16 @@ impl<'s, T> Estimator<'s, T> {
         };
         run.airspeed_mps = air.airspeed_mps;
         let out_of_envelope = !run.schedule.inside_envelope(air.airspeed_mps);
+        match &update {
+            Some(innovation) => run.consistency.add(ctx.time_s, innovation),
+            None => run.consistency.advance(ctx.time_s),
+        }
+        let consistent = run.consistency.consistent();
         let s = &mut run.summary;
         s.rows += 1;
         s.out_of_envelope_rows += u64::from(out_of_envelope);
+        s.consistency_checked_rows += u64::from(consistent.is_some());
+        s.inconsistent_rows += u64::from(consistent == Some(false));
         sink(
             &EstimateRow {
                 row: ctx.row,
@@ -622,6 +642,7 @@ impl<'s, T> Estimator<'s, T> {
                 stuck_input_s: ctx.frozen_s.iter().copied().fold(0.0, f64::max),
                 out_of_envelope,
                 active: run.scheduler.active(),
+                consistent,
             },
             tag,
         )

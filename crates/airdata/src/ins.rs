@@ -114,6 +114,9 @@ const GATE_CHI2_POSITION_ONLY: f64 = 21.11;
 pub struct Innovation {
     /// Normalised innovation squared nu' S^-1 nu.
     pub nis: f64,
+    /// Its degrees of freedom (the innovation's dimension): the NIS of a consistent
+    /// filter is chi-square with `dof` degrees of freedom.
+    pub dof: usize,
     /// Whether the update was applied (false: rejected by the gate).
     pub accepted: bool,
     /// The update was applied after the covariance was scaled up to make the innovation

@@ -27,6 +27,7 @@ pub fn joseph_update<const N: usize, const M: usize>(
             None,
             Innovation {
                 nis,
+                dof: M,
                 accepted: false,
                 inflated: false,
             },
@@ -54,6 +55,7 @@ pub fn joseph_update<const N: usize, const M: usize>(
         Some(dx),
         Innovation {
             nis,
+            dof: M,
             accepted: true,
             inflated: false,
         },

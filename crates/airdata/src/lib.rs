@@ -32,6 +32,7 @@
 #![deny(missing_docs)]
 
 mod airdata_filter;
+mod consistency;
 mod dynamics;
 mod error;
 mod estimator;
@@ -45,6 +46,7 @@ mod single;
 mod tuning;
 
 pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
+pub use consistency::{ConsistencyConfig, ConsistencyMonitor};
 pub use dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
 pub use error::AirDataError;
 pub use estimator::{

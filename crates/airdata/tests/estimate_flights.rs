@@ -228,6 +228,75 @@ fn gps_position_alone_keeps_the_air_data_inside_their_bounds() {
     }
 }
 
+/// Rows the consistency test judged, of them those flagged inconsistent, rows with some
+/// error (V, alpha or beta) outside its 3 sigma, and of those the ones flagged.
+fn consistency_against_truth(
+    log: &FlightLog,
+    model: &LinearModel,
+    cfg: &EstimatorConfig,
+) -> (u64, u64, u64, u64) {
+    let reference = Reference::from_log(log).expect("the flight has truth columns");
+    let (mut checked, mut flagged, mut outside, mut outside_flagged) = (0, 0, 0, 0);
+    run_estimator(log, &schedule(model), cfg, |row| {
+        let Some(consistent) = row.consistent else {
+            return Ok(());
+        };
+        let r = reference.at(row.row);
+        let a = &row.air;
+        let out = (a.airspeed_mps - r.airspeed_mps).abs() > 3.0 * a.airspeed_sigma_mps
+            || (a.alpha_rad - r.alpha_rad).abs() > 3.0 * a.alpha_sigma_rad
+            || (a.beta_rad - r.beta_rad).abs() > 3.0 * a.beta_sigma_rad;
+        checked += 1;
+        flagged += u64::from(!consistent);
+        outside += u64::from(out);
+        outside_flagged += u64::from(out && !consistent);
+        Ok(())
+    })
+    .expect("the estimator runs");
+    (checked, flagged, outside, outside_flagged)
+}
+
+/// Issue 19, item 2: the `consistent` flag. Where the bounds hold (calm flights with the
+/// default tuning, the turbulent one with the light-turbulence preset) it flags at most 1%
+/// of the rows; on the turbulent flight with the calm-air default, whose errors leave their
+/// 3 sigma on most rows, it flags most of those rows.
+#[test]
+fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
+    let light = EstimatorConfig {
+        tuning: AirDataTuning::for_turbulence(Turbulence::Light),
+        ..EstimatorConfig::default()
+    };
+    let default = EstimatorConfig::default();
+    for (name, cfg) in [
+        ("us120_v19_holdout.parquet", &default),
+        ("us120_v19_turns.parquet", &default),
+        ("us120_v19_mixed_wind5_turb.parquet", &light),
+    ] {
+        let (checked, flagged, _, _) =
+            consistency_against_truth(&bundled(name), us120_model(), cfg);
+        eprintln!("{name}: {flagged} of {checked} rows flagged");
+        assert!(checked > 5000, "{name}: {checked} rows judged");
+        assert!(
+            flagged as f64 <= 0.01 * checked as f64,
+            "{name}: {flagged} of {checked} rows flagged where the bounds hold"
+        );
+    }
+    let name = "us120_v19_mixed_wind5_turb.parquet";
+    let (checked, flagged, outside, outside_flagged) =
+        consistency_against_truth(&bundled(name), us120_model(), &default);
+    eprintln!(
+        "{name} (calm tuning): {flagged} of {checked} rows flagged; {outside_flagged} of the {outside} rows outside 3 sigma"
+    );
+    assert!(
+        outside as f64 > 0.5 * checked as f64,
+        "the bounds fail here"
+    );
+    assert!(
+        outside_flagged as f64 > 0.5 * outside as f64,
+        "{outside_flagged} of the {outside} rows outside 3 sigma flagged"
+    );
+}
+
 /// Issue 4's light-turbulence case: V (0.41 m/s), alpha (0.39 deg), beta (0.62 deg), the
 /// wind (0.39 / 0.34 m/s north / east) and the 3-sigma bounds (99.9% and more). What it
 /// took (`AirDataTuning::for_turbulence`, measured on six other turbulent flights):

@@ -120,6 +120,7 @@ pub const COLUMNS: &[&str] = &[
     "model_upper",
     "model_upper_weight",
     "beyond_schedule",
+    "consistent",
 ];
 
 /// Reads a model file (`aerofit-linear-model`) or a model set (`aerofit-model-set`) as the
@@ -185,6 +186,7 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
         r.active.upper as f64,
         r.active.weight_upper,
         f64::from(u8::from(r.active.beyond_range)),
+        r.consistent.map_or(f64::NAN, |c| f64::from(u8::from(c))),
     ];
     out.clear();
     for (i, v) in cells.iter().enumerate() {
@@ -228,6 +230,11 @@ pub fn stats_json(
         "gps_fixes": summary.gps_fixes,
         "gps_position_only_fixes": summary.gps_position_only_fixes,
         "out_of_envelope_rows": summary.out_of_envelope_rows,
+        "consistency": {
+            "test": "windowed chi-square of Filter 2's normalised innovations, upper tail",
+            "checked_rows": summary.consistency_checked_rows,
+            "inconsistent_rows": summary.inconsistent_rows,
+        },
     });
     if let Some((s, reference)) = stats {
         v["reference"] = json!(reference);

@@ -223,6 +223,11 @@ pub struct EstimateTrace {
     nis: Vec<f64>,
     nis_time_s: Vec<f64>,
     model_position: Vec<f64>,
+    /// Stretches (start, end) [s] the consistency test flagged, and the start of the one
+    /// still open.
+    inconsistent_s: Vec<(f64, f64)>,
+    inconsistent_since_s: Option<f64>,
+    last_time_s: f64,
 }
 
 /// Rows a trace keeps at most.
@@ -243,6 +248,15 @@ impl EstimateTrace {
             self.nis.push(u.nis);
             self.nis_time_s.push(r.time_s);
         }
+        match (r.consistent == Some(false), self.inconsistent_since_s) {
+            (true, None) => self.inconsistent_since_s = Some(r.time_s),
+            (false, Some(t0)) => {
+                self.inconsistent_s.push((t0, r.time_s));
+                self.inconsistent_since_s = None;
+            }
+            _ => {}
+        }
+        self.last_time_s = r.time_s;
         self.seen += 1;
         if !(self.seen - 1).is_multiple_of(self.stride) {
             return;
@@ -269,6 +283,15 @@ impl EstimateTrace {
     }
 }
 
+impl EstimateTrace {
+    /// The stretches the consistency test flagged, the last one closed at the last row.
+    fn inconsistent_spans(&self) -> Vec<(f64, f64)> {
+        let mut spans = self.inconsistent_s.clone();
+        spans.extend(self.inconsistent_since_s.map(|t0| (t0, self.last_time_s)));
+        spans
+    }
+}
+
 /// The estimation report: V, alpha, beta against the reference with the filter's 3-sigma
 /// band, the errors with their bands and histograms, the wind, NIS, and the active models.
 pub fn estimation(
@@ -285,6 +308,12 @@ pub fn estimation(
     );
     let mut r = Report::new(&format!("Air data estimate: {flight_name}"));
     r.paragraph("Estimated from IMU, GPS, surface positions and rpm only. Bands are the filter's own 3 sigma.");
+    let inconsistent = trace.inconsistent_spans();
+    let flagged_s: f64 = inconsistent.iter().map(|(a, b)| b - a).sum();
+    r.paragraph(&format!(
+        "Shaded: the stretches where the windowed chi-square test of the filter's innovations finds them larger than its covariance allows (the consistent column is 0), {flagged_s:.1} s in {} stretches. There the bounds should not be trusted.",
+        inconsistent.len()
+    ));
     r.table(
         &[
             "quantity",
@@ -303,10 +332,14 @@ pub fn estimation(
         }))
     };
     let truth = reference([col::TRUTH_AIRSPEED, col::TRUTH_ALPHA, col::TRUTH_BETA]);
-    let (reference_values, reference_name) = match truth {
-        Some(t) => (Some(t), "truth"),
+    // Without truth, each quantity against its air-data column where the log has one.
+    let (reference_values, reference_name): ([Option<Vec<f64>>; 3], &str) = match truth {
+        Some(t) => (t.map(Some), "truth"),
         None => (
-            reference([col::AIRSPEED, col::ALPHA, col::BETA]),
+            [col::AIRSPEED, col::ALPHA, col::BETA].map(|name| {
+                log.column(name)
+                    .map(|c| trace.row.iter().map(|&i| c[i]).collect())
+            }),
             "air data",
         ),
     };
@@ -323,20 +356,22 @@ pub fn estimation(
         let hi: Vec<f64> = est.iter().zip(&three).map(|(e, s)| e + s).collect();
         let lo: Vec<f64> = est.iter().zip(&three).map(|(e, s)| e - s).collect();
         let mut series = vec![Series::line("estimate", &est)];
-        let reference_scaled: Option<Vec<f64>> = reference_values
+        let reference_scaled: Option<Vec<f64>> = reference_values[k]
             .as_ref()
-            .map(|r| r[k].iter().map(|v| v * scale).collect());
+            .map(|r| r.iter().map(|v| v * scale).collect());
         if let Some(reference) = &reference_scaled {
             series.push(Series::line(reference_name, reference));
         }
         series.push(Series::dashed("+3 sigma", &hi));
         series.push(Series::dashed("-3 sigma", &lo));
-        r.time_series(
+        r.time_series_shaded(
             &format!("{name}: estimate, {reference_name} and the filter's 3-sigma band"),
             "time [s]",
             unit,
             &trace.time_s,
             &series,
+            &inconsistent,
+            "inconsistent",
         );
         if let Some(reference) = &reference_scaled {
             let error: Vec<f64> = est.iter().zip(reference).map(|(e, t)| e - t).collect();
@@ -347,6 +382,7 @@ pub fn estimation(
                 &Series::line("error", &error),
                 &three,
                 "3 sigma",
+                (&inconsistent, "inconsistent"),
             );
             // The histogram, like the statistics, leaves out the convergence transient.
             let t0 = trace.time_s.first().copied().unwrap_or(0.0) + settle_s;

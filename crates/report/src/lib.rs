@@ -243,6 +243,23 @@ impl Report {
         x: &[f64],
         series: &[Series<'_>],
     ) {
+        self.time_series_shaded(title, x_label, y_label, x, series, &[], "");
+    }
+
+    /// [`Report::time_series`] with the x spans `shaded` (start, end) filled in a light red
+    /// behind the lines, named `shaded_name` in the legend (stretches where an estimate
+    /// should not be trusted).
+    #[allow(clippy::too_many_arguments)]
+    pub fn time_series_shaded(
+        &mut self,
+        title: &str,
+        x_label: &str,
+        y_label: &str,
+        x: &[f64],
+        series: &[Series<'_>],
+        shaded: &[(f64, f64)],
+        shaded_name: &str,
+    ) {
         let svg = draw(|area| {
             let ys: Vec<&[f64]> = series.iter().map(|s| s.y).collect();
             let keep = decimate(x, &ys);
@@ -261,6 +278,20 @@ impl Report {
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(plot_error)?;
+            let shade = RGBColor(230, 80, 80).mix(0.18);
+            for (k, &(a, b)) in shaded.iter().enumerate() {
+                let drawn = chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(a.max(x0), y0), (b.min(x1), y1)],
+                        shade.filled(),
+                    )))
+                    .map_err(plot_error)?;
+                if k == 0 {
+                    drawn.label(shaded_name.to_owned()).legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.filled())
+                    });
+                }
+            }
             for (k, s) in series.iter().enumerate() {
                 let colour = PALETTE[k % PALETTE.len()];
                 // Runs of finite samples: a NaN breaks the line (gaps between maneuvers).
@@ -301,13 +332,17 @@ impl Report {
                 .map_err(plot_error)?;
             Ok(())
         });
-        let names: Vec<&str> = series.iter().map(|s| s.name.as_str()).collect();
+        let mut names: Vec<&str> = series.iter().map(|s| s.name.as_str()).collect();
+        if !shaded.is_empty() {
+            names.push(shaded_name);
+        }
         self.figure(title, &names, svg);
     }
 
-    /// A value with its +-`bound` band around `centre` (e.g. an estimate error and the
-    /// filter's 3 sigma), plus optional extra lines.
+    /// A value with its +-`bound` band around zero (e.g. an estimate error and the
+    /// filter's 3 sigma), with the x spans `shaded` as in [`Report::time_series_shaded`].
     /// `labels` are the x and y axis labels.
+    #[allow(clippy::too_many_arguments)]
     pub fn band(
         &mut self,
         title: &str,
@@ -316,10 +351,11 @@ impl Report {
         value: &Series<'_>,
         bound: &[f64],
         bound_name: &str,
+        (shaded, shaded_name): (&[(f64, f64)], &str),
     ) {
         let upper: Vec<f64> = bound.to_vec();
         let lower: Vec<f64> = bound.iter().map(|b| -*b).collect();
-        self.time_series(
+        self.time_series_shaded(
             title,
             x_label,
             y_label,
@@ -329,6 +365,8 @@ impl Report {
                 Series::dashed(&format!("+{bound_name}"), &upper),
                 Series::dashed(&format!("-{bound_name}"), &lower),
             ],
+            shaded,
+            shaded_name,
         );
     }
 
@@ -516,6 +554,7 @@ mod tests {
             &Series::line("error", &y),
             &b,
             "3 sigma",
+            (&[(10.0, 20.0), (60.0, 61.0)], "inconsistent"),
         );
         r.histogram("hist", "error [deg]", &y, 0.7);
         r.heatmap(
@@ -528,7 +567,13 @@ mod tests {
         let html = r.finish();
         assert_eq!(html.matches("<svg").count(), 4);
         assert!(html.contains("t &lt;&amp;&gt; t") && html.contains("&lt;2&gt;"));
-        assert!(html.contains("data-series=\"error|+3 sigma|-3 sigma\""));
+        assert!(html.contains("data-series=\"error|+3 sigma|-3 sigma|inconsistent\""));
+        // The shaded spans are drawn: two filled rectangles of the shading's colour.
+        assert_eq!(
+            html.matches("fill=\"#E65050\"").count(),
+            3,
+            "two spans and the legend"
+        );
         assert!(!html.contains("plot failed"));
         // Long series are reduced but keep their extremes.
         let keep = decimate(&x, &[&y]);
