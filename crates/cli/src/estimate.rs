@@ -49,6 +49,8 @@ pub struct Args {
     /// Seconds after the filter starts that `--json` leaves out as the convergence transient.
     #[arg(long = "settle-s", default_value_t = DEFAULT_SETTLE_S)]
     settle_s: f64,
+    #[arg(long = "sensor-positions", help = crate::sensors::HELP)]
+    sensor_positions: Option<PathBuf>,
 }
 
 /// Refuses a model of another aircraft than the flight's (when the flight's sidecar names it).
@@ -479,12 +481,32 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         .iter()
         .map(|b| parse_band(b))
         .collect::<Result<Vec<_>, _>>()?;
+    let given = args
+        .sensor_positions
+        .as_deref()
+        .map(crate::sensors::read_file)
+        .transpose()?;
     let Some(report) = &args.report else {
-        // No report: the flight streams from its file, a chunk of rows at a time.
+        // No report: the flight streams from its file, a chunk of rows at a time (each
+        // brought to the CG on its own: the gyro derivative is one-sided at a chunk's ends).
         let chunks = aerofit_flightlog::LogChunks::open(&args.flight, CHUNK_ROWS)
             .map_err(bad_input)?
             .with_min_duration(MIN_FLIGHT_S, "estimate");
         check_aircraft_of(chunks.meta(), Some(&args.flight), &aircraft, &args.model)?;
+        let positions = crate::sensors::positions_in(chunks.meta(), given.as_ref(), &args.flight)?;
+        match &positions {
+            Some((p, source)) => eprintln!(
+                "sensor positions ({source}): {}",
+                crate::sensors::describe(p)
+            ),
+            None => eprintln!(
+                "sensor positions: none given; every sensor is taken at the centre of gravity"
+            ),
+        }
+        let chunks = chunks.map(move |chunk| match &positions {
+            Some((p, _)) => chunk.and_then(|log| p.corrected_to_cg(&log)),
+            None => chunk,
+        });
         let (summary, stats) = estimate_to_file(
             chunks,
             &schedule,
@@ -500,6 +522,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let log = aerofit_flightlog::read(&args.flight).map_err(bad_input)?;
     log.require_min_duration(MIN_FLIGHT_S, "estimate")
         .map_err(bad_input)?;
+    let log = crate::sensors::to_cg(vec![log], given.as_ref())?
+        .0
+        .remove(0);
     check_aircraft(&log, &aircraft, &args.model)?;
     let mut trace = crate::reports::EstimateTrace::for_rows(log.len());
     let (summary, stats) = estimate_to_file(

@@ -28,6 +28,8 @@ pub struct Args {
     /// Axes to identify: lon, lat or lon,lat.
     #[arg(long, default_value = "lon,lat", value_delimiter = ',')]
     axes: Vec<String>,
+    #[arg(long = "sensor-positions", help = crate::sensors::HELP)]
+    sensor_positions: Option<PathBuf>,
     /// Maneuver window T0:T1 [s], repeatable; default: split by input activity.
     #[arg(long = "window")]
     windows: Vec<String>,
@@ -540,11 +542,22 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 "auto (linear; nonlinear, every axis, where a linear fit does not converge)",
         }
     );
-    let flights = read_flights(&args.flights)?
+    let given = args
+        .sensor_positions
+        .as_deref()
+        .map(crate::sensors::read_file)
+        .transpose()?;
+    let (flights, sensor_record) =
+        crate::sensors::to_cg(read_flights(&args.flights)?, given.as_ref())?;
+    let flights = flights
         .into_iter()
         .map(with_ins_attitude)
         .collect::<Result<Vec<_>, _>>()?;
-    let (model, fits) = build_model(&flights, &args.flights, &axes, &cfg, true)?;
+    let (mut model, fits) = build_model(&flights, &args.flights, &axes, &cfg, true)?;
+    model
+        .provenance
+        .extra
+        .insert("sensor_positions".to_owned(), sensor_record);
     let text = model
         .to_json_string()
         .map_err(|e| other(anyhow!("the identified model is not valid: {e}")))?;

@@ -13,6 +13,7 @@ mod progress;
 mod provenance;
 mod reports;
 mod schedule;
+mod sensors;
 mod simulate;
 mod validate;
 

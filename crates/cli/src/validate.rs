@@ -35,6 +35,8 @@ pub struct Args {
     /// it; default: split by input activity.
     #[arg(long = "window")]
     windows: Vec<String>,
+    #[arg(long = "sensor-positions", help = crate::sensors::HELP)]
+    sensor_positions: Option<PathBuf>,
     /// Gravity and Euler kinematics, as `identify` takes them; default: the model file's
     /// own (`kinematics`, absent meaning linear), the way it was identified.
     #[arg(long, value_enum)]
@@ -123,7 +125,13 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .map_or_else(|| model.kinematics(), Into::into),
         ..IdentifyConfig::default()
     };
-    let flights = read_flights(&args.flights)?
+    let given = args
+        .sensor_positions
+        .as_deref()
+        .map(crate::sensors::read_file)
+        .transpose()?;
+    let (flights, _) = crate::sensors::to_cg(read_flights(&args.flights)?, given.as_ref())?;
+    let flights = flights
         .into_iter()
         .map(with_ins_attitude)
         .collect::<Result<Vec<_>, _>>()?;

@@ -67,6 +67,7 @@ mod meta;
 mod panic_guard;
 mod parquet;
 mod parquet_sizes;
+mod sensors;
 
 pub use atomic::write_file_atomic;
 pub use checks::{
@@ -78,3 +79,4 @@ pub use io::{LogChunks, read, read_mapped, write};
 pub use log::{FlightLog, Resample, SparseSeries};
 pub use mapping::{CUSTOM_PREFIX, ColumnMap, ColumnMapping};
 pub use meta::{Meta, sidecar_path};
+pub use sensors::SensorPositions;

@@ -215,6 +215,30 @@ impl FlightLog {
         Ok(())
     }
 
+    /// Replaces a column's values (a corrected reading of the same quantity).
+    ///
+    /// # Errors
+    /// [`FlightLogError::MissingColumns`] if the column is absent (or `time_s`),
+    /// [`FlightLogError::LengthMismatch`] if `values` is not as long as the time base.
+    pub fn replace_column(&mut self, name: &str, values: Vec<f64>) -> Result<(), FlightLogError> {
+        let Some(i) = self.index(name).filter(|&i| i > 0) else {
+            return Err(FlightLogError::MissingColumns {
+                file: self.file_label(),
+                names: vec![name.to_owned()],
+            });
+        };
+        if values.len() != self.len() {
+            return Err(FlightLogError::LengthMismatch {
+                file: self.file_label(),
+                column: name.to_string(),
+                expected: self.len(),
+                found: values.len(),
+            });
+        }
+        self.columns[i] = values;
+        Ok(())
+    }
+
     /// Removes a column and returns its values (`None` if it is absent, or for `time_s`,
     /// which a log cannot be without). What a flight with a sensor removed looks like: a
     /// beta vane that was never fitted, or a reading the user does not trust.
