@@ -1,6 +1,7 @@
 //! Identification speed: both axes of a 120 s, 50 Hz flight (the bundled Ultra Stick
 //! 19 m/s identification flight, first 120 s), on one core: the fit runs in a one-thread
-//! rayon pool. Run `cargo bench -p aerofit-sysid -- --quick`. Target (issue 3): <= 50 ms.
+//! rayon pool, with the defaults and with each input's delay estimated (`--input-delay auto`,
+//! issue 17). Run `cargo bench -p aerofit-sysid -- --quick`. Target (issue 3): <= 50 ms.
 
 use aerofit_model::Axis;
 use aerofit_sysid::{IdentifyConfig, Silent, identify_axis};
@@ -14,22 +15,35 @@ fn bench_identify(c: &mut Criterion) {
         .slice_time(0.0, 120.0)
         .expect("120 s");
     let flights = [log];
-    let cfg = IdentifyConfig::default();
     let one_core = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .expect("a one-thread pool");
-    c.bench_function("identify_both_axes_120s_50hz_one_core", |b| {
-        b.iter(|| {
-            one_core.install(|| {
-                for axis in [Axis::Longitudinal, Axis::Lateral] {
-                    black_box(
-                        identify_axis(axis, &flights, &cfg, &mut Silent).expect("identifies"),
-                    );
-                }
+    for (name, cfg) in [
+        (
+            "identify_both_axes_120s_50hz_one_core",
+            IdentifyConfig::default(),
+        ),
+        (
+            "identify_both_axes_120s_50hz_one_core_input_delays_auto",
+            IdentifyConfig {
+                input_delay: aerofit_sysid::delay::DelayChoice::Auto,
+                ..IdentifyConfig::default()
+            },
+        ),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                one_core.install(|| {
+                    for axis in [Axis::Longitudinal, Axis::Lateral] {
+                        black_box(
+                            identify_axis(axis, &flights, &cfg, &mut Silent).expect("identifies"),
+                        );
+                    }
+                })
             })
-        })
-    });
+        });
+    }
 }
 
 criterion_group!(benches, bench_identify);
