@@ -92,8 +92,9 @@ pub struct GpsFix {
     /// Position, NED \[m\].
     pub pos_ned_m: Vector3<f64>,
     /// Velocity, NED \[m/s\]: measured, or with `has_velocity` false, the mean velocity
-    /// between this fix and one [`DERIVED_VELOCITY_BASELINE_S`] or more earlier (for the
-    /// alignment's heading and the airborne test only; never a measurement).
+    /// between this fix and the latest one [`DERIVED_VELOCITY_BASELINE_S`] or more earlier
+    /// (so about half the baseline late; for the alignment's heading and the airborne test
+    /// only, never a measurement).
     pub v_ned_mps: Vector3<f64>,
     /// Whether the receiver gave the velocity (false for a log of GPS position alone).
     pub has_velocity: bool,
@@ -106,7 +107,9 @@ pub const DERIVED_VELOCITY_BASELINE_S: f64 = 2.0;
 
 /// The chi-square gate of a position-only update (3 degrees of freedom) with the same tail
 /// probability, 1e-4, as [`InsConfig::gate_chi2`]'s default of 27.86 for position and
-/// velocity (6).
+/// velocity (6). A gate set otherwise is scaled by their ratio, which keeps its tail only
+/// approximately (a 6-dof gate of 12.59, the 5% point, becomes 9.54 where 3 dof's 5% point
+/// is 7.81).
 const GATE_CHI2_POSITION_ONLY: f64 = 21.11;
 
 /// The record of one measurement update (PX4's aid-source record).

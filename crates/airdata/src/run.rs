@@ -38,15 +38,20 @@ pub struct SensorRow {
     /// GPS `[lat_deg, lon_deg, alt_m, v_n_mps, v_e_mps, v_d_mps]`; `NaN` on a row without a
     /// fix.
     pub gps: [f64; 6],
+    /// Whether the log has GPS velocity columns: then a row's fix needs its velocity too (a
+    /// row with position alone is not a fix), where a log of GPS position alone has none.
+    pub gps_velocity_logged: bool,
     /// The model's inputs in [`InputColumns`] order; `NaN` on a row without a sample (or
     /// for an input the model does not have).
     pub inputs: Inputs,
 }
 
 impl SensorRow {
-    /// Whether the row has a GPS fix (its position; the velocity may be absent).
+    /// Whether the row has a GPS fix: its position, and its velocity where the log has GPS
+    /// velocity columns.
     pub fn has_fix(&self) -> bool {
         self.gps[..3].iter().all(|x| x.is_finite())
+            && (!self.gps_velocity_logged || self.has_gps_velocity())
     }
 
     /// Whether the row's fix has a velocity.
@@ -109,6 +114,7 @@ impl<'a> SensorColumns<'a> {
             gyro_radps: v3(&self.gyro),
             accel_mps2: v3(&self.accel),
             gps: self.gps.map(|c| c.get(i).copied().unwrap_or(f64::NAN)),
+            gps_velocity_logged: !self.gps[3].is_empty(),
             inputs: Inputs::from_fn(|j, _| self.inputs[j].map_or(f64::NAN, |c| c[i])),
         }
     }
@@ -256,10 +262,56 @@ impl<T> Lookahead<T> {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NedFrame {
     origin: Option<GeodeticOrigin>,
-    /// For fixes without velocity: the fix the next derived velocity starts from (time [s],
-    /// position NED [m]), and the last velocity derived.
-    anchor: Option<(f64, Vector3<f64>)>,
-    derived_v_ned_mps: Option<Vector3<f64>>,
+    /// For fixes without velocity: the recent ones (time [s], position NED [m]), from the
+    /// latest one at least [`DERIVED_VELOCITY_BASELINE_S`] old.
+    recent: FixRing,
+}
+
+/// The recent position-only fixes, in a fixed ring (no allocation per row).
+#[derive(Clone, Copy, Debug)]
+struct FixRing {
+    fixes: [(f64, Vector3<f64>); FIX_RING],
+    start: usize,
+    len: usize,
+}
+
+/// Fixes the ring holds: the baseline's worth at 50 Hz, and more.
+const FIX_RING: usize = 128;
+
+impl Default for FixRing {
+    fn default() -> Self {
+        Self {
+            fixes: [(0.0, Vector3::zeros()); FIX_RING],
+            start: 0,
+            len: 0,
+        }
+    }
+}
+
+impl FixRing {
+    fn get(&self, i: usize) -> (f64, Vector3<f64>) {
+        self.fixes[(self.start + i) % FIX_RING]
+    }
+
+    fn pop_oldest(&mut self) {
+        self.start = (self.start + 1) % FIX_RING;
+        self.len -= 1;
+    }
+
+    /// Takes a fix and gives the mean velocity since the latest earlier fix at least the
+    /// baseline old, if there is one.
+    fn push(&mut self, time_s: f64, pos_ned_m: Vector3<f64>) -> Option<Vector3<f64>> {
+        if self.len == FIX_RING {
+            self.pop_oldest();
+        }
+        self.fixes[(self.start + self.len) % FIX_RING] = (time_s, pos_ned_m);
+        self.len += 1;
+        while self.len > 2 && time_s - self.get(1).0 >= DERIVED_VELOCITY_BASELINE_S {
+            self.pop_oldest();
+        }
+        let (t0, p0) = self.get(0);
+        (time_s - t0 >= DERIVED_VELOCITY_BASELINE_S).then(|| (pos_ned_m - p0) / (time_s - t0))
+    }
 }
 
 impl NedFrame {
@@ -283,19 +335,12 @@ impl NedFrame {
                 has_velocity: true,
             });
         }
-        // Position alone: a velocity from the positions over the baseline, once there is one
-        // (zero before, which no alignment takes).
-        match self.anchor {
-            Some((t0, p0)) if row.time_s - t0 >= DERIVED_VELOCITY_BASELINE_S => {
-                self.derived_v_ned_mps = Some((pos_ned_m - p0) / (row.time_s - t0));
-                self.anchor = Some((row.time_s, pos_ned_m));
-            }
-            Some(_) => {}
-            None => self.anchor = Some((row.time_s, pos_ned_m)),
-        }
+        // Position alone: the mean velocity over the last baseline, once there is one (zero
+        // before, which no alignment takes).
+        let derived = self.recent.push(row.time_s, pos_ned_m);
         Some(GpsFix {
             pos_ned_m,
-            v_ned_mps: self.derived_v_ned_mps.unwrap_or_else(Vector3::zeros),
+            v_ned_mps: derived.unwrap_or_else(Vector3::zeros),
             has_velocity: false,
         })
     }
@@ -458,4 +503,31 @@ pub fn run_ins(log: &FlightLog, cfg: &InsConfig) -> Result<InsTrack, AirDataErro
         gps_updates,
         origin,
     })
+}
+
+#[cfg(test)]
+mod fix_ring_tests {
+    use super::*;
+
+    /// Fixes at 5 Hz of a steady 20 m/s north, 1 m/s down: no velocity until one fix is the
+    /// baseline old, then exactly the motion's, over a fixed span as the ring turns over
+    /// (more fixes than it holds).
+    #[test]
+    fn the_derived_velocity_is_the_mean_over_the_baseline() {
+        let mut ring = FixRing::default();
+        for k in 0..1000 {
+            let t = 0.2 * k as f64;
+            let v = ring.push(t, Vector3::new(20.0 * t, 0.0, 1.0 * t));
+            if t < DERIVED_VELOCITY_BASELINE_S - 1e-9 {
+                assert!(v.is_none(), "t = {t}");
+            } else {
+                let v = v.expect("a velocity");
+                assert!(
+                    (v - Vector3::new(20.0, 0.0, 1.0)).norm() < 1e-9,
+                    "t = {t}: {v}"
+                );
+                assert!(ring.len <= 12, "the ring keeps the baseline only");
+            }
+        }
+    }
 }

@@ -94,6 +94,7 @@ fn row(k: usize, gyro_x: f64) -> SensorRow {
         gyro_radps: Vector3::new(gyro_x, 0.0, 0.0),
         accel_mps2: Vector3::new(0.0, 0.0, -9.81),
         gps: [f64::NAN; 6],
+        gps_velocity_logged: true,
         inputs: aerofit_airdata::Inputs::from_element(f64::NAN),
     }
 }

@@ -167,6 +167,9 @@ fn issue_18_sensors_away_from_the_cg_are_corrected_when_their_positions_are_give
     assert_eq!(entries(&given), models[1], "flag and sidecar alike");
 
     let (at_cg, placed, unplaced) = (&models[0], &models[1], &models[2]);
+    let names = |m: &[(String, f64, f64)]| m.iter().map(|e| e.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(at_cg), names(placed), "the same free entries");
+    assert_eq!(names(at_cg), names(unplaced), "the same free entries");
     let mut off_without = 0;
     for ((name, x, sd), ((_, y, _), (_, z, _))) in at_cg.iter().zip(placed.iter().zip(unplaced)) {
         eprintln!("{name}: at the CG {x:+.4} +- {sd:.4}, placed {y:+.4}, unplaced {z:+.4}");

@@ -39,7 +39,11 @@ pub fn required_columns(axis: Axis, log: &FlightLog) -> Vec<&'static str> {
             col::GYRO_X,
             col::GYRO_Z,
             col::PHI,
-        ],
+        ]
+        .into_iter()
+        // Without an alpha vane the trim's w0 comes from the attitude (flight_path_alpha).
+        .chain((!log.has(col::ALPHA)).then_some(col::THETA))
+        .collect(),
     }
 }
 

@@ -34,8 +34,9 @@ pub struct Structure {
 /// Specific force is the first kind: a_x = u_dot + w q + g cos(theta) theta (linearised), so
 /// with `row` = u and `c_offset` = [0, 0, w_trim, g cos(theta_trim)] it shares the X-row
 /// parameters and sharpens them (the accelerometer is far less noisy than the pitot). The
-/// airspeed of an aircraft without an alpha vane is the second: dV = cos(alpha0) du +
-/// sin(alpha0) dw.
+/// airspeed of an aircraft without an alpha vane is the second: dV = (u0 du + v0 dv +
+/// w0 dw) / V0, that is cos(alpha0) cos(beta0) du + sin(beta0) dv + sin(alpha0) cos(beta0)
+/// dw.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExtraOutput {
     /// Output name (a flight-log column, e.g. `accel_x_mps2`).

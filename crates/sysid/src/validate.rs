@@ -147,13 +147,21 @@ pub fn validate_axis_traces(
         .iter()
         .map(|e| log.column(&e.name).unwrap_or_default())
         .collect();
-    // Specific force about its mean over the record: the bias each maneuver re-estimates
-    // takes up the rest. The airspeed, which has no bias of its own, about the model's trim.
+    // Specific force about its mean over the quiet segment before the first input (the
+    // record's mean without one), as identification takes it: the held bias row has no
+    // bias to take up an offset. The airspeed about the model's trim.
+    let reference = crate::prepare::auto_trim_window(&raw).unwrap_or(crate::prepare::Window {
+        start: 0,
+        end: signals.time_s.len(),
+    });
     let accel_mean: Vec<f64> = accel
         .iter()
         .zip(&extra_outputs)
         .map(|(a, e)| match e.row {
-            Some(_) => a.iter().sum::<f64>() / a.len().max(1) as f64,
+            Some(_) => {
+                a[reference.start..reference.end].iter().sum::<f64>()
+                    / (reference.end - reference.start).max(1) as f64
+            }
             None => trim(&e.name),
         })
         .collect();
