@@ -589,6 +589,9 @@ pub fn identify_axis(
     cfg: &IdentifyConfig,
     observer: &mut dyn Observer,
 ) -> Result<AxisFit, IdentifyError> {
+    // A flight without air data gets them from GPS and attitude ([`crate::gps_air_data`]).
+    let (flights, air_data_notes) = with_air_data(flights)?;
+    let flights = flights.as_slice();
     // Without a vane on some flight, its states are not measured on any: the lateral axis
     // is fitted to p, r, phi and a_y, the longitudinal to V, q, theta, a_x, a_z (issue 18).
     let unmeasured = unmeasured_states(axis, flights);
@@ -1001,6 +1004,7 @@ pub fn identify_axis(
         .collect();
     let (correlation, mut warnings) = correlations(&oe, structure.n_shared());
     warnings.extend(vaneless_note);
+    warnings.extend(air_data_notes);
     if let crate::StopReason::Stalled { step_over_std } = oe.stop_reason {
         warnings.push(format!(
             "converged because the cost stopped improving ({} steps in a row under {} in log-likelihood), though a Gauss-Newton step would still move a parameter by {step_over_std:.2} standard errors: the cost is flat along the correlated directions named here",
@@ -1041,6 +1045,26 @@ pub fn identify_axis(
         structure,
         oe,
     })
+}
+
+/// `flights` with air data reconstructed from GPS and attitude where a flight has no
+/// airspeed ([`crate::gps_air_data`]), and a note for each such flight.
+pub(crate) fn with_air_data(
+    flights: &[FlightLog],
+) -> Result<(Vec<FlightLog>, Vec<String>), IdentifyError> {
+    let mut notes = Vec::new();
+    let out = flights
+        .iter()
+        .map(|log| {
+            if log.has(aerofit_flightlog::columns::AIRSPEED) {
+                return Ok(log.clone());
+            }
+            let (with, found) = crate::gps_air_data::with_air_data_from_gps(log)?;
+            notes.push(format!("{}: no air data: {found}", file_name(log)));
+            Ok(with)
+        })
+        .collect::<Result<Vec<_>, IdentifyError>>()?;
+    Ok((out, notes))
 }
 
 /// A state the flight does not measure, reconstructed from the specific force that carries

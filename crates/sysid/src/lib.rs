@@ -27,6 +27,7 @@ pub mod delay;
 mod discretise;
 mod equation_error;
 mod error;
+pub mod gps_air_data;
 mod identify;
 pub mod inputs;
 pub mod kinematics;

@@ -77,6 +77,9 @@ pub fn validate_axis_traces(
     cfg: &IdentifyConfig,
     initial_state: InitialState,
 ) -> Result<Validation, IdentifyError> {
+    // A flight without air data gets them from GPS and attitude, as in identification.
+    let (logs, _) = crate::identify::with_air_data(std::slice::from_ref(log))?;
+    let log = &logs[0];
     let (raw, signals, treatments) = smoothed_signals(axis, log, cfg)?;
     let windows = maneuver_windows(&raw, cfg);
     let axis_key = axis.key();
