@@ -89,3 +89,18 @@ fn jsbsim_cessna_identifies_without_air_data_in_calm_air_and_in_a_steady_wind() 
     let note = check(&flight("c172p_v50_mixed_wind5N"), &holdout);
     assert!(note.contains("steady wind"), "{note}");
 }
+
+/// The JSBSim Ultra Sticks in calm air, against their turbulent holdouts (where the models
+/// made with air data predict the longitudinal outputs with Theil U 0.25-0.50 already).
+#[test]
+fn jsbsim_ultra_sticks_identify_without_air_data() {
+    let flight = |name: &str| read(aerofit_testkit::jsbsim_flight(name), name);
+    check(
+        &flight("us120_v18_all"),
+        &flight("us120_v18_mixed_wind3S_turb"),
+    );
+    check(
+        &flight("us25e_v17_all"),
+        &flight("us25e_v19_mixed_wind3N_turb"),
+    );
+}
