@@ -762,7 +762,11 @@ impl AirDataFilter {
                 let hph = H * self.p * H.transpose();
                 if let Some(scale) = consistent_scale(&nu, &hph, &R) {
                     self.p *= scale;
+                    let tested = innovation.nis;
                     innovation = self.apply_update(&nu, &H, &R, f64::INFINITY, true);
+                    // The NIS the gate rejected, not the one the inflation made consistent:
+                    // the evidence the consistency test needs.
+                    innovation.nis = tested;
                     self.nav_rejections_in_a_row = 0;
                 }
             }

@@ -115,7 +115,8 @@ const GATE_CHI2_POSITION_ONLY: f64 = 21.11;
 /// The record of one measurement update (PX4's aid-source record).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Innovation {
-    /// Normalised innovation squared nu' S^-1 nu.
+    /// Normalised innovation squared nu' S^-1 nu (of Filter 2's inflated updates, the one
+    /// before the inflation, which the gate rejected).
     pub nis: f64,
     /// Its degrees of freedom (the innovation's dimension): the NIS of a consistent
     /// filter is chi-square with `dof` degrees of freedom.
