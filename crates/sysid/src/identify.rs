@@ -782,19 +782,26 @@ pub fn identify_axis(
         .collect();
     trim_names.extend(axis.states().iter().map(|s| (*s).to_owned()));
     trim_names.extend(inputs.iter().map(|s| (*s).to_owned()));
-    let trim: Vec<(String, f64)> = trim_names.into_iter().zip(trim_sum).collect();
-    let trim_of = |name: &str| {
+    let mut trim: Vec<(String, f64)> = trim_names.into_iter().zip(trim_sum).collect();
+    let trim_of = |trim: &[(String, f64)], name: &str| {
         trim.iter()
             .find(|(n, _)| n == name)
             .map_or(0.0, |(_, v)| *v)
     };
     let (theta0, phi0) = match axis {
-        Axis::Longitudinal => (trim_of("theta_rad"), 0.0),
+        Axis::Longitudinal => (trim_of(&trim, "theta_rad"), 0.0),
         Axis::Lateral => (
             flights_theta_hint(flights).unwrap_or(0.0),
-            trim_of("phi_rad"),
+            trim_of(&trim, "phi_rad"),
         ),
     };
+    // The lateral model's fixed gravity and kinematic entries hold this pitch: the trim keeps
+    // it, so that validation and estimation take the same (a model file of both axes keeps
+    // the longitudinal axis's, from its trim window).
+    if axis == Axis::Lateral {
+        trim.push(("theta_rad".to_owned(), theta0));
+    }
+    let trim_of = |name: &str| trim_of(&trim, name);
     let (mut structure, mut a_fixed, mut b_fixed) = axis_structure(axis, &inputs, theta0, phi0);
     // Body air velocity at trim from the air data (the lateral trim has no u, w).
     let uvw0 = air_data(&[

@@ -117,6 +117,10 @@ fn check(
     let names: Vec<&str> = without.metrics.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(names, fitted, "{label}: what the vaneless fit is fitted to");
     assert!(
+        without.trim_value("theta_rad").is_some(),
+        "{label}: the trim keeps the pitch the fixed entries hold"
+    );
+    assert!(
         without.warnings.iter().any(|w| w.contains("vane (")),
         "{label}: the output says there is no vane: {:?}",
         without.warnings
