@@ -3,7 +3,7 @@
 //! refuses it with a bad-input exit.
 
 mod common;
-use common::{aerofit, root, stderr, temp_dir};
+use common::{aerofit, convert_dropping, estimate_json, root, stderr, temp_dir};
 
 use std::path::Path;
 
@@ -15,32 +15,18 @@ fn s(p: &Path) -> &str {
 fn issue_19_gps_position_alone_estimates_and_says_so() {
     let dir = temp_dir("gps-position");
     let flight = dir.join("position_only.parquet");
-    let out = aerofit(&[
-        "convert",
-        s(&root().join("flights/us120_v19_turns.parquet")),
-        "-o",
-        s(&flight),
-        "--drop",
+    convert_dropping(
+        &root().join("flights/us120_v19_turns.parquet"),
+        &flight,
         "gps_vn_mps,gps_ve_mps,gps_vd_mps",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    );
     let model = root().join("models/ultrastick120_v19.json");
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        s(&model),
-        s(&flight),
-        "-o",
-        s(&dir.join("est.csv")),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    let (out, e) = estimate_json(&model, &flight, &dir.join("est.csv"));
     assert!(
         stderr(&out).contains("GPS without velocity"),
         "{}",
         stderr(&out)
     );
-    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let fixes = e["gps_fixes"].as_u64().expect("fixes");
     assert!(fixes > 100 && e["gps_position_only_fixes"].as_u64() == Some(fixes));
     // Against the simulator's truth, inside the filter's own bounds.
@@ -75,26 +61,16 @@ fn issue_19_gps_position_alone_estimates_and_says_so() {
 fn issue_19_json_compares_against_the_air_data_columns_there_are() {
     let dir = temp_dir("adc-reference");
     let flight = dir.join("adc.parquet");
-    let out = aerofit(&[
-        "convert",
-        s(&root().join("flights/us120_v19_holdout.parquet")),
-        "-o",
-        s(&flight),
-        "--drop",
+    convert_dropping(
+        &root().join("flights/us120_v19_holdout.parquet"),
+        &flight,
         "truth_airspeed_mps,truth_alpha_rad,truth_beta_rad,beta_rad",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        s(&root().join("models/ultrastick120_v19.json")),
-        s(&flight),
-        "-o",
-        s(&dir.join("est.csv")),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    );
+    let (_, e) = estimate_json(
+        &root().join("models/ultrastick120_v19.json"),
+        &flight,
+        &dir.join("est.csv"),
+    );
     assert_eq!(e["reference"], "air data");
     assert!(e.get("beta_rad").is_none(), "no beta reference: {e}");
     for key in ["airspeed_mps", "alpha_rad"] {

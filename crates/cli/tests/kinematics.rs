@@ -3,7 +3,7 @@
 //! model file says so, and the estimator completes the model the same way.
 
 mod common;
-use common::{aerofit, root, stderr, temp_dir};
+use common::{aerofit, assert_near_trim_limits, estimate_json, root, stderr, temp_dir};
 
 use std::path::Path;
 
@@ -37,27 +37,9 @@ fn issue_17_a_nonlinear_kinematics_model_is_marked_estimates_and_schedules_besid
     // On the holdout (other input shapes), against the simulator's truth: issue 4's limits
     // near trim, and the filter's own 3 sigma.
     let est = dir.join("est.csv");
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        s(&model),
-        s(&root().join("flights/us120_v19_holdout.parquet")),
-        "-o",
-        s(&est),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
-    for (key, limit) in [
-        ("airspeed_mps", 0.5),
-        ("alpha_rad", 0.5f64.to_radians()),
-        ("beta_rad", 1.0f64.to_radians()),
-    ] {
-        let rms = e[key]["rms"].as_f64().expect("rms");
-        let inside = e[key]["inside_3sigma"].as_f64().expect("inside");
-        assert!(rms <= limit, "{key}: RMS {rms} > {limit}");
-        assert!(inside >= 0.99, "{key}: {inside} inside 3 sigma");
-    }
+    let holdout = root().join("flights/us120_v19_holdout.parquet");
+    let (_, e) = estimate_json(&model, &holdout, &est);
+    assert_near_trim_limits(&e);
 
     // A set may mix the two kinds (`--kinematics auto` makes nonlinear models only where the
     // linear fit does not converge): between a thesis-form model and a nonlinear one the
@@ -72,17 +54,7 @@ fn issue_17_a_nonlinear_kinematics_model_is_marked_estimates_and_schedules_besid
         s(&set),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        s(&set),
-        s(&root().join("flights/us120_v19_holdout.parquet")),
-        "-o",
-        s(&est),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let (_, e) = estimate_json(&set, &holdout, &est);
     for (key, limit) in [
         ("airspeed_mps", 0.5),
         ("alpha_rad", 0.5f64.to_radians()),

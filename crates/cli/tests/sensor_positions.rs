@@ -4,7 +4,7 @@
 //! model of the same flight read at the CG; without them it does not.
 
 mod common;
-use common::{aerofit, root, stderr, temp_dir};
+use common::{aerofit, assert_near_trim_limits, estimate_json, root, stderr, temp_dir};
 
 use aerofit_flightlog::{FlightLog, columns as col};
 use std::path::Path;
@@ -203,31 +203,15 @@ fn issue_18_estimate_takes_the_accelerometer_to_the_cg() {
         &flight,
     )
     .expect("written");
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        s(&root().join("models/ultrastick120_v19.json")),
-        s(&flight),
-        "-o",
-        s(&dir.join("est.csv")),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    let (out, e) = estimate_json(
+        &root().join("models/ultrastick120_v19.json"),
+        &flight,
+        &dir.join("est.csv"),
+    );
     assert!(
         stderr(&out).contains("sensor positions (sidecar)"),
         "{}",
         stderr(&out)
     );
-    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
-    for (key, limit) in [
-        ("airspeed_mps", 0.5),
-        ("alpha_rad", 0.5f64.to_radians()),
-        ("beta_rad", 1.0f64.to_radians()),
-    ] {
-        let rms = e[key]["rms"].as_f64().expect("rms");
-        let inside = e[key]["inside_3sigma"].as_f64().expect("inside");
-        eprintln!("{key}: RMS {rms}, inside {inside}");
-        assert!(rms <= limit, "{key}: RMS {rms} > {limit}");
-        assert!(inside >= 0.99, "{key}: {inside} inside 3 sigma");
-    }
+    assert_near_trim_limits(&e);
 }

@@ -3,7 +3,9 @@
 //! and it validates and estimates.
 
 mod common;
-use common::{aerofit, root, stderr, temp_dir};
+use common::{
+    aerofit, assert_near_trim_limits, convert_dropping, estimate_json, root, stderr, temp_dir,
+};
 
 use std::path::Path;
 
@@ -17,15 +19,11 @@ fn issue_18_a_flight_without_a_beta_vane_identifies_validates_and_estimates() {
     let id = dir.join("id_without_beta.parquet");
     let holdout = dir.join("holdout_without_beta.parquet");
     for (from, to) in [("us120_v19_id", &id), ("us120_v19_holdout", &holdout)] {
-        let out = aerofit(&[
-            "convert",
-            s(&root().join(format!("flights/{from}.parquet"))),
-            "-o",
-            s(to),
-            "--drop",
+        convert_dropping(
+            &root().join(format!("flights/{from}.parquet")),
+            to,
             "beta_rad",
-        ]);
-        assert!(out.status.success(), "{}", stderr(&out));
+        );
     }
     // A column the log does not have is refused by name, and nothing is written.
     let bad = dir.join("bad.parquet");
@@ -87,25 +85,6 @@ fn issue_18_a_flight_without_a_beta_vane_identifies_validates_and_estimates() {
     );
 
     // The estimator with it on the holdout (its truth columns): issue 4's limits.
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        s(&model),
-        s(&holdout),
-        "-o",
-        s(&dir.join("est.csv")),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let e: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
-    for (key, limit) in [
-        ("airspeed_mps", 0.5),
-        ("alpha_rad", 0.5f64.to_radians()),
-        ("beta_rad", 1.0f64.to_radians()),
-    ] {
-        let rms = e[key]["rms"].as_f64().expect("rms");
-        let inside = e[key]["inside_3sigma"].as_f64().expect("inside");
-        assert!(rms <= limit, "{key}: RMS {rms} > {limit}");
-        assert!(inside >= 0.99, "{key}: {inside} inside 3 sigma");
-    }
+    let (_, e) = estimate_json(&model, &holdout, &dir.join("est.csv"));
+    assert_near_trim_limits(&e);
 }

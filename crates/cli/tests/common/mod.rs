@@ -28,3 +28,44 @@ pub fn temp_dir(name: &str) -> PathBuf {
 pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
+
+/// `aerofit estimate --model MODEL FLIGHT -o CSV --json`, which must succeed: its output (for
+/// the stderr) and the `--json` report.
+pub fn estimate_json(model: &Path, flight: &Path, csv: &Path) -> (Output, serde_json::Value) {
+    let text = |p: &Path| p.to_str().expect("utf-8 path").to_owned();
+    let out = aerofit(&[
+        "estimate",
+        "--model",
+        &text(model),
+        &text(flight),
+        "-o",
+        &text(csv),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = serde_json::from_slice(&out.stdout).expect("the --json report");
+    (out, report)
+}
+
+/// Issue 4's limits near trim against an `estimate --json` report: RMS V 0.5 m/s, alpha
+/// 0.5 deg, beta 1.0 deg, each inside the filter's 3 sigma 99% of the time or more.
+pub fn assert_near_trim_limits(report: &serde_json::Value) {
+    for (key, limit) in [
+        ("airspeed_mps", 0.5),
+        ("alpha_rad", 0.5f64.to_radians()),
+        ("beta_rad", 1.0f64.to_radians()),
+    ] {
+        let rms = report[key]["rms"].as_f64().expect("rms");
+        let inside = report[key]["inside_3sigma"].as_f64().expect("inside");
+        assert!(rms <= limit, "{key}: RMS {rms} > {limit}");
+        assert!(inside >= 0.99, "{key}: {inside} inside 3 sigma");
+    }
+}
+
+/// `aerofit convert FROM -o TO --drop COLUMNS`, which must succeed: the flight as it would be
+/// without those sensors.
+pub fn convert_dropping(from: &Path, to: &Path, columns: &str) {
+    let text = |p: &Path| p.to_str().expect("utf-8 path").to_owned();
+    let out = aerofit(&["convert", &text(from), "-o", &text(to), "--drop", columns]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
