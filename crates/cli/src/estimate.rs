@@ -494,15 +494,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .with_min_duration(MIN_FLIGHT_S, "estimate");
         check_aircraft_of(chunks.meta(), Some(&args.flight), &aircraft, &args.model)?;
         let positions = crate::sensors::positions_in(chunks.meta(), given.as_ref(), &args.flight)?;
-        match &positions {
-            Some((p, source)) => eprintln!(
-                "sensor positions ({source}): {}",
-                crate::sensors::describe(p)
-            ),
-            None => eprintln!(
-                "sensor positions: none given; every sensor is taken at the centre of gravity"
-            ),
-        }
+        crate::sensors::announce(None, positions.as_ref());
         let chunks = chunks.map(move |chunk| match &positions {
             Some((p, _)) => chunk.and_then(|log| p.corrected_to_cg(&log)),
             None => chunk,

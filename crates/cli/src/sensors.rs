@@ -67,7 +67,7 @@ pub fn to_cg(
             .map_or_else(|| "<log>".to_owned(), |p| p.display().to_string());
         match positions_of(&log, given)? {
             Some((p, source)) => {
-                eprintln!("sensor positions of {name} ({source}): {}", describe(&p));
+                announce(Some(&name), Some(&(p, source)));
                 record.push(json!({
                     "file": name,
                     "source": source,
@@ -80,13 +80,29 @@ pub fn to_cg(
         }
     }
     if record.is_empty() {
-        eprintln!("sensor positions: none given; every sensor is taken at the centre of gravity");
+        announce(None, None);
     }
     Ok((out, Value::Array(record)))
 }
 
+/// Says on stderr where the sensors (of flight `name`, where there are several) were found
+/// and what is done with them, or that none was placed off the CG.
+pub fn announce(name: Option<&str>, found: Option<&(SensorPositions, &str)>) {
+    match (found, name) {
+        (Some((p, source)), Some(name)) => {
+            eprintln!("sensor positions of {name} ({source}): {}", describe(p));
+        }
+        (Some((p, source)), None) => eprintln!("sensor positions ({source}): {}", describe(p)),
+        (None, _) => {
+            eprintln!(
+                "sensor positions: none given; every sensor is taken at the centre of gravity"
+            );
+        }
+    }
+}
+
 /// One line on what the correction does.
-pub fn describe(p: &SensorPositions) -> String {
+fn describe(p: &SensorPositions) -> String {
     let at = |r: Option<[f64; 3]>| {
         r.map_or_else(
             || "at the CG".to_owned(),

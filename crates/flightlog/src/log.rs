@@ -202,14 +202,7 @@ impl FlightLog {
                 column: name.to_string(),
             });
         }
-        if values.len() != self.len() {
-            return Err(FlightLogError::LengthMismatch {
-                file: self.file_label(),
-                column: name.to_string(),
-                expected: self.len(),
-                found: values.len(),
-            });
-        }
+        self.check_length(name, &values)?;
         self.names.push(name.to_string());
         self.columns.push(values);
         Ok(())
@@ -227,14 +220,7 @@ impl FlightLog {
                 names: vec![name.to_owned()],
             });
         };
-        if values.len() != self.len() {
-            return Err(FlightLogError::LengthMismatch {
-                file: self.file_label(),
-                column: name.to_string(),
-                expected: self.len(),
-                found: values.len(),
-            });
-        }
+        self.check_length(name, &values)?;
         self.columns[i] = values;
         Ok(())
     }
@@ -246,6 +232,19 @@ impl FlightLog {
         let i = self.index(name).filter(|&i| i > 0)?;
         self.names.remove(i);
         Some(self.columns.remove(i))
+    }
+
+    /// [`FlightLogError::LengthMismatch`] unless `values` is as long as the time base.
+    fn check_length(&self, name: &str, values: &[f64]) -> Result<(), FlightLogError> {
+        if values.len() == self.len() {
+            return Ok(());
+        }
+        Err(FlightLogError::LengthMismatch {
+            file: self.file_label(),
+            column: name.to_string(),
+            expected: self.len(),
+            found: values.len(),
+        })
     }
 
     fn index(&self, name: &str) -> Option<usize> {

@@ -14,7 +14,7 @@
 
 use aerofit_core::{Euler, c_body_ned};
 use aerofit_flightlog::{FlightLog, FlightLogError, Resample, columns as col};
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// The columns the reconstruction needs.
 pub const NEEDED: &[&str] = &[
@@ -84,22 +84,27 @@ impl GpsAirData {
     }
 }
 
-/// `log` with `airspeed_mps`, `alpha_rad` and `beta_rad` reconstructed from its GPS velocity
-/// and attitude, and what was found.
+/// Each sample's C_body_ned and GPS velocity [m/s, NED].
+pub(crate) type BodyFrames = (Vec<Matrix3<f64>>, Vec<Vector3<f64>>);
+
+/// Every sample's C_body_ned (from the attitude) and GPS velocity [m/s, NED] (linearly
+/// between its fixes); `None` where the log lacks one of the [`NEEDED`] columns.
 ///
 /// # Errors
-/// A missing GPS velocity or attitude column (named all at once), a GPS column that cannot
-/// be resampled.
-pub fn with_air_data_from_gps(log: &FlightLog) -> Result<(FlightLog, GpsAirData), FlightLogError> {
-    log.require(NEEDED)?;
+/// A GPS velocity that cannot be resampled.
+pub(crate) fn attitude_and_gps_velocity(
+    log: &FlightLog,
+) -> Result<Option<BodyFrames>, FlightLogError> {
+    if !NEEDED.iter().all(|c| log.has(c)) {
+        return Ok(None);
+    }
     let v_ned: Vec<Vec<f64>> = [col::GPS_VN, col::GPS_VE, col::GPS_VD]
         .iter()
         .map(|c| log.resample(c, Resample::Linear))
         .collect::<Result<_, _>>()?;
     let attitude = |name| log.column(name).unwrap_or_default();
     let (phi, theta, psi) = (attitude(col::PHI), attitude(col::THETA), attitude(col::PSI));
-    let n = log.len();
-    let c: Vec<_> = (0..n)
+    let c = (0..log.len())
         .map(|k| {
             c_body_ned(&Euler {
                 phi_rad: phi[k],
@@ -108,7 +113,23 @@ pub fn with_air_data_from_gps(log: &FlightLog) -> Result<(FlightLog, GpsAirData)
             })
         })
         .collect();
-    let ground = |k: usize| Vector3::new(v_ned[0][k], v_ned[1][k], v_ned[2][k]);
+    let v = (0..log.len())
+        .map(|k| Vector3::new(v_ned[0][k], v_ned[1][k], v_ned[2][k]))
+        .collect();
+    Ok(Some((c, v)))
+}
+
+/// `log` with `airspeed_mps`, `alpha_rad` and `beta_rad` reconstructed from its GPS velocity
+/// and attitude, and what was found.
+///
+/// # Errors
+/// A missing GPS velocity or attitude column (named all at once), a GPS column that cannot
+/// be resampled.
+pub fn with_air_data_from_gps(log: &FlightLog) -> Result<(FlightLog, GpsAirData), FlightLogError> {
+    log.require(NEEDED)?;
+    let (c, v_ned) = attitude_and_gps_velocity(log)?.unwrap_or_default();
+    let n = log.len();
+    let ground = |k: usize| v_ned[k];
     // Sideslip balance: [C (v - w)]_y = 0, i.e. C[1,0] w_n + C[1,1] w_e = [C v]_y.
     let (mut normal, mut rhs) = (Matrix2::zeros(), Vector2::zeros());
     for (k, c_k) in c.iter().enumerate() {

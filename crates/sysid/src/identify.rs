@@ -295,7 +295,7 @@ pub(crate) fn air_data(v_alpha_beta: &[f64; 3]) -> AirData {
     }
 }
 
-fn mean_over(x: &[f64], w: Window) -> f64 {
+pub(crate) fn mean_over(x: &[f64], w: Window) -> f64 {
     x[w.start..w.end].iter().sum::<f64>() / (w.end - w.start) as f64
 }
 
@@ -590,8 +590,11 @@ pub fn identify_axis(
     observer: &mut dyn Observer,
 ) -> Result<AxisFit, IdentifyError> {
     // A flight without air data gets them from GPS and attitude ([`crate::gps_air_data`]).
-    let (flights, air_data_notes) = with_air_data(flights)?;
-    let flights = flights.as_slice();
+    let reconstructed = with_air_data(flights)?;
+    let (flights, air_data_notes) = match &reconstructed {
+        Some((logs, notes)) => (logs.as_slice(), notes.as_slice()),
+        None => (flights, &[][..]),
+    };
     // Without a vane on some flight, its states are not measured on any: the lateral axis
     // is fitted to p, r, phi and a_y, the longitudinal to V, q, theta, a_x, a_z (issue 18).
     let unmeasured = unmeasured_states(axis, flights);
@@ -1011,7 +1014,7 @@ pub fn identify_axis(
         .collect();
     let (correlation, mut warnings) = correlations(&oe, structure.n_shared());
     warnings.extend(vaneless_note);
-    warnings.extend(air_data_notes);
+    warnings.extend(air_data_notes.iter().cloned());
     if let crate::StopReason::Stalled { step_over_std } = oe.stop_reason {
         warnings.push(format!(
             "converged because the cost stopped improving ({} steps in a row under {} in log-likelihood), though a Gauss-Newton step would still move a parameter by {step_over_std:.2} standard errors: the cost is flat along the correlated directions named here",
@@ -1054,11 +1057,19 @@ pub fn identify_axis(
     })
 }
 
+/// Flights with their air data reconstructed, and a note for each flight that needed it.
+pub(crate) type Reconstructed = (Vec<FlightLog>, Vec<String>);
+
 /// `flights` with air data reconstructed from GPS and attitude where a flight has no
-/// airspeed ([`crate::gps_air_data`]), and a note for each such flight.
-pub(crate) fn with_air_data(
-    flights: &[FlightLog],
-) -> Result<(Vec<FlightLog>, Vec<String>), IdentifyError> {
+/// airspeed ([`crate::gps_air_data`]), and a note for each such flight; `None` (and no copy)
+/// where every flight has its air data.
+pub(crate) fn with_air_data(flights: &[FlightLog]) -> Result<Option<Reconstructed>, IdentifyError> {
+    if flights
+        .iter()
+        .all(|log| log.has(aerofit_flightlog::columns::AIRSPEED))
+    {
+        return Ok(None);
+    }
     let mut notes = Vec::new();
     let out = flights
         .iter()
@@ -1071,7 +1082,7 @@ pub(crate) fn with_air_data(
             Ok(with)
         })
         .collect::<Result<Vec<_>, IdentifyError>>()?;
-    Ok((out, notes))
+    Ok(Some((out, notes)))
 }
 
 /// A state the flight does not measure, reconstructed from the specific force that carries

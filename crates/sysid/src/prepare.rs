@@ -174,37 +174,22 @@ pub fn flight_path_alpha(
     log: &FlightLog,
     airspeed_mps: &[f64],
 ) -> Result<Vec<f64>, FlightLogError> {
-    let n = log.len();
-    let theta = log.column(col::THETA).unwrap_or_default();
-    let resampled = |name: &str| -> Result<Option<Vec<f64>>, FlightLogError> {
-        if log.has(name) {
-            log.resample(name, Resample::Linear).map(Some)
-        } else {
-            Ok(None)
-        }
-    };
-    let v_down = resampled(col::GPS_VD)?;
-    let (v_north, v_east) = (resampled(col::GPS_VN)?, resampled(col::GPS_VE)?);
-    if let (Some(vn), Some(ve), Some(vd), Some(phi), Some(psi)) = (
-        &v_north,
-        &v_east,
-        &v_down,
-        log.column(col::PHI),
-        log.column(col::PSI),
-    ) {
-        return Ok((0..n)
-            .map(|k| {
-                let c_body_ned = aerofit_core::c_body_ned(&aerofit_core::Euler {
-                    phi_rad: phi[k],
-                    theta_rad: theta[k],
-                    psi_rad: psi[k],
-                });
-                let v_body = c_body_ned * nalgebra::Vector3::new(vn[k], ve[k], vd[k]);
+    if let Some((c, v_ned)) = crate::gps_air_data::attitude_and_gps_velocity(log)? {
+        return Ok(c
+            .iter()
+            .zip(&v_ned)
+            .map(|(c_body_ned, v)| {
+                let v_body = c_body_ned * v;
                 v_body.z.atan2(v_body.x)
             })
             .collect());
     }
-    let v_down = v_down.unwrap_or_else(|| vec![0.0; n]);
+    let theta = log.column(col::THETA).unwrap_or_default();
+    let v_down = if log.has(col::GPS_VD) {
+        log.resample(col::GPS_VD, Resample::Linear)?
+    } else {
+        vec![0.0; log.len()]
+    };
     Ok(theta
         .iter()
         .zip(&v_down)

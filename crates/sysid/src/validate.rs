@@ -3,7 +3,7 @@
 use crate::delay::delayed;
 use crate::identify::{
     IdentifyConfig, air_data, extra_output_columns, extra_outputs, file_name, flights_theta_hint,
-    held_bias_row, maneuver_windows, smoothed_signals,
+    held_bias_row, maneuver_windows, mean_over, smoothed_signals,
 };
 use crate::inputs::interval_value;
 use crate::kinematics::{
@@ -78,8 +78,8 @@ pub fn validate_axis_traces(
     initial_state: InitialState,
 ) -> Result<Validation, IdentifyError> {
     // A flight without air data gets them from GPS and attitude, as in identification.
-    let (logs, _) = crate::identify::with_air_data(std::slice::from_ref(log))?;
-    let log = &logs[0];
+    let reconstructed = crate::identify::with_air_data(std::slice::from_ref(log))?;
+    let log = reconstructed.as_ref().map_or(log, |(logs, _)| &logs[0]);
     let (raw, signals, treatments) = smoothed_signals(axis, log, cfg)?;
     let windows = maneuver_windows(&raw, cfg);
     let axis_key = axis.key();
@@ -161,10 +161,7 @@ pub fn validate_axis_traces(
         .iter()
         .zip(&extra_outputs)
         .map(|(a, e)| match e.row {
-            Some(_) => {
-                a[reference.start..reference.end].iter().sum::<f64>()
-                    / (reference.end - reference.start).max(1) as f64
-            }
+            Some(_) => mean_over(a, reference),
             None => trim(&e.name),
         })
         .collect();
