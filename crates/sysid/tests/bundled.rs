@@ -1,32 +1,15 @@
 //! Identification on the bundled simulator flights against the simulator's own
 //! linearisation, and validation on the holdouts.
 
+mod common;
+use common::{bundled as flight, level_flight_linearisation};
+
 use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
 use aerofit_model::Axis;
 use aerofit_sysid::{IdentifyConfig, Silent, identify_axis, validate_axis};
-use std::path::PathBuf;
-
-fn flight(name: &str) -> aerofit_flightlog::FlightLog {
-    let path = aerofit_testkit::bundled_flights_dir().join(name);
-    let mut log = aerofit_flightlog::read(&path).unwrap_or_else(|e| panic!("{e}"));
-    log.set_source(PathBuf::from(name));
-    log
-}
 
 fn check(aircraft: &str, v: f64, id: &str, holdout: &str) {
-    let airframe = airframes::by_name(aircraft).expect("airframe");
-    let h = airframe.default_altitude_m;
-    let point = trim(
-        &airframe,
-        &TrimSpec {
-            airspeed_mps: v,
-            bank_rad: 0.0,
-            gamma_rad: 0.0,
-            altitude_m: h,
-        },
-    )
-    .expect("trims");
-    let truth = linear_model(&airframe, &point);
+    let truth = level_flight_linearisation(aircraft, v);
     let cfg = IdentifyConfig::default();
     let id_log = flight(id);
     let hold_log = flight(holdout);

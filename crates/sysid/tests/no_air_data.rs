@@ -2,15 +2,11 @@
 //! deleted), from GPS velocity and attitude less a steady wind, against the same flight's
 //! identification with its air data, on the holdouts' Theil U.
 
+mod common;
+use common::{bundled, jsbsim};
+
 use aerofit_model::Axis;
 use aerofit_sysid::{AxisFit, IdentifyConfig, Silent, identify_axes, validate_axis};
-use std::path::PathBuf;
-
-fn read(path: PathBuf, name: &str) -> aerofit_flightlog::FlightLog {
-    let mut log = aerofit_flightlog::read(&path).unwrap_or_else(|e| panic!("{e}"));
-    log.set_source(PathBuf::from(name));
-    log
-}
 
 fn without_air_data(log: &aerofit_flightlog::FlightLog) -> aerofit_flightlog::FlightLog {
     use aerofit_flightlog::columns::{AIRSPEED, ALPHA, BETA};
@@ -74,16 +70,15 @@ fn check(id: &aerofit_flightlog::FlightLog, holdout: &aerofit_flightlog::FlightL
 
 #[test]
 fn our_ultra_stick_identifies_without_air_data_in_calm_air() {
-    let dir = aerofit_testkit::bundled_flights_dir();
     check(
-        &read(dir.join("us120_v19_id.parquet"), "us120_v19_id"),
-        &read(dir.join("us120_v19_holdout.parquet"), "us120_v19_holdout"),
+        &bundled("us120_v19_id.parquet"),
+        &bundled("us120_v19_holdout.parquet"),
     );
 }
 
 #[test]
 fn jsbsim_cessna_identifies_without_air_data_in_calm_air_and_in_a_steady_wind() {
-    let flight = |name: &str| read(aerofit_testkit::jsbsim_flight(name), name);
+    let flight = jsbsim;
     let holdout = flight("c172p_v50_holdout");
     check(&flight("c172p_v45_all"), &holdout);
     let note = check(&flight("c172p_v50_mixed_wind5N"), &holdout);
@@ -94,7 +89,7 @@ fn jsbsim_cessna_identifies_without_air_data_in_calm_air_and_in_a_steady_wind() 
 /// made with air data predict the longitudinal outputs with Theil U 0.25-0.50 already).
 #[test]
 fn jsbsim_ultra_sticks_identify_without_air_data() {
-    let flight = |name: &str| read(aerofit_testkit::jsbsim_flight(name), name);
+    let flight = jsbsim;
     check(
         &flight("us120_v18_all"),
         &flight("us120_v18_mixed_wind3S_turb"),

@@ -3,23 +3,11 @@
 //! unmeasured; V, a_x, a_z carrying them) against the same flights' fits with the vanes, on
 //! our own flights and on the JSBSim ones.
 
+mod common;
+use common::{bundled, jsbsim, level_flight_linearisation};
+
 use aerofit_model::Axis;
 use aerofit_sysid::{AxisFit, IdentifyConfig, Silent, identify_axes, validate_axis};
-use std::path::PathBuf;
-
-fn bundled(name: &str) -> aerofit_flightlog::FlightLog {
-    let path = aerofit_testkit::bundled_flights_dir().join(name);
-    let mut log = aerofit_flightlog::read(&path).unwrap_or_else(|e| panic!("{e}"));
-    log.set_source(PathBuf::from(name));
-    log
-}
-
-fn jsbsim(name: &str) -> aerofit_flightlog::FlightLog {
-    let mut log = aerofit_flightlog::read(&aerofit_testkit::jsbsim_flight(name))
-        .unwrap_or_else(|e| panic!("{e}"));
-    log.set_source(PathBuf::from(name));
-    log
-}
 
 /// The flight without its vanes: beta, and alpha too.
 fn without_vanes(log: &aerofit_flightlog::FlightLog) -> aerofit_flightlog::FlightLog {
@@ -180,19 +168,7 @@ fn check(
 /// criterion for the fits with the vane).
 fn check_truth(fit: &AxisFit, aircraft: &str, v_mps: f64) {
     let axis = fit.axis;
-    use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
-    let airframe = airframes::by_name(aircraft).expect("airframe");
-    let point = trim(
-        &airframe,
-        &TrimSpec {
-            airspeed_mps: v_mps,
-            bank_rad: 0.0,
-            gamma_rad: 0.0,
-            altitude_m: airframe.default_altitude_m,
-        },
-    )
-    .expect("trims");
-    let truth = linear_model(&airframe, &point);
+    let truth = level_flight_linearisation(aircraft, v_mps);
     let t = truth.axis(axis).expect("truth axis");
     let (a_true, b_true) = (t.a_matrix(), t.b_matrix());
     let s = &fit.structure;
