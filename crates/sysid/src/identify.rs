@@ -3,7 +3,7 @@
 use crate::delay::{DelayChoice, DelayData, DelayEstimate, DelayStatus, continued, fit_delays};
 use crate::inputs::{HoldChoice, InputTreatment, SmoothingChoice, interval_value, treat_inputs};
 use crate::kinematics::{
-    KinematicTrim, Kinematics, forcing, forcing_names, with_forcing, with_forcing_gains,
+    KinematicTrim, Kinematics, apply_forcing, forcing, forcing_names, with_forcing_gains,
 };
 use crate::prepare::{
     AxisSignals, MIN_QUIET_S, SegmentConfig, Window, auto_trim_window, axis_signals, median_dt,
@@ -860,11 +860,10 @@ pub fn identify_axis(
                 "no alpha vane ({} has no {vane}): u and w are not measured; the longitudinal axis is fitted to {}, and the trim alpha is the still-air one from {}",
                 without.join(", "),
                 measured.join(", "),
-                if flights.iter().all(|log| {
-                    [col::GPS_VN, col::GPS_VE, col::GPS_VD, col::PSI]
-                        .iter()
-                        .all(|c| log.has(c))
-                }) {
+                if flights
+                    .iter()
+                    .all(|log| { crate::gps_air_data::NEEDED.iter().all(|c| log.has(c)) })
+                {
                     "the GPS velocity in body axes"
                 } else {
                     "theta - gamma, or theta where a flight has no GPS velocity (level flight assumed)"
@@ -917,15 +916,7 @@ pub fn identify_axis(
             })
             .collect();
         for (man, &(f, w)) in maneuvers.iter_mut().zip(&maneuver_spans) {
-            let fo = &forcings[f];
-            man.u = with_forcing(&man.u, fo, w.start);
-            for (q, e) in structure.extra_outputs.iter().enumerate() {
-                for k in 0..man.z.nrows() {
-                    if let Some(row) = e.row {
-                        man.z[(k, n + q)] += fo[w.start + k][row];
-                    }
-                }
-            }
+            apply_forcing(man, &structure.extra_outputs, n, &forcings[f], w.start);
         }
         fit_structure.inputs.extend(forcing_names(axis));
         b_fixed = with_forcing_gains(&b_fixed);

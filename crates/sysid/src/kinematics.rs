@@ -129,6 +129,28 @@ pub fn forcing(
         .collect()
 }
 
+/// Puts the forcing `fo` into maneuver `man` (rows from sample `start` of the flight): its
+/// inputs get the four pseudo-inputs ([`with_forcing`]), and each extra output that measures
+/// a state-equation row (an accelerometer, which the model predicts through that row) has
+/// the row's forcing added to its measurement, of `n` states: specific force excludes
+/// gravity and the kinematic terms, a = x_dot_row - f_row + the linear offsets.
+pub(crate) fn apply_forcing(
+    man: &mut crate::Maneuver,
+    extra_outputs: &[crate::ExtraOutput],
+    n: usize,
+    fo: &[[f64; 4]],
+    start: usize,
+) {
+    man.u = with_forcing(&man.u, fo, start);
+    for (q, e) in extra_outputs.iter().enumerate() {
+        if let Some(row) = e.row {
+            for k in 0..man.z.nrows() {
+                man.z[(k, n + q)] += fo[start + k][row];
+            }
+        }
+    }
+}
+
 /// A maneuver's inputs `u` (rows from sample `start` of the flight) with the forcing `fo`
 /// appended as four pseudo-inputs, each taken over its interval at the mean of its ends (it
 /// is made of continuously sampled attitude, rates and air data).

@@ -7,7 +7,7 @@ use crate::identify::{
 };
 use crate::inputs::interval_value;
 use crate::kinematics::{
-    KinematicTrim, Kinematics, forcing, forcing_names, with_forcing, with_forcing_gains,
+    KinematicTrim, Kinematics, apply_forcing, forcing, forcing_names, with_forcing_gains,
 };
 use crate::prepare::median_dt;
 use crate::stats::{OutputMetrics, output_metrics};
@@ -131,8 +131,8 @@ pub fn validate_axis_traces(
                 .collect()
         })
         .collect();
-    // A state the flight does not measure (v without a beta vane) is seen through the
-    // specific force that carries it, as in identification.
+    // A state the flight does not measure (v without a beta vane, u and w without an alpha
+    // vane) is seen through the outputs that carry it, as in identification.
     let trim = |name: &str| trim_of(name).unwrap_or(0.0);
     let theta0 = trim_of("theta_rad")
         .or_else(|| flights_theta_hint(std::slice::from_ref(log)))
@@ -199,14 +199,7 @@ pub fn validate_axis_traces(
         };
         let fo = forcing(axis, log, &signals, &kin);
         for (man, w) in maneuvers.iter_mut().zip(&windows) {
-            man.u = with_forcing(&man.u, &fo, w.start);
-            for (q, e) in extra_outputs.iter().enumerate() {
-                for k in 0..man.z.nrows() {
-                    if let Some(row) = e.row {
-                        man.z[(k, n + q)] += fo[w.start + k][row];
-                    }
-                }
-            }
+            apply_forcing(man, &extra_outputs, n, &fo, w.start);
         }
         inputs.extend(forcing_names(axis));
         b = with_forcing_gains(&b);
