@@ -102,6 +102,26 @@ pub fn identify_axes(
     cfg: &IdentifyConfig,
     observer_for: &mut dyn FnMut(Axis) -> Box<dyn Observer>,
 ) -> Result<Vec<AxisFit>, IdentifyError> {
+    // Air data reconstructed from GPS once for every axis (and any refit), not per axis.
+    let reconstructed = crate::identify::with_air_data(flights)?;
+    let (flights, air_data_notes) = match &reconstructed {
+        Some((logs, notes)) => (logs.as_slice(), notes.as_slice()),
+        None => (flights, &[][..]),
+    };
+    let mut fits = fit_axes(flights, axes, cfg, observer_for)?;
+    for fit in &mut fits {
+        fit.warnings.splice(0..0, air_data_notes.iter().cloned());
+    }
+    Ok(fits)
+}
+
+/// [`identify_axes`] on flights with their air data.
+fn fit_axes(
+    flights: &[FlightLog],
+    axes: &[Axis],
+    cfg: &IdentifyConfig,
+    observer_for: &mut dyn FnMut(Axis) -> Box<dyn Observer>,
+) -> Result<Vec<AxisFit>, IdentifyError> {
     let mut fit_all = |cfg: &IdentifyConfig| {
         axes.iter()
             .map(|&axis| {

@@ -9,8 +9,22 @@ use aerofit_model::Axis;
 /// cos(beta) from the air data; lateral z = [v, p, r, phi], v = V sin(beta). A lateral axis
 /// without a sideslip vane needs the lateral accelerometer instead: v is then not measured,
 /// and a_y carries it ([`AxisSignals::unmeasured`]); a longitudinal axis without an alpha
-/// vane needs a_x and a_z, and u, w are seen through them and the airspeed.
+/// vane needs a_x and a_z, and u, w are seen through them and the airspeed. One without air
+/// data at all needs the GPS velocity and the attitude they are reconstructed from.
 pub fn required_columns(axis: Axis, log: &FlightLog) -> Vec<&'static str> {
+    // Without air data at all, they come from GPS velocity and attitude
+    // ([`crate::gps_air_data`]): those columns stand in for the air data and the vanes.
+    if !log.has(col::AIRSPEED) {
+        let mut c: Vec<&'static str> = match axis {
+            Axis::Longitudinal => vec![col::ELEVATOR, col::GYRO_Y],
+            Axis::Lateral => vec![col::AILERON, col::RUDDER, col::GYRO_X, col::GYRO_Z],
+        };
+        c.extend(crate::gps_air_data::NEEDED);
+        if axis == Axis::Longitudinal {
+            c.extend(propulsion_input(log));
+        }
+        return c;
+    }
     match axis {
         Axis::Longitudinal => {
             let mut c = vec![col::ELEVATOR, col::AIRSPEED, col::GYRO_Y, col::THETA];
