@@ -2,7 +2,10 @@
 //! 50 Hz flight, and the single filter for comparison. Target: >= 2000x real time on one
 //! core, i.e. <= 0.15 s per run. Run `cargo bench -p aerofit-airdata -- --quick`.
 
-use aerofit_airdata::{Architecture, EstimatorConfig, ModelDynamics, ModelSchedule, run_estimator};
+use aerofit_airdata::{
+    AirMass, AirMassConfig, Architecture, EstimatorConfig, ModelDynamics, ModelSchedule,
+    run_estimator,
+};
 use aerofit_flightsim::{
     ManeuverKind, Scenario, TrimSpec, airframes, linear_model, simulate, trim,
 };
@@ -23,12 +26,20 @@ fn bench_estimate(c: &mut Criterion) {
     let (dynamics, columns) = ModelDynamics::from_model(&model, "us120").expect("model");
     let schedule = ModelSchedule::single(dynamics, columns);
     let mut group = c.benchmark_group("estimate_300s_50hz");
-    for architecture in [Architecture::Cascaded, Architecture::Single] {
+    // The cascade as it runs by default (calm air, one Filter 2), the cascade with the air
+    // found from the data (three modes of Filter 2), and the single filter.
+    let estimated = AirMass::Estimated(AirMassConfig::default());
+    for (name, architecture, air_mass) in [
+        ("cascaded", Architecture::Cascaded, AirMass::default()),
+        ("cascaded_air_estimated", Architecture::Cascaded, estimated),
+        ("single", Architecture::Single, AirMass::default()),
+    ] {
         let cfg = EstimatorConfig {
             architecture,
+            air_mass,
             ..EstimatorConfig::default()
         };
-        group.bench_function(architecture.name(), |b| {
+        group.bench_function(name, |b| {
             b.iter(|| {
                 let mut last = 0.0;
                 let summary = run_estimator(&flight, &schedule, &cfg, |row| {

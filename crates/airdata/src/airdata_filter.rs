@@ -723,6 +723,43 @@ impl AirDataFilter {
     /// innovation is as likely as its degrees of freedom say, `nu' (l H P H' + R)^-1 nu = 6`,
     /// and the update is applied ([`Innovation::inflated`] says so).
     pub fn update_nav(&mut self, nav: &NavMeasurement) -> Innovation {
+        let (nu, H, R) = self.nav_innovation(nav);
+        self.f1_att_cov = nav.cov.fixed_view::<3, 3>(3, 3).into_owned();
+        let share = self.tuning.filter1_attitude_correlated_share;
+        if share > 0.0 {
+            self.cap_correlated_attitude(share);
+        }
+        let mut innovation = self.apply_update(&nu, &H, &R, self.tuning.gate_chi2, false);
+        if innovation.accepted {
+            self.nav_rejections_in_a_row = 0;
+        } else {
+            self.nav_rejections_in_a_row += 1;
+            if self.nav_rejections_in_a_row >= self.tuning.recover_after_rejections {
+                let hph = H * self.p * H.transpose();
+                if let Some(scale) = consistent_scale(&nu, &hph, &R) {
+                    self.p *= scale;
+                    let tested = innovation.nis;
+                    innovation = self.apply_update(&nu, &H, &R, f64::INFINITY, true);
+                    // The NIS the gate rejected, not the one the inflation made consistent:
+                    // the evidence the consistency test needs.
+                    innovation.nis = tested;
+                    self.nav_rejections_in_a_row = 0;
+                }
+            }
+        }
+        innovation
+    }
+
+    /// The velocity-and-attitude innovation `nu`, its Jacobian `H` (4.23) and its noise `R`
+    /// (4.18), as [`AirDataFilter::update_nav`] takes them.
+    fn nav_innovation(
+        &self,
+        nav: &NavMeasurement,
+    ) -> (
+        SVector<f64, 6>,
+        SMatrix<f64, 6, { ix::N }>,
+        SMatrix<f64, 6, 6>,
+    ) {
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
         let v_ned_air = c * self.v_body_mps;
         let mut nu = SVector::<f64, 6>::zeros();
@@ -749,29 +786,40 @@ impl AirDataFilter {
         let mut R = 0.5 * (cov + cov.transpose()) * (1.0 - share);
         let mut vv = R.fixed_view_mut::<3, 3>(0, 0);
         vv += cov.fixed_view::<3, 3>(0, 0) * share;
-        self.f1_att_cov = cov.fixed_view::<3, 3>(3, 3).into_owned();
-        if share > 0.0 {
-            self.cap_correlated_attitude(share);
-        }
-        let mut innovation = self.apply_update(&nu, &H, &R, self.tuning.gate_chi2, false);
-        if innovation.accepted {
-            self.nav_rejections_in_a_row = 0;
-        } else {
-            self.nav_rejections_in_a_row += 1;
-            if self.nav_rejections_in_a_row >= self.tuning.recover_after_rejections {
-                let hph = H * self.p * H.transpose();
-                if let Some(scale) = consistent_scale(&nu, &hph, &R) {
-                    self.p *= scale;
-                    let tested = innovation.nis;
-                    innovation = self.apply_update(&nu, &H, &R, f64::INFINITY, true);
-                    // The NIS the gate rejected, not the one the inflation made consistent:
-                    // the evidence the consistency test needs.
-                    innovation.nis = tested;
-                    self.nav_rejections_in_a_row = 0;
-                }
-            }
-        }
-        innovation
+        (nu, H, R)
+    }
+
+    /// What this filter predicts of Filter 1's next velocity, attitude and specific force,
+    /// before any update on them: the innovation `nu` (velocity, attitude, specific force)
+    /// and its covariance `S = H P H' + R`, R with Filter 1's correlation between the
+    /// specific force's error and the others' (the likelihood of the measurement under this
+    /// filter's tuning, for [`crate::AirMassModes`]; whether the tuning then updates on the
+    /// specific force or not).
+    pub fn nav_prediction(
+        &self,
+        model: &ModelDynamics,
+        nav: &NavMeasurement,
+        u: &Inputs,
+    ) -> (SVector<f64, 9>, SMatrix<f64, 9, 9>) {
+        let (nu_nav, h_nav, r_nav) = self.nav_innovation(nav);
+        let (nu_force, h_force, r_force) = self.force_innovation(model, nav, u);
+        let mut nu = SVector::<f64, 9>::zeros();
+        nu.fixed_rows_mut::<6>(0).copy_from(&nu_nav);
+        nu.fixed_rows_mut::<3>(6).copy_from(&nu_force);
+        let mut H = SMatrix::<f64, 9, { ix::N }>::zeros();
+        H.fixed_rows_mut::<6>(0).copy_from(&h_nav);
+        H.fixed_rows_mut::<3>(6).copy_from(&h_force);
+        let mut R = SMatrix::<f64, 9, 9>::zeros();
+        R.fixed_view_mut::<6, 6>(0, 0).copy_from(&r_nav);
+        R.fixed_view_mut::<3, 3>(6, 6).copy_from(&r_force);
+        // The cross terms: the velocity's whole, the attitude's scaled as its own R is.
+        let mut cross = nav.cov.fixed_view::<6, 3>(0, 6).into_owned();
+        let share = self.tuning.filter1_attitude_correlated_share;
+        let mut att = cross.fixed_rows_mut::<3>(3);
+        att *= (1.0 - share).sqrt();
+        R.fixed_view_mut::<6, 3>(0, 6).copy_from(&cross);
+        R.fixed_view_mut::<3, 6>(6, 0).copy_from(&cross.transpose());
+        (nu, H * self.p * H.transpose() + R)
     }
 
     /// When Filter 1's attitude variance about an NED axis has fallen to a quarter of what it
@@ -822,6 +870,18 @@ impl AirDataFilter {
         nav: &NavMeasurement,
         u: &Inputs,
     ) -> Innovation {
+        let (nu, H, R) = self.force_innovation(model, nav, u);
+        self.apply_update(&nu, &H, &R, self.tuning.gate_chi2_force, false)
+    }
+
+    /// The specific-force innovation, its Jacobian and its noise, as
+    /// [`AirDataFilter::update_specific_force`] takes them.
+    fn force_innovation(
+        &self,
+        model: &ModelDynamics,
+        nav: &NavMeasurement,
+        u: &Inputs,
+    ) -> (Vector3<f64>, SMatrix<f64, 3, { ix::N }>, Matrix3<f64>) {
         let f_pred = model.specific_force(
             &self.v_body_mps,
             &self.omega_radps,
@@ -843,7 +903,7 @@ impl AirDataFilter {
             + Matrix3::from_diagonal(
                 &Vector3::from(self.tuning.specific_force_model_std_mps2).map(|s| s * s),
             );
-        self.apply_update(&nu, &H, &R, self.tuning.gate_chi2_force, false)
+        (nu, H, R)
     }
 
     /// Gated Joseph-form update with innovation `nu`, Jacobian `H`, noise `R`, then the
@@ -911,6 +971,54 @@ impl AirDataFilter {
         &self.p
     }
 
+    /// Restarts from `donor`'s state and covariance, keeping this filter's tuning: where a
+    /// mode of [`crate::AirMassModes`] has broken down. The states this tuning leaves out
+    /// take no part: the donor's gust is folded into the pseudo-wind (the air mass's
+    /// velocity, which is what is measured, is kept) and its pitch-moment mean into `M_b`,
+    /// with `P <- T P T'` for that change of variables and the left-out rows and columns
+    /// zeroed.
+    pub(crate) fn restart_from(&mut self, donor: &Self) {
+        self.v_body_mps = donor.v_body_mps;
+        self.omega_radps = donor.omega_radps;
+        self.quat_ned_body = donor.quat_ned_body;
+        self.wind_ned_mps = donor.wind_ned_mps;
+        self.att_corr_rad = donor.att_corr_rad;
+        self.aero_bias = donor.aero_bias;
+        self.gust_ne_mps = donor.gust_ne_mps;
+        self.pitch_moment_mean_radps2 = donor.pitch_moment_mean_radps2;
+        self.p = donor.p;
+        self.nav_rejections_in_a_row = 0;
+        let mut fold = ErrorCovariance::identity();
+        let mut left_out = [false; ix::N];
+        if self.tuning.wind_gust_ne.std == 0.0 {
+            for k in 0..2 {
+                fold[(ix::WIND + k, ix::GUST + k)] = 1.0;
+                left_out[ix::GUST + k] = true;
+            }
+            self.wind_ned_mps.x += self.gust_ne_mps.x;
+            self.wind_ned_mps.y += self.gust_ne_mps.y;
+            self.gust_ne_mps = Vector2::zeros();
+        }
+        if self.tuning.aero_pitch_moment_mean_std_radps2 == 0.0 {
+            fold[(ix::AERO_MOMENT + 1, ix::PITCH_MEAN)] = 1.0;
+            left_out[ix::PITCH_MEAN] = true;
+            self.aero_bias[M_B_SLOT] += self.pitch_moment_mean_radps2;
+            self.pitch_moment_mean_radps2 = 0.0;
+        }
+        if left_out.contains(&true) {
+            self.p = fold * self.p * fold.transpose();
+            for i in (0..ix::N).filter(|&i| left_out[i]) {
+                self.p.row_mut(i).fill(0.0);
+                self.p.column_mut(i).fill(0.0);
+            }
+        }
+    }
+
+    /// The tuning this filter runs with.
+    pub fn tuning(&self) -> &AirDataTuning {
+        &self.tuning
+    }
+
     /// Whether every variance is finite and non-negative.
     pub fn is_healthy(&self) -> bool {
         self.p.diagonal().iter().all(|v| v.is_finite() && *v >= 0.0)
@@ -919,14 +1027,54 @@ impl AirDataFilter {
 
     /// V, alpha, beta and wind with their 1-sigma.
     pub fn estimate(&self) -> AirDataEstimate {
+        self.air_state().estimate()
+    }
+
+    /// The states the air data solution is made of, with their covariances.
+    pub(crate) fn air_state(&self) -> AirState {
+        AirState {
+            v_body_mps: self.v_body_mps,
+            p_vv: self.p.fixed_view::<3, 3>(ix::VEL, ix::VEL).into_owned(),
+            air_mass_ned_mps: self.air_mass_velocity_ned_mps(),
+            air_mass_cov: self.air_mass_velocity_cov(),
+            omega_body_radps: self.omega_radps,
+            quat_ned_body: self.quat_ned_body,
+            aero_bias: self.aero_bias_total(),
+        }
+    }
+}
+
+/// What [`AirDataEstimate`] is computed from: the air-relative body velocity and the air
+/// mass's velocity with their covariances, and the rest as they stand.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct AirState {
+    /// Air-relative body velocity \[m/s, body\].
+    pub v_body_mps: Vector3<f64>,
+    /// Its covariance \[m^2/s^2\].
+    pub p_vv: Matrix3<f64>,
+    /// The air mass's velocity (pseudo-wind plus gust), NED \[m/s\].
+    pub air_mass_ned_mps: Vector3<f64>,
+    /// Its covariance \[m^2/s^2\].
+    pub air_mass_cov: Matrix3<f64>,
+    /// Body rates \[rad/s\].
+    pub omega_body_radps: Vector3<f64>,
+    /// Attitude.
+    pub quat_ned_body: UnitQuaternion<f64>,
+    /// Aerodynamic biases the model is driven with \[m/s^2, rad/s^2\].
+    pub aero_bias: SVector<f64, 6>,
+}
+
+impl AirState {
+    /// V, alpha, beta and the wind with their 1-sigma.
+    pub fn estimate(&self) -> AirDataEstimate {
         AirDataEstimate::from_state(
             &self.v_body_mps,
-            &self.p.fixed_view::<3, 3>(ix::VEL, ix::VEL).into_owned(),
-            &self.air_mass_velocity_ned_mps(),
-            &self.air_mass_velocity_cov(),
-            &self.omega_radps,
+            &self.p_vv,
+            &self.air_mass_ned_mps,
+            &self.air_mass_cov,
+            &self.omega_body_radps,
             &self.quat_ned_body,
-            &self.aero_bias_total(),
+            &self.aero_bias,
         )
     }
 }

@@ -5,7 +5,8 @@
 //! Reads only the IMU, GPS and the model's input columns (surfaces, rpm or thrust): never the
 //! air data or truth columns.
 
-use crate::airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement};
+use crate::air_mass::{AirMass, AirMassModes, N_MODES};
+use crate::airdata_filter::{AirDataEstimate, NavMeasurement};
 use crate::dynamics::{InputColumns, Inputs, N_INPUTS};
 use crate::run::{
     ALIGN_MIN_SPEED_MPS, CleanRow, InsStep, InsStream, Lookahead, NedFrame, SensorColumns,
@@ -52,8 +53,9 @@ impl Architecture {
 pub struct EstimatorConfig {
     /// IMU and GPS noise settings (Filter 1; the single filter's sensor model).
     pub ins: InsConfig,
-    /// Air data filter tuning.
-    pub tuning: AirDataTuning,
+    /// How the air data filter takes the air: one tuning, or the air found from the data
+    /// (the default; [`AirMass`]).
+    pub air_mass: AirMass,
     /// Filter structure.
     pub architecture: Architecture,
     /// The windowed chi-square test of the innovations behind the `consistent` flag.
@@ -92,6 +94,9 @@ pub struct EstimateRow {
     /// windowed chi-square test of [`crate::ConsistencyMonitor`]); `None` until the window
     /// holds enough updates. Where it is false the bounds should not be trusted.
     pub consistent: Option<bool>,
+    /// Where the air is estimated, each of its modes' probability now
+    /// ([`crate::AIR_MASS_MODES`] order: calm, light, moderate).
+    pub air_mass_probability: Option<[f64; N_MODES]>,
 }
 
 /// What a run did, beyond the rows.
@@ -123,6 +128,34 @@ pub struct RunSummary {
     pub consistency_checked_rows: u64,
     /// Of `consistency_checked_rows`, those flagged inconsistent.
     pub inconsistent_rows: u64,
+    /// Where the air is estimated: per mode ([`crate::AIR_MASS_MODES`] order), the sum
+    /// over the rows of its probability, and the rows it was the most likely in.
+    pub air_mass: Option<AirMassSummary>,
+}
+
+/// What the estimator concluded about the air over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AirMassSummary {
+    /// Per mode, its probability summed over the rows (over `rows`: the mean).
+    pub probability_sum: [f64; N_MODES],
+    /// Per mode, the rows in which it was the most likely.
+    pub most_likely_rows: [u64; N_MODES],
+}
+
+impl AirMassSummary {
+    fn add(&mut self, probability: &[f64; N_MODES]) {
+        for (sum, p) in self.probability_sum.iter_mut().zip(probability) {
+            *sum += p;
+        }
+        let lead = (1..N_MODES).fold(0, |b, j| {
+            if probability[j] > probability[b] {
+                j
+            } else {
+                b
+            }
+        });
+        self.most_likely_rows[lead] += 1;
+    }
 }
 
 /// The model's inputs row by row: sparse ones (rpm) held between samples, and how long each
@@ -397,7 +430,7 @@ enum Driver {
 /// The cascade's state (thesis Sec. 4.2).
 struct Cascade {
     ins: InsStream,
-    filter: Option<AirDataFilter>,
+    filter: Option<AirMassModes>,
     last_update_s: f64,
     last_gps_s: f64,
 }
@@ -417,7 +450,7 @@ impl<'s, T> Estimator<'s, T> {
     /// # Errors
     /// [`AirDataError::Tuning`] for a tuning value out of range.
     pub fn new(schedule: &'s ModelSchedule, cfg: &EstimatorConfig) -> Result<Self, AirDataError> {
-        cfg.tuning
+        cfg.air_mass
             .check()
             .map_err(|message| AirDataError::Tuning { message })?;
         let driver = match cfg.architecture {
@@ -617,6 +650,10 @@ impl<'s, T> Estimator<'s, T> {
             return Ok(());
         };
         run.airspeed_mps = air.airspeed_mps;
+        let air_mass_probability = match &self.driver {
+            Driver::Cascaded(c) => c.filter.as_ref().and_then(AirMassModes::probabilities),
+            Driver::Single(_) => None,
+        };
         let out_of_envelope = !run.schedule.inside_envelope(air.airspeed_mps);
         match &update {
             Some(innovation) => run.consistency.add(ctx.time_s, innovation),
@@ -628,6 +665,11 @@ impl<'s, T> Estimator<'s, T> {
         s.out_of_envelope_rows += u64::from(out_of_envelope);
         s.consistency_checked_rows += u64::from(consistent.is_some());
         s.inconsistent_rows += u64::from(consistent == Some(false));
+        if let Some(p) = &air_mass_probability {
+            s.air_mass
+                .get_or_insert_with(AirMassSummary::default)
+                .add(p);
+        }
         sink(
             &EstimateRow {
                 row: ctx.row,
@@ -643,6 +685,7 @@ impl<'s, T> Estimator<'s, T> {
                 out_of_envelope,
                 active: run.scheduler.active(),
                 consistent,
+                air_mass_probability,
             },
             tag,
         )
@@ -673,23 +716,20 @@ fn step_cascade(
     };
     let Some(f2) = filter.as_mut() else {
         let v = ins.v_ned_mps();
-        if !(row.ready && airborne(&v, run.schedule, &run.cfg.tuning)) {
+        if !(row.ready && airborne(&v, run.schedule, run.cfg.air_mass.run_tuning())) {
             return Ok(None);
         }
         let nav = NavMeasurement::from_ins(ins);
         let model = run.scheduler.model_at(v.norm(), 0.0);
-        let mut f2 = AirDataFilter::new(
-            run.cfg.tuning.clone(),
-            &model,
-            &nav,
-            &ins.omega_body_radps(),
-        );
-        if run.uses_thrust {
-            f2.use_thrust_input();
-        }
-        if let Some(std) = run.propulsion_noise_std {
-            f2.use_propulsion_noise_std(std);
-        }
+        let mut f2 = AirMassModes::new(&run.cfg.air_mass, &model, &nav, &ins.omega_body_radps(), t);
+        f2.for_each(|f| {
+            if run.uses_thrust {
+                f.use_thrust_input();
+            }
+            if let Some(std) = run.propulsion_noise_std {
+                f.use_propulsion_noise_std(std);
+            }
+        });
         run.summary.start_time_s = Some(t);
         *last_update_s = t;
         let air = f2.estimate();
@@ -698,30 +738,30 @@ fn step_cascade(
     };
     let dt = ctx.dt_s;
     let model = run.scheduler.model_at(run.airspeed_mps, dt);
-    for (slot, seconds) in ctx.frozen_s.iter().enumerate() {
-        f2.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
-    }
+    f2.for_each(|f| {
+        for (slot, seconds) in ctx.frozen_s.iter().enumerate() {
+            f.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
+        }
+    });
     f2.predict(&model, &row.mean, dt);
     let mut update = None;
     // Updates follow Filter 1's accepted GPS fixes; when the fixes stop (an outage, or a
     // run of rejected ones), Filter 1 coasts on its IMU and its covariance grows, and the
     // updates go on at the same period on that coasting solution, with that covariance.
-    let period_passed = t - *last_update_s >= run.cfg.tuning.update_period_s - 1e-9;
+    let period_passed = t - *last_update_s >= run.cfg.air_mass.run_tuning().update_period_s - 1e-9;
     let coasting = t - *last_gps_s > GPS_GAP_S;
     if period_passed && (fix_accepted || coasting) {
         let nav = NavMeasurement::from_ins(ins);
-        if run.cfg.tuning.specific_force_measurement {
-            let force = f2.update_specific_force(&model, &nav, &row.now);
-            run.summary.force_rejected += u64::from(!force.accepted);
-        }
-        let innovation = f2.update_nav(&nav);
+        let modes = f2.update(&model, &nav, &row.now, t);
+        run.summary.force_rejected += u64::from(modes.force.is_some_and(|f| !f.accepted));
+        let innovation = modes.nav;
         run.summary.inflated_updates += u64::from(innovation.inflated);
         run.summary.updates += 1;
         run.summary.rejected_updates += u64::from(!innovation.accepted);
         *last_update_s = t;
         update = Some(innovation);
     }
-    if !f2.is_healthy() {
+    if !f2.restart_broken_modes() {
         return Err(AirDataError::CovarianceNotPositiveDefinite { time_s: t });
     }
     Ok(Some((f2.estimate(), update)))
@@ -740,15 +780,15 @@ fn step_single(
 ) -> Result<Option<(AirDataEstimate, Option<Innovation>)>, AirDataError> {
     let (gyro, accel) = (r.imu.gyro_radps, r.imu.accel_mps2);
     let Some(f) = sf.filter.as_mut() else {
-        let Some(fix) =
-            fix.filter(|f| row.ready && airborne(&f.v_ned_mps, run.schedule, &run.cfg.tuning))
-        else {
+        let Some(fix) = fix.filter(|f| {
+            row.ready && airborne(&f.v_ned_mps, run.schedule, run.cfg.air_mass.run_tuning())
+        }) else {
             return Ok(None);
         };
         let attitude = Ins::align(run.cfg.ins.clone(), &fix, &accel).quat_ned_body();
         let model = run.scheduler.model_at(fix.v_ned_mps.norm(), 0.0);
         let mut f = SingleFilter::new(
-            run.cfg.tuning.clone(),
+            run.cfg.air_mass.run_tuning().clone(),
             run.cfg.ins.clone(),
             &model,
             attitude,

@@ -31,6 +31,7 @@
 //! | Sec. 4.3 airborne detection | [`run_estimator`] |
 #![deny(missing_docs)]
 
+mod air_mass;
 mod airdata_filter;
 mod consistency;
 mod dynamics;
@@ -45,13 +46,17 @@ mod schedule;
 mod single;
 mod tuning;
 
+pub use air_mass::{
+    AIR_MASS_MODES, AirMass, AirMassConfig, AirMassModes, MEAN_SOJOURN_S, ModesUpdate, N_MODES,
+};
 pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
 pub use consistency::{ConsistencyConfig, ConsistencyMonitor};
 pub use dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
 pub use error::AirDataError;
 pub use estimator::{
-    Architecture, EstimateRow, Estimator, EstimatorConfig, FROZEN_INPUT_S, FROZEN_INPUT_STD_RAD,
-    GPS_GAP_S, MAX_GPS_REJECTED_FRACTION, RunSummary, run_estimator, run_estimator_on_chunks,
+    AirMassSummary, Architecture, EstimateRow, Estimator, EstimatorConfig, FROZEN_INPUT_S,
+    FROZEN_INPUT_STD_RAD, GPS_GAP_S, MAX_GPS_REJECTED_FRACTION, RunSummary, run_estimator,
+    run_estimator_on_chunks,
 };
 pub use evaluation::{
     BandStats, DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind, ReferenceRow,

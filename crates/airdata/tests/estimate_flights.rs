@@ -6,8 +6,9 @@
 //! `tuning.rs`).
 
 use aerofit_airdata::{
-    AirDataTuning, Architecture, DEFAULT_SETTLE_S, ErrorStats, EstimatorConfig, ModelDynamics,
-    ModelSchedule, Reference, RunSummary, Turbulence, run_estimator,
+    AirDataTuning, AirMass, AirMassConfig, Architecture, DEFAULT_SETTLE_S, ErrorStats,
+    EstimatorConfig, ModelDynamics, ModelSchedule, Reference, RunSummary, Turbulence,
+    run_estimator,
 };
 use aerofit_flightlog::{FlightLog, columns as col};
 use aerofit_model::{Axis, LinearModel, ModelSet};
@@ -263,7 +264,7 @@ fn consistency_against_truth(
 #[test]
 fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
     let light = EstimatorConfig {
-        tuning: AirDataTuning::for_turbulence(Turbulence::Light),
+        air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::Light)),
         ..EstimatorConfig::default()
     };
     let default = EstimatorConfig::default();
@@ -322,7 +323,7 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
 #[test]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     let cfg = EstimatorConfig {
-        tuning: AirDataTuning::for_turbulence(Turbulence::Light),
+        air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::Light)),
         ..EstimatorConfig::default()
     };
     let (_, s) = estimate(
@@ -344,7 +345,7 @@ fn light_turbulence_with_wind_meets_the_near_trim_limits() {
 fn jsbsim_ultrastick25e_in_light_turbulence_stays_inside_its_bounds() {
     let model = identify(&jsbsim_flight("us25e_v17_all"));
     let cfg = EstimatorConfig {
-        tuning: AirDataTuning::for_turbulence(Turbulence::Light),
+        air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::Light)),
         ..EstimatorConfig::default()
     };
     let (summary, s) = estimate(
@@ -361,6 +362,45 @@ fn jsbsim_ultrastick25e_in_light_turbulence_stays_inside_its_bounds() {
     );
     assert_inside_3sigma("us25e in light turbulence", &s, 0.99);
     assert!(summary.rejected_updates <= 5, "{summary:?}");
+}
+
+/// Issue 19, item 1 (in part): the air found from the data (`AirMass::Estimated`), told
+/// nothing of the turbulence. On the JSBSim Ultra Stick 120 at 18 m/s in light Dryden
+/// turbulence with a 3 m/s wind (a simulator no tuning saw; the model from its calm 18 m/s
+/// flight), issue 19's light-turbulence limits hold and the light mode is the most likely in
+/// most rows; on the calm turns flight the calm mode is, and the near-trim limits hold.
+/// (The calm default on the turbulent flight: RMS alpha 2.4 deg, 44% inside 3 sigma.)
+#[test]
+fn the_air_found_from_the_data_meets_the_limits_in_calm_and_light_turbulence() {
+    let cfg = EstimatorConfig {
+        air_mass: AirMass::Estimated(AirMassConfig::default()),
+        ..EstimatorConfig::default()
+    };
+    let most_likely_share = |summary: &RunSummary, mode: usize| {
+        let air = summary.air_mass.expect("the air is estimated");
+        air.most_likely_rows[mode] as f64 / summary.rows as f64
+    };
+    let model = identify(&jsbsim_flight("us120_v18_all"));
+    let (summary, s) = estimate(
+        &read(&jsbsim_flight("us120_v18_mixed_wind3S_turb")),
+        &model,
+        &cfg,
+    );
+    let label = "us120 in light turbulence, air estimated";
+    eprintln!(
+        "{label}: RMS V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg; light most likely in {:.1}% of rows",
+        s.airspeed.rms(),
+        s.alpha.rms().to_degrees(),
+        s.beta.rms().to_degrees(),
+        100.0 * most_likely_share(&summary, 1)
+    );
+    assert_near_trim_accuracy(label, &s);
+    assert_inside_3sigma(label, &s, 0.97);
+    assert!(most_likely_share(&summary, 1) > 0.5, "{summary:?}");
+    let (summary, s) = estimate(&bundled("us120_v19_turns.parquet"), us120_model(), &cfg);
+    assert_near_trim_accuracy("turns, air estimated", &s);
+    assert_inside_3sigma("turns, air estimated", &s, 0.99);
+    assert!(most_likely_share(&summary, 0) > 0.95, "{summary:?}");
 }
 
 /// Thesis Figs. 4.4-4.6: with a consumer MEMS IMU the single filter cannot tell its

@@ -10,7 +10,8 @@ use crate::estimate::{Evaluation, error_stats, estimate_to_file};
 use crate::exit::{Failure, bad_input, other};
 use crate::identify::{build_model, read_flights};
 use aerofit_airdata::{
-    AirDataTuning, EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats, Turbulence,
+    AirDataTuning, AirMass, EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats,
+    Turbulence,
 };
 use aerofit_model::{Axis, ModelSet};
 use aerofit_sysid::IdentifyConfig;
@@ -288,7 +289,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         for (flight, turbulence) in aircraft.estimate {
             let log = read_flights(&[args.flights.join(flight)])?.remove(0);
             let cfg = EstimatorConfig {
-                tuning: AirDataTuning::for_turbulence(*turbulence),
+                air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(*turbulence)),
                 ..EstimatorConfig::default()
             };
             for (label, schedule) in &schedules {

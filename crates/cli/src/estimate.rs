@@ -2,9 +2,9 @@
 
 use crate::exit::{Failure, bad_input, other};
 use aerofit_airdata::{
-    AirDataError, AirDataTuning, Architecture, DEFAULT_SETTLE_S, ErrorStats, EstimateRow,
-    EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats, Reference, ReferenceKind,
-    ReferenceRow, RunSummary, Turbulence, run_estimator_on_chunks,
+    AirDataError, AirDataTuning, AirMass, AirMassConfig, Architecture, DEFAULT_SETTLE_S,
+    ErrorStats, EstimateRow, EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats,
+    Reference, ReferenceKind, ReferenceRow, RunSummary, Turbulence, run_estimator_on_chunks,
 };
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{LinearModel, ModelSet};
@@ -35,11 +35,13 @@ pub struct Args {
     /// histograms, wind, NIS, active models.
     #[arg(long)]
     report: Option<PathBuf>,
-    /// How rough the air was: none, light or moderate (sets how fast the wind and the model's
-    /// error may change).
+    /// How rough the air is: none, light or moderate fixes it (how fast the wind and the
+    /// model's error may change); `auto` finds it from the data, row by row (a multiple-model
+    /// estimator over the three tunings; the output gives each one's probability).
     #[arg(long, default_value = "none")]
     turbulence: String,
-    /// Air data filter tuning (JSON, any subset of the keys, over the --turbulence preset).
+    /// Air data filter tuning (JSON, any subset of the keys, over the --turbulence preset;
+    /// with `auto`, over each of the three).
     #[arg(long)]
     tuning: Option<PathBuf>,
     /// Also give `--json` statistics over the samples with the reference airspeed in
@@ -123,6 +125,9 @@ pub const COLUMNS: &[&str] = &[
     "model_upper_weight",
     "beyond_schedule",
     "consistent",
+    "air_calm_probability",
+    "air_light_probability",
+    "air_moderate_probability",
 ];
 
 /// Reads a model file (`aerofit-linear-model`) or a model set (`aerofit-model-set`) as the
@@ -189,6 +194,9 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
         r.active.weight_upper,
         f64::from(u8::from(r.active.beyond_range)),
         r.consistent.map_or(f64::NAN, |c| f64::from(u8::from(c))),
+        r.air_mass_probability.map_or(f64::NAN, |p| p[0]),
+        r.air_mass_probability.map_or(f64::NAN, |p| p[1]),
+        r.air_mass_probability.map_or(f64::NAN, |p| p[2]),
     ];
     out.clear();
     for (i, v) in cells.iter().enumerate() {
@@ -201,6 +209,35 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
     }
     out.push('\n');
 }
+
+/// What the estimator concluded about the air: per mode, its mean probability over the
+/// rows and the share of rows it was the most likely in (`null` where the air was fixed).
+fn air_mass_json(summary: &RunSummary) -> Value {
+    let Some(a) = &summary.air_mass else {
+        return Value::Null;
+    };
+    let rows = summary.rows.max(1) as f64;
+    let modes: serde_json::Map<String, Value> = AIR_MASS_MODE_NAMES
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            (
+                (*name).to_owned(),
+                json!({
+                    "mean_probability": a.probability_sum[k] / rows,
+                    "most_likely_share": a.most_likely_rows[k] as f64 / rows,
+                }),
+            )
+        })
+        .collect();
+    json!({
+        "method": "switching multiple-model estimator over Filter 2 tuned for calm, light and moderate air",
+        "modes": modes,
+    })
+}
+
+/// The air's modes as the output names them ([`aerofit_airdata::AIR_MASS_MODES`] order).
+const AIR_MASS_MODE_NAMES: [&str; 3] = ["calm", "light", "moderate"];
 
 fn quantity_json(q: &QuantityStats) -> Value {
     json!({
@@ -237,6 +274,7 @@ pub fn stats_json(
             "checked_rows": summary.consistency_checked_rows,
             "inconsistent_rows": summary.inconsistent_rows,
         },
+        "air_mass": air_mass_json(summary),
     });
     if let Some((s, reference)) = stats {
         v["reference"] = json!(reference);
@@ -427,6 +465,51 @@ fn parse_band(text: &str) -> Result<[f64; 2], Failure> {
 }
 
 /// Runs `aerofit estimate`.
+/// The air as `--turbulence` and `--tuning` give it, said on stderr.
+fn air_mass(args: &Args, architecture: Architecture) -> Result<AirMass, Failure> {
+    let patch = args
+        .tuning
+        .as_ref()
+        .map(|p| {
+            std::fs::read_to_string(p)
+                .map(|text| (p, text))
+                .map_err(|e| bad_input(anyhow!("{}: cannot read: {e}", p.display())))
+        })
+        .transpose()?;
+    let over = |preset: AirDataTuning| match &patch {
+        Some((p, text)) => AirDataTuning::from_json_str_over(text, &preset)
+            .map_err(|e| bad_input(anyhow!("{}: {e}", p.display()))),
+        None => Ok(preset),
+    };
+    if args.turbulence == "auto" && architecture == Architecture::Cascaded {
+        let mut config = AirMassConfig::default();
+        for t in &mut config.tunings {
+            *t = over(t.clone())?;
+        }
+        eprintln!(
+            "air: found from the data, row by row (modes calm, light and moderate turbulence, equally likely at the start, the air holding one for {:.0} s on average)",
+            config.mean_sojourn_s
+        );
+        return Ok(AirMass::Estimated(config));
+    }
+    let turbulence = match args.turbulence.as_str() {
+        "auto" => {
+            eprintln!(
+                "note: the single filter takes the air as calm (--turbulence light or moderate fixes another; only the cascade finds it from the data)"
+            );
+            Turbulence::None
+        }
+        name => Turbulence::from_name(name).ok_or_else(|| {
+            bad_input(anyhow!(
+                "--turbulence `{name}`: expected auto, none, light or moderate"
+            ))
+        })?,
+    };
+    Ok(AirMass::Fixed(over(AirDataTuning::for_turbulence(
+        turbulence,
+    ))?))
+}
+
 pub fn run(args: &Args) -> Result<(), Failure> {
     let architecture = Architecture::from_name(&args.architecture).ok_or_else(|| {
         bad_input(anyhow!(
@@ -440,22 +523,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             args.settle_s
         )));
     }
-    let turbulence = Turbulence::from_name(&args.turbulence).ok_or_else(|| {
-        bad_input(anyhow!(
-            "--turbulence `{}`: expected none, light or moderate",
-            args.turbulence
-        ))
-    })?;
-    let preset = AirDataTuning::for_turbulence(turbulence);
-    let tuning = match &args.tuning {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| bad_input(anyhow!("{}: cannot read: {e}", p.display())))?;
-            AirDataTuning::from_json_str_over(&text, &preset)
-                .map_err(|e| bad_input(anyhow!("{}: {e}", p.display())))?
-        }
-        None => preset,
-    };
+    let air_mass = air_mass(args, architecture)?;
     let (schedule, aircraft) = read_schedule(&args.model)?;
     let envelope = schedule.envelope_mps();
     if envelope.is_none() {
@@ -472,7 +540,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         );
     }
     let cfg = EstimatorConfig {
-        tuning,
+        air_mass,
         architecture,
         ..EstimatorConfig::default()
     };
@@ -548,6 +616,21 @@ fn finish(
     stats: Option<&Evaluation>,
     envelope: Option<[f64; 2]>,
 ) -> Result<(), Failure> {
+    if let Some(a) = &summary.air_mass {
+        let rows = summary.rows.max(1) as f64;
+        let said: Vec<String> = AIR_MASS_MODE_NAMES
+            .iter()
+            .enumerate()
+            .map(|(k, name)| {
+                format!(
+                    "{name} {:.0}% of rows (mean probability {:.2})",
+                    100.0 * a.most_likely_rows[k] as f64 / rows,
+                    a.probability_sum[k] / rows
+                )
+            })
+            .collect();
+        eprintln!("air: most likely {}", said.join(", "));
+    }
     if summary.gps_position_only_fixes > 0 {
         eprintln!(
             "note: GPS without velocity on {} of {} fixes: Filter 1 updated on their position alone (the log has no gps_vn_mps, gps_ve_mps, gps_vd_mps)",

@@ -1,0 +1,466 @@
+//! How rough the air is, found from the data while the estimator runs: a switching
+//! multiple-model estimator (Magill 1965; Bar-Shalom, Li & Kirubarajan, *Estimation with
+//! Applications to Tracking and Navigation*, 2001, Ch. 11) over Filter 2 tuned for calm,
+//! light and moderate air (the [`Turbulence`] presets).
+//!
+//! Every mode's filter runs on the same data. At each update each predicts Filter 1's
+//! velocity, attitude and specific force; the likelihood of what Filter 1 then reports,
+//! `N(nu; 0, S)`, weighs the modes (Bayes), and a Markov chain with a mean time the air holds
+//! one condition lets the air change between updates (it keeps an unlikely mode's
+//! probability from vanishing). The air data and their 1-sigma are the modes' mixture: the
+//! probability-weighted mean, and a covariance that adds the modes' spread to their own.
+//!
+//! Why modes, not one adapted process noise: the three conditions differ in structure, not
+//! only in intensity (a gust state, reverting model biases), which no scale on one Q reaches.
+//! Covariance matching (Mehra 1972) needs tens of seconds of 2.5 Hz updates for one estimate
+//! of the 6x6 innovation covariance and maps it onto the 24 states' Q only under a chosen
+//! structure; the variational-Bayes filter of Sarkka & Nummenmaa (2009) adapts R, not Q.
+//!
+//! Two choices were measured (the crate README has the figures):
+//! - The modes' states are not mixed as an IMM (Blom & Bar-Shalom 1988) mixes them. The
+//!   modes disagree most in what the velocity measurements see slowly (how the ground
+//!   velocity splits into air-relative velocity and wind), and mixing carried the calm
+//!   mode's error there into the turbulent modes whenever the calm one was likely for a
+//!   while. A mode whose covariance breaks down restarts from the most likely healthy one.
+//! - Every mode takes the same measurements: the calm preset's specific-force update is
+//!   left out, so that the modes differ only in their model of the air, the hypothesis under
+//!   test. A mode that updates on the specific force predicts the next one well over 0.4 s
+//!   whatever the air, and was judged likely in gusts it did not describe.
+
+use crate::Innovation;
+use crate::airdata_filter::{AirDataEstimate, AirDataFilter, AirState, NavMeasurement};
+use crate::dynamics::{Inputs, ModelDynamics};
+use crate::tuning::{AirDataTuning, Turbulence};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// The modes of the air, in the order every per-mode array here takes.
+pub const AIR_MASS_MODES: [Turbulence; 3] =
+    [Turbulence::None, Turbulence::Light, Turbulence::Moderate];
+
+/// Number of modes.
+pub const N_MODES: usize = AIR_MASS_MODES.len();
+
+/// Mean time the air holds one condition, the default \[s\]: turbulence changes with height,
+/// terrain and cloud over minutes, not within the seconds of a gust. It sets the floor under
+/// an unlikely mode's probability (about the update period over this time, 0.7% at 2.5 Hz),
+/// and so how fast the estimate can turn when the air does: from that floor, a few updates
+/// whose innovations one mode explains and another does not.
+pub const MEAN_SOJOURN_S: f64 = 60.0;
+
+/// The multiple-model estimator's settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AirMassConfig {
+    /// Filter 2's tuning in each mode ([`AIR_MASS_MODES`] order).
+    pub tunings: [AirDataTuning; N_MODES],
+    /// Each mode's probability when Filter 2 starts (normalised; each above 0).
+    pub prior: [f64; N_MODES],
+    /// Mean time the air holds one condition \[s\] ([`MEAN_SOJOURN_S`]).
+    pub mean_sojourn_s: f64,
+}
+
+impl Default for AirMassConfig {
+    /// The presets of [`AirDataTuning::for_turbulence`], equally likely at the start, each
+    /// taking the same measurements: velocity and attitude, without the calm preset's
+    /// specific-force update (see the module docs).
+    fn default() -> Self {
+        Self {
+            tunings: AIR_MASS_MODES.map(|t| AirDataTuning {
+                specific_force_measurement: false,
+                ..AirDataTuning::for_turbulence(t)
+            }),
+            prior: [1.0 / N_MODES as f64; N_MODES],
+            mean_sojourn_s: MEAN_SOJOURN_S,
+        }
+    }
+}
+
+impl AirMassConfig {
+    /// Checks each mode's tuning, the prior and the sojourn time.
+    ///
+    /// # Errors
+    /// What is wrong, naming the mode.
+    pub fn check(&self) -> Result<(), String> {
+        for (t, mode) in self.tunings.iter().zip(AIR_MASS_MODES) {
+            t.check().map_err(|e| format!("{} air: {e}", mode.name()))?;
+        }
+        if !self.prior.iter().all(|p| p.is_finite() && *p > 0.0) {
+            return Err(format!(
+                "air-mass prior {:?}: each mode's probability must be above 0",
+                self.prior
+            ));
+        }
+        if !(self.mean_sojourn_s.is_finite() && self.mean_sojourn_s > 0.0) {
+            return Err(format!(
+                "mean_sojourn_s = {}: expected a positive time",
+                self.mean_sojourn_s
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// How Filter 2 takes the air. (One is made per run, so the variants' sizes do not matter.)
+#[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)]
+pub enum AirMass {
+    /// One filter with this tuning: the user says how rough the air is (`--turbulence`, or
+    /// a tuning file).
+    Fixed(AirDataTuning),
+    /// The air found from the data ([`AirMassModes`]).
+    Estimated(AirMassConfig),
+}
+
+impl Default for AirMass {
+    /// The calm-air tuning, fixed (as `--turbulence none`).
+    fn default() -> Self {
+        Self::Fixed(AirDataTuning::default())
+    }
+}
+
+impl AirMass {
+    /// The tuning of what the run shares whatever the air (the update period, the start
+    /// conditions): the fixed one, or the calm mode's (the presets share them).
+    pub fn run_tuning(&self) -> &AirDataTuning {
+        match self {
+            Self::Fixed(t) => t,
+            Self::Estimated(c) => &c.tunings[0],
+        }
+    }
+
+    /// Checks every setting.
+    ///
+    /// # Errors
+    /// The first bad one.
+    pub fn check(&self) -> Result<(), String> {
+        match self {
+            Self::Fixed(t) => t.check(),
+            Self::Estimated(c) => c.check(),
+        }
+    }
+}
+
+/// What one update of the modes did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModesUpdate {
+    /// The velocity-and-attitude update of the mixture: the NIS of the modes' mixed
+    /// prediction (the consistency test of the estimator as a whole); accepted and inflated as the mode that
+    /// leads after the update had it.
+    pub nav: Innovation,
+    /// The leading mode's specific-force update, where its tuning makes one.
+    pub force: Option<Innovation>,
+}
+
+/// Filter 2 as a bank of modes (one mode: a plain [`AirDataFilter`], with nothing mixed).
+#[derive(Clone, Debug)]
+pub struct AirMassModes {
+    filters: Vec<AirDataFilter>,
+    /// Each mode's probability now (after the last update's mixing, the chain's prediction).
+    probability: [f64; N_MODES],
+    mean_sojourn_s: f64,
+    /// Time of the last update \[s\].
+    last_update_s: f64,
+}
+
+impl AirMassModes {
+    /// Starts Filter 2 (4.28), (4.29) in each mode of `air` at time `time_s`.
+    pub fn new(
+        air: &AirMass,
+        model: &ModelDynamics,
+        nav: &NavMeasurement,
+        omega_body_radps: &Vector3<f64>,
+        time_s: f64,
+    ) -> Self {
+        let start = |t: &AirDataTuning| AirDataFilter::new(t.clone(), model, nav, omega_body_radps);
+        let (filters, probability, mean_sojourn_s) = match air {
+            AirMass::Fixed(t) => {
+                let mut p = [0.0; N_MODES];
+                p[0] = 1.0;
+                (vec![start(t)], p, f64::INFINITY)
+            }
+            AirMass::Estimated(c) => {
+                let sum: f64 = c.prior.iter().sum();
+                (
+                    c.tunings.iter().map(start).collect(),
+                    c.prior.map(|p| p / sum),
+                    c.mean_sojourn_s,
+                )
+            }
+        };
+        Self {
+            filters,
+            probability,
+            mean_sojourn_s,
+            last_update_s: time_s,
+        }
+    }
+
+    /// Whether the air is estimated (several modes), not fixed.
+    pub fn is_estimated(&self) -> bool {
+        self.filters.len() > 1
+    }
+
+    /// Each mode's probability ([`AIR_MASS_MODES`] order), where the air is estimated.
+    pub fn probabilities(&self) -> Option<[f64; N_MODES]> {
+        self.is_estimated().then_some(self.probability)
+    }
+
+    /// Applies `f` to every mode's filter.
+    pub fn for_each(&mut self, f: impl FnMut(&mut AirDataFilter)) {
+        self.filters.iter_mut().for_each(f);
+    }
+
+    /// Time update of every mode ([`AirDataFilter::predict`]).
+    pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
+        for f in &mut self.filters {
+            f.predict(model, u, dt_s);
+        }
+    }
+
+    /// Measurement update of every mode on Filter 1's solution at `time_s`, then the modes'
+    /// probabilities from its likelihood under each and the chain's prediction to the next.
+    pub fn update(
+        &mut self,
+        model: &ModelDynamics,
+        nav: &NavMeasurement,
+        u: &Inputs,
+        time_s: f64,
+    ) -> ModesUpdate {
+        if !self.is_estimated() {
+            let f = &mut self.filters[0];
+            let force = f
+                .tuning()
+                .specific_force_measurement
+                .then(|| f.update_specific_force(model, nav, u));
+            return ModesUpdate {
+                nav: f.update_nav(nav),
+                force,
+            };
+        }
+        // The likelihood of the measurement under each mode, before any update on it.
+        let predictions: [(SVector<f64, 9>, SMatrix<f64, 9, 9>); N_MODES] =
+            std::array::from_fn(|j| self.filters[j].nav_prediction(model, nav, u));
+        let log_likelihood = predictions.map(|(nu, s)| gaussian_log_likelihood(&nu, &s));
+        // The consistency test's NIS is of the velocity and attitude, as a fixed filter's.
+        let nav_only = predictions.map(|(nu, s)| {
+            (
+                nu.fixed_rows::<6>(0).into_owned(),
+                s.fixed_view::<6, 6>(0, 0).into_owned(),
+            )
+        });
+        let mixture_nis = mixture_nis(&nav_only, &self.probability);
+        let update_mode = |f: &mut AirDataFilter| {
+            let force = f
+                .tuning()
+                .specific_force_measurement
+                .then(|| f.update_specific_force(model, nav, u));
+            (f.update_nav(nav), force)
+        };
+        let [a, b, c] = &mut self.filters[..] else {
+            unreachable!("an estimated air mass has {N_MODES} modes")
+        };
+        let records = [update_mode(a), update_mode(b), update_mode(c)];
+        self.probability = posterior(&self.probability, &log_likelihood);
+        let lead = argmax(&self.probability);
+        let dt_s = time_s - self.last_update_s;
+        self.last_update_s = time_s;
+        self.predict_probabilities(dt_s);
+        let (nav_record, force) = records[lead];
+        ModesUpdate {
+            nav: Innovation {
+                nis: mixture_nis,
+                ..nav_record
+            },
+            force,
+        }
+    }
+
+    /// The chain's prediction over `dt_s`: the air leaves its condition at the rate
+    /// `1 / mean_sojourn_s`, for either other one alike, `c_j = sum_i pi_ij mu_i`. The
+    /// modes' states are not mixed (see the module docs): each filter runs on the data
+    /// alone, so it is ready, whatever the others concluded, when the air turns to it.
+    fn predict_probabilities(&mut self, dt_s: f64) {
+        let leave = 1.0 - (-dt_s.max(0.0) / self.mean_sojourn_s).exp();
+        let mu = self.probability;
+        let stay = 1.0 - leave;
+        let arrive = leave / (N_MODES - 1) as f64;
+        self.probability = std::array::from_fn(|j| {
+            (0..N_MODES)
+                .map(|i| if i == j { stay } else { arrive } * mu[i])
+                .sum()
+        });
+    }
+
+    /// Restarts a mode whose covariance has broken down from the most likely healthy one
+    /// (its state and covariance, in the broken mode's own tuning): a mode the data have
+    /// ruled out must not end the run. False where no mode is healthy.
+    pub fn restart_broken_modes(&mut self) -> bool {
+        let healthy: [bool; N_MODES] =
+            std::array::from_fn(|j| self.filters.get(j).is_none_or(AirDataFilter::is_healthy));
+        if healthy.iter().all(|h| *h) {
+            return true;
+        }
+        if !self.is_estimated() || !healthy.contains(&true) {
+            return false;
+        }
+        let donor = (0..N_MODES)
+            .filter(|&j| healthy[j])
+            .fold(None, |best: Option<usize>, j| match best {
+                Some(b) if self.probability[b] >= self.probability[j] => Some(b),
+                _ => Some(j),
+            })
+            .expect("a healthy mode");
+        for j in (0..N_MODES).filter(|&j| !healthy[j]) {
+            let (left, right) = self.filters.split_at_mut(j.max(donor));
+            let (broken, from) = if j < donor {
+                (&mut left[j], &right[0])
+            } else {
+                (&mut right[0], &left[donor])
+            };
+            broken.restart_from(from);
+        }
+        true
+    }
+
+    /// The air data of the modes' mixture: the probability-weighted air-relative velocity
+    /// and air-mass velocity, with covariances that add the modes' spread
+    /// (`sum_j mu_j (P_j + (x_j - x)(x_j - x)')`), and V, alpha, beta from them; the attitude
+    /// of the most likely mode.
+    pub fn estimate(&self) -> AirDataEstimate {
+        if !self.is_estimated() {
+            return self.filters[0].estimate();
+        }
+        let states: [AirState; N_MODES] = std::array::from_fn(|j| self.filters[j].air_state());
+        let mu = &self.probability;
+        let weighted = |get: fn(&AirState) -> Vector3<f64>| -> Vector3<f64> {
+            states.iter().zip(mu).map(|(s, m)| get(s) * *m).sum()
+        };
+        let spread = |mean: &Vector3<f64>,
+                      get: fn(&AirState) -> Vector3<f64>,
+                      cov: fn(&AirState) -> Matrix3<f64>| {
+            states
+                .iter()
+                .zip(mu)
+                .map(|(s, m)| {
+                    let d = get(s) - mean;
+                    (cov(s) + d * d.transpose()) * *m
+                })
+                .sum::<Matrix3<f64>>()
+        };
+        let v_body_mps = weighted(|s| s.v_body_mps);
+        let air_mass_ned_mps = weighted(|s| s.air_mass_ned_mps);
+        let lead = states[argmax(mu)];
+        AirState {
+            v_body_mps,
+            p_vv: spread(&v_body_mps, |s| s.v_body_mps, |s| s.p_vv),
+            air_mass_ned_mps,
+            air_mass_cov: spread(
+                &air_mass_ned_mps,
+                |s| s.air_mass_ned_mps,
+                |s| s.air_mass_cov,
+            ),
+            omega_body_radps: weighted(|s| s.omega_body_radps),
+            aero_bias: states.iter().zip(mu).map(|(s, m)| s.aero_bias * *m).sum(),
+            ..lead
+        }
+        .estimate()
+    }
+}
+
+/// `ln N(nu; 0, S)` up to the constant every mode shares, `-(nu' S^-1 nu + ln det S) / 2`;
+/// minus infinity where S is not positive definite.
+fn gaussian_log_likelihood<const M: usize>(nu: &SVector<f64, M>, s: &SMatrix<f64, M, M>) -> f64 {
+    match s.cholesky() {
+        Some(c) => {
+            let log_det: f64 = c.l_dirty().diagonal().iter().map(|d| 2.0 * d.ln()).sum();
+            -0.5 * (nu.dot(&c.solve(nu)) + log_det)
+        }
+        None => f64::NEG_INFINITY,
+    }
+}
+
+/// The NIS of the modes' mixed prediction: `nu' S^-1 nu` with `nu = sum mu_j nu_j` and
+/// `S = sum mu_j (S_j + (nu_j - nu)(nu_j - nu)')`.
+fn mixture_nis(
+    predictions: &[(SVector<f64, 6>, SMatrix<f64, 6, 6>); N_MODES],
+    mu: &[f64; N_MODES],
+) -> f64 {
+    let nu: SVector<f64, 6> = predictions.iter().zip(mu).map(|((n, _), m)| n * *m).sum();
+    let s: SMatrix<f64, 6, 6> = predictions
+        .iter()
+        .zip(mu)
+        .map(|((n, s), m)| (s + (n - nu) * (n - nu).transpose()) * *m)
+        .sum();
+    s.cholesky()
+        .map_or(f64::INFINITY, |c| nu.dot(&c.solve(&nu)))
+}
+
+/// Bayes: `mu_j <- mu_j L_j / sum`, in logarithms (the likelihoods of 6-dof innovations
+/// under tunings a factor of ten apart differ by far more than a double spans). Where no
+/// mode explains the measurement at all, the probabilities stay as they were.
+fn posterior(prior: &[f64; N_MODES], log_likelihood: &[f64; N_MODES]) -> [f64; N_MODES] {
+    let log_post: [f64; N_MODES] = std::array::from_fn(|j| prior[j].ln() + log_likelihood[j]);
+    let top = log_post.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !top.is_finite() {
+        return *prior;
+    }
+    let w = log_post.map(|l| (l - top).exp());
+    let sum: f64 = w.iter().sum();
+    w.map(|x| x / sum)
+}
+
+/// The index of the largest entry (the first of equals).
+fn argmax(x: &[f64; N_MODES]) -> usize {
+    (1..N_MODES).fold(0, |best, j| if x[j] > x[best] { j } else { best })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bayes over three modes against the closed form, and a measurement that no mode
+    /// explains leaves the probabilities as they were.
+    #[test]
+    fn posterior_is_bayes_rule_in_logarithms() {
+        let prior = [0.5, 0.3, 0.2];
+        let ll = [-1000.0, -1001.0, -1003.0];
+        let post = posterior(&prior, &ll);
+        let w = [0.5, 0.3 * (-1.0f64).exp(), 0.2 * (-3.0f64).exp()];
+        let sum: f64 = w.iter().sum();
+        for (p, w) in post.iter().zip(w) {
+            assert!((p - w / sum).abs() < 1e-12, "{post:?}");
+        }
+        let unexplained = posterior(&prior, &[f64::NEG_INFINITY; 3]);
+        assert!(
+            unexplained
+                .iter()
+                .zip(prior)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{unexplained:?}"
+        );
+    }
+
+    /// The log-likelihood is the Gaussian's: for S = s I (6x6), `-(|nu|^2 / s + 6 ln s) / 2`.
+    #[test]
+    fn log_likelihood_of_an_isotropic_innovation() {
+        let nu = SVector::<f64, 6>::from_element(0.5);
+        let s = SMatrix::<f64, 6, 6>::identity() * 2.0;
+        let want = -0.5 * (6.0 * 0.25 / 2.0 + 6.0 * 2.0f64.ln());
+        assert!((gaussian_log_likelihood(&nu, &s) - want).abs() < 1e-12);
+        let singular = SMatrix::<f64, 6, 6>::zeros();
+        let ll = gaussian_log_likelihood(&nu, &singular);
+        assert!(ll.is_infinite() && ll < 0.0, "{ll}");
+    }
+
+    /// With every mode predicting the same innovation, the mixture's NIS is that NIS; with
+    /// modes that disagree, the spread of their predictions widens S.
+    #[test]
+    fn mixture_nis_adds_the_spread_of_the_predictions() {
+        let s = SMatrix::<f64, 6, 6>::identity();
+        let nu = SVector::<f64, 6>::from_element(1.0);
+        let same = [(nu, s), (nu, s), (nu, s)];
+        assert!((mixture_nis(&same, &[0.2, 0.3, 0.5]) - 6.0).abs() < 1e-12);
+        // Two modes at +-nu with equal weight: the mean innovation is zero.
+        let apart = [(nu, s), (-nu, s), (nu, s)];
+        assert!(mixture_nis(&apart, &[0.5, 0.5, 0.0]).abs() < 1e-12);
+    }
+}
