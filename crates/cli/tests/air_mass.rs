@@ -1,0 +1,75 @@
+//! `estimate --turbulence auto` (issue 19, item 1): the air found from the data, through the
+//! CLI. On the bundled holdout in light turbulence with a 5 m/s wind, told nothing of it, the
+//! light mode leads, the near-trim limits hold (the calm default there: RMS alpha 2.4 deg,
+//! 30% inside 3 sigma), and each row's mode probabilities are in the CSV and sum to 1; with
+//! the air fixed the columns are empty and `air_mass` is null.
+
+mod common;
+
+use common::{aerofit, assert_near_trim_limits, root, stderr, temp_dir};
+
+const PROBABILITY_COLUMNS: [&str; 3] = [
+    "air_calm_probability",
+    "air_light_probability",
+    "air_moderate_probability",
+];
+
+/// Runs `estimate --json` with `turbulence` on the bundled turbulent holdout; the report and
+/// the CSV's probability cells, row by row.
+fn estimate(turbulence: &str) -> (serde_json::Value, Vec<[String; 3]>, String) {
+    let dir = temp_dir(&format!("air_mass_{turbulence}"));
+    let csv = dir.join("estimate.csv");
+    let model = root().join("models/ultrastick120_v19.json");
+    let flight = root().join("flights/us120_v19_mixed_wind5_turb.parquet");
+    let out = aerofit(&[
+        "estimate",
+        "--model",
+        model.to_str().expect("utf-8"),
+        flight.to_str().expect("utf-8"),
+        "-o",
+        csv.to_str().expect("utf-8"),
+        "--json",
+        "--turbulence",
+        turbulence,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("--json report");
+    let text = std::fs::read_to_string(&csv).expect("the CSV");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let at = PROBABILITY_COLUMNS.map(|name| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    });
+    let cells = lines
+        .map(|line| {
+            let cells: Vec<&str> = line.split(',').collect();
+            at.map(|k| cells[k].to_owned())
+        })
+        .collect();
+    (report, cells, stderr(&out))
+}
+
+#[test]
+fn turbulence_auto_finds_light_turbulence_and_meets_the_limits() {
+    let (report, cells, said) = estimate("auto");
+    assert_near_trim_limits(&report);
+    let light = report["air_mass"]["modes"]["light"]["most_likely_share"]
+        .as_f64()
+        .expect("air_mass.modes.light");
+    assert!(light > 0.5, "light most likely in {light} of rows");
+    assert!(said.contains("air: most likely"), "{said}");
+    assert!(cells.len() > 5000);
+    for row in &cells {
+        let sum: f64 = row
+            .iter()
+            .map(|c| c.parse::<f64>().expect("a probability"))
+            .sum();
+        assert!((sum - 1.0).abs() < 1e-9, "{row:?}");
+    }
+    let (report, cells, _) = estimate("light");
+    assert!(report["air_mass"].is_null(), "{}", report["air_mass"]);
+    assert!(cells.iter().all(|row| row.iter().all(String::is_empty)));
+}
