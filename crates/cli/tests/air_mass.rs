@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{aerofit, assert_near_trim_limits, root, stderr, temp_dir};
+use common::{assert_near_trim_limits, estimate_json_with, root, stderr, temp_dir};
 
 const PROBABILITY_COLUMNS: [&str; 3] = [
     "air_calm_probability",
@@ -21,19 +21,7 @@ fn estimate(turbulence: &str) -> (serde_json::Value, Vec<[String; 3]>, String) {
     let csv = dir.join("estimate.csv");
     let model = root().join("models/ultrastick120_v19.json");
     let flight = root().join("flights/us120_v19_mixed_wind5_turb.parquet");
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        model.to_str().expect("utf-8"),
-        flight.to_str().expect("utf-8"),
-        "-o",
-        csv.to_str().expect("utf-8"),
-        "--json",
-        "--turbulence",
-        turbulence,
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("--json report");
+    let (out, report) = estimate_json_with(&model, &flight, &csv, &["--turbulence", turbulence]);
     let text = std::fs::read_to_string(&csv).expect("the CSV");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("a header").split(',').collect();

@@ -404,16 +404,7 @@ fn estimate_writes_estimate_v1_rows_and_json_statistics() {
     let model = identified_model(&dir);
     let csv = dir.join("est.csv");
     let flight = root().join("flights/us120_v19_turns.parquet");
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        model.to_str().expect("utf-8 path"),
-        flight.to_str().expect("utf-8 path"),
-        "-o",
-        csv.to_str().expect("utf-8 path"),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    let (_, json) = common::estimate_json(&model, &flight, &csv);
     let text = std::fs::read_to_string(&csv).expect("estimate written");
     let mut lines = text.lines();
     let header = lines.next().expect("header");
@@ -429,8 +420,6 @@ fn estimate_writes_estimate_v1_rows_and_json_statistics() {
     // 120 s at 50 Hz, from the second row on.
     assert!(rows.len() > 5900, "{} rows", rows.len());
     assert!(rows.iter().all(|r| r.split(',').count() == columns));
-    let json: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("--json prints JSON on stdout");
     assert_eq!(json["reference"], "truth");
     assert_eq!(json["architecture"], "cascaded");
     let rms_v = json["airspeed_mps"]["rms"].as_f64().expect("rms");

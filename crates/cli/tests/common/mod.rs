@@ -32,16 +32,21 @@ pub fn stderr(out: &Output) -> String {
 /// `aerofit estimate --model MODEL FLIGHT -o CSV --json`, which must succeed: its output (for
 /// the stderr) and the `--json` report.
 pub fn estimate_json(model: &Path, flight: &Path, csv: &Path) -> (Output, serde_json::Value) {
+    estimate_json_with(model, flight, csv, &[])
+}
+
+/// [`estimate_json`] with `extra` options.
+pub fn estimate_json_with(
+    model: &Path,
+    flight: &Path,
+    csv: &Path,
+    extra: &[&str],
+) -> (Output, serde_json::Value) {
     let text = |p: &Path| p.to_str().expect("utf-8 path").to_owned();
-    let out = aerofit(&[
-        "estimate",
-        "--model",
-        &text(model),
-        &text(flight),
-        "-o",
-        &text(csv),
-        "--json",
-    ]);
+    let (model, flight, csv) = (text(model), text(flight), text(csv));
+    let mut args = vec!["estimate", "--model", &model, &flight, "-o", &csv, "--json"];
+    args.extend_from_slice(extra);
+    let out = aerofit(&args);
     assert!(out.status.success(), "{}", stderr(&out));
     let report = serde_json::from_slice(&out.stdout).expect("the --json report");
     (out, report)
