@@ -40,6 +40,9 @@ pub const AIR_MASS_MODES: [Turbulence; 3] =
 /// Number of modes.
 pub const N_MODES: usize = AIR_MASS_MODES.len();
 
+/// The modes' names, as the output gives them ([`AIR_MASS_MODES`] order).
+pub const AIR_MASS_MODE_NAMES: [&str; N_MODES] = ["calm", "light", "moderate"];
+
 /// Mean time the air holds one condition, the default \[s\]: turbulence changes with height,
 /// terrain and cloud over minutes, not within the seconds of a gust. It sets the floor under
 /// an unlikely mode's probability (about the update period over this time, 0.7% at 2.5 Hz),
@@ -80,8 +83,8 @@ impl AirMassConfig {
     /// # Errors
     /// What is wrong, naming the mode.
     pub fn check(&self) -> Result<(), String> {
-        for (t, mode) in self.tunings.iter().zip(AIR_MASS_MODES) {
-            t.check().map_err(|e| format!("{} air: {e}", mode.name()))?;
+        for (t, name) in self.tunings.iter().zip(AIR_MASS_MODE_NAMES) {
+            t.check().map_err(|e| format!("the {name} mode: {e}"))?;
         }
         if !self.prior.iter().all(|p| p.is_finite() && *p > 0.0) {
             return Err(format!(
@@ -248,17 +251,15 @@ impl AirMassModes {
             )
         });
         let mixture_nis = mixture_nis(&nav_only, &self.probability);
-        let update_mode = |f: &mut AirDataFilter| {
+        let filters = &mut self.filters;
+        let records: [(Innovation, Option<Innovation>); N_MODES] = std::array::from_fn(|j| {
+            let f = &mut filters[j];
             let force = f
                 .tuning()
                 .specific_force_measurement
                 .then(|| f.update_specific_force(model, nav, u));
             (f.update_nav(nav), force)
-        };
-        let [a, b, c] = &mut self.filters[..] else {
-            unreachable!("an estimated air mass has {N_MODES} modes")
-        };
-        let records = [update_mode(a), update_mode(b), update_mode(c)];
+        });
         self.probability = posterior(&self.probability, &log_likelihood);
         let lead = argmax(&self.probability);
         let dt_s = time_s - self.last_update_s;
@@ -409,7 +410,7 @@ fn posterior(prior: &[f64; N_MODES], log_likelihood: &[f64; N_MODES]) -> [f64; N
 }
 
 /// The index of the largest entry (the first of equals).
-fn argmax(x: &[f64; N_MODES]) -> usize {
+pub(crate) fn argmax(x: &[f64; N_MODES]) -> usize {
     (1..N_MODES).fold(0, |best, j| if x[j] > x[best] { j } else { best })
 }
 

@@ -47,7 +47,8 @@ mod single;
 mod tuning;
 
 pub use air_mass::{
-    AIR_MASS_MODES, AirMass, AirMassConfig, AirMassModes, MEAN_SOJOURN_S, ModesUpdate, N_MODES,
+    AIR_MASS_MODE_NAMES, AIR_MASS_MODES, AirMass, AirMassConfig, AirMassModes, MEAN_SOJOURN_S,
+    ModesUpdate, N_MODES,
 };
 pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
 pub use consistency::{ConsistencyConfig, ConsistencyMonitor};

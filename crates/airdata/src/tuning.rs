@@ -231,15 +231,6 @@ impl Turbulence {
             _ => None,
         }
     }
-
-    /// The name `from_name` reads.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::Light => "light",
-            Self::Moderate => "moderate",
-        }
-    }
 }
 
 impl AirDataTuning {

@@ -2,9 +2,10 @@
 
 use crate::exit::{Failure, bad_input, other};
 use aerofit_airdata::{
-    AirDataError, AirDataTuning, AirMass, AirMassConfig, Architecture, DEFAULT_SETTLE_S,
-    ErrorStats, EstimateRow, EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats,
-    Reference, ReferenceKind, ReferenceRow, RunSummary, Turbulence, run_estimator_on_chunks,
+    AIR_MASS_MODE_NAMES, AirDataError, AirDataTuning, AirMass, AirMassConfig, Architecture,
+    DEFAULT_SETTLE_S, ErrorStats, EstimateRow, EstimatorConfig, ModelDynamics, ModelSchedule,
+    QuantityStats, Reference, ReferenceKind, ReferenceRow, RunSummary, Turbulence,
+    run_estimator_on_chunks,
 };
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{LinearModel, ModelSet};
@@ -235,9 +236,6 @@ fn air_mass_json(summary: &RunSummary) -> Value {
         "modes": modes,
     })
 }
-
-/// The air's modes as the output names them ([`aerofit_airdata::AIR_MASS_MODES`] order).
-const AIR_MASS_MODE_NAMES: [&str; 3] = ["calm", "light", "moderate"];
 
 fn quantity_json(q: &QuantityStats) -> Value {
     json!({
