@@ -45,7 +45,8 @@ pub const AIR_MASS_MODE_NAMES: [&str; N_MODES] = ["calm", "light", "moderate"];
 
 /// Mean time the air holds one condition, the default \[s\]: turbulence changes with height,
 /// terrain and cloud over minutes, not within the seconds of a gust. It sets the floor under
-/// an unlikely mode's probability (about the update period over this time, 0.7% at 2.5 Hz),
+/// an unlikely mode's probability (half the update period over this time, for either of two
+/// others: 0.3% at 2.5 Hz),
 /// and so how fast the estimate can turn when the air does: from that floor, a few updates
 /// whose innovations one mode explains and another does not.
 pub const MEAN_SOJOURN_S: f64 = 60.0;
