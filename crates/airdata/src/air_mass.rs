@@ -147,18 +147,19 @@ impl AirMass {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModesUpdate {
     /// The velocity-and-attitude update of the mixture: the NIS of the modes' mixed
-    /// prediction (the consistency test of the estimator as a whole); accepted and inflated as the mode that
-    /// leads after the update had it.
+    /// prediction (the consistency test of the estimator as a whole); accepted and inflated
+    /// as the mode that leads after the update had it.
     pub nav: Innovation,
     /// The leading mode's specific-force update, where its tuning makes one.
     pub force: Option<Innovation>,
 }
 
-/// Filter 2 as a bank of modes (one mode: a plain [`AirDataFilter`], with nothing mixed).
+/// Filter 2 as a bank of modes (one mode, where the air is fixed: a plain [`AirDataFilter`],
+/// with nothing weighed).
 #[derive(Clone, Debug)]
 pub struct AirMassModes {
     filters: Vec<AirDataFilter>,
-    /// Each mode's probability now (after the last update's mixing, the chain's prediction).
+    /// Each mode's probability now (after the last update, the chain's prediction).
     probability: [f64; N_MODES],
     mean_sojourn_s: f64,
     /// Time of the last update \[s\].
@@ -304,13 +305,12 @@ impl AirMassModes {
         if !self.is_estimated() || !healthy.contains(&true) {
             return false;
         }
-        let donor = (0..N_MODES)
-            .filter(|&j| healthy[j])
-            .fold(None, |best: Option<usize>, j| match best {
-                Some(b) if self.probability[b] >= self.probability[j] => Some(b),
-                _ => Some(j),
-            })
-            .expect("a healthy mode");
+        let mut donor = healthy.iter().position(|h| *h).unwrap_or(0);
+        for j in (0..N_MODES).filter(|&j| healthy[j]) {
+            if self.probability[j] > self.probability[donor] {
+                donor = j;
+            }
+        }
         for j in (0..N_MODES).filter(|&j| !healthy[j]) {
             let (left, right) = self.filters.split_at_mut(j.max(donor));
             let (broken, from) = if j < donor {
@@ -418,6 +418,45 @@ pub(crate) fn argmax(x: &[f64; N_MODES]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
+    use nalgebra::UnitQuaternion;
+
+    /// A mode that breaks down (here a NaN time step) is restarted from the most likely
+    /// healthy one, and the run goes on; with the air fixed, a broken filter ends it.
+    #[test]
+    fn a_broken_mode_restarts_from_the_most_likely_healthy_one() {
+        let af = airframes::ultrastick120();
+        let m = linear_model(
+            &af,
+            &trim(&af, &TrimSpec::straight_and_level(19.0, 300.0)).expect("trims"),
+        );
+        let model = ModelDynamics::from_model(&m, "us120").expect("model").0;
+        let nav = NavMeasurement {
+            v_ned_mps: Vector3::new(19.0, 0.0, 0.0),
+            quat_ned_body: UnitQuaternion::identity(),
+            omega_body_radps: Vector3::zeros(),
+            f_body_mps2: Vector3::new(0.0, 0.0, -9.81),
+            cov: SMatrix::<f64, 9, 9>::identity() * 1e-4,
+        };
+        let u = Inputs::zeros();
+        let air = AirMass::Estimated(AirMassConfig::default());
+        let mut modes = AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
+        modes.probability = [0.2, 0.7, 0.1];
+        modes.predict(&model, &u, 0.02);
+        modes.filters[0].predict(&model, &u, f64::NAN);
+        assert!(!modes.filters[0].is_healthy());
+        assert!(modes.restart_broken_modes());
+        assert!(modes.filters.iter().all(AirDataFilter::is_healthy));
+        let (restarted, donor) = (modes.filters[0].estimate(), modes.filters[1].estimate());
+        assert_eq!(
+            restarted.airspeed_mps.to_bits(),
+            donor.airspeed_mps.to_bits()
+        );
+        let fixed = AirMass::Fixed(AirDataTuning::default());
+        let mut one = AirMassModes::new(&fixed, &model, &nav, &Vector3::zeros(), 0.0);
+        one.predict(&model, &u, f64::NAN);
+        assert!(!one.restart_broken_modes());
+    }
 
     /// Bayes over three modes against the closed form, and a measurement that no mode
     /// explains leaves the probabilities as they were.

@@ -53,8 +53,8 @@ impl Architecture {
 pub struct EstimatorConfig {
     /// IMU and GPS noise settings (Filter 1; the single filter's sensor model).
     pub ins: InsConfig,
-    /// How the air data filter takes the air: one tuning, or the air found from the data
-    /// (the default; [`AirMass`]).
+    /// How the air data filter takes the air: one tuning (the default, calm air), or the air
+    /// found from the data ([`AirMass`]).
     pub air_mass: AirMass,
     /// Filter structure.
     pub architecture: Architecture,
@@ -147,14 +147,7 @@ impl AirMassSummary {
         for (sum, p) in self.probability_sum.iter_mut().zip(probability) {
             *sum += p;
         }
-        let lead = (1..N_MODES).fold(0, |b, j| {
-            if probability[j] > probability[b] {
-                j
-            } else {
-                b
-            }
-        });
-        self.most_likely_rows[lead] += 1;
+        self.most_likely_rows[crate::air_mass::argmax(probability)] += 1;
     }
 }
 
