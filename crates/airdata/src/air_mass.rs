@@ -231,15 +231,8 @@ impl AirMassModes {
         time_s: f64,
     ) -> ModesUpdate {
         if !self.is_estimated() {
-            let f = &mut self.filters[0];
-            let force = f
-                .tuning()
-                .specific_force_measurement
-                .then(|| f.update_specific_force(model, nav, u));
-            return ModesUpdate {
-                nav: f.update_nav(nav),
-                force,
-            };
+            let (nav, force) = update_mode(&mut self.filters[0], model, nav, u);
+            return ModesUpdate { nav, force };
         }
         // The likelihood of the measurement under each mode, before any update on it.
         let predictions: [(SVector<f64, 9>, SMatrix<f64, 9, 9>); N_MODES] =
@@ -254,14 +247,8 @@ impl AirMassModes {
         });
         let mixture_nis = mixture_nis(&nav_only, &self.probability);
         let filters = &mut self.filters;
-        let records: [(Innovation, Option<Innovation>); N_MODES] = std::array::from_fn(|j| {
-            let f = &mut filters[j];
-            let force = f
-                .tuning()
-                .specific_force_measurement
-                .then(|| f.update_specific_force(model, nav, u));
-            (f.update_nav(nav), force)
-        });
+        let records: [(Innovation, Option<Innovation>); N_MODES] =
+            std::array::from_fn(|j| update_mode(&mut filters[j], model, nav, u));
         self.probability = posterior(&self.probability, &log_likelihood);
         let lead = argmax(&self.probability);
         let dt_s = time_s - self.last_update_s;
@@ -297,12 +284,14 @@ impl AirMassModes {
     /// (its state and covariance, in the broken mode's own tuning): a mode the data have
     /// ruled out must not end the run. False where no mode is healthy.
     pub fn restart_broken_modes(&mut self) -> bool {
-        let healthy: [bool; N_MODES] =
-            std::array::from_fn(|j| self.filters.get(j).is_none_or(AirDataFilter::is_healthy));
+        if !self.is_estimated() {
+            return self.filters[0].is_healthy();
+        }
+        let healthy: [bool; N_MODES] = std::array::from_fn(|j| self.filters[j].is_healthy());
         if healthy.iter().all(|h| *h) {
             return true;
         }
-        if !self.is_estimated() || !healthy.contains(&true) {
+        if !healthy.contains(&true) {
             return false;
         }
         let mut donor = healthy.iter().position(|h| *h).unwrap_or(0);
@@ -366,6 +355,21 @@ impl AirMassModes {
         }
         .estimate()
     }
+}
+
+/// One mode's measurement update as its tuning makes it: the specific force first where the
+/// tuning takes it, then the velocity and attitude (the records of both).
+fn update_mode(
+    f: &mut AirDataFilter,
+    model: &ModelDynamics,
+    nav: &NavMeasurement,
+    u: &Inputs,
+) -> (Innovation, Option<Innovation>) {
+    let force = f
+        .tuning()
+        .specific_force_measurement
+        .then(|| f.update_specific_force(model, nav, u));
+    (f.update_nav(nav), force)
 }
 
 /// `ln N(nu; 0, S)` up to the constant every mode shares, `-(nu' S^-1 nu + ln det S) / 2`;

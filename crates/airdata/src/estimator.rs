@@ -149,6 +149,17 @@ impl AirMassSummary {
         }
         self.most_likely_rows[crate::air_mass::argmax(probability)] += 1;
     }
+
+    /// Per mode, its mean probability over `rows` rows and the share of them it led.
+    pub fn per_mode(&self, rows: u64) -> [(f64, f64); N_MODES] {
+        let rows = rows.max(1) as f64;
+        std::array::from_fn(|k| {
+            (
+                self.probability_sum[k] / rows,
+                self.most_likely_rows[k] as f64 / rows,
+            )
+        })
+    }
 }
 
 /// The model's inputs row by row: sparse ones (rpm) held between samples, and how long each

@@ -217,17 +217,13 @@ fn air_mass_json(summary: &RunSummary) -> Value {
     let Some(a) = &summary.air_mass else {
         return Value::Null;
     };
-    let rows = summary.rows.max(1) as f64;
     let modes: serde_json::Map<String, Value> = AIR_MASS_MODE_NAMES
         .iter()
-        .enumerate()
-        .map(|(k, name)| {
+        .zip(a.per_mode(summary.rows))
+        .map(|(name, (mean, share))| {
             (
                 (*name).to_owned(),
-                json!({
-                    "mean_probability": a.probability_sum[k] / rows,
-                    "most_likely_share": a.most_likely_rows[k] as f64 / rows,
-                }),
+                json!({ "mean_probability": mean, "most_likely_share": share }),
             )
         })
         .collect();
@@ -615,15 +611,13 @@ fn finish(
     envelope: Option<[f64; 2]>,
 ) -> Result<(), Failure> {
     if let Some(a) = &summary.air_mass {
-        let rows = summary.rows.max(1) as f64;
         let said: Vec<String> = AIR_MASS_MODE_NAMES
             .iter()
-            .enumerate()
-            .map(|(k, name)| {
+            .zip(a.per_mode(summary.rows))
+            .map(|(name, (mean, share))| {
                 format!(
-                    "{name} {:.0}% of rows (mean probability {:.2})",
-                    100.0 * a.most_likely_rows[k] as f64 / rows,
-                    a.probability_sum[k] / rows
+                    "{name} {:.0}% of rows (mean probability {mean:.2})",
+                    100.0 * share
                 )
             })
             .collect();
