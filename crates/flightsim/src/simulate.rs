@@ -363,6 +363,14 @@ fn fly(
         };
         let p = &airframe.propeller;
         let rpm_cmd = command.rpm.clamp(p.rpm_min, p.rpm_max);
+        // Actuators move toward their commands; the positions they reach are what the next
+        // step flies with, and so what the sensors read at this instant (logged before the
+        // move they would lag the applied surface by one integration step).
+        let lim = &airframe.actuators;
+        actual.elevator_rad = servo(actual.elevator_rad, command.elevator_rad, dt, lim);
+        actual.aileron_rad = servo(actual.aileron_rad, command.aileron_rad, dt, lim);
+        actual.rudder_rad = servo(actual.rudder_rad, command.rudder_rad, dt, lim);
+        actual.rpm += (1.0 - (-dt / p.rpm_tau_s).exp()) * (rpm_cmd - actual.rpm);
         if step % decimation == 0 {
             let air = aero_state(&state, &wind_ned, &actual);
             let v_air = state.v_air_body_mps(&wind_ned);
@@ -445,12 +453,7 @@ fn fly(
         if step == n_steps {
             break;
         }
-        // Actuators move toward their commands, then the airframe flies one step.
-        let lim = &airframe.actuators;
-        actual.elevator_rad = servo(actual.elevator_rad, command.elevator_rad, dt, lim);
-        actual.aileron_rad = servo(actual.aileron_rad, command.aileron_rad, dt, lim);
-        actual.rudder_rad = servo(actual.rudder_rad, command.rudder_rad, dt, lim);
-        actual.rpm += (1.0 - (-dt / p.rpm_tau_s).exp()) * (rpm_cmd - actual.rpm);
+        // The airframe flies one step with the actuators where they now are.
         let (next, _) = rk4_step(airframe, &state, &actual, &wind_ned, dt);
         state = next;
         let air = aero_state(&state, &wind_ned, &actual);
