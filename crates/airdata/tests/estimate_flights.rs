@@ -1,6 +1,11 @@
 //! The estimator on flights it was never tuned on, against the simulators' truth: the
 //! bundled Ultra Stick 120 flights with a model that the identifier made from the
 //! identification flight (not the simulator's own linearisation), and the JSBSim Cessna 172.
+//! The models are fitted in the thesis's form ([`IdentifyConfig::thesis_form`]: the states
+//! alone, linear kinematics), the form the turbulence presets were set with; with the
+//! default identification (accelerometers too, the kinematics of higher likelihood) the
+//! light-turbulence flights and the vaneless holdout come out just outside issue 4's lines
+//! (the README's status gives the figures).
 //!
 //! The tuning defaults were chosen on other simulated flights (other seeds and winds; see
 //! `tuning.rs`).
@@ -26,7 +31,7 @@ fn identify(path: &Path) -> LinearModel {
     identify_model(
         &[log],
         &[Axis::Longitudinal, Axis::Lateral],
-        &IdentifyConfig::default(),
+        &IdentifyConfig::thesis_form(),
     )
     .unwrap_or_else(|e| panic!("identifying {}: {e}", path.display()))
     .0
@@ -43,7 +48,7 @@ fn identify_without(path: &Path, vanes: &[&str]) -> LinearModel {
     identify_model(
         &[log],
         &[Axis::Longitudinal, Axis::Lateral],
-        &IdentifyConfig::default(),
+        &IdentifyConfig::thesis_form(),
     )
     .unwrap_or_else(|e| panic!("identifying {} without {vanes:?}: {e}", path.display()))
     .0

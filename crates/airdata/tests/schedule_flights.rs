@@ -1,6 +1,9 @@
 //! Scheduled model sets on the bundled speed sweeps (thesis Sec. 5.3, Fig. 5.5 and the fix of
 //! Sec. 6.2): models identified at each trim from the bundled identification flights, blended
-//! by airspeed, against one mid-range model.
+//! by airspeed, against one mid-range model. The bundled-flight sets are fitted in the
+//! thesis's form ([`IdentifyConfig::thesis_form`]), whose single model degrades off its
+//! trim as the thesis's does; the default identification's nonlinear kinematics carry part
+//! of the off-trim gravity and kinematics, and its single model degrades less.
 
 use aerofit_airdata::{
     DEFAULT_SETTLE_S, ErrorStats, EstimatorConfig, Interpolation, ModelDynamics, ModelSchedule,
@@ -36,7 +39,7 @@ fn identify(name: &str) -> LinearModel {
     identify_model(
         &[read(name)],
         &[Axis::Longitudinal, Axis::Lateral],
-        &IdentifyConfig::default(),
+        &IdentifyConfig::thesis_form(),
     )
     .unwrap_or_else(|e| panic!("identifying {name}: {e}"))
     .0
@@ -225,10 +228,9 @@ fn cessna_sweep_set_meets_the_limits() {
 }
 
 /// Issue 17 on independent data: the JSBSim Ultra Stick 120 set, identified with the default
-/// options from the calm flights at 15, 18 and 21 m/s (the 15 m/s longitudinal fit does not
-/// converge with the linear kinematics, so that model is identified with the nonlinear ones
-/// beside two thesis-form models), on JSBSim's 20 -> 13 m/s sweep with 45 deg turns: issue
-/// 5's sweep limits, below 15 m/s as over the whole flight.
+/// options from the calm flights at 15, 18 and 21 m/s (each with the nonlinear kinematics,
+/// which fit these banked maneuvers better), on JSBSim's 20 -> 13 m/s sweep with 45 deg
+/// turns: issue 5's sweep limits, below 15 m/s as over the whole flight.
 #[test]
 fn jsbsim_ultra_stick_set_from_the_default_identification_meets_the_sweep_limits() {
     let models: Vec<(String, LinearModel)> = ["us120_v15_all", "us120_v18_all", "us120_v21_all"]
@@ -241,9 +243,14 @@ fn jsbsim_ultra_stick_set_from_the_default_identification_meets_the_sweep_limits
                 &IdentifyConfig::default(),
             )
             .unwrap_or_else(|e| panic!("identifying {name}: {e}"));
-            if *name == "us120_v15_all" {
-                assert!(fits[0].kinematics_reason.is_some(), "{name}: fell back");
-            }
+            assert!(
+                fits[0]
+                    .kinematics_reason
+                    .as_deref()
+                    .is_some_and(|r| r.contains("nonlinear kinematics fit the data better")),
+                "{name}: {:?}",
+                fits[0].kinematics_reason
+            );
             ((*name).to_owned(), model)
         })
         .collect();

@@ -5,8 +5,8 @@ use crate::provenance::{created_utc, sha256_hex};
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, LinearModel};
 use aerofit_sysid::{
-    AxisFit, Entry, EntryValue, IdentifyConfig, IdentifyError, IterationReport, Observer,
-    assemble_model,
+    AccelOutputs, AxisFit, Entry, EntryValue, IdentifyConfig, IdentifyError, IterationReport,
+    Observer, assemble_model,
     delay::DelayChoice,
     identify_axes,
     inputs::{HoldChoice, SmoothingChoice},
@@ -36,10 +36,17 @@ pub struct Args {
     /// Trim window T0:T1 [s]; default: the quiet segment before the first input.
     #[arg(long = "trim-window")]
     trim_window: Option<String>,
-    /// Fit the accelerometers as extra outputs (a_x, a_z longitudinal; a_y lateral): they
-    /// share the force rows' parameters and sharpen X_u, X_w, Z_de, Y_v.
-    #[arg(long = "accel-outputs")]
-    accel_outputs: bool,
+    /// Fit the accelerometers as extra outputs (a_x, a_z longitudinal; a_y lateral), which
+    /// share the force rows' parameters: `auto` where every flight logs them, `on` (also the
+    /// bare flag), or `off` (they still stand in for a missing vane).
+    #[arg(
+        long = "accel-outputs",
+        value_enum,
+        default_value_t = AccelOutputsArg::Auto,
+        num_args = 0..=1,
+        default_missing_value = "on"
+    )]
+    accel_outputs: AccelOutputsArg,
     /// Hold an entry at a value instead of estimating it, e.g. `A[u_mps,q_radps]=0`
     /// (repeatable).
     #[arg(long = "fix")]
@@ -56,8 +63,8 @@ pub struct Args {
     /// leave out (bank, pitch excursions, rate-velocity products) as a known forcing from
     /// the measured attitude, rates and air data, so that A and B hold the aerodynamics, and
     /// marks the model file so that validate and estimate complete it the same way; `linear`
-    /// fits the thesis's linear model as it stands; `auto` fits it linear, and nonlinear
-    /// where the linear fit of some axis does not converge, and says so.
+    /// fits the thesis's linear model as it stands; `auto` fits both and keeps the one of
+    /// higher likelihood (they have the same parameters), and says which and why.
     #[arg(long, value_enum, default_value_t = KinematicsChoiceArg::Auto)]
     kinematics: KinematicsChoiceArg,
     /// How the inputs are taken between samples: `auto` holds an input whose steps are
@@ -132,10 +139,31 @@ fn parse_smoothing(text: &str) -> Result<SmoothingChoice, Failure> {
     }
 }
 
+/// `--accel-outputs` of `identify`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AccelOutputsArg {
+    /// Where every flight logs the axis's accelerometers.
+    Auto,
+    /// Always.
+    On,
+    /// Only where they stand in for a missing vane.
+    Off,
+}
+
+impl From<AccelOutputsArg> for AccelOutputs {
+    fn from(a: AccelOutputsArg) -> Self {
+        match a {
+            AccelOutputsArg::Auto => Self::Auto,
+            AccelOutputsArg::On => Self::On,
+            AccelOutputsArg::Off => Self::Off,
+        }
+    }
+}
+
 /// `--kinematics` of `identify`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KinematicsChoiceArg {
-    /// Linear, and nonlinear where a linear fit does not converge.
+    /// Both, keeping the fit of higher likelihood.
     Auto,
     /// The nonlinear gravity and kinematic terms as a known forcing.
     Nonlinear,
@@ -222,14 +250,15 @@ struct Progress {
 impl Observer for Progress {
     fn iteration(&mut self, r: &IterationReport) {
         eprintln!(
-            "{:>12} iteration {:>2}: cost {:.6e}, rel. change {:.2e}, max |step|/std {:.3e}, |gradient| std {:.2e}, R change {:.2e}",
+            "{:>12} iteration {:>2}: cost {:.6e}, rel. change {:.2e}, max |step|/std {:.3e}, |gradient| std {:.2e}, R change {:.2e}, mu {:.0e}",
             self.axis,
             r.iteration,
             r.cost,
             r.relative_cost_change,
             r.max_step_over_std,
             r.gradient_scaled,
-            r.r_change
+            r.r_change,
+            r.lm_mu
         );
     }
 }
@@ -378,7 +407,7 @@ pub fn build_model(
                 ..
             }
         );
-        if creeps && cfg.kinematics == Kinematics::Linear {
+        if creeps && cfg.kinematics == Kinematics::Linear && !cfg.kinematics_auto {
             eprintln!(
                 "hint: if the maneuvers bank or pitch far from the trim, --kinematics nonlinear fits the gravity and kinematic terms the linear model lacks"
             );
@@ -419,8 +448,8 @@ pub fn build_model(
                 SmoothingChoice::CutoffHz(hz) => json!({"cutoff_hz": hz}),
                 SmoothingChoice::Samples(w) => json!({"samples": w}),
             },
-            "accel_outputs": cfg.accel_outputs,
-            "kinematics": if cfg.kinematics_fallback && cfg.kinematics == Kinematics::Linear {
+            "accel_outputs": format!("{:?}", cfg.accel_outputs).to_lowercase(),
+            "kinematics": if cfg.kinematics_auto && cfg.kinematics == Kinematics::Linear {
                 "auto".to_owned()
             } else {
                 cfg.kinematics.to_string()
@@ -505,7 +534,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .as_deref()
             .map(|w| parse_window(w, "--trim-window"))
             .transpose()?,
-        accel_outputs: args.accel_outputs,
+        accel_outputs: args.accel_outputs.into(),
         fixed: args
             .fix
             .iter()
@@ -520,7 +549,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             KinematicsChoiceArg::Nonlinear => Kinematics::Nonlinear,
             KinematicsChoiceArg::Auto | KinematicsChoiceArg::Linear => Kinematics::Linear,
         },
-        kinematics_fallback: args.kinematics == KinematicsChoiceArg::Auto,
+        kinematics_auto: args.kinematics == KinematicsChoiceArg::Auto,
         input_hold: match args.input_hold {
             HoldArg::Auto => HoldChoice::Auto,
             HoldArg::Zoh => HoldChoice::Zoh,
@@ -539,7 +568,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             KinematicsChoiceArg::Linear =>
                 "linear (the linear model's fixed gravity and kinematic entries only)",
             KinematicsChoiceArg::Auto =>
-                "auto (linear; nonlinear, every axis, where a linear fit does not converge)",
+                "auto (linear and nonlinear, every axis; the fit of higher likelihood is kept)",
         }
     );
     let given = args

@@ -2,11 +2,16 @@
 //! CLI. On the bundled holdout in light turbulence with a 5 m/s wind, told nothing of it, the
 //! light mode leads, the near-trim limits hold (the calm default there: RMS alpha 2.4 deg,
 //! 30% inside 3 sigma), and each row's mode probabilities are in the CSV and sum to 1; with
-//! the air fixed the columns are empty and `air_mass` is null.
+//! the air fixed the columns are empty and `air_mass` is null. The model is the thesis-form
+//! one (`identify --accel-outputs off --kinematics linear`), the form the presets were set
+//! with: with the default identification's model the same run gives 0.65 m/s of airspeed
+//! error (the README's status).
 
 mod common;
 
-use common::{assert_near_trim_limits, estimate_json_with, root, stderr, temp_dir};
+use common::{aerofit, assert_near_trim_limits, estimate_json_with, root, stderr, temp_dir};
+use std::path::PathBuf;
+use std::sync::OnceLock;
 
 const PROBABILITY_COLUMNS: [&str; 3] = [
     "air_calm_probability",
@@ -19,9 +24,9 @@ const PROBABILITY_COLUMNS: [&str; 3] = [
 fn estimate(turbulence: &str) -> (serde_json::Value, Vec<[String; 3]>, String) {
     let dir = temp_dir(&format!("air_mass_{turbulence}"));
     let csv = dir.join("estimate.csv");
-    let model = root().join("models/ultrastick120_v19.json");
+    let model = thesis_form_model();
     let flight = root().join("flights/us120_v19_mixed_wind5_turb.parquet");
-    let (out, report) = estimate_json_with(&model, &flight, &csv, &["--turbulence", turbulence]);
+    let (out, report) = estimate_json_with(model, &flight, &csv, &["--turbulence", turbulence]);
     let text = std::fs::read_to_string(&csv).expect("the CSV");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
@@ -38,6 +43,28 @@ fn estimate(turbulence: &str) -> (serde_json::Value, Vec<[String; 3]>, String) {
         })
         .collect();
     (report, cells, stderr(&out))
+}
+
+/// The thesis-form model of the bundled 19 m/s identification flight, identified once.
+fn thesis_form_model() -> &'static PathBuf {
+    static MODEL: OnceLock<PathBuf> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let path = temp_dir("air_mass_model").join("us120_v19_thesis_form.json");
+        let flight = root().join("flights/us120_v19_id.parquet");
+        let text = |p: &std::path::Path| p.to_str().expect("utf-8 path").to_owned();
+        let out = aerofit(&[
+            "identify",
+            &text(&flight),
+            "-o",
+            &text(&path),
+            "--accel-outputs",
+            "off",
+            "--kinematics",
+            "linear",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        path
+    })
 }
 
 #[test]

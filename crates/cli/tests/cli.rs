@@ -289,7 +289,9 @@ fn identify_refuses_flights_it_cannot_use() {
     let dir = temp_dir("identify-bad");
     let model_path = dir.join("m.json");
     let m = model_path.to_str().expect("utf-8 path");
-    // A turns flight has no doublets: no maneuver to fit (exit 1, not a usage error).
+    // A turns flight has no doublets: there is nothing to identify, and identify ends in no
+    // convergence or in a model that predicts the pitch rate worse than its mean (exit 1,
+    // not a usage error).
     let turns = root().join("flights/us120_v19_turns.parquet");
     let out = aerofit(&[
         "identify",
@@ -567,8 +569,10 @@ fn validate_exposes_a_wrong_derivative_and_a_flight_outside_the_envelope() {
             .as_f64()
             .expect("U")
     };
+    // Exposed: over the field's acceptance line of 0.3 (Jategaonkar 2015, 11.3), and twice
+    // the right model's.
     assert!(
-        u(&bad, "q_radps") > 0.35,
+        u(&bad, "q_radps") > 0.3,
         "q: Theil U {}",
         u(&bad, "q_radps")
     );

@@ -52,7 +52,11 @@ fn issue_18_a_flight_without_air_data_identifies_in_a_steady_wind() {
         theil(&with_model, &holdout),
         theil(&without_model, &holdout),
     );
-    assert_eq!(with.len(), 8, "both axes' outputs");
+    assert_eq!(
+        with.len(),
+        11,
+        "both axes' states and accelerometers, the outputs they were fitted to"
+    );
     for ((name, a), (_, b)) in with.iter().zip(&without) {
         assert!(
             *b <= 1.2 * a,

@@ -199,7 +199,8 @@ fn issue_20_a_hand_written_model_validates_estimates_and_schedules() {
 
     // With each maneuver's initial state and bias re-estimated, the missing bias no longer
     // matters: the hand-written A and B must predict the holdout as the full file does, to the
-    // tolerance of the iterative re-estimation (which starts from each file's bias).
+    // tolerance of the iterative re-estimation (which starts from each file's bias). Both
+    // with the linear kinematics: the cut drops the full file's `kinematics` key.
     let theil = |model: &Path| {
         let out = aerofit(&[
             "validate",
@@ -208,6 +209,8 @@ fn issue_20_a_hand_written_model_validates_estimates_and_schedules() {
             s(&holdout),
             "--json",
             "--reestimate-initial",
+            "--kinematics",
+            "linear",
         ]);
         assert!(out.status.success(), "{}", stderr(&out));
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
@@ -222,7 +225,7 @@ fn issue_20_a_hand_written_model_validates_estimates_and_schedules() {
     };
     let hand = theil(&model);
     let full = theil(&root().join("models/ultrastick120_v19.json"));
-    assert_eq!(hand.len(), 8);
+    assert_eq!(hand.len(), 11, "both axes' states and accelerometers");
     for ((name, got), (_, want)) in hand.iter().zip(&full) {
         assert!(
             (got - want).abs() <= 1e-5 * want,

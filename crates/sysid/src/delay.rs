@@ -139,6 +139,8 @@ pub(crate) struct DelayData<'a> {
     pub(crate) structure: &'a Structure,
     /// `[flight][input][sample]` interval values, perturbations from trim.
     pub(crate) histories: &'a [Vec<Vec<f64>>],
+    /// The same at the sample instants ([`Maneuver::u_direct`]).
+    pub(crate) sample_histories: &'a [Vec<Vec<f64>>],
     /// Per maneuver: its flight and its first sample in that flight.
     pub(crate) starts: &'a [(usize, usize)],
     /// Number of real (delayed) inputs.
@@ -151,9 +153,10 @@ impl DelayData<'_> {
         for (man, &(f, start)) in maneuvers.iter_mut().zip(self.starts) {
             let dt = man.dt_s;
             for (j, &tau) in delays_s.iter().enumerate().take(self.n_inputs) {
-                let history = &self.histories[f][j];
+                let (history, samples) = (&self.histories[f][j], &self.sample_histories[f][j]);
                 for k in 0..man.u.nrows() {
                     man.u[(k, j)] = delayed(history, start + k, tau / dt);
+                    man.u_direct[(k, j)] = delayed(samples, start + k, tau / dt);
                 }
             }
         }
@@ -192,16 +195,17 @@ impl DelayData<'_> {
                     .map(|out| (out.c_row(&p.a), out.d_row(&p.b)))
                     .collect();
                 for (e, &j) in which.iter().enumerate() {
-                    let history = &self.histories[f][j];
+                    let (history, samples) = (&self.histories[f][j], &self.sample_histories[f][j]);
                     let gamma = d.gamma.column(j);
                     let mut x = DVector::zeros(n);
                     for k in 0..len {
                         let du = delayed_rate(history, start + k, delays_s[j] / dt) / dt;
+                        let du_direct = delayed_rate(samples, start + k, delays_s[j] / dt) / dt;
                         for i in 0..n {
                             s[(e, k * n_out + i)] = w_sqrt[i] * x[i];
                         }
                         for (q, (c, d)) in extras.iter().enumerate() {
-                            let y = c.dot(&x) + d[j] * du;
+                            let y = c.dot(&x) + d[j] * du_direct;
                             s[(e, k * n_out + n + q)] = w_sqrt[n + q] * y;
                         }
                         x = &d.phi * &x + gamma * du;

@@ -106,6 +106,19 @@ pub enum IdentifyError {
         /// What failed.
         source: OeError,
     },
+    /// The converged model predicts a rate it was fitted to worse than that rate's mean
+    /// does: it cannot be used.
+    #[error(
+        "{axis}: the identified model predicts {output} worse than its mean over the maneuvers (R^2 {r2:.2}): these data do not identify the axis; maneuvers of its inputs (or --window around them) would"
+    )]
+    Unusable {
+        /// `longitudinal` or `lateral`.
+        axis: &'static str,
+        /// The output.
+        output: String,
+        /// Its coefficient of determination over the maneuvers.
+        r2: f64,
+    },
     /// Two inputs of an axis moved together over the maneuvers.
     #[error(
         "{axis}: {first} and {second} moved together (correlation {correlation:+.3} over the maneuvers): their effects cannot be told apart; fly a maneuver on each alone"

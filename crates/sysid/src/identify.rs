@@ -50,9 +50,9 @@ pub struct IdentifyConfig {
     /// Whether each input is smoothed before the fit ([`crate::inputs`]): chosen per input
     /// by default (none for held commands and noise-free readings).
     pub input_smoothing: SmoothingChoice,
-    /// Fit the accelerometers too: a_x, a_z (longitudinal) and a_y (lateral) as extra
-    /// outputs that share the force rows' parameters (they sharpen X_u, X_w, Z_de, Y_v ...).
-    pub accel_outputs: bool,
+    /// Whether the accelerometers are fitted too: a_x, a_z (longitudinal) and a_y (lateral)
+    /// as extra outputs that share the force rows' parameters.
+    pub accel_outputs: AccelOutputs,
     /// Entries held fixed at a value instead of estimated (overrides the default structure).
     pub fixed: Vec<EntryValue>,
     /// Entries estimated although the default structure fixes them (at zero start).
@@ -60,15 +60,46 @@ pub struct IdentifyConfig {
     /// Whether the gravity and Euler-kinematic terms beyond the linear ones enter as a known
     /// forcing from the measured attitude and rates ([`crate::kinematics`]).
     pub kinematics: Kinematics,
-    /// With `kinematics` linear: whether an identification the linear kinematics leave
-    /// unconverged on some axis is made again, every axis, with the nonlinear ones
-    /// ([`crate::identify_axes`]; `--kinematics auto`).
-    pub kinematics_fallback: bool,
+    /// With `kinematics` linear: whether the axes are identified with the nonlinear
+    /// kinematics too, and the fit of higher likelihood kept ([`crate::identify_axes`];
+    /// `--kinematics auto`).
+    pub kinematics_auto: bool,
     /// Whether the inputs' pure time delays are estimated ([`crate::delay`]); off by default
     /// (see the README's status for what delays do on the JSBSim flights).
     pub input_delay: DelayChoice,
     /// Delays held at the user's values [s], by input name (they are not estimated).
     pub given_delays_s: Vec<(String, f64)>,
+}
+
+/// `--accel-outputs`: whether the accelerometers are outputs of the fit.
+///
+/// The specific force a_x, a_z (a_y) is a row of the state equation plus known kinematic
+/// terms ([`accel_offset`]), so it measures the force rows' derivatives directly, and with
+/// far less noise than the pitot and vanes do through u and w (v). Without it a record of
+/// short maneuvers leaves the X and Z rows to the air data alone, whose noise can outweigh
+/// the response; the fit then wanders to an unphysical optimum (Klein & Morelli Ch. 6 and
+/// Jategaonkar Ch. 4 fit accelerometers wherever they are logged).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AccelOutputs {
+    /// Fitted where every flight logs the axis's accelerometers.
+    Auto,
+    /// Always fitted (a flight without them is refused).
+    On,
+    /// Not fitted, except where a vane is missing and they stand in for it.
+    Off,
+}
+
+impl AccelOutputs {
+    /// Whether `axis` of `flights` is fitted to its accelerometers.
+    pub fn fitted(self, axis: Axis, flights: &[FlightLog]) -> bool {
+        match self {
+            Self::On => true,
+            Self::Off => false,
+            Self::Auto => accel_columns(axis)
+                .iter()
+                .all(|(name, _)| flights.iter().all(|log| log.has(name))),
+        }
+    }
 }
 
 /// A model entry by name: `A[row_state, column_state]` or `B[row_state, input]`.
@@ -134,13 +165,26 @@ impl Default for IdentifyConfig {
             max_input_correlation: 0.95,
             input_hold: HoldChoice::Auto,
             input_smoothing: SmoothingChoice::Auto,
-            accel_outputs: false,
+            accel_outputs: AccelOutputs::Auto,
             fixed: Vec::new(),
             freed: Vec::new(),
             kinematics: Kinematics::Linear,
-            kinematics_fallback: true,
+            kinematics_auto: true,
             input_delay: DelayChoice::Off,
             given_delays_s: Vec::new(),
+        }
+    }
+}
+
+impl IdentifyConfig {
+    /// The thesis's own fit (Sec. 3.2.2): the App. C model fitted to the states alone (the
+    /// accelerometers only where a vane is missing) with the linear kinematics. The
+    /// estimator's turbulence presets were set with such models.
+    pub fn thesis_form() -> Self {
+        Self {
+            accel_outputs: AccelOutputs::Off,
+            kinematics_auto: false,
+            ..Self::default()
         }
     }
 }
@@ -237,7 +281,7 @@ pub struct AxisFit {
     pub trim_sources: Vec<TrimSource>,
     /// The kinematics the fit was made with.
     pub kinematics: Kinematics,
-    /// Why they differ from the ones asked for, if they do.
+    /// Why they were chosen, where `--kinematics auto` chose them.
     pub kinematics_reason: Option<String>,
     /// How each flight's inputs were taken between samples and smoothed, in flight order.
     pub input_treatments: Vec<Vec<InputTreatment>>,
@@ -328,8 +372,8 @@ pub(crate) fn accel_columns(axis: Axis) -> &'static [(&'static str, usize)] {
     }
 }
 
-/// The flight-log columns an axis is fitted to beyond its states: none by default; the
-/// accelerometers with `accel_outputs` or where a state is not measured; and, for a
+/// The flight-log columns an axis is fitted to beyond its states: the accelerometers where
+/// `accel` says so ([`AccelOutputs`]) or where a state is not measured; and, for a
 /// longitudinal axis without an alpha vane (u, w unmeasured), the airspeed.
 pub(crate) fn extra_output_columns(axis: Axis, vaneless: bool, accel: bool) -> Vec<&'static str> {
     let mut names: Vec<&'static str> = if vaneless || accel {
@@ -599,7 +643,8 @@ pub fn identify_axis(
     // is fitted to p, r, phi and a_y, the longitudinal to V, q, theta, a_x, a_z (issue 18).
     let unmeasured = unmeasured_states(axis, flights);
     let vaneless = !unmeasured.is_empty();
-    let extra_columns = extra_output_columns(axis, vaneless, cfg.accel_outputs);
+    let extra_columns =
+        extra_output_columns(axis, vaneless, cfg.accel_outputs.fitted(axis, flights));
     let preps = flights
         .iter()
         .map(|log| prepare_flight(axis, log, cfg, &extra_columns))
@@ -628,6 +673,7 @@ pub fn identify_axis(
     // Per flight and input: the interval values over the whole record, about the flight's
     // trim, from which a delayed maneuver takes its inputs.
     let mut histories: Vec<Vec<Vec<f64>>> = Vec::new();
+    let mut sample_histories: Vec<Vec<Vec<f64>>> = Vec::new();
     for (f, prep) in preps.iter().enumerate() {
         let s = &prep.signals;
         if s.inputs != inputs {
@@ -683,6 +729,11 @@ pub fn identify_axis(
                 })
                 .collect(),
         );
+        sample_histories.push(
+            (0..m)
+                .map(|j| s.u[j].iter().map(|v| v - u_trim[j]).collect())
+                .collect(),
+        );
         let dt = median_dt(&s.time_s);
         for w in &prep.windows {
             check_uniform(&s.time_s, *w, dt, &file_name(&flights[f]))?;
@@ -707,7 +758,13 @@ pub fn identify_axis(
             }
             windows.push((f, s.time_s[w.start], s.time_s[w.end - 1]));
             maneuver_spans.push((f, *w));
-            maneuvers.push(Maneuver { dt_s: dt, u, z });
+            let u_direct = DMatrix::from_fn(len, m, |k, j| s.u[j][w.start + k] - u_trim[j]);
+            maneuvers.push(Maneuver {
+                dt_s: dt,
+                u,
+                z,
+                u_direct,
+            });
         }
     }
     if maneuvers.is_empty() {
@@ -930,6 +987,7 @@ pub fn identify_axis(
     let delay_data = DelayData {
         structure: &fit_structure,
         histories: &histories,
+        sample_histories: &sample_histories,
         starts: &maneuver_spans
             .iter()
             .map(|&(f, w)| (f, w.start))
@@ -999,10 +1057,24 @@ pub fn identify_axis(
         .map(String::as_str)
         .chain(structure.extra_outputs.iter().map(|e| e.name.as_str()))
         .collect();
-    let metrics = (0..n_out)
+    let metrics: Vec<OutputMetrics> = (0..n_out)
         .filter(|&j| structure.is_measured(j))
         .map(|j| output_metrics(output_names[j], &z_all[j], &y_all[j]))
         .collect();
+    // The gyros measure the rates far more precisely than any maneuver moves them: a model
+    // that predicts a rate worse than its mean cannot be used (an air-data output dominated
+    // by its noise can have R^2 near 0 under a good model).
+    if let Some(worst) = metrics
+        .iter()
+        .filter(|m| m.name.ends_with("_radps") && m.r2 < 0.0)
+        .min_by(|a, b| a.r2.total_cmp(&b.r2))
+    {
+        return Err(IdentifyError::Unusable {
+            axis: axis.key(),
+            output: worst.name.clone(),
+            r2: worst.r2,
+        });
+    }
     let (correlation, mut warnings) = correlations(&oe, structure.n_shared());
     warnings.extend(vaneless_note);
     warnings.extend(air_data_notes.iter().cloned());

@@ -130,7 +130,8 @@ pub fn forcing(
 }
 
 /// Puts the forcing `fo` into maneuver `man` (rows from sample `start` of the flight): its
-/// inputs get the four pseudo-inputs ([`with_forcing`]), and each extra output that measures
+/// inputs get the four pseudo-inputs ([`with_forcing`]; at the sample instants, the samples
+/// themselves), and each extra output that measures
 /// a state-equation row (an accelerometer, which the model predicts through that row) has
 /// the row's forcing added to its measurement, of `n` states: specific force excludes
 /// gravity and the kinematic terms, a = x_dot_row - f_row + the linear offsets.
@@ -142,6 +143,13 @@ pub(crate) fn apply_forcing(
     start: usize,
 ) {
     man.u = with_forcing(&man.u, fo, start);
+    let m = man.u_direct.ncols();
+    man.u_direct = man.u_direct.clone().resize_horizontally(m + 4, 0.0);
+    for k in 0..man.u_direct.nrows() {
+        for (i, f) in fo[start + k].iter().enumerate() {
+            man.u_direct[(k, m + i)] = *f;
+        }
+    }
     for (q, e) in extra_outputs.iter().enumerate() {
         if let Some(row) = e.row {
             for k in 0..man.z.nrows() {

@@ -88,11 +88,15 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
 
 /// Identifies `axes` from `flights`, each axis reported to its own `observer_for(axis)`.
 ///
-/// With linear kinematics and `cfg.kinematics_fallback`, an identification that does not
-/// converge on some axis is made again, every axis, with the nonlinear kinematics
-/// ([`crate::kinematics`]): such a record banks or pitches farther from its trim than the
-/// linear model's fixed entries describe, and one model file has one kind of kinematics.
-/// Each fit's `kinematics_reason` then says why.
+/// With linear kinematics and `cfg.kinematics_auto`, the axes are identified with the linear
+/// and again with the nonlinear kinematics ([`crate::kinematics`]), and the fit with the
+/// higher likelihood is kept: both have the same parameters, so the lower
+/// maximum-likelihood cost summed over the axes is the better model of these data (a
+/// record that banks or pitches far from its trim needs the terms the linear model's fixed
+/// entries leave out; one from a linear simulator does not). One that does not converge
+/// loses to one that does. Without a vane (some air velocity unmeasured) the nonlinear
+/// kinematics are tried only where the linear ones do not converge. One model file has one kind of kinematics; each fit's
+/// `kinematics_reason` says which won and by how much.
 ///
 /// # Errors
 /// As [`identify_axis`].
@@ -130,31 +134,90 @@ fn fit_axes(
             })
             .collect::<Result<Vec<_>, _>>()
     };
-    match fit_all(cfg) {
-        Ok(fits) => Ok(fits),
-        Err((
-            axis,
-            IdentifyError::Oe {
-                source: source @ OeError::NotConverged { .. },
-                ..
-            },
-        )) if cfg.kinematics == Kinematics::Linear && cfg.kinematics_fallback => {
-            let reason = format!(
-                "with the linear kinematics the {} axis ended in {source}; identified with the nonlinear kinematics instead",
-                axis.key()
-            );
-            let nonlinear = IdentifyConfig {
-                kinematics: Kinematics::Nonlinear,
-                ..cfg.clone()
-            };
-            let mut fits = fit_all(&nonlinear).map_err(|(_, e)| e)?;
-            for fit in &mut fits {
-                fit.kinematics_reason = Some(reason.clone());
-            }
-            Ok(fits)
-        }
-        Err((_, e)) => Err(e),
+    if !(cfg.kinematics == Kinematics::Linear && cfg.kinematics_auto) {
+        return fit_all(cfg).map_err(|(_, e)| e);
     }
+    let nonlinear_cfg = IdentifyConfig {
+        kinematics: Kinematics::Nonlinear,
+        ..cfg.clone()
+    };
+    let linear = fit_all(cfg);
+    // The forcing's rate-velocity products need the whole air velocity: where a vane is
+    // missing they would take its state at trim, so the nonlinear kinematics compete only
+    // when the linear ones do not converge.
+    use aerofit_flightlog::columns as col;
+    let air_velocity_measured = flights.iter().all(|log| {
+        [col::AIRSPEED, col::ALPHA, col::BETA]
+            .iter()
+            .all(|c| log.has(c))
+    });
+    let nonlinear = if air_velocity_measured || linear.is_err() {
+        fit_all(&nonlinear_cfg)
+    } else {
+        Ok(Vec::new())
+    };
+    // A fit that did not converge, or converged to a model that cannot be used, loses to
+    // one that did.
+    let not_converged = |(axis, e): &(Axis, IdentifyError)| match e {
+        IdentifyError::Oe {
+            source: source @ OeError::NotConverged { .. },
+            ..
+        } => Some(format!("the {} axis ended in {source}", axis.key())),
+        IdentifyError::Unusable { .. } => Some(format!("{e}")),
+        _ => None,
+    };
+    let total_cost = |fits: &[AxisFit]| {
+        fits.iter()
+            .filter_map(|f| f.oe.cost_history.last())
+            .sum::<f64>()
+    };
+    let (mut fits, reason) = match (linear, nonlinear) {
+        (Ok(lin), Ok(nl)) if nl.is_empty() => (
+            lin,
+            "linear kinematics: without a vane the nonlinear ones' rate-velocity products would take the unmeasured air velocity at its trim".to_owned(),
+        ),
+        (Ok(lin), Ok(nl)) => {
+            let (c_lin, c_nl) = (total_cost(&lin), total_cost(&nl));
+            let costs = format!(
+                "maximum-likelihood cost {:.1} with the nonlinear kinematics against {:.1} with the linear ones, for the same parameters",
+                c_nl, c_lin
+            );
+            if c_nl < c_lin {
+                (
+                    nl,
+                    format!("the nonlinear kinematics fit the data better: {costs}"),
+                )
+            } else {
+                (
+                    lin,
+                    format!("the linear kinematics fit the data as well: {costs}"),
+                )
+            }
+        }
+        (Err(e), Ok(nl)) => match not_converged(&e) {
+            Some(why) => (
+                nl,
+                format!(
+                    "with the linear kinematics {why}; identified with the nonlinear kinematics instead"
+                ),
+            ),
+            None => return Err(e.1),
+        },
+        (Ok(lin), Err(e)) => match not_converged(&e) {
+            Some(why) => (
+                lin,
+                format!(
+                    "with the nonlinear kinematics {why}; identified with the linear kinematics"
+                ),
+            ),
+            None => return Err(e.1),
+        },
+        (Err(e), Err(_)) => return Err(e.1),
+    };
+    for fit in &mut fits {
+        fit.kinematics_reason = Some(reason.clone());
+    }
+    Ok(fits)
 }
 
 /// Identifies `axes` from `flights` and assembles the model (no progress output): the fit

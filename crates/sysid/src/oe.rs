@@ -16,6 +16,22 @@ pub struct Maneuver {
     pub u: DMatrix<f64>,
     /// Measured outputs z, N x n (perturbations from trim).
     pub z: DMatrix<f64>,
+    /// Inputs at the sample instants, N x m, for an output's direct feedthrough
+    /// y(t_k) = C x(t_k) + D u(t_k) (an accelerometer): `u` itself for an input held
+    /// between samples, the sample for one taken over its interval at the mean of its ends.
+    pub u_direct: DMatrix<f64>,
+}
+
+impl Maneuver {
+    /// A maneuver whose inputs are held between samples (`u_direct` = `u`).
+    pub fn held(dt_s: f64, u: DMatrix<f64>, z: DMatrix<f64>) -> Self {
+        Self {
+            dt_s,
+            u_direct: u.clone(),
+            u,
+            z,
+        }
+    }
 }
 
 /// Iteration settings.
@@ -25,10 +41,12 @@ pub struct OeConfig {
     pub max_iterations: usize,
     /// Converged when the relative cost change is below this...
     pub cost_rel_tol: f64,
-    /// ... and every parameter moved by less than this fraction of its standard error ...
+    /// ... and the Gauss-Newton step would move every parameter by less than this fraction
+    /// of its standard error (0.1: a change no user can see against the uncertainty) ...
     pub step_over_std_tol: f64,
-    /// ... and R changed by less than this relative amount.
-    pub r_rel_tol: f64,
+    /// ... and R changed by less than this fraction of its own relative standard error,
+    /// sqrt(2/N) for N samples (an R entry estimated from N residuals is known no better).
+    pub r_tol_in_std: f64,
     /// Singular values of M below this fraction of the largest are cut (SVD pseudo-inverse).
     pub svd_cutoff: f64,
     /// Also converged when this many accepted steps in a row each lowered the
@@ -46,8 +64,8 @@ impl Default for OeConfig {
         Self {
             max_iterations: 30,
             cost_rel_tol: 1e-6,
-            step_over_std_tol: 0.01,
-            r_rel_tol: 1e-3,
+            step_over_std_tol: 0.1,
+            r_tol_in_std: 0.1,
             svd_cutoff: 1e-10,
             stall_iterations: 3,
             stall_cost: 0.01,
@@ -72,6 +90,9 @@ pub struct IterationReport {
     /// decrease available per standard error of movement (dimensionless), near zero at a
     /// minimum.
     pub gradient_scaled: f64,
+    /// The Levenberg-Marquardt factor mu of the accepted step (near 0: the Gauss-Newton
+    /// step; large: a short step along the gradient).
+    pub lm_mu: f64,
 }
 
 /// Sees each iteration (the solver itself never prints).
@@ -137,24 +158,24 @@ pub struct OeResult {
 /// Smallest R entry, so that a perfectly fitted output cannot get an infinite weight.
 pub(crate) const R_FLOOR: f64 = 1e-12;
 
-/// Step halvings tried before Levenberg-Marquardt damping.
-const MAX_HALVINGS: usize = 10;
-/// First and largest Levenberg-Marquardt factor mu in (M + mu diag M) dtheta = g.
+/// First, smallest and largest Levenberg-Marquardt factor mu in (M + mu diag M) dtheta = g.
 const LM_MU_START: f64 = 1e-3;
-const LM_MU_MAX: f64 = 1e3;
+const LM_MU_MIN: f64 = 1e-9;
+const LM_MU_MAX: f64 = 1e6;
 
 /// Output-error fit (thesis Sec. 3.2.2; Klein & Morelli 2006 ch. 6).
 ///
 /// Gauss-Newton: $M = \sum_k S_k^\top R^{-1} S_k$ (3.40),
 /// $\Delta\theta = M^{-1}\sum_k S_k^\top R^{-1} v_k$ (3.41), with S = dy/dtheta from the exact
-/// sensitivity recursion; a step that raises the cost is halved up to 10 times, then damped
-/// (Levenberg-Marquardt, mu from 1e-3 to 1e3) before the fit is declared converged. R is
+/// sensitivity recursion, damped as Levenberg-Marquardt (Marquardt's scaling, mu from the
+/// gain ratio, Nielsen's update) on the maximum-likelihood cost (N/2) ln det R, with R
 /// re-estimated from the residuals after every step, $R = \mathrm{diag}(\frac1N\sum v v^\top)$
-/// (3.42), and the fit stops when the last step's relative cost change and relative change
-/// of R are below their tolerances and the Gauss-Newton step from the current parameters
-/// would move none of them by more than its tolerance in standard errors, or when the cost
-/// has stopped improving for [`OeConfig::stall_iterations`] steps ([`StopReason::Stalled`]).
-/// The result (its
+/// (3.42). Each damping tries the Gauss-Newton step, which holds R, and the Newton step of
+/// the cost with R re-estimated, and takes the better. The fit stops when the last step's
+/// relative cost change and change of R are below their tolerances and the Gauss-Newton step
+/// from the current parameters would move none of them by more than its tolerance in
+/// standard errors, or when the cost has stopped improving for
+/// [`OeConfig::stall_iterations`] steps ([`StopReason::Stalled`]). The result (its
 /// parameters, M, and both kinds of standard error) is that of the one evaluation that
 /// passed the test; [`OeResult::iterations`] counts the steps taken.
 ///
@@ -200,7 +221,10 @@ pub fn fit_observed(
     let mut last_r_change = f64::INFINITY;
     // Accepted steps in a row that lowered the cost by less than `stall_cost`.
     let mut stalled_steps = 0;
+    let mut mu = LM_MU_START;
+    let mut taken_mu = mu;
     let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
+    let r_rel_tol = config.r_tol_in_std * (2.0 / n_total as f64).sqrt();
     let ml_cost = |r: &DVector<f64>| 0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>();
     // Evaluation `iteration` is at the parameters after `iteration - 1` accepted steps; the
     // last one allowed only confirms convergence.
@@ -217,7 +241,7 @@ pub fn fit_observed(
         if rank < theta.len() {
             return Err(singular(&ev.information, rank, &names, config.svd_cutoff));
         }
-        let mut step = &m_inv * &ev.gradient;
+        let step = &m_inv * &ev.gradient;
         let crb_std = m_inv.diagonal().map(|v| v.max(0.0).sqrt());
         let step_over_std = |step: &DVector<f64>| {
             step.iter()
@@ -230,7 +254,7 @@ pub fn fit_observed(
         // `step_over_std_tol` of its standard error: the parameters, M and the standard
         // errors are then those of this very evaluation.
         if last_rel_change < config.cost_rel_tol
-            && last_r_change < config.r_rel_tol
+            && last_r_change < r_rel_tol
             && step_over_std(&step) < config.step_over_std_tol
         {
             return Ok(fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv));
@@ -245,44 +269,78 @@ pub fn fit_observed(
         if iteration > config.max_iterations {
             break;
         }
-        // Step halving until the cost falls (same R for the comparison), then
-        // Levenberg-Marquardt damping (M + mu diag M) when halving does not help.
-        let try_step = |step: &DVector<f64>| {
-            let trial_theta = &theta + step;
+        // Levenberg-Marquardt with Marquardt's scaling on the maximum-likelihood cost
+        // L = (N/2) ln det R(theta), R re-estimated from the residuals (3.42), whose gradient
+        // is g. Two models of its curvature give two candidate steps at each damping mu:
+        // Gauss-Newton's M, which holds R, and M less what the re-estimation of R takes
+        // back, H = M - (2/N) sum_i h_i h_i' (h_i: output i's share of g), which matters
+        // near the minimum where the outputs pull the parameters different ways (there
+        // holding R makes the iteration crawl, R and theta relaxing in turn). The candidate
+        // with the lower cost is taken; mu follows its gain ratio, actual over predicted
+        // decrease (Nielsen's update).
+        let ml_now = ml_cost(&r);
+        let r_coupling = &ev.output_gradients * (2.0 / n_total as f64).sqrt();
+        let try_step = |step: DVector<f64>, curvature_step: DVector<f64>| {
+            let predicted = step.dot(&ev.gradient) - 0.5 * curvature_step.dot(&step);
+            let trial_theta = &theta + &step;
             let mut trial = p.clone();
             structure.unpack(&trial_theta, &mut trial);
-            match cost(structure, &trial, maneuvers, &r) {
-                Ok((j, rss)) if j <= ev.cost => Some((trial_theta, trial, rss)),
-                _ => None,
-            }
+            let (_, rss) = cost(structure, &trial, maneuvers, &r).ok()?;
+            let trial_r = measured_r(structure, (&rss / n_total as f64).map(|x| x.max(R_FLOOR)));
+            let ml = ml_cost(&trial_r);
+            (ml < ml_now && predicted > 0.0).then(|| Trial {
+                gain: (ml_now - ml) / predicted,
+                ml,
+                step,
+                theta: trial_theta,
+                params: trial,
+                r: trial_r,
+            })
         };
-        let mut accepted = None;
-        for _ in 0..MAX_HALVINGS {
-            accepted = try_step(&step);
-            if accepted.is_some() {
-                break;
+        let mut accepted: Option<Trial> = None;
+        let mut growth = 2.0;
+        while accepted.is_none() && mu <= LM_MU_MAX {
+            let mut damped = ev.information.clone();
+            for i in 0..damped.nrows() {
+                damped[(i, i)] *= 1.0 + mu;
             }
-            step *= 0.5;
-        }
-        if accepted.is_none() {
-            let mut mu = LM_MU_START;
-            while accepted.is_none() && mu <= LM_MU_MAX {
-                let mut damped = ev.information.clone();
-                for i in 0..damped.nrows() {
-                    damped[(i, i)] *= 1.0 + mu;
+            let (damped_inv, _) = pseudo_inverse_blocked(
+                &damped,
+                structure.n_shared(),
+                structure.n_per_maneuver(),
+                config.svd_cutoff,
+            );
+            let gauss_newton = &damped_inv * &ev.gradient;
+            let m_step = &ev.information * &gauss_newton;
+            let held = try_step(gauss_newton, m_step);
+            // H + mu diag M is not positive definite far from the minimum: no such candidate.
+            let relaxed = newton_step(&damped_inv, &r_coupling, &ev.gradient).and_then(|d| {
+                let h_step = &ev.information * &d - &r_coupling * (r_coupling.transpose() * &d);
+                try_step(d, h_step)
+            });
+            accepted = match (held, relaxed) {
+                (Some(a), Some(b)) => Some(if b.ml < a.ml { b } else { a }),
+                (a, b) => a.or(b),
+            };
+            match &accepted {
+                Some(t) => {
+                    taken_mu = mu;
+                    mu = (mu * (1.0 - (2.0 * t.gain - 1.0).powi(3)).max(1.0 / 3.0)).max(LM_MU_MIN);
                 }
-                let (damped_inv, _) = pseudo_inverse_blocked(
-                    &damped,
-                    structure.n_shared(),
-                    structure.n_per_maneuver(),
-                    config.svd_cutoff,
-                );
-                step = &damped_inv * &ev.gradient;
-                accepted = try_step(&step);
-                mu *= 10.0;
+                None => {
+                    mu *= growth;
+                    growth *= 2.0;
+                }
             }
         }
-        let Some((new_theta, new_p, rss)) = accepted else {
+        let Some(Trial {
+            step: taken_step,
+            theta: new_theta,
+            params: new_p,
+            r: r_new,
+            ..
+        }) = accepted
+        else {
             // No descent along the Gauss-Newton direction: at the minimum to rounding.
             cost_history.push(ml_cost(&r));
             let mut result = fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv);
@@ -295,11 +353,10 @@ pub fn fit_observed(
             .zip(crb_std.iter())
             .map(|(g, s)| (g * s).abs())
             .fold(0.0, f64::max);
-        let max_step_over_std = step_over_std(&step);
+        let max_step_over_std = step_over_std(&taken_step);
         theta = new_theta;
         p = new_p;
         // (3.42) from the accepted step's residuals.
-        let r_new = measured_r(structure, (rss / n_total as f64).map(|x| x.max(R_FLOOR)));
         last_r_change = (0..n)
             .map(|i| ((r_new[i] - r[i]) / r[i]).abs())
             .fold(0.0, f64::max);
@@ -312,7 +369,7 @@ pub fn fit_observed(
             (c - cost_now).abs() / c.abs().max(1.0)
         });
         let decrease = cost_history.last().map_or(f64::INFINITY, |&c| c - cost_now);
-        if decrease < config.stall_cost && last_r_change < config.r_rel_tol {
+        if decrease < config.stall_cost && last_r_change < r_rel_tol {
             stalled_steps += 1;
         } else {
             stalled_steps = 0;
@@ -325,6 +382,7 @@ pub fn fit_observed(
             relative_cost_change: last_rel_change,
             r_change: last_r_change,
             gradient_scaled,
+            lm_mu: taken_mu,
         });
     }
     Err(OeError::NotConverged {
@@ -332,6 +390,29 @@ pub fn fit_observed(
         cost: cost_history.last().copied().unwrap_or(f64::NAN),
         relative_change: last_rel_change,
     })
+}
+
+/// A candidate step that lowered the maximum-likelihood cost.
+struct Trial {
+    /// Actual over predicted cost decrease.
+    gain: f64,
+    /// The cost after it.
+    ml: f64,
+    step: DVector<f64>,
+    theta: DVector<f64>,
+    params: Parameters,
+    /// R re-estimated from its residuals (3.42).
+    r: DVector<f64>,
+}
+
+/// The solution of (A - U U') x = g from A^-1 (Woodbury: A^-1 g + A^-1 U C^-1 U' A^-1 g,
+/// C = I - U' A^-1 U), or None when A - U U' is not positive definite (C is not).
+fn newton_step(a_inv: &DMatrix<f64>, u: &DMatrix<f64>, g: &DVector<f64>) -> Option<DVector<f64>> {
+    let a_inv_u = a_inv * u;
+    let c = DMatrix::identity(u.ncols(), u.ncols()) - u.transpose() * &a_inv_u;
+    let c_chol = c.cholesky()?;
+    let a_inv_g = a_inv * g;
+    Some(&a_inv_g + &a_inv_u * c_chol.solve(&(a_inv_u.transpose() * g)))
 }
 
 struct Fitted<'a> {
@@ -444,10 +525,12 @@ mod tests {
                 DVector::from_vec(vec![0.0, 0.3]),
             ],
         };
-        let man = |phase: f64| Maneuver {
-            dt_s: 0.05,
-            u: DMatrix::from_fn(80, 1, |i, _| ((i as f64) * 0.2 + phase).sin()),
-            z: DMatrix::from_fn(80, 3, |i, j| 0.01 * (i as f64 + j as f64).cos()),
+        let man = |phase: f64| {
+            Maneuver::held(
+                0.05,
+                DMatrix::from_fn(80, 1, |i, _| ((i as f64) * 0.2 + phase).sin()),
+                DMatrix::from_fn(80, 3, |i, j| 0.01 * (i as f64 + j as f64).cos()),
+            )
         };
         (structure, p, vec![man(0.0), man(1.0)])
     }

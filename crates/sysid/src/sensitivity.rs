@@ -32,7 +32,7 @@ pub fn simulate_outputs(
         let (c, d, b) = (e.c_row(&p.a), e.d_row(&p.b), e.bias(&p.bias[k]));
         for t in 0..n_samples {
             y[(t, n + q)] =
-                x.row(t).dot(&c.transpose()) + maneuver.u.row(t).dot(&d.transpose()) + b;
+                x.row(t).dot(&c.transpose()) + maneuver.u_direct.row(t).dot(&d.transpose()) + b;
         }
     }
     y
@@ -108,11 +108,14 @@ pub(crate) fn integral_of_exp(a: &DMatrix<f64>, dt: f64) -> DMatrix<f64> {
     (z * dt).exp().view((0, n), (n, n)).into_owned()
 }
 
-/// Residuals, cost terms, M and the gradient for the current parameters.
+/// M and the gradient for the current parameters.
 pub(crate) struct Evaluation {
-    pub(crate) cost: f64,
     pub(crate) information: DMatrix<f64>,
     pub(crate) gradient: DVector<f64>,
+    /// The gradient's share from each output, column i = R_ii^-1 sum_t S_i(t)' v_i(t): the
+    /// columns sum to `gradient`, and they give the curvature that the re-estimation of R
+    /// adds to the maximum-likelihood cost ([`crate::oe`]).
+    pub(crate) output_gradients: DMatrix<f64>,
     /// Each maneuver's weighted sensitivities and residuals, kept so that the
     /// coloured-residual standard errors at these parameters need no second pass.
     pub(crate) passes: Vec<WeightedPass>,
@@ -308,11 +311,13 @@ impl Propagator {
         let mut x_next = DVector::zeros(n);
         let mut v = DVector::zeros(n_out);
         let mut u = DVector::zeros(m_in);
+        let mut u_direct = DVector::zeros(m_in);
         let mut xu = DVector::zeros(n + m_in);
         let mut forced = DVector::zeros(n * n_shared);
         for step in 0..man.u.nrows() {
             for j in 0..m_in {
                 u[j] = man.u[(step, j)];
+                u_direct[j] = man.u_direct[(step, j)];
             }
             for i in 0..n {
                 v[i] = man.z[(step, i)] - x[i];
@@ -325,7 +330,7 @@ impl Propagator {
                     structure.extra_outputs.iter().zip(&extras).enumerate()
                 {
                     let o = n + q;
-                    v[o] = man.z[(step, o)] - (c_row.dot(&x) + d_row.dot(&u) + e.bias(bias));
+                    v[o] = man.z[(step, o)] - (c_row.dot(&x) + d_row.dot(&u_direct) + e.bias(bias));
                     for c in 0..n_local {
                         // y_e = C x + D u + b: C dx/dtheta, plus the direct terms of the
                         // parameters of its own row.
@@ -338,7 +343,7 @@ impl Propagator {
                         } else if c < n_shared {
                             let (i, j) = structure.free_b[c - structure.free_a.len()];
                             if e.measures_row(i) {
-                                d += u[j];
+                                d += u_direct[j];
                             }
                         } else if c - n_shared < structure.free_bias.len()
                             && e.measures_row(structure.free_bias[c - n_shared])
@@ -400,11 +405,11 @@ impl Propagator {
     }
 }
 
-/// One maneuver's share of the cost, M and the gradient, and its weighted pass.
+/// One maneuver's share of M and the gradient, and its weighted pass.
 pub(crate) struct ManeuverSums {
-    cost: f64,
     information: DMatrix<f64>,
     gradient: DVector<f64>,
+    output_gradients: DMatrix<f64>,
     pass: WeightedPass,
 }
 
@@ -440,7 +445,6 @@ pub(crate) fn evaluate(
             // product each (3.40), (3.41); each sample writes contiguous memory.
             let mut rows_t = DMatrix::zeros(n_local, len * n);
             let mut residual = DVector::zeros(len * n);
-            let mut cost = 0.0;
             let block = n * n_local;
             prop.run(structure, p, k, man, &mut |step, v, sens| {
                 // This sample's n columns of rows_t are one contiguous n_local x n block:
@@ -449,7 +453,6 @@ pub(crate) fn evaluate(
                 let src = sens.as_slice();
                 for i in 0..n {
                     let w = w_sqrt[i];
-                    cost += 0.5 * v[i] * v[i] * r_inv[i];
                     residual[step * n + i] = w * v[i];
                     for (d, s) in dst[i * n_local..(i + 1) * n_local]
                         .iter_mut()
@@ -461,39 +464,45 @@ pub(crate) fn evaluate(
             })?;
             let m_local = &rows_t * transposed_view(&rows_t);
             let gradient = &rows_t * &residual;
+            let mut output_gradients = DMatrix::zeros(n_local, n);
+            for (col, (s, v)) in rows_t.column_iter().zip(residual.iter()).enumerate() {
+                output_gradients.column_mut(col % n).axpy(*v, &s, 1.0);
+            }
             Ok(ManeuverSums {
-                cost,
                 information: m_local,
                 gradient,
+                output_gradients,
                 pass: WeightedPass { rows_t, residual },
             })
         })
         .collect();
     let mut information = DMatrix::zeros(n_theta, n_theta);
     let mut gradient = DVector::zeros(n_theta);
-    let mut cost = 0.0;
+    let mut output_gradients = DMatrix::zeros(n_theta, n);
     let mut passes = Vec::with_capacity(maneuvers.len());
     for (k, result) in per_maneuver.into_iter().enumerate() {
         let ManeuverSums {
-            cost: c,
             information: m_local,
             gradient: g_local,
+            output_gradients: h_local,
             pass,
         } = result?;
-        cost += c;
         passes.push(pass);
         let local = Propagator::local(structure, k);
         for (a_idx, &ga) in local.iter().enumerate() {
             gradient[ga] += g_local[a_idx];
+            for i in 0..n {
+                output_gradients[(ga, i)] += h_local[(a_idx, i)];
+            }
             for (b_idx, &gb) in local.iter().enumerate() {
                 information[(ga, gb)] += m_local[(a_idx, b_idx)];
             }
         }
     }
     Ok(Evaluation {
-        cost,
         information,
         gradient,
+        output_gradients,
         passes,
     })
 }

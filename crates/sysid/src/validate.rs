@@ -131,6 +131,14 @@ pub fn validate_axis_traces(
                 .collect()
         })
         .collect();
+    let sample_histories: Vec<Vec<f64>> = (0..m)
+        .map(|j| {
+            signals.u[input_index[j]]
+                .iter()
+                .map(|v| v - u_trim[j])
+                .collect()
+        })
+        .collect();
     // A state the flight does not measure (v without a beta vane, u and w without an alpha
     // vane) is seen through the outputs that carry it, as in identification.
     let trim = |name: &str| trim_of(name).unwrap_or(0.0);
@@ -143,7 +151,11 @@ pub fn validate_axis_traces(
         0.0
     };
     let uvw0 = air_data(&[trim("airspeed_mps"), trim("alpha_rad"), trim("beta_rad")]).uvw();
-    let extra_columns = extra_output_columns(axis, !signals.unmeasured.is_empty(), false);
+    let extra_columns = extra_output_columns(
+        axis,
+        !signals.unmeasured.is_empty(),
+        cfg.accel_outputs.fitted(axis, std::slice::from_ref(log)),
+    );
     log.require(&extra_columns)?;
     let extra_outputs = extra_outputs(axis, &extra_columns, uvw0.into(), theta0, phi0);
     let accel: Vec<&[f64]> = extra_outputs
@@ -181,6 +193,9 @@ pub fn validate_axis_traces(
                 }),
                 u: DMatrix::from_fn(len, m, |k, j| {
                     delayed(&histories[j], w.start + k, delay_samples[j])
+                }),
+                u_direct: DMatrix::from_fn(len, m, |k, j| {
+                    delayed(&sample_histories[j], w.start + k, delay_samples[j])
                 }),
             }
         })

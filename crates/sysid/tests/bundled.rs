@@ -6,16 +6,27 @@ use common::{bundled as flight, level_flight_linearisation};
 
 use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
 use aerofit_model::Axis;
-use aerofit_sysid::{IdentifyConfig, Silent, identify_axis, validate_axis};
+use aerofit_sysid::{IdentifyConfig, Silent, identify_axes, identify_axis, validate_axis};
 
 fn check(aircraft: &str, v: f64, id: &str, holdout: &str) {
     let truth = level_flight_linearisation(aircraft, v);
-    let cfg = IdentifyConfig::default();
     let id_log = flight(id);
     let hold_log = flight(holdout);
-    for axis in [Axis::Longitudinal, Axis::Lateral] {
-        let fit = identify_axis(axis, std::slice::from_ref(&id_log), &cfg, &mut Silent)
-            .unwrap_or_else(|e| panic!("{aircraft} {axis:?}: {e}"));
+    // The default identification: accelerometers as outputs, the kinematics of higher
+    // likelihood (for every axis at once).
+    let fits = identify_axes(
+        std::slice::from_ref(&id_log),
+        &[Axis::Longitudinal, Axis::Lateral],
+        &IdentifyConfig::default(),
+        &mut |_| Box::new(Silent),
+    )
+    .unwrap_or_else(|e| panic!("{aircraft}: {e}"));
+    for fit in &fits {
+        let axis = fit.axis;
+        let cfg = IdentifyConfig {
+            kinematics: fit.kinematics,
+            ..IdentifyConfig::default()
+        };
         let t = truth.axis(axis).expect("truth axis");
         let (a_true, b_true) = (t.a_matrix(), t.b_matrix());
         eprintln!(
@@ -120,12 +131,15 @@ fn accelerometer_outputs_sharpen_force_derivatives() {
     let plain = identify_axis(
         Axis::Longitudinal,
         std::slice::from_ref(&log),
-        &IdentifyConfig::default(),
+        &IdentifyConfig {
+            accel_outputs: aerofit_sysid::AccelOutputs::Off,
+            ..IdentifyConfig::default()
+        },
         &mut Silent,
     )
     .expect("plain");
     let cfg = IdentifyConfig {
-        accel_outputs: true,
+        accel_outputs: aerofit_sysid::AccelOutputs::On,
         ..IdentifyConfig::default()
     };
     let with_acc = identify_axis(

@@ -108,11 +108,11 @@ fn delayed_flight(seed: u64, delay_substeps: usize) -> FlightLog {
     let x_fine = simulate(
         &p,
         0,
-        &Maneuver {
-            dt_s: DT_S / SUBSTEPS as f64,
-            u: fine,
-            z: DMatrix::zeros(n * SUBSTEPS, 4),
-        },
+        &Maneuver::held(
+            DT_S / SUBSTEPS as f64,
+            fine,
+            DMatrix::zeros(n * SUBSTEPS, 4),
+        ),
     );
     let x = DMatrix::from_fn(n, 4, |i, j| x_fine[(i * SUBSTEPS, j)]);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

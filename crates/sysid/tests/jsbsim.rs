@@ -65,14 +65,25 @@ fn jsbsim_us120_model_from_18_mps_predicts_the_turbulent_18_mps_flight_on_the_ra
     }
 }
 
-/// Issue 17: no identification flight may end in "no convergence". The 15 m/s Ultra Stick
-/// 120 and the 22 m/s Ultra Stick 25e longitudinal fits creep for 30 iterations with the
-/// linear kinematics (the maneuvers bank to 40 deg); with the default options the identifier
-/// says so and identifies both axes with the nonlinear kinematics, which converge and fit
-/// the rates with Theil U under the acceptance line.
+/// Issue 17: no identification flight may end in "no convergence", and each converges
+/// within 15 iterations. The 15 m/s Ultra Stick 120 and the 22 m/s Ultra Stick 25e
+/// longitudinal fits used to creep for 30 iterations with the linear kinematics and the air
+/// data alone (the maneuvers bank to 40 deg; the 22 m/s fit wandered to M_q > 0). With the
+/// defaults, the accelerometers as outputs and the kinematics of higher likelihood (here
+/// the nonlinear ones, by thousands of log-likelihood units on the Ultra Sticks), every
+/// JSBSim identification flight converges within 15 iterations and fits the rates under the
+/// acceptance line.
 #[test]
-fn jsbsim_ultra_stick_flights_at_the_envelope_edges_converge_with_the_defaults() {
-    for name in ["us120_v15_all", "us25e_v22_all"] {
+fn jsbsim_identification_flights_converge_within_15_iterations_with_the_defaults() {
+    for name in [
+        "us120_v15_all",
+        "us120_v18_all",
+        "us120_v21_all",
+        "us25e_v17_all",
+        "us25e_v22_all",
+        "c172p_v45_all",
+        "c172p_v60_all",
+    ] {
         let log = flight(name);
         let fits = identify_axes(
             std::slice::from_ref(&log),
@@ -82,9 +93,17 @@ fn jsbsim_ultra_stick_flights_at_the_envelope_edges_converge_with_the_defaults()
         )
         .unwrap_or_else(|e| panic!("{name}: {e}"));
         for fit in &fits {
-            assert_eq!(fit.kinematics, Kinematics::Nonlinear, "{name}");
-            let reason = fit.kinematics_reason.as_deref().unwrap_or_default();
-            assert!(reason.contains("longitudinal"), "{name}: {reason}");
+            let axis = fit.axis.key();
+            assert!(
+                fit.oe.iterations <= 15,
+                "{name} {axis}: {} iterations",
+                fit.oe.iterations
+            );
+            if name.starts_with("us") {
+                assert_eq!(fit.kinematics, Kinematics::Nonlinear, "{name}");
+                let reason = fit.kinematics_reason.as_deref().unwrap_or_default();
+                assert!(reason.contains("fit the data better"), "{name}: {reason}");
+            }
             for m in fit.metrics.iter().filter(|m| m.name.ends_with("_radps")) {
                 assert!(
                     m.theil_u <= THEIL_ACCEPT,

@@ -88,17 +88,13 @@ fn maneuvers_with(seed: u64, inputs: &[(f64, f64)]) -> Vec<Maneuver> {
         let y = simulate(
             &p,
             0,
-            &Maneuver {
-                dt_s: DT_S,
-                u: u.clone(),
-                z: DMatrix::zeros(n_samples, 4),
-            },
+            &Maneuver::held(DT_S, u.clone(), DMatrix::zeros(n_samples, 4)),
         );
         let z = DMatrix::from_fn(n_samples, 4, |i, j| {
             let n: f64 = StandardNormal.sample(&mut rng);
             y[(i, j)] + NOISE_STD[j] * n
         });
-        out.push(Maneuver { dt_s: DT_S, u, z });
+        out.push(Maneuver::held(DT_S, u, z));
     }
     out
 }

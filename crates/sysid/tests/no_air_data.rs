@@ -42,11 +42,15 @@ fn check(id: &aerofit_flightlog::FlightLog, holdout: &aerofit_flightlog::FlightL
         .cloned()
         .unwrap_or_else(|| panic!("{label}: the output says how the air data were made"));
     eprintln!("{label}: {note}");
-    let cfg = IdentifyConfig::default();
     for (w, wo) in with.iter().zip(&without) {
+        // Each model validated with the kinematics it was identified with.
         let theil = |fit: &AxisFit| {
             let model = fit.axis_model();
             let trim_of = |name: &str| fit.trim_value(name);
+            let cfg = IdentifyConfig {
+                kinematics: fit.kinematics,
+                ..IdentifyConfig::default()
+            };
             validate_axis(fit.axis, &model, &trim_of, holdout, &cfg)
                 .unwrap_or_else(|e| panic!("{label}: {e}"))
         };

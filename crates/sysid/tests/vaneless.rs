@@ -56,10 +56,10 @@ fn compared(with: &AxisFit, without: &AxisFit) -> Vec<(String, f64, f64, f64, f6
     out
 }
 
-/// The vaneless fits of `id` against the with-vane ones. The reference fits use the
-/// accelerometers too (`accel_outputs`), so that the two differ by the vanes alone; the
-/// default with-vane lateral fit, without a_y, determines the side-force row's A[v, r]
-/// (Y_r - u0) to 0.85 m/s where a_y sets it to 0.07, and would be the coarser reference.
+/// The vaneless fits of `id` against the with-vane ones, both with the linear kinematics
+/// and the accelerometers (the default where they are logged), so that the two differ by
+/// the vanes alone (a with-vane fit without a_y determines the side-force row's A[v, r],
+/// Y_r - u0, to 0.85 m/s where a_y sets it to 0.07, and would be the coarser reference).
 ///
 /// Every entry the reference determines to 10% or better lies within 2 of its sigma; on the
 /// holdout (with its vanes) the vaneless model predicts the outputs it was not fitted
@@ -70,15 +70,12 @@ fn check(
     id: &aerofit_flightlog::FlightLog,
     holdout: &aerofit_flightlog::FlightLog,
 ) -> AxisFit {
-    let cfg = IdentifyConfig::default();
-    let with = fit(
-        axis,
-        id,
-        &IdentifyConfig {
-            accel_outputs: true,
-            ..cfg.clone()
-        },
-    );
+    // Both with the linear kinematics, which the vaneless fit keeps (`identify_axes`).
+    let cfg = IdentifyConfig {
+        kinematics_auto: false,
+        ..IdentifyConfig::default()
+    };
+    let with = fit(axis, id, &cfg);
     let without = fit(axis, &without_vanes(id), &cfg);
     let label = format!(
         "{} {axis:?}",
