@@ -116,6 +116,72 @@ fn jsbsim_identification_flights_converge_within_15_iterations_with_the_defaults
     }
 }
 
+/// The rows of `log` with `keep(time)`, every column.
+fn rows(
+    log: &aerofit_flightlog::FlightLog,
+    keep: impl Fn(f64) -> bool,
+) -> aerofit_flightlog::FlightLog {
+    let at: Vec<usize> = (0..log.time_s().len())
+        .filter(|&k| keep(log.time_s()[k]))
+        .collect();
+    let pick = |values: &[f64]| at.iter().map(|&k| values[k]).collect::<Vec<_>>();
+    let mut out = aerofit_flightlog::FlightLog::new(pick(log.time_s())).expect("time");
+    for column in log.column_names() {
+        if column != "time_s" {
+            out.push_column(column, pick(log.column(column).expect("column")))
+                .expect("column");
+        }
+    }
+    out
+}
+
+/// Issue 17: each Ultra Stick identification flight, identified with the defaults from its
+/// first 178 s (the first round of maneuvers and its trim lead-in), predicts the rest of its
+/// record (the second round, signs reversed) with `validate --reestimate-initial`: worst
+/// Theil U on q, p and r at most 0.3.
+#[test]
+fn jsbsim_ultra_stick_models_predict_a_holdout_at_their_speed_on_the_rates() {
+    const SPLIT_S: f64 = 178.0;
+    for name in [
+        "us120_v15_all",
+        "us120_v18_all",
+        "us120_v21_all",
+        "us25e_v17_all",
+        "us25e_v22_all",
+    ] {
+        let log = flight(name);
+        let (first, rest) = (rows(&log, |t| t < SPLIT_S), rows(&log, |t| t >= SPLIT_S));
+        let fits = identify_axes(
+            std::slice::from_ref(&first),
+            &[Axis::Longitudinal, Axis::Lateral],
+            &IdentifyConfig::default(),
+            &mut |_| Box::new(Silent),
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        for fit in &fits {
+            let cfg = IdentifyConfig {
+                kinematics: fit.kinematics,
+                ..IdentifyConfig::default()
+            };
+            let model = fit.axis_model();
+            let trim_of = |n: &str| fit.trim_value(n);
+            for m in validate_axis(fit.axis, &model, &trim_of, &rest, &cfg)
+                .unwrap_or_else(|e| panic!("{name}: {e}"))
+                .iter()
+                .filter(|m| m.name.ends_with("_radps"))
+            {
+                eprintln!("{name} holdout {}: Theil U {:.3}", m.name, m.theil_u);
+                assert!(
+                    m.theil_u <= THEIL_ACCEPT,
+                    "{name} holdout {}: Theil U {:.3}",
+                    m.name,
+                    m.theil_u
+                );
+            }
+        }
+    }
+}
+
 /// The flight with its rpm column replaced by `name` = `values`.
 fn with_propulsion(
     log: &aerofit_flightlog::FlightLog,
