@@ -38,6 +38,8 @@ pub mod prepare;
 mod sensitivity;
 mod stats;
 mod structure;
+#[cfg(feature = "argmin")]
+pub mod trust_region;
 mod validate;
 
 pub use discretise::{Discrete, discretise};
@@ -49,8 +51,8 @@ pub use identify::{
 };
 pub use model_file::{assemble_model, identify_axes, identify_model};
 pub use oe::{
-    IterationReport, Maneuver, Observer, OeConfig, OeResult, Silent, StopReason, fit, fit_observed,
-    simulate, simulate_outputs,
+    IterationReport, Maneuver, Observer, OeConfig, OeMethod, OeResult, Silent, StopReason, fit,
+    fit_observed, simulate, simulate_outputs,
 };
 pub use stats::{OutputMetrics, output_metrics};
 pub use structure::{ExtraOutput, Parameters, Structure};

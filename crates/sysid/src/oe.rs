@@ -57,6 +57,18 @@ pub struct OeConfig {
     /// A decrease of 0.01 is what a move of 0.14 standard errors along the best-determined
     /// direction gives (2 dJ = (step / sigma)^2).
     pub stall_cost: f64,
+    /// The iteration.
+    pub method: OeMethod,
+}
+
+/// How the output-error cost is minimised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OeMethod {
+    /// Levenberg-Marquardt on Gauss-Newton and R-relaxed Newton steps ([`fit`]).
+    LevenbergMarquardt,
+    /// argmin's trust region with Steihaug's subproblem on the same cost
+    /// ([`crate::trust_region`]; needs the `argmin` feature), for comparison.
+    ArgminTrustRegion,
 }
 
 impl Default for OeConfig {
@@ -69,6 +81,7 @@ impl Default for OeConfig {
             svd_cutoff: 1e-10,
             stall_iterations: 3,
             stall_cost: 0.01,
+            method: OeMethod::LevenbergMarquardt,
         }
     }
 }
@@ -209,6 +222,9 @@ pub fn fit_observed(
         cutoff: config.svd_cutoff,
         names: structure.names(maneuvers.len()),
     };
+    if config.method == OeMethod::ArgminTrustRegion {
+        return fitted.by_trust_region(initial, maneuvers, config);
+    }
     let mut p = initial.clone();
     let mut theta = structure.pack(&p);
     let names = structure.names(maneuvers.len());
@@ -452,6 +468,57 @@ impl Fitted<'_> {
             stop_reason: StopReason::Converged,
             information,
         }
+    }
+}
+
+impl Fitted<'_> {
+    /// [`OeMethod::ArgminTrustRegion`]: the run's end, with M and the standard errors there;
+    /// `iterations` is the first iterate that met the step test.
+    #[cfg(feature = "argmin")]
+    fn by_trust_region(
+        &self,
+        initial: &Parameters,
+        maneuvers: &[Maneuver],
+        config: &OeConfig,
+    ) -> Result<OeResult, OeError> {
+        let run = crate::trust_region::fit_trust_region(
+            self.structure,
+            initial,
+            maneuvers,
+            config.max_iterations as u64,
+            config.step_over_std_tol,
+        )
+        .map_err(|why| OeError::Diverged { iteration: 0, why })?;
+        let Some(iterations) = run.converged_at else {
+            return Err(OeError::NotConverged {
+                iterations: config.max_iterations,
+                cost: run.cost_history.last().copied().unwrap_or(f64::NAN),
+                relative_change: f64::NAN,
+            });
+        };
+        let r = residual_covariance(self.structure, &run.params, maneuvers)
+            .map_err(|why| OeError::Diverged { iteration: 0, why })?;
+        let ev = evaluate(self.structure, &run.params, maneuvers, &r)
+            .map_err(|why| OeError::Diverged { iteration: 0, why })?;
+        let (m_inv, _) = pseudo_inverse_blocked(
+            &ev.information,
+            self.structure.n_shared(),
+            self.structure.n_per_maneuver(),
+            self.cutoff,
+        );
+        Ok(self.finish(run.params, r, run.cost_history, iterations, &ev, &m_inv))
+    }
+
+    #[cfg(not(feature = "argmin"))]
+    fn by_trust_region(
+        &self,
+        _initial: &Parameters,
+        _maneuvers: &[Maneuver],
+        _config: &OeConfig,
+    ) -> Result<OeResult, OeError> {
+        Err(OeError::Data(
+            "the argmin trust region needs aerofit-sysid built with the `argmin` feature".into(),
+        ))
     }
 }
 
