@@ -116,25 +116,6 @@ fn jsbsim_identification_flights_converge_within_15_iterations_with_the_defaults
     }
 }
 
-/// The rows of `log` with `keep(time)`, every column.
-fn rows(
-    log: &aerofit_flightlog::FlightLog,
-    keep: impl Fn(f64) -> bool,
-) -> aerofit_flightlog::FlightLog {
-    let at: Vec<usize> = (0..log.time_s().len())
-        .filter(|&k| keep(log.time_s()[k]))
-        .collect();
-    let pick = |values: &[f64]| at.iter().map(|&k| values[k]).collect::<Vec<_>>();
-    let mut out = aerofit_flightlog::FlightLog::new(pick(log.time_s())).expect("time");
-    for column in log.column_names() {
-        if column != "time_s" {
-            out.push_column(column, pick(log.column(column).expect("column")))
-                .expect("column");
-        }
-    }
-    out
-}
-
 /// Issue 17: each Ultra Stick identification flight, identified with the defaults from its
 /// first 178 s (the first round of maneuvers and its trim lead-in), predicts the rest of its
 /// record (the second round, signs reversed) with `validate --reestimate-initial`: worst
@@ -150,7 +131,11 @@ fn jsbsim_ultra_stick_models_predict_a_holdout_at_their_speed_on_the_rates() {
         "us25e_v22_all",
     ] {
         let log = flight(name);
-        let (first, rest) = (rows(&log, |t| t < SPLIT_S), rows(&log, |t| t >= SPLIT_S));
+        let end = log.time_s().last().copied().unwrap_or_default();
+        let (first, rest) = (
+            log.slice_time(0.0, SPLIT_S - 0.01).expect("first round"),
+            log.slice_time(SPLIT_S, end).expect("second round"),
+        );
         let fits = identify_axes(
             std::slice::from_ref(&first),
             &[Axis::Longitudinal, Axis::Lateral],
