@@ -92,6 +92,16 @@ impl Problem<'_> {
     }
 }
 
+impl Problem<'_> {
+    /// `f` of the evaluation at `x` (made if it is not the last one).
+    fn at<T>(&self, x: &DVector<f64>, f: impl FnOnce(&Evaluation) -> T) -> Result<T, Error> {
+        self.evaluation(x)?;
+        let last = self.last.borrow();
+        let (_, ev) = last.as_ref().ok_or_else(|| Error::msg("no evaluation"))?;
+        Ok(f(ev))
+    }
+}
+
 impl CostFunction for Problem<'_> {
     type Param = DVector<f64>;
     type Output = f64;
@@ -107,10 +117,7 @@ impl Gradient for Problem<'_> {
     type Param = DVector<f64>;
     type Gradient = DVector<f64>;
     fn gradient(&self, x: &Self::Param) -> Result<Self::Gradient, Error> {
-        self.evaluation(x)?;
-        let last = self.last.borrow();
-        let (_, ev) = last.as_ref().ok_or_else(|| Error::msg("no evaluation"))?;
-        Ok(-ev.gradient.component_div(&self.scale))
+        self.at(x, |ev| -ev.gradient.component_div(&self.scale))
     }
 }
 
@@ -118,13 +125,12 @@ impl Hessian for Problem<'_> {
     type Param = DVector<f64>;
     type Hessian = DMatrix<f64>;
     fn hessian(&self, x: &Self::Param) -> Result<Self::Hessian, Error> {
-        self.evaluation(x)?;
-        let last = self.last.borrow();
-        let (_, ev) = last.as_ref().ok_or_else(|| Error::msg("no evaluation"))?;
         let s = &self.scale;
-        Ok(DMatrix::from_fn(s.len(), s.len(), |i, j| {
-            ev.information[(i, j)] / (s[i] * s[j])
-        }))
+        self.at(x, |ev| {
+            DMatrix::from_fn(s.len(), s.len(), |i, j| {
+                ev.information[(i, j)] / (s[i] * s[j])
+            })
+        })
     }
 }
 

@@ -2,11 +2,11 @@
 //! linearisation, and validation on the holdouts.
 
 mod common;
-use common::{bundled as flight, level_flight_linearisation};
+use common::{bundled as flight, identify_defaults, level_flight_linearisation};
 
 use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
 use aerofit_model::Axis;
-use aerofit_sysid::{IdentifyConfig, Silent, identify_axes, identify_axis, validate_axis};
+use aerofit_sysid::{IdentifyConfig, Silent, identify_axis, validate_axis};
 
 fn check(aircraft: &str, v: f64, id: &str, holdout: &str) {
     let truth = level_flight_linearisation(aircraft, v);
@@ -14,14 +14,7 @@ fn check(aircraft: &str, v: f64, id: &str, holdout: &str) {
     let hold_log = flight(holdout);
     // The default identification: accelerometers as outputs, the kinematics of higher
     // likelihood (for every axis at once).
-    let fits = identify_axes(
-        std::slice::from_ref(&id_log),
-        &[Axis::Longitudinal, Axis::Lateral],
-        &IdentifyConfig::default(),
-        &mut |_| Box::new(Silent),
-    )
-    .unwrap_or_else(|e| panic!("{aircraft}: {e}"));
-    for fit in &fits {
+    for fit in &identify_defaults(&id_log) {
         let axis = fit.axis;
         let cfg = IdentifyConfig {
             kinematics: fit.kinematics,

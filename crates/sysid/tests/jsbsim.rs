@@ -1,14 +1,12 @@
 //! Independent data: the JSBSim flights in flights/jsbsim, made with a simulator nobody
 //! on the team wrote.
 
+mod common;
+use common::{identify_defaults, jsbsim as flight};
+
 use aerofit_model::Axis;
 use aerofit_sysid::kinematics::Kinematics;
-use aerofit_sysid::{IdentifyConfig, Silent, identify_axes, identify_axis, validate_axis};
-
-fn flight(name: &str) -> aerofit_flightlog::FlightLog {
-    let path = aerofit_testkit::jsbsim_flight(name);
-    aerofit_flightlog::read(&path).unwrap_or_else(|e| panic!("{e}"))
-}
+use aerofit_sysid::{IdentifyConfig, Silent, identify_axis, validate_axis};
 
 fn holdout_theil(id: &[&str], holdout: &str, kinematics: Kinematics) -> Vec<(String, f64)> {
     let cfg = IdentifyConfig {
@@ -84,15 +82,7 @@ fn jsbsim_identification_flights_converge_within_15_iterations_with_the_defaults
         "c172p_v45_all",
         "c172p_v60_all",
     ] {
-        let log = flight(name);
-        let fits = identify_axes(
-            std::slice::from_ref(&log),
-            &[Axis::Longitudinal, Axis::Lateral],
-            &IdentifyConfig::default(),
-            &mut |_| Box::new(Silent),
-        )
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
-        for fit in &fits {
+        for fit in &identify_defaults(&flight(name)) {
             let axis = fit.axis.key();
             assert!(
                 fit.oe.iterations <= 15,
@@ -136,14 +126,7 @@ fn jsbsim_ultra_stick_models_predict_a_holdout_at_their_speed_on_the_rates() {
             log.slice_time(0.0, SPLIT_S - 0.01).expect("first round"),
             log.slice_time(SPLIT_S, end).expect("second round"),
         );
-        let fits = identify_axes(
-            std::slice::from_ref(&first),
-            &[Axis::Longitudinal, Axis::Lateral],
-            &IdentifyConfig::default(),
-            &mut |_| Box::new(Silent),
-        )
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
-        for fit in &fits {
+        for fit in &identify_defaults(&first) {
             let cfg = IdentifyConfig {
                 kinematics: fit.kinematics,
                 ..IdentifyConfig::default()

@@ -3,10 +3,9 @@
 //! identification with its air data, on the holdouts' Theil U.
 
 mod common;
-use common::{bundled, jsbsim};
+use common::{bundled, identify_defaults as fits, jsbsim};
 
-use aerofit_model::Axis;
-use aerofit_sysid::{AxisFit, IdentifyConfig, Silent, identify_axes, validate_axis};
+use aerofit_sysid::{AxisFit, IdentifyConfig, validate_axis};
 
 fn without_air_data(log: &aerofit_flightlog::FlightLog) -> aerofit_flightlog::FlightLog {
     use aerofit_flightlog::columns::{AIRSPEED, ALPHA, BETA};
@@ -15,16 +14,6 @@ fn without_air_data(log: &aerofit_flightlog::FlightLog) -> aerofit_flightlog::Fl
         log.remove_column(c).expect("the flight has air data");
     }
     log
-}
-
-fn fits(log: &aerofit_flightlog::FlightLog) -> Vec<AxisFit> {
-    identify_axes(
-        std::slice::from_ref(log),
-        &[Axis::Longitudinal, Axis::Lateral],
-        &IdentifyConfig::default(),
-        &mut |_| Box::new(Silent),
-    )
-    .unwrap_or_else(|e| panic!("{e:?}"))
 }
 
 /// Every output's holdout Theil U (against the holdout's own air data) of the model made

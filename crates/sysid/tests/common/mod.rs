@@ -22,6 +22,24 @@ pub fn jsbsim(name: &str) -> FlightLog {
     read_as(&aerofit_testkit::jsbsim_flight(name), name)
 }
 
+/// Both axes of `log` identified with the default options, as `aerofit identify` does.
+pub fn identify_defaults(log: &FlightLog) -> Vec<aerofit_sysid::AxisFit> {
+    use aerofit_model::Axis;
+    aerofit_sysid::identify_axes(
+        std::slice::from_ref(log),
+        &[Axis::Longitudinal, Axis::Lateral],
+        &aerofit_sysid::IdentifyConfig::default(),
+        &mut |_| Box::new(aerofit_sysid::Silent),
+    )
+    .unwrap_or_else(|e| {
+        let name = log
+            .source()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        panic!("{name}: {e}")
+    })
+}
+
 /// Our simulator's linearisation of `aircraft` in straight and level flight at `v_mps`, at
 /// the airframe's default altitude: the truth the bundled flights' fits are held to.
 pub fn level_flight_linearisation(aircraft: &str, v_mps: f64) -> aerofit_model::LinearModel {
