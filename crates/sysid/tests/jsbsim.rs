@@ -35,6 +35,15 @@ fn holdout_theil(id: &[&str], holdout: &str, kinematics: Kinematics) -> Vec<(Str
     out
 }
 
+/// The JSBSim Ultra Stick identification flights, 15 to 22 m/s.
+const ULTRA_STICK_ID_FLIGHTS: [&str; 5] = [
+    "us120_v15_all",
+    "us120_v18_all",
+    "us120_v21_all",
+    "us25e_v17_all",
+    "us25e_v22_all",
+];
+
 /// Theil U at or below 0.3 is the acceptance line the field uses (Jategaonkar 2015, §11.3).
 const THEIL_ACCEPT: f64 = 0.3;
 
@@ -73,15 +82,10 @@ fn jsbsim_us120_model_from_18_mps_predicts_the_turbulent_18_mps_flight_on_the_ra
 /// acceptance line.
 #[test]
 fn jsbsim_identification_flights_converge_within_15_iterations_with_the_defaults() {
-    for name in [
-        "us120_v15_all",
-        "us120_v18_all",
-        "us120_v21_all",
-        "us25e_v17_all",
-        "us25e_v22_all",
-        "c172p_v45_all",
-        "c172p_v60_all",
-    ] {
+    for name in ULTRA_STICK_ID_FLIGHTS
+        .into_iter()
+        .chain(["c172p_v45_all", "c172p_v60_all"])
+    {
         for fit in &identify_defaults(&flight(name)) {
             let axis = fit.axis.key();
             assert!(
@@ -113,13 +117,7 @@ fn jsbsim_identification_flights_converge_within_15_iterations_with_the_defaults
 #[test]
 fn jsbsim_ultra_stick_models_predict_a_holdout_at_their_speed_on_the_rates() {
     const SPLIT_S: f64 = 178.0;
-    for name in [
-        "us120_v15_all",
-        "us120_v18_all",
-        "us120_v21_all",
-        "us25e_v17_all",
-        "us25e_v22_all",
-    ] {
+    for name in ULTRA_STICK_ID_FLIGHTS {
         let log = flight(name);
         let end = log.time_s().last().copied().unwrap_or_default();
         let (first, rest) = (
