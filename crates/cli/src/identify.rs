@@ -244,14 +244,15 @@ pub fn parse_window(text: &str, flag: &str) -> Result<(f64, f64), Failure> {
 
 /// Prints one progress line per iteration on stderr.
 struct Progress {
-    axis: &'static str,
+    /// The axis, and the kinematics where `--kinematics auto` fits both.
+    label: String,
 }
 
 impl Observer for Progress {
     fn iteration(&mut self, r: &IterationReport) {
         eprintln!(
             "{:>12} iteration {:>2}: cost {:.6e}, rel. change {:.2e}, max |step|/std {:.3e}, |gradient| std {:.2e}, R change {:.2e}, mu {:.0e}",
-            self.axis,
+            self.label,
             r.iteration,
             r.cost,
             r.relative_cost_change,
@@ -390,9 +391,16 @@ pub fn build_model(
             .collect();
         log.require(&needed).map_err(bad_input)?;
     }
-    let fits = identify_axes(flights, axes, cfg, &mut |axis| -> Box<dyn Observer> {
+    let both_kinematics = cfg.kinematics_auto && cfg.kinematics == Kinematics::Linear;
+    let fits = identify_axes(flights, axes, cfg, &mut |axis, kinematics| -> Box<dyn Observer> {
         if verbose {
-            Box::new(Progress { axis: axis.key() })
+            Box::new(Progress {
+                label: if both_kinematics {
+                    format!("{} ({kinematics})", axis.key())
+                } else {
+                    axis.key().to_owned()
+                },
+            })
         } else {
             Box::new(aerofit_sysid::Silent)
         }

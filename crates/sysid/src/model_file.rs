@@ -86,7 +86,8 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
     model
 }
 
-/// Identifies `axes` from `flights`, each axis reported to its own `observer_for(axis)`.
+/// Identifies `axes` from `flights`, each axis reported to its own
+/// `observer_for(axis, kinematics)` (`auto` fits some twice, once with each kinematics).
 ///
 /// With linear kinematics and `cfg.kinematics_auto`, the axes are identified with the linear
 /// and again with the nonlinear kinematics ([`crate::kinematics`]), and the fit with the
@@ -104,7 +105,7 @@ pub fn identify_axes(
     flights: &[FlightLog],
     axes: &[Axis],
     cfg: &IdentifyConfig,
-    observer_for: &mut dyn FnMut(Axis) -> Box<dyn Observer>,
+    observer_for: &mut dyn FnMut(Axis, Kinematics) -> Box<dyn Observer>,
 ) -> Result<Vec<AxisFit>, IdentifyError> {
     // Air data reconstructed from GPS once for every axis (and any refit), not per axis.
     let reconstructed = crate::identify::with_air_data(flights)?;
@@ -124,13 +125,18 @@ fn fit_axes(
     flights: &[FlightLog],
     axes: &[Axis],
     cfg: &IdentifyConfig,
-    observer_for: &mut dyn FnMut(Axis) -> Box<dyn Observer>,
+    observer_for: &mut dyn FnMut(Axis, Kinematics) -> Box<dyn Observer>,
 ) -> Result<Vec<AxisFit>, IdentifyError> {
     let mut fit_all = |cfg: &IdentifyConfig| {
         axes.iter()
             .map(|&axis| {
-                identify_axis(axis, flights, cfg, observer_for(axis).as_mut())
-                    .map_err(|e| (axis, e))
+                identify_axis(
+                    axis,
+                    flights,
+                    cfg,
+                    observer_for(axis, cfg.kinematics).as_mut(),
+                )
+                .map_err(|e| (axis, e))
             })
             .collect::<Result<Vec<_>, _>>()
     };
@@ -230,7 +236,7 @@ pub fn identify_model(
     axes: &[Axis],
     cfg: &IdentifyConfig,
 ) -> Result<(LinearModel, Vec<AxisFit>), IdentifyError> {
-    let fits = identify_axes(flights, axes, cfg, &mut |_| Box::new(Silent))?;
+    let fits = identify_axes(flights, axes, cfg, &mut |_, _| Box::new(Silent))?;
     let aircraft = flights
         .first()
         .and_then(|f| f.meta())

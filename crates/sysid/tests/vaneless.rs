@@ -22,7 +22,7 @@ fn without_vanes(log: &aerofit_flightlog::FlightLog) -> aerofit_flightlog::Fligh
 }
 
 fn fit(axis: Axis, log: &aerofit_flightlog::FlightLog, cfg: &IdentifyConfig) -> AxisFit {
-    identify_axes(std::slice::from_ref(log), &[axis], cfg, &mut |_| {
+    identify_axes(std::slice::from_ref(log), &[axis], cfg, &mut |_, _| {
         Box::new(Silent)
     })
     .unwrap_or_else(|e| panic!("{axis:?}: {e:?}"))

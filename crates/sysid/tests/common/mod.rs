@@ -29,7 +29,7 @@ pub fn identify_defaults(log: &FlightLog) -> Vec<aerofit_sysid::AxisFit> {
         std::slice::from_ref(log),
         &[Axis::Longitudinal, Axis::Lateral],
         &aerofit_sysid::IdentifyConfig::default(),
-        &mut |_| Box::new(aerofit_sysid::Silent),
+        &mut |_, _| Box::new(aerofit_sysid::Silent),
     )
     .unwrap_or_else(|e| {
         let name = log
