@@ -31,8 +31,9 @@ fn derivative(x: &DMatrix<f64>, dt: f64) -> DMatrix<f64> {
 /// $$ \dot{\tilde x}_i - \sum_{j\ \mathrm{fixed}} A_{ij}\tilde x_j = \sum_{j\ \mathrm{free}} A_{ij}\tilde x_j
 ///    + \sum_{j\ \mathrm{free}} B_{ij} u_j + b_{i,maneuver} $$
 ///
-/// with x-tilde the smoothed measured states; solved by SVD least squares. The initial
-/// states are the smoothed first samples.
+/// with x-tilde the smoothed measured states and u the inputs at the same instants
+/// ([`Maneuver::u_direct`]); solved by SVD least squares. The initial states are the
+/// smoothed first samples.
 pub fn equation_error(
     structure: &Structure,
     fixed: &Parameters,
@@ -83,7 +84,7 @@ pub fn equation_error(
                 }
                 for j in 0..structure.m() {
                     if !cols_b.contains(&j) {
-                        lhs -= fixed.b[(row, j)] * m.u[(s, j)];
+                        lhs -= fixed.b[(row, j)] * m.u_direct[(s, j)];
                     }
                 }
                 y[r] = lhs;
@@ -91,7 +92,7 @@ pub fn equation_error(
                     x[(r, c)] = smoothed[k][(s, j)];
                 }
                 for (c, &j) in cols_b.iter().enumerate() {
-                    x[(r, cols_a.len() + c)] = m.u[(s, j)];
+                    x[(r, cols_a.len() + c)] = m.u_direct[(s, j)];
                 }
                 if has_bias {
                     x[(r, cols_a.len() + cols_b.len() + k)] = 1.0;

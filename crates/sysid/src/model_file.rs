@@ -1,7 +1,7 @@
 //! From axis fits to an `aerofit-linear-model` (model-file-v1).
 
 use crate::kinematics::Kinematics;
-use crate::{AxisFit, IdentifyConfig, IdentifyError, Observer, OeError, Silent, identify_axis};
+use crate::{AxisFit, IdentifyConfig, IdentifyError, Observer, Silent, identify_axis};
 use aerofit_flightlog::FlightLog;
 use aerofit_model::{Axis, LinearModel, Trim};
 use serde_json::json;
@@ -94,8 +94,9 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
 /// higher likelihood is kept: both have the same parameters, so the lower
 /// maximum-likelihood cost summed over the axes is the better model of these data (a
 /// record that banks or pitches far from its trim needs the terms the linear model's fixed
-/// entries leave out; one from a linear simulator does not). One that does not converge
-/// loses to one that does. Without a vane (some air velocity unmeasured) the nonlinear
+/// entries leave out; one from a linear simulator does not; with input delays estimated,
+/// each parameter kept costs one unit, Akaike's criterion). One that fails (no convergence,
+/// a model that cannot be used) loses to one that does not. Without a vane (some air velocity unmeasured) the nonlinear
 /// kinematics are tried only where the linear ones do not converge. One model file has one kind of kinematics; each fit's
 /// `kinematics_reason` says which won and by how much.
 ///
@@ -157,37 +158,47 @@ fn fit_axes(
             .iter()
             .all(|c| log.has(c))
     });
-    let nonlinear = if air_velocity_measured || linear.is_err() {
-        fit_all(&nonlinear_cfg)
-    } else {
-        Ok(Vec::new())
+    let nonlinear = (air_velocity_measured || linear.is_err()).then(|| fit_all(&nonlinear_cfg));
+    // A fit that failed (no convergence, a model that cannot be used, a divergence) loses
+    // to one that did not.
+    let why = |(axis, e): &(Axis, IdentifyError)| match e {
+        IdentifyError::Oe { source, .. } => format!("the {} axis ended in {source}", axis.key()),
+        _ => e.to_string(),
     };
-    // A fit that did not converge, or converged to a model that cannot be used, loses to
-    // one that did.
-    let not_converged = |(axis, e): &(Axis, IdentifyError)| match e {
-        IdentifyError::Oe {
-            source: source @ OeError::NotConverged { .. },
-            ..
-        } => Some(format!("the {} axis ended in {source}", axis.key())),
-        IdentifyError::Unusable { .. } => Some(format!("{e}")),
-        _ => None,
-    };
-    let total_cost = |fits: &[AxisFit]| {
-        fits.iter()
-            .filter_map(|f| f.oe.cost_history.last())
-            .sum::<f64>()
+    // The cost (N/2) ln det R summed over the axes, and the parameter count: the same for
+    // both kinematics unless they keep different input delays, when Akaike's criterion
+    // (cost plus count, in the cost's units) decides.
+    let cost_and_count = |fits: &[AxisFit]| {
+        fits.iter().fold((0.0, 0usize), |(c, k), f| {
+            let delays = f
+                .delays
+                .iter()
+                .filter(|d| d.status == crate::delay::DelayStatus::Estimated)
+                .count();
+            (
+                c + f.oe.cost_history.last().copied().unwrap_or(f64::INFINITY),
+                k + f.oe.theta.len() + delays,
+            )
+        })
     };
     let (mut fits, reason) = match (linear, nonlinear) {
-        (Ok(lin), Ok(nl)) if nl.is_empty() => (
+        (Ok(lin), None) => (
             lin,
             "linear kinematics: without a vane the nonlinear ones' rate-velocity products would take the unmeasured air velocity at its trim".to_owned(),
         ),
-        (Ok(lin), Ok(nl)) => {
-            let (c_lin, c_nl) = (total_cost(&lin), total_cost(&nl));
-            let costs = format!(
-                "maximum-likelihood cost {:.1} with the nonlinear kinematics against {:.1} with the linear ones, for the same parameters",
-                c_nl, c_lin
+        (Ok(lin), Some(Ok(nl))) => {
+            let ((cost_lin, k_lin), (cost_nl, k_nl)) = (cost_and_count(&lin), cost_and_count(&nl));
+            let (c_lin, c_nl) = (cost_lin + k_lin as f64, cost_nl + k_nl as f64);
+            let mut costs = format!(
+                "maximum-likelihood cost {cost_nl:.1} with the nonlinear kinematics against {cost_lin:.1} with the linear ones"
             );
+            if k_lin == k_nl {
+                costs.push_str(", for the same parameters");
+            } else {
+                costs.push_str(&format!(
+                    ", with {k_nl} and {k_lin} parameters (Akaike's criterion {c_nl:.1} against {c_lin:.1})"
+                ));
+            }
             if c_nl < c_lin {
                 (
                     nl,
@@ -200,25 +211,21 @@ fn fit_axes(
                 )
             }
         }
-        (Err(e), Ok(nl)) => match not_converged(&e) {
-            Some(why) => (
-                nl,
-                format!(
-                    "with the linear kinematics {why}; identified with the nonlinear kinematics instead"
-                ),
+        (Err(e), Some(Ok(nl))) => (
+            nl,
+            format!(
+                "with the linear kinematics {}; identified with the nonlinear kinematics instead",
+                why(&e)
             ),
-            None => return Err(e.1),
-        },
-        (Ok(lin), Err(e)) => match not_converged(&e) {
-            Some(why) => (
-                lin,
-                format!(
-                    "with the nonlinear kinematics {why}; identified with the linear kinematics"
-                ),
+        ),
+        (Ok(lin), Some(Err(e))) => (
+            lin,
+            format!(
+                "with the nonlinear kinematics {}; identified with the linear kinematics",
+                why(&e)
             ),
-            None => return Err(e.1),
-        },
-        (Err(e), Err(_)) => return Err(e.1),
+        ),
+        (Err(e), _) => return Err(e.1),
     };
     for fit in &mut fits {
         fit.kinematics_reason = Some(reason.clone());

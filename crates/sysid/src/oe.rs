@@ -257,7 +257,12 @@ pub fn fit_observed(
         if rank < theta.len() {
             return Err(singular(&ev.information, rank, &names, config.svd_cutoff));
         }
-        let step = &m_inv * &ev.gradient;
+        let r_coupling = &ev.output_gradients * (2.0 / n_total as f64).sqrt();
+        // The step the convergence test measures: the Newton step of the cost with R
+        // re-estimated where its curvature is positive definite (holding R shortens it
+        // exactly where the iteration would crawl), else the Gauss-Newton one.
+        let step =
+            newton_step(&m_inv, &r_coupling, &ev.gradient).unwrap_or_else(|| &m_inv * &ev.gradient);
         let crb_std = m_inv.diagonal().map(|v| v.max(0.0).sqrt());
         let step_over_std = |step: &DVector<f64>| {
             step.iter()
@@ -295,7 +300,6 @@ pub fn fit_observed(
         // with the lower cost is taken; mu follows its gain ratio, actual over predicted
         // decrease (Nielsen's update).
         let ml_now = ml_cost(&r);
-        let r_coupling = &ev.output_gradients * (2.0 / n_total as f64).sqrt();
         let try_step = |step: DVector<f64>, curvature_step: DVector<f64>| {
             let predicted = step.dot(&ev.gradient) - 0.5 * curvature_step.dot(&step);
             let trial_theta = &theta + &step;
@@ -341,7 +345,8 @@ pub fn fit_observed(
             match &accepted {
                 Some(t) => {
                     taken_mu = mu;
-                    mu = (mu * (1.0 - (2.0 * t.gain - 1.0).powi(3)).max(1.0 / 3.0)).max(LM_MU_MIN);
+                    mu = (mu * (1.0 - (2.0 * t.gain - 1.0).powi(3)).max(1.0 / 3.0))
+                        .clamp(LM_MU_MIN, LM_MU_MAX);
                 }
                 None => {
                     mu *= growth;
@@ -487,6 +492,7 @@ impl Fitted<'_> {
             maneuvers,
             config.max_iterations as u64,
             config.step_over_std_tol,
+            config.svd_cutoff,
         )
         .map_err(|why| OeError::Diverged { iteration: 0, why })?;
         let Some(iterations) = run.converged_at else {
@@ -541,7 +547,11 @@ fn check_data(
     }
     let dt = maneuvers[0].dt_s;
     for (k, man) in maneuvers.iter().enumerate() {
-        if man.u.ncols() != m || man.z.ncols() != n_out || man.u.nrows() != man.z.nrows() {
+        if man.u.ncols() != m
+            || man.z.ncols() != n_out
+            || man.u.nrows() != man.z.nrows()
+            || man.u_direct.shape() != man.u.shape()
+        {
             return bad(format!(
                 "maneuver {k}: inputs {:?} and outputs {:?} do not match {n_out} outputs, {m} inputs",
                 man.u.shape(),

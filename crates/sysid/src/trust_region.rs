@@ -37,6 +37,7 @@ struct Problem<'a> {
     /// theta = x / scale.
     scale: DVector<f64>,
     step_over_std_tol: f64,
+    svd_cutoff: f64,
     /// The last evaluation, by the x it was made at (gradient and Hessian share it).
     last: RefCell<Option<(DVector<f64>, Evaluation)>>,
     costs: RefCell<Vec<f64>>,
@@ -75,7 +76,7 @@ impl Problem<'_> {
             &ev.information,
             self.structure.n_shared(),
             self.structure.n_per_maneuver(),
-            1e-10,
+            self.svd_cutoff,
         );
         let step = &m_inv * &ev.gradient;
         let worst = step
@@ -145,6 +146,7 @@ pub fn fit_trust_region(
     maneuvers: &[Maneuver],
     iterations: u64,
     step_over_std_tol: f64,
+    svd_cutoff: f64,
 ) -> Result<TrustRegionRun, String> {
     let n_total = maneuvers.iter().map(|m| m.z.nrows()).sum::<usize>() as f64;
     let r = residual_covariance(structure, initial, maneuvers)?;
@@ -161,6 +163,7 @@ pub fn fit_trust_region(
         n_total,
         scale,
         step_over_std_tol,
+        svd_cutoff,
         last: RefCell::new(None),
         costs: RefCell::new(Vec::new()),
         converged_at: RefCell::new(None),
