@@ -503,6 +503,40 @@ fn validate_json(model: &Path, flights: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("--json prints JSON")
 }
 
+/// `validate` takes the accelerometers as outputs where the flight logs them, as `identify`
+/// fits them; `--accel-outputs off` validates the states alone.
+#[test]
+fn validate_takes_the_logged_accelerometers_unless_told_not_to() {
+    let model = root().join("models/ultrastick120_v19.json");
+    let flight = root().join("flights/us120_v19_holdout.parquet");
+    let names = |extra: &[&str]| -> Vec<String> {
+        let mut args = vec![
+            "validate",
+            "--model",
+            model.to_str().expect("utf-8"),
+            flight.to_str().expect("utf-8"),
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let out = aerofit(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        v["flights"][0]["outputs"]
+            .as_object()
+            .expect("outputs")
+            .keys()
+            .cloned()
+            .collect()
+    };
+    let all = names(&[]);
+    for a in ["accel_x_mps2", "accel_z_mps2", "accel_y_mps2"] {
+        assert!(all.iter().any(|n| n == a), "{a} in {all:?}");
+    }
+    let states = names(&["--accel-outputs", "off"]);
+    assert_eq!(states.len(), 8, "{states:?}");
+    assert!(states.iter().all(|n| !n.starts_with("accel_")), "{states:?}");
+}
+
 #[test]
 fn validate_prints_the_metrics_and_the_holdout_is_predicted_worse() {
     let model = root().join("models/ultrastick120_v19.json");
