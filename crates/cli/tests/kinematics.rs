@@ -41,18 +41,21 @@ fn issue_17_a_nonlinear_kinematics_model_is_marked_estimates_and_schedules_besid
     let (_, e) = estimate_json(&model, &holdout, &est);
     assert_near_trim_limits(&e);
 
-    // A set may mix the two kinds (`--kinematics auto` makes nonlinear models only where the
-    // linear fit does not converge): between a thesis-form model and a nonlinear one the
-    // estimator blends the rate-velocity product with the models, and the holdout still
-    // meets the same limits.
-    let set = dir.join("set.json");
+    // A set may mix the two kinds (`--kinematics auto` can choose either, flight by
+    // flight): between a thesis-form model and a nonlinear one the estimator blends the
+    // rate-velocity product with the models, and the holdout still meets the same limits.
+    let linear = dir.join("v16_linear.json");
     let out = aerofit(&[
-        "schedule",
-        s(&root().join("models/ultrastick120_v16.json")),
-        s(&model),
+        "identify",
+        s(&root().join("flights/us120_v16_id.parquet")),
         "-o",
-        s(&set),
+        s(&linear),
+        "--kinematics",
+        "linear",
     ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let set = dir.join("set.json");
+    let out = aerofit(&["schedule", s(&linear), s(&model), "-o", s(&set)]);
     assert!(out.status.success(), "{}", stderr(&out));
     let (_, e) = estimate_json(&set, &holdout, &est);
     for (key, limit) in [
