@@ -534,7 +534,10 @@ fn validate_takes_the_logged_accelerometers_unless_told_not_to() {
     }
     let states = names(&["--accel-outputs", "off"]);
     assert_eq!(states.len(), 8, "{states:?}");
-    assert!(states.iter().all(|n| !n.starts_with("accel_")), "{states:?}");
+    assert!(
+        states.iter().all(|n| !n.starts_with("accel_")),
+        "{states:?}"
+    );
 }
 
 #[test]
