@@ -36,17 +36,8 @@ pub struct Args {
     /// Trim window T0:T1 [s]; default: the quiet segment before the first input.
     #[arg(long = "trim-window")]
     trim_window: Option<String>,
-    /// Fit the accelerometers as extra outputs (a_x, a_z longitudinal; a_y lateral), which
-    /// share the force rows' parameters: `auto` where every flight logs them, `on` (also the
-    /// bare flag), or `off` (they still stand in for a missing vane).
-    #[arg(
-        long = "accel-outputs",
-        value_enum,
-        default_value_t = AccelOutputsArg::Auto,
-        num_args = 0..=1,
-        default_missing_value = "on"
-    )]
-    accel_outputs: AccelOutputsArg,
+    #[command(flatten)]
+    accel_outputs: AccelOutputsFlag,
     /// Hold an entry at a value instead of estimating it, e.g. `A[u_mps,q_radps]=0`
     /// (repeatable).
     #[arg(long = "fix")]
@@ -139,7 +130,29 @@ fn parse_smoothing(text: &str) -> Result<SmoothingChoice, Failure> {
     }
 }
 
-/// `--accel-outputs` of `identify`.
+/// `--accel-outputs`, as `identify` and `validate` take it.
+#[derive(clap::Args, Debug)]
+pub struct AccelOutputsFlag {
+    /// Fit the accelerometers as extra outputs (a_x, a_z longitudinal; a_y lateral), which
+    /// share the force rows' parameters: `auto` where every flight logs them, `on` (also the
+    /// bare flag), or `off`, the thesis's form (they still stand in for a missing vane).
+    #[arg(
+        long = "accel-outputs",
+        value_enum,
+        default_value_t = AccelOutputsArg::Auto,
+        num_args = 0..=1,
+        default_missing_value = "on"
+    )]
+    accel_outputs: AccelOutputsArg,
+}
+
+impl From<&AccelOutputsFlag> for AccelOutputs {
+    fn from(flag: &AccelOutputsFlag) -> Self {
+        flag.accel_outputs.into()
+    }
+}
+
+/// `--accel-outputs` values.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AccelOutputsArg {
     /// Where every flight logs the axis's accelerometers.
@@ -542,7 +555,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             .as_deref()
             .map(|w| parse_window(w, "--trim-window"))
             .transpose()?,
-        accel_outputs: args.accel_outputs.into(),
+        accel_outputs: (&args.accel_outputs).into(),
         fixed: args
             .fix
             .iter()

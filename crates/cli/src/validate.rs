@@ -2,7 +2,7 @@
 
 use crate::exit::{Failure, bad_input, other};
 use crate::identify::{
-    AccelOutputsArg, KinematicsArg, parse_window, read_flights, with_ins_attitude,
+    AccelOutputsFlag, KinematicsArg, parse_window, read_flights, with_ins_attitude,
 };
 use crate::reports;
 use aerofit_flightlog::{FlightLog, columns as col};
@@ -43,16 +43,8 @@ pub struct Args {
     /// own (`kinematics`, absent meaning linear), the way it was identified.
     #[arg(long, value_enum)]
     kinematics: Option<KinematicsArg>,
-    /// The accelerometers as outputs, as `identify` takes them: `auto` where the flight logs
-    /// them, `on`, or `off` (the thesis's form, the states alone).
-    #[arg(
-        long = "accel-outputs",
-        value_enum,
-        default_value_t = AccelOutputsArg::Auto,
-        num_args = 0..=1,
-        default_missing_value = "on"
-    )]
-    accel_outputs: AccelOutputsArg,
+    #[command(flatten)]
+    accel_outputs: AccelOutputsFlag,
 }
 
 /// Reads a linear model, naming the file in errors.
@@ -135,7 +127,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         kinematics: args
             .kinematics
             .map_or_else(|| model.kinematics(), Into::into),
-        accel_outputs: args.accel_outputs.into(),
+        accel_outputs: (&args.accel_outputs).into(),
         ..IdentifyConfig::default()
     };
     let given = args
