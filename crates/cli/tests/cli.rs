@@ -1,7 +1,7 @@
 //! The `aerofit` binary end to end: what a user types, what lands on disk, exit statuses.
 
 mod common;
-use common::{aerofit, root, stderr, temp_dir};
+use common::{aerofit, root, stderr, temp_dir, validate_theil_u};
 
 use std::path::{Path, PathBuf};
 
@@ -510,22 +510,9 @@ fn validate_takes_the_logged_accelerometers_unless_told_not_to() {
     let model = root().join("models/ultrastick120_v19.json");
     let flight = root().join("flights/us120_v19_holdout.parquet");
     let names = |extra: &[&str]| -> Vec<String> {
-        let mut args = vec![
-            "validate",
-            "--model",
-            model.to_str().expect("utf-8"),
-            flight.to_str().expect("utf-8"),
-            "--json",
-        ];
-        args.extend_from_slice(extra);
-        let out = aerofit(&args);
-        assert!(out.status.success(), "{}", stderr(&out));
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
-        v["flights"][0]["outputs"]
-            .as_object()
-            .expect("outputs")
-            .keys()
-            .cloned()
+        validate_theil_u(&model, &flight, extra)
+            .into_iter()
+            .map(|(name, _)| name)
             .collect()
     };
     let all = names(&[]);

@@ -5,7 +5,7 @@
 //! with the air data.
 
 mod common;
-use common::{aerofit, convert_dropping, root, stderr, temp_dir};
+use common::{aerofit, convert_dropping, root, stderr, temp_dir, validate_theil_u};
 
 use std::path::Path;
 
@@ -15,15 +15,7 @@ fn s(p: &Path) -> &str {
 
 /// Each output's Theil U of `model` on `holdout` (`validate --json`), by name.
 fn theil(model: &Path, holdout: &Path) -> Vec<(String, f64)> {
-    let out = aerofit(&["validate", "--model", s(model), s(holdout), "--json"]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
-    v["flights"][0]["outputs"]
-        .as_object()
-        .expect("outputs")
-        .iter()
-        .map(|(name, m)| (name.clone(), m["theil_u"].as_f64().expect("theil_u")))
-        .collect()
+    validate_theil_u(model, holdout, &[])
 }
 
 #[test]

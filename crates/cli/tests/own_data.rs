@@ -3,7 +3,7 @@
 //! itself.
 
 mod common;
-use common::{aerofit, root, stderr, temp_dir};
+use common::{aerofit, root, stderr, temp_dir, validate_theil_u};
 
 use std::path::{Path, PathBuf};
 
@@ -202,26 +202,11 @@ fn issue_20_a_hand_written_model_validates_estimates_and_schedules() {
     // tolerance of the iterative re-estimation (which starts from each file's bias). Both
     // with the linear kinematics: the cut drops the full file's `kinematics` key.
     let theil = |model: &Path| {
-        let out = aerofit(&[
-            "validate",
-            "--model",
-            s(model),
-            s(&holdout),
-            "--json",
-            "--reestimate-initial",
-            "--kinematics",
-            "linear",
-        ]);
-        assert!(out.status.success(), "{}", stderr(&out));
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
-        let outputs = v["flights"][0]["outputs"]
-            .as_object()
-            .expect("outputs")
-            .clone();
-        outputs
-            .into_iter()
-            .map(|(name, m)| (name, m["theil_u"].as_f64().expect("theil_u")))
-            .collect::<Vec<_>>()
+        validate_theil_u(
+            model,
+            &holdout,
+            &["--reestimate-initial", "--kinematics", "linear"],
+        )
     };
     let hand = theil(&model);
     let full = theil(&root().join("models/ultrastick120_v19.json"));

@@ -52,6 +52,24 @@ pub fn estimate_json_with(
     (out, report)
 }
 
+/// `aerofit validate --model MODEL FLIGHT --json` with `extra` options, which must succeed:
+/// each output's Theil U on the flight, by name, in the report's order.
+pub fn validate_theil_u(model: &Path, flight: &Path, extra: &[&str]) -> Vec<(String, f64)> {
+    let text = |p: &Path| p.to_str().expect("utf-8 path").to_owned();
+    let (model, flight) = (text(model), text(flight));
+    let mut args = vec!["validate", "--model", &model, &flight, "--json"];
+    args.extend_from_slice(extra);
+    let out = aerofit(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("the --json report");
+    v["flights"][0]["outputs"]
+        .as_object()
+        .expect("outputs")
+        .iter()
+        .map(|(name, m)| (name.clone(), m["theil_u"].as_f64().expect("theil_u")))
+        .collect()
+}
+
 /// Issue 4's limits near trim against an `estimate --json` report: RMS V 0.5 m/s, alpha
 /// 0.5 deg, beta 1.0 deg, each inside the filter's 3 sigma 99% of the time or more.
 pub fn assert_near_trim_limits(report: &serde_json::Value) {
