@@ -300,9 +300,8 @@ pub(crate) fn continued(before: OeResult, mut refit: OeResult) -> OeResult {
 }
 
 /// The maximum-likelihood cost (N/2) ln det R of a fit.
-fn ml_cost(oe: &OeResult, maneuvers: &[Maneuver]) -> f64 {
-    let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
-    0.5 * n_total as f64 * oe.r_hat.iter().map(|v| v.ln()).sum::<f64>()
+fn fit_cost(oe: &OeResult, maneuvers: &[Maneuver]) -> f64 {
+    crate::sensitivity::ml_cost(&oe.r_hat, maneuvers.iter().map(|m| m.z.nrows()).sum())
 }
 
 /// The result of [`fit_delays`].
@@ -355,7 +354,7 @@ pub(crate) fn fit_delays(
         if small {
             break;
         }
-        let cost_before = ml_cost(&oe, maneuvers);
+        let cost_before = fit_cost(&oe, maneuvers);
         let mut accepted = false;
         let mut scale = 1.0;
         for _ in 0..4 {
@@ -365,7 +364,7 @@ pub(crate) fn fit_delays(
             }
             data.apply(maneuvers, &trial);
             if let Ok(refit) = fit_observed(st, &oe.params, maneuvers, cfg, &mut Silent)
-                && ml_cost(&refit, maneuvers) <= cost_before
+                && fit_cost(&refit, maneuvers) <= cost_before
             {
                 oe = continued(oe, refit);
                 delays_s = trial;

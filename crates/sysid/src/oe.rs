@@ -2,7 +2,7 @@
 #![allow(non_snake_case)]
 
 use crate::crb::{coloured_residual_std, crb_std, pseudo_inverse_blocked, singular};
-use crate::sensitivity::{Evaluation, cost, evaluate, measured_r, residual_covariance};
+use crate::sensitivity::{Evaluation, cost, evaluate, ml_cost, r_from_rss, residual_covariance};
 pub use crate::sensitivity::{simulate, simulate_outputs};
 use crate::{OeError, Parameters, Structure};
 use nalgebra::{DMatrix, DVector};
@@ -241,7 +241,7 @@ pub fn fit_observed(
     let mut taken_mu = mu;
     let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
     let r_rel_tol = config.r_tol_in_std * (2.0 / n_total as f64).sqrt();
-    let ml_cost = |r: &DVector<f64>| 0.5 * n_total as f64 * r.iter().map(|v| v.ln()).sum::<f64>();
+    let ml_cost = |r: &DVector<f64>| ml_cost(r, n_total);
     // Evaluation `iteration` is at the parameters after `iteration - 1` accepted steps; the
     // last one allowed only confirms convergence.
     for iteration in 1..=config.max_iterations + 1 {
@@ -257,22 +257,13 @@ pub fn fit_observed(
         if rank < theta.len() {
             return Err(singular(&ev.information, rank, &names, config.svd_cutoff));
         }
-        let r_coupling = &ev.output_gradients * (2.0 / n_total as f64).sqrt();
-        // The step the convergence test measures: the Newton step of the cost with R
-        // re-estimated where its curvature is positive definite (holding R shortens it
-        // exactly where the iteration would crawl), else the Gauss-Newton one.
-        let step =
-            newton_step(&m_inv, &r_coupling, &ev.gradient).unwrap_or_else(|| &m_inv * &ev.gradient);
+        let r_coupling = r_coupling(&ev, n_total);
+        let step = convergence_step(&m_inv, &r_coupling, &ev.gradient);
         let crb_std = m_inv.diagonal().map(|v| v.max(0.0).sqrt());
-        let step_over_std = |step: &DVector<f64>| {
-            step.iter()
-                .zip(crb_std.iter())
-                .map(|(d, s)| d.abs() / s.max(f64::MIN_POSITIVE))
-                .fold(0.0, f64::max)
-        };
+        let step_over_std = |step: &DVector<f64>| max_step_over_std(step, &crb_std);
         // Converged when the last step changed the cost and R by less than their
-        // tolerances and the Gauss-Newton step from here moves no parameter by more than
-        // `step_over_std_tol` of its standard error: the parameters, M and the standard
+        // tolerances and the step from here ([`convergence_step`]) moves no parameter by more
+        // than `step_over_std_tol` of its standard error: the parameters, M and the standard
         // errors are then those of this very evaluation.
         if last_rel_change < config.cost_rel_tol
             && last_r_change < r_rel_tol
@@ -306,7 +297,7 @@ pub fn fit_observed(
             let mut trial = p.clone();
             structure.unpack(&trial_theta, &mut trial);
             let (_, rss) = cost(structure, &trial, maneuvers, &r).ok()?;
-            let trial_r = measured_r(structure, (&rss / n_total as f64).map(|x| x.max(R_FLOOR)));
+            let trial_r = r_from_rss(structure, &rss, n_total);
             let ml = ml_cost(&trial_r);
             (ml < ml_now && predicted > 0.0).then(|| Trial {
                 gain: (ml_now - ml) / predicted,
@@ -411,6 +402,31 @@ pub fn fit_observed(
         cost: cost_history.last().copied().unwrap_or(f64::NAN),
         relative_change: last_rel_change,
     })
+}
+
+/// U with U U' = (2/N) sum_i h_i h_i', what the re-estimation of R takes back from M's
+/// curvature (h_i: output i's share of the gradient).
+pub(crate) fn r_coupling(ev: &Evaluation, n_total: usize) -> DMatrix<f64> {
+    &ev.output_gradients * (2.0 / n_total as f64).sqrt()
+}
+
+/// The step the convergence test measures: the Newton step of the cost with R re-estimated
+/// where its curvature is positive definite (holding R shortens it exactly where the
+/// iteration would crawl), else the Gauss-Newton one.
+pub(crate) fn convergence_step(
+    m_inv: &DMatrix<f64>,
+    r_coupling: &DMatrix<f64>,
+    gradient: &DVector<f64>,
+) -> DVector<f64> {
+    newton_step(m_inv, r_coupling, gradient).unwrap_or_else(|| m_inv * gradient)
+}
+
+/// The largest |step_i| / std_i.
+pub(crate) fn max_step_over_std(step: &DVector<f64>, std: &DVector<f64>) -> f64 {
+    step.iter()
+        .zip(std.iter())
+        .map(|(d, s)| d.abs() / s.max(f64::MIN_POSITIVE))
+        .fold(0.0, f64::max)
 }
 
 /// A candidate step that lowered the maximum-likelihood cost.

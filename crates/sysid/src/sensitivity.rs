@@ -520,7 +520,7 @@ pub(crate) fn residual_covariance(
     maneuvers: &[Maneuver],
 ) -> Result<DVector<f64>, String> {
     let n = structure.n_out();
-    let mut sum = DVector::zeros(n);
+    let mut sum = DVector::<f64>::zeros(n);
     let mut count = 0usize;
     for (k, m) in maneuvers.iter().enumerate() {
         let v = &m.z - simulate_outputs(structure, p, k, m);
@@ -529,11 +529,22 @@ pub(crate) fn residual_covariance(
         }
         count += m.z.nrows();
     }
-    let r = sum / count as f64;
-    if !r.iter().all(|x| x.is_finite()) {
+    if !sum.iter().all(|x| x.is_finite()) {
         return Err("non-finite residuals".to_owned());
     }
-    Ok(measured_r(structure, r.map(|x| x.max(R_FLOOR))))
+    Ok(r_from_rss(structure, &sum, count))
+}
+
+/// R re-estimated from the residual sums of squares `rss` over `n` samples (3.42), floored at
+/// [`R_FLOOR`] and with every unmeasured output's entry at 1 ([`measured_r`]).
+pub(crate) fn r_from_rss(structure: &Structure, rss: &DVector<f64>, n: usize) -> DVector<f64> {
+    measured_r(structure, (rss / n as f64).map(|x| x.max(R_FLOOR)))
+}
+
+/// The maximum-likelihood cost (N/2) ln det R over `n` samples (Klein & Morelli 2006, eq.
+/// 6.26): with R re-estimated from the residuals, the cost the iteration lowers.
+pub(crate) fn ml_cost(r: &DVector<f64>, n: usize) -> f64 {
+    0.5 * n as f64 * r.iter().map(|v| v.ln()).sum::<f64>()
 }
 
 /// `r` with the entry of every unmeasured output set to 1 (no weight is taken from it, and

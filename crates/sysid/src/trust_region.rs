@@ -9,8 +9,8 @@
 #![allow(non_snake_case)]
 
 use crate::crb::pseudo_inverse_blocked;
-use crate::oe::{Maneuver, R_FLOOR};
-use crate::sensitivity::{Evaluation, cost, evaluate, measured_r, residual_covariance};
+use crate::oe::{Maneuver, convergence_step, max_step_over_std, r_coupling};
+use crate::sensitivity::{Evaluation, cost, evaluate, ml_cost, r_from_rss, residual_covariance};
 use crate::{Parameters, Structure};
 use argmin::core::{CostFunction, Error, Executor, Gradient, Hessian};
 use argmin::solver::trustregion::{Steihaug, TrustRegion};
@@ -33,7 +33,7 @@ struct Problem<'a> {
     structure: &'a Structure,
     template: Parameters,
     maneuvers: &'a [Maneuver],
-    n_total: f64,
+    n_total: usize,
     /// theta = x / scale.
     scale: DVector<f64>,
     step_over_std_tol: f64,
@@ -55,8 +55,8 @@ impl Problem<'_> {
     fn r_and_cost(&self, p: &Parameters) -> Option<(DVector<f64>, f64)> {
         let r0 = DVector::from_element(self.structure.n_out(), 1.0);
         let (_, rss) = cost(self.structure, p, self.maneuvers, &r0).ok()?;
-        let r = measured_r(self.structure, (rss / self.n_total).map(|v| v.max(R_FLOOR)));
-        let c = 0.5 * self.n_total * r.iter().map(|v| v.ln()).sum::<f64>();
+        let r = r_from_rss(self.structure, &rss, self.n_total);
+        let c = ml_cost(&r, self.n_total);
         c.is_finite().then_some((r, c))
     }
 
@@ -71,19 +71,15 @@ impl Problem<'_> {
         let ev = evaluate(self.structure, &p, self.maneuvers, &r).map_err(Error::msg)?;
         let mut costs = self.costs.borrow_mut();
         costs.push(c);
-        // Convergence as the Gauss-Newton iteration judges it.
+        // Convergence as the built-in iteration judges it ([`crate::fit`]).
         let (m_inv, _) = pseudo_inverse_blocked(
             &ev.information,
             self.structure.n_shared(),
             self.structure.n_per_maneuver(),
             self.svd_cutoff,
         );
-        let step = &m_inv * &ev.gradient;
-        let worst = step
-            .iter()
-            .zip(m_inv.diagonal().iter())
-            .map(|(d, v)| d.abs() / v.max(f64::MIN_POSITIVE).sqrt())
-            .fold(0.0, f64::max);
+        let step = convergence_step(&m_inv, &r_coupling(&ev, self.n_total), &ev.gradient);
+        let worst = max_step_over_std(&step, &m_inv.diagonal().map(|v| v.max(0.0).sqrt()));
         let mut converged = self.converged_at.borrow_mut();
         if converged.is_none() && worst < self.step_over_std_tol {
             *converged = Some(costs.len() - 1);
@@ -148,7 +144,7 @@ pub fn fit_trust_region(
     step_over_std_tol: f64,
     svd_cutoff: f64,
 ) -> Result<TrustRegionRun, String> {
-    let n_total = maneuvers.iter().map(|m| m.z.nrows()).sum::<usize>() as f64;
+    let n_total = maneuvers.iter().map(|m| m.z.nrows()).sum::<usize>();
     let r = residual_covariance(structure, initial, maneuvers)?;
     let ev = evaluate(structure, initial, maneuvers, &r)?;
     let scale = ev
