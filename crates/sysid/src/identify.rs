@@ -747,9 +747,9 @@ pub fn identify_axis(
                     prep.accel[j - n][w.start + k] - acc_trim[j - n]
                 }
             });
-            let u = DMatrix::from_fn(len, m, |k, j| {
-                interval_value(&s.u[j], w.start + k, prep.treatments[j].hold) - u_trim[j]
-            });
+            // Each maneuver's inputs are its span of the flight's histories.
+            let (intervals, samples) = (&histories[f], &sample_histories[f]);
+            let u = DMatrix::from_fn(len, m, |k, j| intervals[j][w.start + k]);
             for (rms, column) in input_rms.iter_mut().zip(u.column_iter()) {
                 *rms = rms.max((column.norm_squared() / len as f64).sqrt());
             }
@@ -758,7 +758,7 @@ pub fn identify_axis(
             }
             windows.push((f, s.time_s[w.start], s.time_s[w.end - 1]));
             maneuver_spans.push((f, *w));
-            let u_direct = DMatrix::from_fn(len, m, |k, j| s.u[j][w.start + k] - u_trim[j]);
+            let u_direct = DMatrix::from_fn(len, m, |k, j| samples[j][w.start + k]);
             maneuvers.push(Maneuver {
                 dt_s: dt,
                 u,
