@@ -91,14 +91,14 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
 ///
 /// With linear kinematics and `cfg.kinematics_auto`, the axes are identified with the linear
 /// and again with the nonlinear kinematics ([`crate::kinematics`]), and the fit with the
-/// higher likelihood is kept: both have the same parameters, so the lower
-/// maximum-likelihood cost summed over the axes is the better model of these data (a
-/// record that banks or pitches far from its trim needs the terms the linear model's fixed
-/// entries leave out; one from a linear simulator does not; with input delays estimated,
-/// each parameter kept costs one unit, Akaike's criterion). One that fails (no convergence,
-/// a model that cannot be used) loses to one that does not. Without a vane (some air velocity unmeasured) the nonlinear
-/// kinematics are tried only where the linear ones do not converge. One model file has one kind of kinematics; each fit's
-/// `kinematics_reason` says which won and by how much.
+/// higher likelihood is kept: with the same parameters the lower maximum-likelihood cost
+/// summed over the axes is the better model of these data (a record that banks or pitches
+/// far from its trim needs the terms the linear model's fixed entries leave out; one from a
+/// linear simulator does not); where they keep different input delays, each parameter costs
+/// one unit (Akaike's criterion). One that fails (no convergence, a model that cannot be
+/// used) loses to one that does not. Without a vane (some air velocity unmeasured) the
+/// nonlinear kinematics are tried only where the linear ones fail. One model file has one
+/// kind of kinematics; each fit's `kinematics_reason` says which won and by how much.
 ///
 /// # Errors
 /// As [`identify_axis`].
@@ -151,7 +151,7 @@ fn fit_axes(
     let linear = fit_all(cfg);
     // The forcing's rate-velocity products need the whole air velocity: where a vane is
     // missing they would take its state at trim, so the nonlinear kinematics compete only
-    // when the linear ones do not converge.
+    // when the linear ones fail.
     use aerofit_flightlog::columns as col;
     let air_velocity_measured = flights.iter().all(|log| {
         [col::AIRSPEED, col::ALPHA, col::BETA]
