@@ -381,6 +381,22 @@ fn summary_table(fit: &AxisFit) -> String {
             m.name, m.rms, m.theil_u, m.r2
         ));
     }
+    for e in &fit.model_error {
+        let unit = if e.row.ends_with("_radps") {
+            "rad/s^2"
+        } else {
+            "m/s^2"
+        };
+        out.push_str(&format!(
+            "  model error {:<8} {:.3} {unit} over {:.1} s, {:.0} s mean (from {}; the readings' noise alone {:.3})\n",
+            e.row,
+            e.std,
+            e.tau_s,
+            aerofit_sysid::model_error::WINDOW_S,
+            e.source,
+            e.resolution
+        ));
+    }
     for w in &fit.warnings {
         out.push_str(&format!("  warning: {w}\n"));
     }

@@ -291,6 +291,9 @@ pub struct AxisFit {
     pub airspeed_range_mps: [f64; 2],
     /// Things a user should know (correlated parameters, weak excitation).
     pub warnings: Vec<String>,
+    /// The model's error in its force and moment rows on these flights
+    /// ([`crate::model_error`]), for the estimator's bias states.
+    pub model_error: Vec<crate::model_error::RowError>,
     /// Correlation matrix of the shared (A, B) parameters, in theta order.
     pub correlation: DMatrix<f64>,
 }
@@ -1095,6 +1098,7 @@ pub fn identify_axis(
         u0,
         w0,
     ));
+    let model_error = crate::model_error::row_errors(&fit_structure, p, &maneuvers);
     Ok(AxisFit {
         axis,
         trim,
@@ -1114,6 +1118,7 @@ pub fn identify_axis(
         delays,
         airspeed_range_mps: v_range,
         warnings,
+        model_error,
         correlation,
         structure,
         oe,

@@ -31,6 +31,7 @@ pub mod gps_air_data;
 mod identify;
 pub mod inputs;
 pub mod kinematics;
+pub mod model_error;
 mod model_file;
 mod oe;
 pub mod plausibility;

@@ -71,6 +71,7 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
                 })).collect::<Vec<_>>(),
                 "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
                 "warnings": fit.warnings,
+                "model_error": fit.model_error,
                 "correlation": {
                     "parameters": fit.oe.theta_names[..fit.structure.n_shared()],
                     "matrix": (0..fit.correlation.nrows()).map(|i| fit.correlation.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
