@@ -16,16 +16,23 @@
 //! of the 6x6 innovation covariance and maps it onto the 24 states' Q only under a chosen
 //! structure; the variational-Bayes filter of Sarkka & Nummenmaa (2009) adapts R, not Q.
 //!
-//! Two choices were measured (the crate README has the figures):
+//! Three choices were measured (the crate README has the figures):
 //! - The modes' states are not mixed as an IMM (Blom & Bar-Shalom 1988) mixes them. The
 //!   modes disagree most in what the velocity measurements see slowly (how the ground
 //!   velocity splits into air-relative velocity and wind), and mixing carried the calm
 //!   mode's error there into the turbulent modes whenever the calm one was likely for a
 //!   while. A mode whose covariance breaks down restarts from the most likely healthy one.
-//! - Every mode takes the same measurements: the calm preset's specific-force update is
-//!   left out, so that the modes differ only in their model of the air, the hypothesis under
-//!   test. A mode that updates on the specific force predicts the next one well over 0.4 s
-//!   whatever the air, and was judged likely in gusts it did not describe.
+//! - The hand-down goes the other way: while a rougher mode leads, every calmer one is
+//!   restarted from it after each update. A calm mode that has run through gusts has
+//!   taken them for wind and model bias (degrees of alpha off), yet it wins the updates of a
+//!   quiet stretch, where its tighter prediction fits best; restarted from the leader it
+//!   starts that stretch from the best estimate there is. A rougher mode's estimate is
+//!   consistent in calmer air (only less precise), so the calm mode loses nothing by it;
+//!   in calm air the calm mode leads and nothing is handed down.
+//! - Every mode takes its preset's measurements (the calm one also the specific force), and
+//!   the modes are weighed by the likelihood of the velocity and attitude alone: a mode that
+//!   updates on the specific force predicts the next one well over 0.4 s whatever the air,
+//!   and would be judged likely in gusts it did not describe.
 
 use crate::Innovation;
 use crate::airdata_filter::{AirDataEstimate, AirDataFilter, AirState, NavMeasurement};
@@ -63,15 +70,10 @@ pub struct AirMassConfig {
 }
 
 impl Default for AirMassConfig {
-    /// The presets of [`AirDataTuning::for_turbulence`], equally likely at the start, each
-    /// taking the same measurements: velocity and attitude, without the calm preset's
-    /// specific-force update (see the module docs).
+    /// The presets of [`AirDataTuning::for_turbulence`], equally likely at the start.
     fn default() -> Self {
         Self {
-            tunings: AIR_MASS_MODES.map(|t| AirDataTuning {
-                specific_force_measurement: false,
-                ..AirDataTuning::for_turbulence(t)
-            }),
+            tunings: AIR_MASS_MODES.map(AirDataTuning::for_turbulence),
             prior: [1.0 / N_MODES as f64; N_MODES],
             mean_sojourn_s: MEAN_SOJOURN_S,
         }
@@ -115,9 +117,10 @@ pub enum AirMass {
 }
 
 impl Default for AirMass {
-    /// The calm-air tuning, fixed (as `--turbulence none`).
+    /// The air found from the data, over the three presets (as `--turbulence auto`): when
+    /// the estimator is needed nobody can say how rough the air is.
     fn default() -> Self {
-        Self::Fixed(AirDataTuning::default())
+        Self::Estimated(AirMassConfig::default())
     }
 }
 
@@ -234,23 +237,19 @@ impl AirMassModes {
             let (nav, force) = update_mode(&mut self.filters[0], model, nav, u);
             return ModesUpdate { nav, force };
         }
-        // The likelihood of the measurement under each mode, before any update on it.
-        let predictions: [(SVector<f64, 9>, SMatrix<f64, 9, 9>); N_MODES] =
-            std::array::from_fn(|j| self.filters[j].nav_prediction(model, nav, u));
-        let log_likelihood = predictions.map(|(nu, s)| gaussian_log_likelihood(&nu, &s));
-        // The consistency test's NIS is of the velocity and attitude, as a fixed filter's.
-        let nav_only = predictions.map(|(nu, s)| {
-            (
-                nu.fixed_rows::<6>(0).into_owned(),
-                s.fixed_view::<6, 6>(0, 0).into_owned(),
-            )
-        });
+        // The velocity and attitude Filter 1 reports, as each mode predicts them before any
+        // update on them: their likelihood weighs the modes, and the consistency test's NIS
+        // is of them, as a fixed filter's.
+        let nav_only: [(SVector<f64, 6>, SMatrix<f64, 6, 6>); N_MODES] =
+            std::array::from_fn(|j| self.filters[j].nav_prediction(nav));
+        let log_likelihood = nav_only.map(|(nu, s)| gaussian_log_likelihood(&nu, &s));
         let mixture_nis = mixture_nis(&nav_only, &self.probability);
         let filters = &mut self.filters;
         let records: [(Innovation, Option<Innovation>); N_MODES] =
             std::array::from_fn(|j| update_mode(&mut filters[j], model, nav, u));
         self.probability = posterior(&self.probability, &log_likelihood);
         let lead = argmax(&self.probability);
+        self.hand_down(lead);
         let dt_s = time_s - self.last_update_s;
         self.last_update_s = time_s;
         self.predict_probabilities(dt_s);
@@ -278,6 +277,17 @@ impl AirMassModes {
                 .map(|i| if i == j { stay } else { arrive } * mu[i])
                 .sum()
         });
+    }
+
+    /// Restarts every mode calmer than the leading one from it (see the module docs).
+    fn hand_down(&mut self, lead: usize) {
+        if lead == 0 {
+            return;
+        }
+        let (calmer, rest) = self.filters.split_at_mut(lead);
+        for f in calmer {
+            f.restart_from(&rest[0]);
+        }
     }
 
     /// Restarts a mode whose covariance has broken down from the most likely healthy one
@@ -460,6 +470,59 @@ mod tests {
         let mut one = AirMassModes::new(&fixed, &model, &nav, &Vector3::zeros(), 0.0);
         one.predict(&model, &u, f64::NAN);
         assert!(!one.restart_broken_modes());
+    }
+
+    /// While a rougher mode leads, every calmer one takes its state and covariance; the
+    /// rougher ones keep their own, and nothing moves while the calm mode leads.
+    #[test]
+    fn calmer_modes_are_handed_the_leading_modes_estimate() {
+        let af = airframes::ultrastick120();
+        let m = linear_model(
+            &af,
+            &trim(&af, &TrimSpec::straight_and_level(19.0, 300.0)).expect("trims"),
+        );
+        let model = ModelDynamics::from_model(&m, "us120").expect("model").0;
+        let nav = NavMeasurement {
+            v_ned_mps: Vector3::new(19.0, 0.0, 0.0),
+            quat_ned_body: UnitQuaternion::identity(),
+            omega_body_radps: Vector3::zeros(),
+            f_body_mps2: Vector3::new(0.0, 0.0, -9.81),
+            cov: SMatrix::<f64, 9, 9>::identity() * 1e-4,
+        };
+        let air = AirMass::Estimated(AirMassConfig::default());
+        let mut modes = AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
+        // Each mode takes a different ground velocity, so that their estimates differ.
+        for (k, f) in modes.filters.iter_mut().enumerate() {
+            f.predict(&model, &Inputs::zeros(), 0.02);
+            f.update_nav(&NavMeasurement {
+                v_ned_mps: Vector3::new(19.0 + k as f64, 0.0, 0.0),
+                ..nav
+            });
+        }
+        let before: Vec<f64> = modes
+            .filters
+            .iter()
+            .map(|f| f.estimate().airspeed_mps)
+            .collect();
+        assert!(
+            before[0] != before[1] && before[1] != before[2],
+            "{before:?}"
+        );
+        modes.hand_down(0);
+        let unchanged: Vec<f64> = modes
+            .filters
+            .iter()
+            .map(|f| f.estimate().airspeed_mps)
+            .collect();
+        assert_eq!(unchanged, before);
+        modes.hand_down(1);
+        let after: Vec<f64> = modes
+            .filters
+            .iter()
+            .map(|f| f.estimate().airspeed_mps)
+            .collect();
+        assert_eq!(after[0].to_bits(), before[1].to_bits());
+        assert_eq!(after[1..], before[1..]);
     }
 
     /// Bayes over three modes against the closed form, and a measurement that no mode

@@ -789,36 +789,11 @@ impl AirDataFilter {
         (nu, H, R)
     }
 
-    /// What this filter predicts of Filter 1's next velocity, attitude and specific force,
-    /// before any update on them: the innovation `nu` (velocity, attitude, specific force)
-    /// and its covariance `S = H P H' + R`, R with Filter 1's correlation between the
-    /// specific force's error and the others' (the likelihood of the measurement under this
-    /// filter's tuning, for [`crate::AirMassModes`]; whether the tuning then updates on the
-    /// specific force or not).
-    pub fn nav_prediction(
-        &self,
-        model: &ModelDynamics,
-        nav: &NavMeasurement,
-        u: &Inputs,
-    ) -> (SVector<f64, 9>, SMatrix<f64, 9, 9>) {
-        let (nu_nav, h_nav, r_nav) = self.nav_innovation(nav);
-        let (nu_force, h_force, r_force) = self.force_innovation(model, nav, u);
-        let mut nu = SVector::<f64, 9>::zeros();
-        nu.fixed_rows_mut::<6>(0).copy_from(&nu_nav);
-        nu.fixed_rows_mut::<3>(6).copy_from(&nu_force);
-        let mut H = SMatrix::<f64, 9, { ix::N }>::zeros();
-        H.fixed_rows_mut::<6>(0).copy_from(&h_nav);
-        H.fixed_rows_mut::<3>(6).copy_from(&h_force);
-        let mut R = SMatrix::<f64, 9, 9>::zeros();
-        R.fixed_view_mut::<6, 6>(0, 0).copy_from(&r_nav);
-        R.fixed_view_mut::<3, 3>(6, 6).copy_from(&r_force);
-        // The cross terms: the velocity's whole, the attitude's scaled as its own R is.
-        let mut cross = nav.cov.fixed_view::<6, 3>(0, 6).into_owned();
-        let share = self.tuning.filter1_attitude_correlated_share;
-        let mut att = cross.fixed_rows_mut::<3>(3);
-        att *= (1.0 - share).sqrt();
-        R.fixed_view_mut::<6, 3>(0, 6).copy_from(&cross);
-        R.fixed_view_mut::<3, 6>(6, 0).copy_from(&cross.transpose());
+    /// What this filter predicts of Filter 1's next velocity and attitude, before any update
+    /// on them: the innovation `nu` and its covariance `S = H P H' + R` (their likelihood
+    /// under this filter's tuning, for [`crate::AirMassModes`]).
+    pub fn nav_prediction(&self, nav: &NavMeasurement) -> (SVector<f64, 6>, SMatrix<f64, 6, 6>) {
+        let (nu, H, R) = self.nav_innovation(nav);
         (nu, H * self.p * H.transpose() + R)
     }
 

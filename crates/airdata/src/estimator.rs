@@ -53,8 +53,8 @@ impl Architecture {
 pub struct EstimatorConfig {
     /// IMU and GPS noise settings (Filter 1; the single filter's sensor model).
     pub ins: InsConfig,
-    /// How the air data filter takes the air: one tuning (the default, calm air), or the air
-    /// found from the data ([`AirMass`]).
+    /// How the air data filter takes the air: found from the data (the default), or one
+    /// tuning ([`AirMass`]).
     pub air_mass: AirMass,
     /// Filter structure.
     pub architecture: Architecture,

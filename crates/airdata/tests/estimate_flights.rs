@@ -1,11 +1,10 @@
 //! The estimator on flights it was never tuned on, against the simulators' truth: the
 //! bundled Ultra Stick 120 flights with a model that the identifier made from the
 //! identification flight (not the simulator's own linearisation), and the JSBSim Cessna 172.
-//! The models are fitted in the thesis's form ([`IdentifyConfig::thesis_form`]: the states
-//! alone, linear kinematics), the form the turbulence presets were set with; with the
-//! default identification (accelerometers too, the kinematics of higher likelihood) the
-//! light-turbulence flights and the vaneless holdout come out just outside issue 4's lines
-//! (the README's status gives the figures).
+//! The models come from `identify`'s defaults and the estimator runs with its own (the air
+//! found from the data), except where a test names another setting. The one exception on
+//! the model side is the bundled turbulent flight's, fitted in the thesis's form
+//! ([`IdentifyConfig::thesis_form`]); see its test.
 //!
 //! The tuning defaults were chosen on other simulated flights (other seeds and winds; see
 //! `tuning.rs`).
@@ -27,14 +26,14 @@ fn read(path: &Path) -> FlightLog {
 }
 
 fn identify(path: &Path) -> LinearModel {
+    identify_with(path, &IdentifyConfig::default())
+}
+
+fn identify_with(path: &Path, cfg: &IdentifyConfig) -> LinearModel {
     let log = read(path);
-    identify_model(
-        &[log],
-        &[Axis::Longitudinal, Axis::Lateral],
-        &IdentifyConfig::thesis_form(),
-    )
-    .unwrap_or_else(|e| panic!("identifying {}: {e}", path.display()))
-    .0
+    identify_model(&[log], &[Axis::Longitudinal, Axis::Lateral], cfg)
+        .unwrap_or_else(|e| panic!("identifying {}: {e}", path.display()))
+        .0
 }
 
 /// The model identified from `path` with `vanes` removed (issue 18): without beta the
@@ -48,7 +47,7 @@ fn identify_without(path: &Path, vanes: &[&str]) -> LinearModel {
     identify_model(
         &[log],
         &[Axis::Longitudinal, Axis::Lateral],
-        &IdentifyConfig::thesis_form(),
+        &IdentifyConfig::default(),
     )
     .unwrap_or_else(|e| panic!("identifying {} without {vanes:?}: {e}", path.display()))
     .0
@@ -262,24 +261,20 @@ fn consistency_against_truth(
     (checked, flagged, outside, outside_flagged)
 }
 
-/// Issue 19, item 2: the `consistent` flag. Where the bounds hold (calm flights with the
-/// default tuning, the turbulent one with the light-turbulence preset) it flags at most 1%
-/// of the rows; on the turbulent flight with the calm-air default, whose errors leave their
-/// 3 sigma on most rows, it flags most of those rows.
+/// Issue 19, item 2: the `consistent` flag. Where the bounds hold (the calm flights and the
+/// turbulent one, with the air found from the data) it flags at most 1% of the rows; on the
+/// turbulent flight with the air fixed as calm, whose errors leave their 3 sigma on most
+/// rows, it flags most of those rows.
 #[test]
 fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
-    let light = EstimatorConfig {
-        air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::Light)),
-        ..EstimatorConfig::default()
-    };
     let default = EstimatorConfig::default();
-    for (name, cfg) in [
-        ("us120_v19_holdout.parquet", &default),
-        ("us120_v19_turns.parquet", &default),
-        ("us120_v19_mixed_wind5_turb.parquet", &light),
+    for name in [
+        "us120_v19_holdout.parquet",
+        "us120_v19_turns.parquet",
+        "us120_v19_mixed_wind5_turb.parquet",
     ] {
         let (checked, flagged, _, _) =
-            consistency_against_truth(&bundled(name), us120_model(), cfg);
+            consistency_against_truth(&bundled(name), us120_model(), &default);
         eprintln!("{name}: {flagged} of {checked} rows flagged");
         assert!(checked > 5000, "{name}: {checked} rows judged");
         assert!(
@@ -288,8 +283,12 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
         );
     }
     let name = "us120_v19_mixed_wind5_turb.parquet";
+    let calm = EstimatorConfig {
+        air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::None)),
+        ..EstimatorConfig::default()
+    };
     let (checked, flagged, outside, outside_flagged) =
-        consistency_against_truth(&bundled(name), us120_model(), &default);
+        consistency_against_truth(&bundled(name), us120_model(), &calm);
     eprintln!(
         "{name} (calm tuning): {flagged} of {checked} rows flagged; {outside_flagged} of the {outside} rows outside 3 sigma"
     );
@@ -303,9 +302,14 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
     );
 }
 
-/// Issue 4's light-turbulence case: V (0.41 m/s), alpha (0.39 deg), beta (0.62 deg), the
-/// wind (0.39 / 0.34 m/s north / east) and the 3-sigma bounds (99.9% and more). What it
-/// took (`AirDataTuning::for_turbulence`, measured on six other turbulent flights):
+/// Issue 4's light-turbulence case, with the air found from the data (told nothing): V
+/// (0.43 m/s), alpha (0.39 deg), beta (0.62 deg), the wind and the 3-sigma bounds (99.9%
+/// and more), as the light preset gives them. The model is fitted in the thesis's form (the
+/// states alone, linear kinematics): with the default identification's model this flight
+/// reads V 0.51 m/s, just over the line, with the light preset as with the air estimated,
+/// where the JSBSim Ultra Sticks in turbulence improve with it (see the crate README). What
+/// the light preset took (`AirDataTuning::for_turbulence`, measured on six other turbulent
+/// flights):
 ///
 /// - This flight's elevator reading is off from the identification flight's by 0.2 deg (the
 ///   simulator draws the surface sensors' 0.1 deg bias anew for every flight), a pitch
@@ -327,14 +331,14 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
 ///   m/s with the elevator reading's offset as a state (`--surface-offset`).
 #[test]
 fn light_turbulence_with_wind_meets_the_near_trim_limits() {
-    let cfg = EstimatorConfig {
-        air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::Light)),
-        ..EstimatorConfig::default()
-    };
+    let model = identify_with(
+        &bundled_flights_dir().join("us120_v19_id.parquet"),
+        &IdentifyConfig::thesis_form(),
+    );
     let (_, s) = estimate(
         &bundled("us120_v19_mixed_wind5_turb.parquet"),
-        us120_model(),
-        &cfg,
+        &model,
+        &EstimatorConfig::default(),
     );
     assert_near_trim_accuracy("mixed, 5 m/s wind, light turbulence", &s);
     assert_inside_3sigma("mixed, 5 m/s wind, light turbulence", &s, 0.99);
@@ -343,38 +347,45 @@ fn light_turbulence_with_wind_meets_the_near_trim_limits() {
 
 /// The JSBSim Ultra Stick 25e at 19 m/s in light Dryden turbulence with a 3 m/s wind, 30 deg
 /// turns and airspeeds from 16 to 26 m/s, with the model identified from its 17 m/s flight:
-/// an airframe (servo lag, delay and hysteresis) and a simulator no tuning saw. The filter
-/// must know how wrong it is: V, alpha and beta inside its own 3 sigma 99% of the time, and
-/// no more than a handful of updates rejected.
+/// an airframe (servo lag, delay and hysteresis) and a simulator no tuning saw, the air found
+/// from the data. The filter must know how wrong it is: V, alpha and beta inside its own 3
+/// sigma 99% of the time. With the default identification's model issue 19's
+/// light-turbulence limits hold (V 0.44 m/s, alpha 0.41 deg, beta 0.51 deg), though 9 updates
+/// are rejected, in two bursts of 4 and 5 during maneuvers (NIS 40-50 against the gate's
+/// 27.9); with the thesis-form model (V 0.63 m/s) no more than a handful are.
 #[test]
 fn jsbsim_ultrastick25e_in_light_turbulence_stays_inside_its_bounds() {
-    let model = identify(&jsbsim_flight("us25e_v17_all"));
-    let cfg = EstimatorConfig {
-        air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::Light)),
-        ..EstimatorConfig::default()
-    };
-    let (summary, s) = estimate(
-        &read(&jsbsim_flight("us25e_v19_mixed_wind3N_turb")),
-        &model,
-        &cfg,
-    );
-    eprintln!(
-        "us25e in light turbulence: RMS V {:.2} m/s, alpha {:.2} deg, beta {:.2} deg, {} updates rejected",
-        s.airspeed.rms(),
-        s.alpha.rms().to_degrees(),
-        s.beta.rms().to_degrees(),
-        summary.rejected_updates
-    );
-    assert_inside_3sigma("us25e in light turbulence", &s, 0.99);
-    assert!(summary.rejected_updates <= 5, "{summary:?}");
+    let flight = read(&jsbsim_flight("us25e_v19_mixed_wind3N_turb"));
+    let path = jsbsim_flight("us25e_v17_all");
+    for (form, cfg) in [
+        ("default", IdentifyConfig::default()),
+        ("thesis form", IdentifyConfig::thesis_form()),
+    ] {
+        let model = identify_with(&path, &cfg);
+        let (summary, s) = estimate(&flight, &model, &EstimatorConfig::default());
+        let label = format!("us25e in light turbulence ({form} model)");
+        eprintln!(
+            "{label}: RMS V {:.2} m/s, alpha {:.2} deg, beta {:.2} deg, {} updates rejected",
+            s.airspeed.rms(),
+            s.alpha.rms().to_degrees(),
+            s.beta.rms().to_degrees(),
+            summary.rejected_updates
+        );
+        assert_inside_3sigma(&label, &s, 0.99);
+        if form == "default" {
+            assert_near_trim_accuracy(&label, &s);
+        } else {
+            assert!(summary.rejected_updates <= 5, "{label}: {summary:?}");
+        }
+    }
 }
 
-/// Issue 19, item 1 (in part): the air found from the data (`AirMass::Estimated`), told
-/// nothing of the turbulence. On the JSBSim Ultra Stick 120 at 18 m/s in light Dryden
+/// Issue 19, item 1 (in part): the air found from the data (`AirMass::Estimated`, the
+/// default), told nothing of the turbulence. On the JSBSim Ultra Stick 120 at 18 m/s in light Dryden
 /// turbulence with a 3 m/s wind (a simulator no tuning saw; the model from its calm 18 m/s
 /// flight), issue 19's light-turbulence limits hold and the light mode is the most likely in
 /// most rows; on the calm turns flight the calm mode is, and the near-trim limits hold.
-/// (The calm default on the turbulent flight: RMS alpha 2.4 deg, 44% inside 3 sigma.)
+/// (The calm preset on the turbulent flight: RMS alpha 2.6 deg, 64% inside 3 sigma.)
 #[test]
 fn the_air_found_from_the_data_meets_the_limits_in_calm_and_light_turbulence() {
     let cfg = EstimatorConfig {

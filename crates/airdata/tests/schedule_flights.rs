@@ -1,9 +1,7 @@
 //! Scheduled model sets on the bundled speed sweeps (thesis Sec. 5.3, Fig. 5.5 and the fix of
-//! Sec. 6.2): models identified at each trim from the bundled identification flights, blended
-//! by airspeed, against one mid-range model. The bundled-flight sets are fitted in the
-//! thesis's form ([`IdentifyConfig::thesis_form`]), whose single model degrades off its
-//! trim as the thesis's does; the default identification's nonlinear kinematics carry part
-//! of the off-trim gravity and kinematics, and its single model degrades less.
+//! Sec. 6.2): models identified at each trim from the bundled identification flights with
+//! `identify`'s defaults, blended by airspeed, against one mid-range model, with the
+//! estimator's defaults (the air found from the data).
 
 use aerofit_airdata::{
     DEFAULT_SETTLE_S, ErrorStats, EstimatorConfig, Interpolation, ModelDynamics, ModelSchedule,
@@ -39,7 +37,7 @@ fn identify(name: &str) -> LinearModel {
     identify_model(
         &[read(name)],
         &[Axis::Longitudinal, Axis::Lateral],
-        &IdentifyConfig::thesis_form(),
+        &IdentifyConfig::default(),
     )
     .unwrap_or_else(|e| panic!("identifying {name}: {e}"))
     .0
@@ -208,6 +206,13 @@ fn cessna_sweep_set_meets_the_limits() {
         &log,
         &ModelSchedule::from_set(set, "set").expect("set"),
         slow,
+    );
+    eprintln!(
+        "c172 sweep: set V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg; the 45 m/s model alone V {:.3} m/s",
+        blend.airspeed.rms(),
+        deg(blend.alpha.rms()),
+        deg(blend.beta.rms()),
+        one.airspeed.rms()
     );
     assert!(deg(blend.alpha.rms()) <= 0.7 && deg(blend.beta.rms()) <= 1.5);
     assert!(

@@ -9,10 +9,7 @@
 use crate::estimate::{Evaluation, error_stats, estimate_to_file};
 use crate::exit::{Failure, bad_input, other};
 use crate::identify::{build_model, read_flights};
-use aerofit_airdata::{
-    AirDataTuning, AirMass, EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats,
-    Turbulence,
-};
+use aerofit_airdata::{EstimatorConfig, ModelDynamics, ModelSchedule, QuantityStats};
 use aerofit_model::{Axis, ModelSet};
 use aerofit_sysid::IdentifyConfig;
 use anyhow::anyhow;
@@ -45,8 +42,8 @@ struct Aircraft {
     single: usize,
     /// Whether the set may have gaps between envelopes.
     allow_gaps: bool,
-    /// Flights to estimate on, with the turbulence each was flown in.
-    estimate: &'static [(&'static str, Turbulence)],
+    /// Flights to estimate on (the estimator finds how rough the air is from the data).
+    estimate: &'static [&'static str],
     /// Airspeed band reported separately on the sweep [m/s].
     slow_band_mps: [f64; 2],
 }
@@ -64,10 +61,10 @@ const AIRCRAFT: [Aircraft; 2] = [
         single: 2,
         allow_gaps: false,
         estimate: &[
-            ("us120_sweep_21_13.parquet", Turbulence::None),
-            ("us120_v19_turns.parquet", Turbulence::None),
-            ("us120_v19_holdout.parquet", Turbulence::None),
-            ("us120_v19_mixed_wind5_turb.parquet", Turbulence::Light),
+            "us120_sweep_21_13.parquet",
+            "us120_v19_turns.parquet",
+            "us120_v19_holdout.parquet",
+            "us120_v19_mixed_wind5_turb.parquet",
         ],
         slow_band_mps: [0.0, 15.0],
     },
@@ -86,9 +83,9 @@ const AIRCRAFT: [Aircraft; 2] = [
         single: 0,
         allow_gaps: true,
         estimate: &[
-            ("c172_sweep_60_45.parquet", Turbulence::None),
-            ("c172_v45_holdout.parquet", Turbulence::None),
-            ("c172_v60_holdout.parquet", Turbulence::None),
+            "c172_sweep_60_45.parquet",
+            "c172_v45_holdout.parquet",
+            "c172_v60_holdout.parquet",
         ],
         slow_band_mps: [0.0, 48.0],
     },
@@ -286,12 +283,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             ),
         ];
         // Estimate.
-        for (flight, turbulence) in aircraft.estimate {
+        for flight in aircraft.estimate {
             let log = read_flights(&[args.flights.join(flight)])?.remove(0);
-            let cfg = EstimatorConfig {
-                air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(*turbulence)),
-                ..EstimatorConfig::default()
-            };
+            let cfg = EstimatorConfig::default();
             for (label, schedule) in &schedules {
                 progress.set(step, &format!("estimate on {flight} ({label})"));
                 step += 1;
@@ -402,7 +396,7 @@ mod tests {
                 .id_flights
                 .iter()
                 .chain(a.holdouts.iter().map(|(f, _)| f))
-                .chain(a.estimate.iter().map(|(f, _)| f));
+                .chain(a.estimate.iter());
             for name in names {
                 assert!(dir.join(name).is_file(), "{name} is not in flights/");
             }

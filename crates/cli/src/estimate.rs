@@ -36,10 +36,11 @@ pub struct Args {
     /// histograms, wind, NIS, active models.
     #[arg(long)]
     report: Option<PathBuf>,
-    /// How rough the air is: none, light or moderate fixes it (how fast the wind and the
-    /// model's error may change); `auto` finds it from the data, row by row (a multiple-model
-    /// estimator over the three tunings; the output gives each one's probability).
-    #[arg(long, default_value = "none")]
+    /// How rough the air is: `auto` (the default) finds it from the data, row by row (a
+    /// multiple-model estimator over the three tunings; the output gives each one's
+    /// probability); none, light or moderate fixes it (how fast the wind and the model's error
+    /// may change).
+    #[arg(long, default_value = "auto")]
     turbulence: String,
     /// Air data filter tuning (JSON, any subset of the keys, over the --turbulence preset;
     /// with `auto`, over each of the three).

@@ -1,11 +1,11 @@
-//! `estimate --turbulence auto` (issue 19, item 1): the air found from the data, through the
-//! CLI. On the bundled holdout in light turbulence with a 5 m/s wind, told nothing of it, the
-//! light mode leads, the near-trim limits hold (the calm default there: RMS alpha 2.4 deg,
-//! 30% inside 3 sigma), and each row's mode probabilities are in the CSV and sum to 1; with
-//! the air fixed the columns are empty and `air_mass` is null. The model is the thesis-form
-//! one (`identify --accel-outputs off --kinematics linear`), the form the presets were set
-//! with: with the default identification's model the same run gives 0.65 m/s of airspeed
-//! error (the README's status).
+//! `estimate` finds the air from the data by default (`--turbulence auto`, issue 19, item 1),
+//! through the CLI. On the bundled holdout in light turbulence with a 5 m/s wind, told
+//! nothing of it, the light mode leads, the near-trim limits hold (the calm preset there:
+//! RMS alpha 2.4 deg, 31% inside 3 sigma), and each row's mode probabilities are in the CSV
+//! and sum to 1; with the air fixed the columns are empty and `air_mass` is null. The model
+//! is the thesis-form one (`identify --accel-outputs off --kinematics linear`): with the
+//! default identification's model the same run gives 0.51 m/s of airspeed error, just over
+//! the line (the crate README of `aerofit-airdata`).
 
 mod common;
 
@@ -19,14 +19,14 @@ const PROBABILITY_COLUMNS: [&str; 3] = [
     "air_moderate_probability",
 ];
 
-/// Runs `estimate --json` with `turbulence` on the bundled turbulent holdout; the report and
-/// the CSV's probability cells, row by row.
-fn estimate(turbulence: &str) -> (serde_json::Value, Vec<[String; 3]>, String) {
-    let dir = temp_dir(&format!("air_mass_{turbulence}"));
+/// Runs `estimate --json` with `extra` options on the bundled turbulent holdout; the report
+/// and the CSV's probability cells, row by row.
+fn estimate(label: &str, extra: &[&str]) -> (serde_json::Value, Vec<[String; 3]>, String) {
+    let dir = temp_dir(&format!("air_mass_{label}"));
     let csv = dir.join("estimate.csv");
     let model = thesis_form_model();
     let flight = root().join("flights/us120_v19_mixed_wind5_turb.parquet");
-    let (out, report) = estimate_json_with(model, &flight, &csv, &["--turbulence", turbulence]);
+    let (out, report) = estimate_json_with(model, &flight, &csv, extra);
     let text = std::fs::read_to_string(&csv).expect("the CSV");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
@@ -68,8 +68,8 @@ fn thesis_form_model() -> &'static PathBuf {
 }
 
 #[test]
-fn turbulence_auto_finds_light_turbulence_and_meets_the_limits() {
-    let (report, cells, said) = estimate("auto");
+fn the_default_finds_light_turbulence_and_meets_the_limits() {
+    let (report, cells, said) = estimate("default", &[]);
     assert_near_trim_limits(&report);
     let light = report["air_mass"]["modes"]["light"]["most_likely_share"]
         .as_f64()
@@ -84,7 +84,7 @@ fn turbulence_auto_finds_light_turbulence_and_meets_the_limits() {
             .sum();
         assert!((sum - 1.0).abs() < 1e-9, "{row:?}");
     }
-    let (report, cells, _) = estimate("light");
+    let (report, cells, _) = estimate("light", &["--turbulence", "light"]);
     assert!(report["air_mass"].is_null(), "{}", report["air_mass"]);
     assert!(cells.iter().all(|row| row.iter().all(String::is_empty)));
 }
