@@ -3,7 +3,7 @@
 //! core, i.e. <= 0.15 s per run. Run `cargo bench -p aerofit-airdata -- --quick`.
 
 use aerofit_airdata::{
-    AirMass, AirMassConfig, Architecture, EstimatorConfig, ModelDynamics, ModelSchedule,
+    AirDataTuning, AirMass, Architecture, EstimatorConfig, ModelDynamics, ModelSchedule,
     run_estimator,
 };
 use aerofit_flightsim::{
@@ -26,13 +26,13 @@ fn bench_estimate(c: &mut Criterion) {
     let (dynamics, columns) = ModelDynamics::from_model(&model, "us120").expect("model");
     let schedule = ModelSchedule::single(dynamics, columns);
     let mut group = c.benchmark_group("estimate_300s_50hz");
-    // The cascade as it runs by default (calm air, one Filter 2), the cascade with the air
-    // found from the data (three modes of Filter 2), and the single filter.
-    let estimated = AirMass::Estimated(AirMassConfig::default());
+    // The cascade as it runs by default (the air found from the data: three modes of Filter
+    // 2), the cascade with the air fixed as calm (one Filter 2), and the single filter.
+    let calm = || AirMass::Fixed(AirDataTuning::default());
     for (name, architecture, air_mass) in [
         ("cascaded", Architecture::Cascaded, AirMass::default()),
-        ("cascaded_air_estimated", Architecture::Cascaded, estimated),
-        ("single", Architecture::Single, AirMass::default()),
+        ("cascaded_air_fixed", Architecture::Cascaded, calm()),
+        ("single", Architecture::Single, calm()),
     ] {
         let cfg = EstimatorConfig {
             architecture,

@@ -40,8 +40,8 @@
 //! airspeed through the lift balance (`Z_u du + Z_w dw`, which a 0.1 m/s error in `w` balances
 //! with 0.67 m/s in `u` for the Ultra Stick), so that the vertical gust made most of the
 //! airspeed error (RMS 0.85 m/s on one doublets flight, 0.56 m/s with its vertical gust
-//! switched off; `tuning.rs`). With the biases bounded, the drag and pitch balances pin that
-//! trade. The price is a constant model offset (an elevator reading off by 0.2 deg from the
+//! switched off; the crate README). With the biases bounded, the drag and pitch balances
+//! pin that trade. The price is a constant model offset (an elevator reading off by 0.2 deg from the
 //! identification flight's is a pitch moment of 0.12 rad/s^2 on the Ultra Stick), which a
 //! reverting state cannot hold for long.
 //!
@@ -54,7 +54,7 @@
 //! offset the data hold: on the bundled turbulent flight the estimated pitch bias averages
 //! -0.11 rad/s^2, where the model's pitch residual against the truth states has a mean of
 //! -0.13 (mostly the elevator offset), and RMS V falls from 0.59 to 0.43 m/s (0.41 with the
-//! preset's retuned gust, `tuning.rs`).
+//! preset's retuned gust, the crate README).
 //! In calm air the held `M_b` already follows a constant, and the mean would only split it.
 //!
 //! The gust. In turbulence the air mass's horizontal velocity is a steady mean plus a gust

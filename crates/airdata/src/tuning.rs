@@ -237,128 +237,18 @@ impl AirDataTuning {
     /// The defaults with the wind and model-error settings for `turbulence`.
     ///
     /// Light: gusts of about 1 m/s changing within seconds (the Dryden intensities at a few
-    /// hundred metres are 0.5-1 m/s with scale lengths that the aircraft crosses in 10-20 s).
-    /// The horizontal air mass is a slowly wandering mean (`wind_ne`, 0.1 m/s, 50 s) plus a
-    /// gust that reverts to it (`wind_gust_ne`, 1 m/s, 5 s, see `airdata_filter`; 1.4 m/s in
-    /// the measurements of this paragraph and the next four, until the pitch mean). Chosen
-    /// on six simulated flights in light turbulence (`tuning/`: seeds and winds no bundled
-    /// flight uses) against the previous light preset, one random-walk wind of 1.1 m/s, 4.3
-    /// s: mean RMS V 0.80 -> 0.68 m/s, wind 0.75 -> 0.64 m/s, alpha 0.53 -> 0.53 deg, beta
-    /// 1.08 -> 1.11 deg, worst entry inside 3 sigma 97.4 -> 97.6%. A gust of 0.7 m/s gave
-    /// RMS V 0.62 m/s but only 92% inside; 2 m/s gave 99.0% and 0.77 m/s. (These with the
-    /// parameter-error noise off; with it at 1.5, as below, the six read RMS V 0.70 m/s,
-    /// alpha 0.67 deg, beta 1.19 deg, wind 0.66 m/s, worst entry 99.2%.)
-    ///
-    /// The parameter-error noise is on at scale 1.5, not 3: in turbulence the perturbations
-    /// are the gusts', and the noise trades accuracy for honest bounds. On the six flights,
-    /// scale 0 / 1 / 1.5 / 2 / 3 gave a worst entry inside 3 sigma of 97.6 / 98.3 / 99.2 /
-    /// 99.7 / 100% and mean RMS alpha 0.53 / 0.58 / 0.67 / 0.78 / 0.97 deg; 1.5 is the
-    /// smallest with 99%. The JSBSim Ultra Stick 25e in light turbulence (a simulator and an
-    /// airframe with servo lag and hysteresis that no tuning saw) confirms it: without the
-    /// noise alpha was inside 3 sigma 75% of the time with 22 updates rejected, with it 100%
-    /// (RMS alpha 2.49 -> 1.12 deg, beta 2.45 -> 0.95 deg; test `estimate_flights.rs`). The
-    /// specific-force update and the correlated share of Filter 1's attitude measured worse
-    /// in turbulence and stay off: the gusts move the force faster than the states follow.
-    ///
-    /// The yaw-moment bias is the thesis's (5.2), 0.05 deg/s^2 over 50 s. In gusts the
-    /// sideslip is held by the yaw balance (`N_v`, the best-determined lateral derivative:
-    /// 0.365 +- 0.009 /m/s for the Ultra Stick), and a loose `N_b` let the gusts' unmodelled
-    /// moments pass for sideslip. On the six flights, from the calm default's 0.2 rad/s^2
-    /// over 10 s: mean RMS beta 1.19 -> 0.88 deg, V 0.70 -> 0.70 m/s, alpha 0.67 -> 0.68
-    /// deg, worst entry inside 3 sigma 99.2 -> 99.3%. The thesis value for all three moments
-    /// gave beta 0.90 deg, alpha 0.64 deg, worst 99.1%; roll and pitch kept the earlier
-    /// light-turbulence setting (pitch has its own since, below). These measurements, like
-    /// the others in this paragraph and the two before, were made with held aero biases.
-    /// With the air mass's reversion coupled to the air-relative velocity (`airdata_filter`), the
-    /// six now read RMS V 0.67 m/s, alpha 0.67 deg, beta
-    /// 0.84 deg, wind 0.55 m/s north and 0.53 m/s east, worst entry 99.3%. The gust measured
-    /// again then kept 1.4 m/s over 5 s (1 m/s since the pitch mean, below): of 1 and 1.4 m/s
-    /// over 5 and 10 s, 0.8 m/s over 16 s and 2 m/s over 5 s, only it and 2 m/s (RMS V 0.75
-    /// m/s) held every entry at 99%. With the
-    /// coupling the specific-force update measures better on the six (with
-    /// `model_parameter_error_tau_s` 5 s: V 0.66 m/s, alpha 0.53 deg, beta 0.74 deg, worst
-    /// 99.1%) but not on the flights kept for validation: the bundled Ultra Stick flight's
-    /// alpha 0.50 -> 0.58 deg and V 0.58 -> 0.63 m/s, and on the JSBSim Ultra Stick 25e V
-    /// 0.65 -> 0.77 m/s with 6 updates rejected instead of 2 (alpha 1.16 -> 0.63 deg). It
-    /// stays off.
-    ///
-    /// The aero biases revert (`aero_bias_reverts`): zero-mean Gauss-Markov states whose
-    /// variance is bounded, not random walks. The X and Z forces' are 0.2 m/s^2 over 2 s (the
-    /// linear model's force error against the truth states of calm flights is 0.14-0.22
-    /// m/s^2 over 1-8 s in its 1 s mean, `tuning/turbulence_bound.py`), and the pitch
-    /// moment has its own setting, 0.06 rad/s^2 over 2 s (measured 0.04 rad/s^2 over 1 s).
-    /// The side force, roll and yaw keep their numbers (0.5 m/s^2 over 10 s, 0.19 rad/s^2
-    /// over 33 s, the thesis's yaw value), now as reverting states. Held biases let a vertical gust
-    /// pass for an airspeed error: the lift
-    /// balance trades 0.1 m/s of `w` for 0.67 m/s of `u`, and only the drag and pitch
-    /// balances can refuse the trade, which a random walk's unbounded slow freedom gives
-    /// away. On one doublets flight (seed 38), simulated again by a throw-away build with
-    /// one gust component switched off at a time, the held preset's RMS V was 0.85 m/s with
-    /// all three, 0.83 without the along-track gust and 0.56 without the vertical one. On the
-    /// six flights, mean RMS V / alpha / beta \[m/s, deg\] and the worst entry's share
-    /// inside 3 sigma:
-    ///
-    /// | light preset | V | alpha | beta | worst |
-    /// |---|---|---|---|---|
-    /// | held, force 0.7 m/s^2 over 52 s (the previous preset) | 0.672 | 0.665 | 0.842 | 99.3% |
-    /// | held, this preset's settings | 0.678 | 0.712 | 0.847 | 99.5% |
-    /// | reverting, force 0.7 m/s^2 over 52 s, pitch as roll | 0.643 | 0.492 | 0.710 | 99.5% |
-    /// | reverting, force 0.2 m/s^2 over 2 s, pitch as roll | 0.603 | 0.542 | 0.700 | 95.2% |
-    /// | reverting, force 0.2 m/s^2 over 2 s, pitch 0.06 rad/s^2 over 2 s (this preset's biases) | 0.490 | 0.452 | 0.702 | 99.7% |
-    ///
-    /// Nearby settings read the same (pitch 0.04 or 0.1 rad/s^2, or 1 s: V 0.480-0.497 m/s;
-    /// force 0.3 m/s^2 over 5 s: 0.502 m/s); force 0.15 m/s^2 over 1 s falls to 91.4%
-    /// inside. Parameter-error scale 1 / 3 instead of 1.5: worst 97.0% / beta 0.877 deg. On
-    /// the JSBSim Ultra Stick 25e in light turbulence, a flight no tuning saw: RMS alpha
-    /// 1.16 -> 0.39 deg, beta 0.88 -> 0.57 deg, V 0.65 -> 0.67 m/s, all inside 3 sigma,
-    /// 3 updates rejected instead of 2. With the Ultra Stick's model set on the six: V 0.650
-    /// -> 0.545 m/s, alpha 0.742 -> 0.467 deg, beta 0.917 -> 0.700 deg, worst 99.6 -> 99.4%;
-    /// but with the set every flight's V is now low on average, by 0.26-0.53 m/s (the
-    /// blended models' offsets between trims, most likely, which held biases took up; the
-    /// pitch setting does not change this: 0.1 or 0.15 rad/s^2 read the same). The pitch
-    /// mean, next, takes it up.
-    ///
-    /// The pitch moment's constant mean (`aero_pitch_moment_mean_std_radps2` 0.1 rad/s^2,
-    /// thesis (3.46): the model's pitch bias is `M_mean + M_b`). With reverting biases, a constant pitch offset has nowhere to go but
-    /// an angle-of-attack offset, and the lift balance turns that into an airspeed offset. On
-    /// the six flights each one's mean V error followed its elevator reading's offset from
-    /// the identification flight's (the simulator draws the surface sensors' bias, 0.1 deg,
-    /// anew for every flight): offsets of -0.15, -0.09, -0.04, -0.01, +0.04 and +0.06 deg
-    /// (u_turb_37, 26, 27, 38, 35, 36) read V low by 0.54, 0.36, 0.11, -0.03 (high), 0.06 and
-    /// 0.07 m/s. Its prior: two independent 0.1 deg biases differ by sqrt(2) 0.1 deg = 0.0025
-    /// rad, which the Ultra Stick's `M_de` (-35.9 /s^2) makes 0.089 rad/s^2, rounded up for
-    /// the trim's own pitch error. In a flight with few heading changes, a pitch offset and
-    /// an airspeed offset with a wind offset explain the velocities alike; a constant state
-    /// next to a bounded one is what lets the force balances tell them apart. With the mean,
-    /// the gust measured again (the biases revert now): 1 m/s over 5 s. On the six, mean RMS
-    /// V / alpha / beta \[m/s, deg\] and the worst entry's share inside 3 sigma:
-    ///
-    /// | light preset | V | alpha | beta | worst |
-    /// |---|---|---|---|---|
-    /// | the previous preset: gust 1.4 m/s over 5 s, no mean | 0.490 | 0.452 | 0.702 | 99.7% |
-    /// | gust 1.4 m/s, mean 0.1 rad/s^2 | 0.488 | 0.455 | 0.703 | 99.6% |
-    /// | gust 1 m/s, no mean | 0.453 | 0.443 | 0.705 | 99.6% |
-    /// | gust 1 m/s, mean 0.1 rad/s^2 (this preset) | 0.447 | 0.437 | 0.708 | 99.6% |
-    ///
-    /// The mean moves single flights more than the average: u_turb_26 0.52 -> 0.42 m/s, and
-    /// u_turb_38, a doublets flight whose offset is nil, 0.37 -> 0.44 m/s. The estimated
-    /// pitch bias (mean and Gauss-Markov part) averages -0.07 rad/s^2 on u_turb_26 and -0.11
-    /// on the bundled turbulent flight, where the model's pitch residual against the truth
-    /// states, with the measured elevator, has means of -0.07 and -0.13; on u_turb_38 it
-    /// averages -0.11 against -0.05 (its doublets move the pitch balance most). Nearby
-    /// settings: mean 0.05, 0.07, 0.15 or 0.2 rad/s^2 give V 0.447 m/s; gust 0.8 m/s gives
-    /// 0.435 m/s but beta 0.718 deg and the worst entry 99.1%, 1.2 m/s 0.468 m/s, 1 m/s over
-    /// 7 s 0.443 m/s and 99.4%. The 14 flights: RMS V 0.226 -> 0.214 m/s,
-    /// alpha 0.278 -> 0.271 deg, beta 0.521 deg, the one entry below 99% as before (the calm
-    /// flights are unchanged). The JSBSim Ultra Stick 25e in light turbulence: V 0.67 ->
-    /// 0.63 m/s, alpha 0.39 deg, beta 0.57 -> 0.59 deg, all inside 3 sigma, 4 updates rejected
-    /// instead of 3. The Ultra Stick's model set on the six: V 0.545 -> 0.460 m/s, alpha
-    /// 0.467 -> 0.418 deg, beta 0.700 -> 0.712 deg, worst 99.4 -> 99.3%, the flights' mean V
-    /// error now -0.07 to -0.44 m/s. The moderate preset doubles the light one's gust, now
-    /// 2 m/s instead of 2.8: on two mixed flights in moderate turbulence (seeds 41, 42, wind
-    /// 3, 3 m/s north, east) RMS V 0.74 / 0.61 -> 0.78 / 0.61 m/s, alpha 0.72 / 0.71 -> 0.76
-    /// / 0.70 deg, beta 1.40 / 1.17 -> 1.37 / 1.26 deg, every entry 99.7% inside or more,
-    /// 4 / 4 -> 4 / 6 updates rejected; keeping 2.8 m/s reads no better (V 0.81 / 0.63 m/s).
+    /// hundred metres are 0.5-1 m/s with scale lengths that the aircraft crosses in 10-20 s):
+    /// a slowly wandering mean wind (`wind_ne`, 0.1 m/s over 50 s) plus a gust that reverts to
+    /// it (`wind_gust_ne`, 1 m/s over 5 s); aero biases that revert (`aero_bias_reverts`), X
+    /// and Z 0.2 m/s^2 over 2 s and the pitch moment 0.06 rad/s^2 over 2 s (the linear model's
+    /// force and pitch error against the truth states of calm flights, in its 1 s mean), with
+    /// a held pitch-moment mean of prior 0.1 rad/s^2 (thesis (3.46): two independent 0.1 deg
+    /// elevator-sensor biases through the Ultra Stick's `M_de`); the thesis's yaw-moment bias
+    /// (5.2), so that the yaw balance holds the sideslip in gusts; the parameter-error noise at
+    /// scale 1.5; no specific-force update and no correlated share of Filter 1's attitude (the
+    /// gusts move the force faster than the states follow). Moderate: the light settings with
+    /// twice the gust and vertical-wind intensity. The measurements behind each setting are in
+    /// the crate README ("How the turbulence presets were set").
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
             wind_ne: GaussMarkov {

@@ -7,7 +7,7 @@
 //! ([`IdentifyConfig::thesis_form`]); see its test.
 //!
 //! The tuning defaults were chosen on other simulated flights (other seeds and winds; see
-//! `tuning.rs`).
+//! the crate README).
 
 use aerofit_airdata::{
     AirDataTuning, AirMass, AirMassConfig, Architecture, DEFAULT_SETTLE_S, ErrorStats,
