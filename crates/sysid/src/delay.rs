@@ -11,16 +11,16 @@
 //!
 //! which is exact for a command held between samples. The output sensitivity to tau_j is the
 //! model's response to d u_tau / d tau_j = (u[k - m - 1] - u[k - m]) / dt through B's column
-//! j, so tau joins the Gauss-Newton iteration as one more column of S. The fit alternates a
-//! Gauss-Newton step on the delays, taken on the Schur complement of the joint information
-//! matrix (so that the step allows for A and B moving with it), with the output-error fit of
-//! the other parameters at the new delays, until the delay step is below 5% of its standard
-//! error. The standard errors of every parameter then come from the joint information matrix,
+//! j, so tau joins the Gauss-Newton iteration as one more column of S. From the fit at the
+//! starting delays, Gauss-Newton steps of every parameter and delay together (the joint
+//! information matrix, R held; halved until the maximum-likelihood cost falls) run until the
+//! delay step is below 5% of its standard error; then the output-error fit of the other
+//! parameters converges at the final delays. The standard errors of every parameter then come from the joint information matrix,
 //! corrected for coloured residuals like the rest ([`crate::crb`]).
 
 use crate::crb::{ParameterPass, coloured_std, pseudo_inverse, pseudo_inverse_blocked};
 use crate::discretise::discretise;
-use crate::sensitivity::{Propagator, evaluate};
+use crate::sensitivity::{Propagator, cost, evaluate, ml_cost, r_from_rss};
 use crate::{Maneuver, OeConfig, OeError, OeResult, Parameters, Silent, Structure, fit_observed};
 use nalgebra::{DMatrix, DVector};
 
@@ -331,26 +331,23 @@ pub(crate) fn fit_delays(
 ) -> Result<DelayFit, OeError> {
     let st = data.structure;
     let (n_shared, q) = (st.n_shared(), which.len());
+    let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
+    let from_joint = |i: usize| if i < n_shared { i } else { i + q };
     for _ in 0..MAX_DELAY_STEPS {
         let j = joint(data, &oe, maneuvers, &delays_s, which)?;
-        // The delay block of the joint inverse is the inverse of the Schur complement, and
-        // its rows give the delay step with A, B and the maneuvers' parameters free.
+        // The Gauss-Newton step of every parameter and delay together, from the joint
+        // information (R held, as in the output-error iteration's held candidate).
         let (inv, _) = pseudo_inverse_blocked(
             &j.information,
             n_shared + q,
             st.n_per_maneuver(),
             cfg.svd_cutoff,
         );
-        let step: Vec<f64> = (0..q)
-            .map(|e| inv.row(n_shared + e).dot(&j.gradient.transpose()))
-            .collect();
-        let std: Vec<f64> = (0..q)
-            .map(|e| inv[(n_shared + e, n_shared + e)].max(0.0).sqrt())
-            .collect();
-        let small = step
-            .iter()
-            .zip(&std)
-            .all(|(d, s)| d.abs() <= STEP_OVER_STD_TOL * s.max(f64::MIN_POSITIVE));
+        let step = &inv * &j.gradient;
+        let small = (0..q).all(|e| {
+            let k = n_shared + e;
+            step[k].abs() <= STEP_OVER_STD_TOL * inv[(k, k)].max(0.0).sqrt().max(f64::MIN_POSITIVE)
+        });
         if small {
             break;
         }
@@ -358,18 +355,30 @@ pub(crate) fn fit_delays(
         let mut accepted = false;
         let mut scale = 1.0;
         for _ in 0..4 {
-            let mut trial = delays_s.clone();
+            let mut trial_delays = delays_s.clone();
             for (e, &i) in which.iter().enumerate() {
-                trial[i] = (delays_s[i] + scale * step[e]).clamp(0.0, MAX_SEARCH_DELAY_S);
+                trial_delays[i] =
+                    (delays_s[i] + scale * step[n_shared + e]).clamp(0.0, MAX_SEARCH_DELAY_S);
             }
-            data.apply(maneuvers, &trial);
-            if let Ok(refit) = fit_observed(st, &oe.params, maneuvers, cfg, &mut Silent)
-                && fit_cost(&refit, maneuvers) <= cost_before
-            {
-                oe = continued(oe, refit);
-                delays_s = trial;
-                accepted = true;
-                break;
+            let trial_theta = DVector::from_fn(oe.theta.len(), |i, _| {
+                oe.theta[i] + scale * step[from_joint(i)]
+            });
+            let mut trial = oe.params.clone();
+            st.unpack(&trial_theta, &mut trial);
+            data.apply(maneuvers, &trial_delays);
+            if let Ok((_, rss)) = cost(st, &trial, maneuvers, &oe.r_hat) {
+                let r = r_from_rss(st, &rss, n_total);
+                let ml = ml_cost(&r, n_total);
+                if ml <= cost_before {
+                    oe.params = trial;
+                    oe.theta = trial_theta;
+                    oe.r_hat = r;
+                    oe.cost_history.push(ml);
+                    oe.iterations += 1;
+                    delays_s = trial_delays;
+                    accepted = true;
+                    break;
+                }
             }
             scale *= 0.5;
         }
@@ -378,6 +387,10 @@ pub(crate) fn fit_delays(
             break;
         }
     }
+    // The other parameters converged at the final delays, by the fit's own test (R
+    // re-estimated, the step under its tolerance in standard errors).
+    let refit = fit_observed(st, &oe.params, maneuvers, cfg, &mut Silent)?;
+    oe = continued(oe, refit);
     // Standard errors of everything from the joint information, coloured-residual
     // corrected; theta's go back into the fit in its own order.
     let j = joint(data, &oe, maneuvers, &delays_s, which)?;
@@ -396,7 +409,6 @@ pub(crate) fn fit_delays(
     let coloured = coloured_std(st.n_out(), &passes, &inv);
     let white = inv.diagonal().map(|v| v.max(0.0).sqrt());
     let n_theta = oe.theta.len();
-    let from_joint = |i: usize| if i < n_shared { i } else { i + q };
     oe.theta_std = DVector::from_fn(n_theta, |i, _| coloured[from_joint(i)]);
     oe.theta_std_white = DVector::from_fn(n_theta, |i, _| white[from_joint(i)]);
     let std_s = (0..q).map(|e| coloured[n_shared + e]).collect();
