@@ -67,21 +67,22 @@ pub struct Args {
     /// 5-sample zero-phase smoothing), `none`, or a cut-off in Hz.
     #[arg(long = "input-smoothing", default_value = "auto")]
     input_smoothing: String,
-    /// Input time delays: `auto` estimates each input's pure delay where the data identify
-    /// it (else holds it at 0 and says so), `none` (the default) holds every delay at 0, and
-    /// `INPUT=SECONDS` holds one input's delay at a value (repeatable, beside either).
-    #[arg(long = "input-delay", default_value = "none")]
+    /// Input time delays: `auto` (the default) estimates each input's pure delay where the
+    /// data identify it (else holds it at 0 and says so), `none` holds every delay at 0, and
+    /// `INPUT=SECONDS` holds one input's delay at a value (repeatable, beside either; alone,
+    /// the others are estimated).
+    #[arg(long = "input-delay", default_value = "auto")]
     input_delay: Vec<String>,
 }
 
 /// Parses `--input-delay`: `auto`, `none`, or `INPUT=SECONDS` entries.
 fn parse_delays(items: &[String]) -> Result<(DelayChoice, Vec<(String, f64)>), Failure> {
-    let mut choice = DelayChoice::Off;
+    let mut choice = DelayChoice::Auto;
     let mut given = Vec::new();
     for item in items {
         match item.trim() {
             "auto" => choice = DelayChoice::Auto,
-            "none" => {}
+            "none" => choice = DelayChoice::Off,
             entry => {
                 let parsed = entry.split_once('=').and_then(|(name, v)| {
                     let v: f64 = v.trim().parse().ok()?;

@@ -1,7 +1,8 @@
 //! Identification speed: both axes of a 120 s, 50 Hz flight (the bundled Ultra Stick
 //! 19 m/s identification flight, first 120 s), on one core: the fit runs in a one-thread
-//! rayon pool, with the defaults and with each input's delay estimated (`--input-delay auto`,
-//! issue 17). Run `cargo bench -p aerofit-sysid -- --quick`. Target (issue 3): <= 50 ms.
+//! rayon pool, with the defaults (each input's delay estimated, issue 17) and with the delays
+//! held at 0 (`--input-delay none`). Run `cargo bench -p aerofit-sysid -- --quick`. Target
+//! (issues 3 and 17): <= 50 ms with the delays estimated.
 
 use aerofit_model::Axis;
 use aerofit_sysid::{IdentifyConfig, Silent, identify_axis};
@@ -25,9 +26,9 @@ fn bench_identify(c: &mut Criterion) {
             IdentifyConfig::default(),
         ),
         (
-            "identify_both_axes_120s_50hz_one_core_input_delays_auto",
+            "identify_both_axes_120s_50hz_one_core_input_delays_none",
             IdentifyConfig {
-                input_delay: aerofit_sysid::delay::DelayChoice::Auto,
+                input_delay: aerofit_sysid::delay::DelayChoice::Off,
                 ..IdentifyConfig::default()
             },
         ),

@@ -37,9 +37,9 @@ const MAX_DELAY_STEPS: usize = 12;
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum DelayChoice {
     /// Each input's delay estimated where the data identify it, otherwise held at 0.
+    #[default]
     Auto,
     /// Every delay held at 0 (unless given).
-    #[default]
     Off,
 }
 
@@ -304,6 +304,50 @@ fn fit_cost(oe: &OeResult, maneuvers: &[Maneuver]) -> f64 {
     crate::sensitivity::ml_cost(&oe.r_hat, maneuvers.iter().map(|m| m.z.nrows()).sum())
 }
 
+/// The standard errors of the joint parameters ([`Joint`]'s order) at the fit `oe` and the
+/// delays `delays_s`: corrected for coloured residuals ([`crate::crb`]), and as white.
+fn joint_std(
+    data: &DelayData<'_>,
+    oe: &OeResult,
+    maneuvers: &[Maneuver],
+    delays_s: &[f64],
+    which: &[usize],
+    cfg: &OeConfig,
+) -> Result<(DVector<f64>, DVector<f64>), OeError> {
+    let j = joint(data, oe, maneuvers, delays_s, which)?;
+    let (inv, _) = pseudo_inverse(&j.information, cfg.svd_cutoff);
+    let passes: Vec<ParameterPass<'_>> = j
+        .rows_t
+        .iter()
+        .zip(&j.residuals)
+        .zip(&j.locals)
+        .map(|((rows_t, residual), local)| ParameterPass {
+            rows_t,
+            residual,
+            local: local.clone(),
+        })
+        .collect();
+    let coloured = coloured_std(data.structure.n_out(), &passes, &inv);
+    let white = inv.diagonal().map(|v| v.max(0.0).sqrt());
+    Ok((coloured, white))
+}
+
+/// The standard errors [s] of the delays of `which` at the fit `oe` and the delays
+/// `delays_s`, coloured-residual corrected, as [`fit_delays`] reports them: how well the data
+/// place each, before it is estimated.
+pub(crate) fn delay_std_s(
+    data: &DelayData<'_>,
+    oe: &OeResult,
+    maneuvers: &[Maneuver],
+    delays_s: &[f64],
+    which: &[usize],
+    cfg: &OeConfig,
+) -> Result<Vec<f64>, OeError> {
+    let n_shared = data.structure.n_shared();
+    let (coloured, _) = joint_std(data, oe, maneuvers, delays_s, which, cfg)?;
+    Ok((0..which.len()).map(|e| coloured[n_shared + e]).collect())
+}
+
 /// The result of [`fit_delays`].
 pub(crate) struct DelayFit {
     /// The output-error fit at the final delays, with standard errors from the joint
@@ -393,21 +437,7 @@ pub(crate) fn fit_delays(
     oe = continued(oe, refit);
     // Standard errors of everything from the joint information, coloured-residual
     // corrected; theta's go back into the fit in its own order.
-    let j = joint(data, &oe, maneuvers, &delays_s, which)?;
-    let (inv, _) = pseudo_inverse(&j.information, cfg.svd_cutoff);
-    let passes: Vec<ParameterPass<'_>> = j
-        .rows_t
-        .iter()
-        .zip(&j.residuals)
-        .zip(&j.locals)
-        .map(|((rows_t, residual), local)| ParameterPass {
-            rows_t,
-            residual,
-            local: local.clone(),
-        })
-        .collect();
-    let coloured = coloured_std(st.n_out(), &passes, &inv);
-    let white = inv.diagonal().map(|v| v.max(0.0).sqrt());
+    let (coloured, white) = joint_std(data, &oe, maneuvers, &delays_s, which, cfg)?;
     let n_theta = oe.theta.len();
     oe.theta_std = DVector::from_fn(n_theta, |i, _| coloured[from_joint(i)]);
     oe.theta_std_white = DVector::from_fn(n_theta, |i, _| white[from_joint(i)]);

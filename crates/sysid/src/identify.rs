@@ -1,6 +1,6 @@
 //! Identifying one axis from flights: trim, maneuvers, equation-error start, output error.
 
-use crate::delay::{DelayChoice, DelayData, DelayEstimate, DelayStatus, continued, fit_delays};
+use crate::delay::{DelayChoice, DelayData, DelayEstimate, DelayStatus, delay_std_s, fit_delays};
 use crate::inputs::{HoldChoice, InputTreatment, SmoothingChoice, interval_value, treat_inputs};
 use crate::kinematics::{
     KinematicTrim, Kinematics, apply_forcing, forcing, forcing_names, with_forcing_gains,
@@ -11,8 +11,8 @@ use crate::prepare::{
 };
 use crate::stats::{OutputMetrics, output_metrics};
 use crate::{
-    IdentifyError, Maneuver, Observer, OeConfig, OeResult, Parameters, Silent, Structure,
-    equation_error, fit_observed,
+    IdentifyError, Maneuver, Observer, OeConfig, OeResult, Parameters, Structure, equation_error,
+    fit_observed,
 };
 use aerofit_core::AirData;
 use aerofit_flightlog::FlightLog;
@@ -170,7 +170,7 @@ impl Default for IdentifyConfig {
             freed: Vec::new(),
             kinematics: Kinematics::Linear,
             kinematics_auto: true,
-            input_delay: DelayChoice::Off,
+            input_delay: DelayChoice::Auto,
             given_delays_s: Vec::new(),
         }
     }
@@ -178,12 +178,13 @@ impl Default for IdentifyConfig {
 
 impl IdentifyConfig {
     /// The thesis's own fit (Sec. 3.2.2): the App. C model fitted to the states alone (the
-    /// accelerometers only where a vane is missing) with the linear kinematics. The
-    /// estimator's turbulence presets were set with such models.
+    /// accelerometers only where a vane is missing) with the linear kinematics and no input
+    /// delays. The estimator's turbulence presets were set with such models.
     pub fn thesis_form() -> Self {
         Self {
             accel_outputs: AccelOutputs::Off,
             kinematics_auto: false,
+            input_delay: DelayChoice::Off,
             ..Self::default()
         }
     }
@@ -1182,12 +1183,14 @@ fn reconstructed_state(man: &Maneuver, n: usize, c_offset: &DVector<f64>) -> Vec
 }
 
 /// The inputs' delays by [`crate::delay`]: with `DelayChoice::Auto`, every input not given
-/// is estimated, and one the data place to no better than half a sample, or whose estimate
-/// lies within two standard errors of 0, is held at 0 and the rest estimated again.
+/// is a candidate. One the data place to no better than half a sample (its standard error at
+/// the fit without delays) is held at 0 from the start; the others are estimated, and one
+/// whose estimate lies within two standard errors of 0 is held at 0 and the rest estimated
+/// again. Where every delay ends held, the fit is the one without delays, as it came in.
 fn fit_input_delays(
     data: &DelayData<'_>,
     maneuvers: &mut [Maneuver],
-    mut oe: OeResult,
+    oe: OeResult,
     mut delays_s: Vec<f64>,
     given: &[bool],
     inputs: &[&str],
@@ -1205,11 +1208,24 @@ fn fit_input_delays(
     let mut which: Vec<usize> = (0..m)
         .filter(|&j| status[j].0 == DelayStatus::Estimated)
         .collect();
+    let start_delays = delays_s.clone();
+    let unplaced = |std_s: f64| std_s.is_nan() || std_s > 0.5 * dt;
+    if !which.is_empty() {
+        let std_s = delay_std_s(data, &oe, maneuvers, &delays_s, &which, &cfg.oe)?;
+        for (&j, sd) in which.iter().zip(std_s) {
+            status[j].1 = sd;
+            if unplaced(sd) {
+                status[j].0 = DelayStatus::NotIdentifiable;
+            }
+        }
+        which.retain(|&j| status[j].0 == DelayStatus::Estimated);
+    }
+    let mut fitted = oe.clone();
     while !which.is_empty() {
         let fit = fit_delays(
             data,
             maneuvers,
-            oe.clone(),
+            fitted.clone(),
             delays_s.clone(),
             &which,
             &cfg.oe,
@@ -1218,34 +1234,35 @@ fn fit_input_delays(
         for (e, &j) in which.iter().enumerate() {
             let (tau, sd) = (fit.delays_s[j], fit.std_s[e]);
             status[j].1 = sd;
-            if sd.is_nan() || sd > 0.5 * dt {
+            if unplaced(sd) {
                 held.push((j, DelayStatus::NotIdentifiable));
             } else if tau < 2.0 * sd {
                 held.push((j, DelayStatus::NotSignificant { estimate_s: tau }));
             }
         }
+        delays_s = fit.delays_s;
+        fitted = fit.oe;
         if held.is_empty() {
-            oe = fit.oe;
-            delays_s = fit.delays_s;
             break;
         }
-        // Hold those at 0 and fit the others again, from this fit's parameters.
-        delays_s = fit.delays_s;
+        // Hold those at 0 and estimate the others again, from this fit's parameters (the
+        // joint steps move them with the delays).
         for (j, st) in held {
             delays_s[j] = 0.0;
             status[j].0 = st;
             which.retain(|&i| i != j);
         }
         data.apply(maneuvers, &delays_s);
-        let refit = fit_observed(
-            data.structure,
-            &fit.oe.params,
-            maneuvers,
-            &cfg.oe,
-            &mut Silent,
-        )?;
-        oe = continued(fit.oe, refit);
     }
+    let any_estimated = status.iter().any(|(st, _)| *st == DelayStatus::Estimated);
+    let oe = if any_estimated {
+        fitted
+    } else {
+        // Every delay held where it started: the fit that came in is the one at them.
+        delays_s.clone_from(&start_delays);
+        data.apply(maneuvers, &delays_s);
+        oe
+    };
     let estimates = (0..m)
         .map(|j| DelayEstimate {
             input: inputs[j].to_owned(),
