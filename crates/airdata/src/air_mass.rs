@@ -505,7 +505,7 @@ mod tests {
             .map(|f| f.estimate().airspeed_mps)
             .collect();
         assert!(
-            before[0] != before[1] && before[1] != before[2],
+            (before[0] - before[1]).abs() > 0.01 && (before[1] - before[2]).abs() > 0.01,
             "{before:?}"
         );
         modes.hand_down(0);
