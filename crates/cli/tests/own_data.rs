@@ -200,7 +200,19 @@ fn issue_20_a_hand_written_model_validates_estimates_and_schedules() {
     // With each maneuver's initial state and bias re-estimated, the missing bias no longer
     // matters: the hand-written A and B must predict the holdout as the full file does, to the
     // tolerance of the iterative re-estimation (which starts from each file's bias). Both
-    // with the linear kinematics: the cut drops the full file's `kinematics` key.
+    // with the linear kinematics (the cut drops the full file's `kinematics` key) and the
+    // full file without its input delays (the cut drops those too).
+    let mut full: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("models/ultrastick120_v19.json")).expect("model"),
+    )
+    .expect("json");
+    for axis in ["longitudinal", "lateral"] {
+        let a = full[axis].as_object_mut().expect("an axis");
+        a.remove("input_delay_s");
+        a.remove("input_delay_std_s");
+    }
+    let full_path = dir.join("full_without_delays.json");
+    std::fs::write(&full_path, serde_json::to_string(&full).expect("json")).expect("written");
     let theil = |model: &Path| {
         validate_theil_u(
             model,
@@ -209,7 +221,7 @@ fn issue_20_a_hand_written_model_validates_estimates_and_schedules() {
         )
     };
     let hand = theil(&model);
-    let full = theil(&root().join("models/ultrastick120_v19.json"));
+    let full = theil(&full_path);
     assert_eq!(hand.len(), 11, "both axes' states and accelerometers");
     for ((name, got), (_, want)) in hand.iter().zip(&full) {
         assert!(
