@@ -47,7 +47,14 @@ fn a_model_with_input_delays_takes_each_input_its_delay_late() {
     let log = aerofit_flightlog::read(&path).expect("bundled flight");
     let text = std::fs::read_to_string(workspace_root().join("models/ultrastick120_v19.json"))
         .expect("bundled model");
-    let model = LinearModel::from_json_str(&text, "v19").expect("valid");
+    // The bundled model without the delays it was identified with (its aileron's), so that
+    // the two runs differ by the test's delay alone.
+    let mut model = LinearModel::from_json_str(&text, "v19").expect("valid");
+    for axis in [model.longitudinal.as_mut(), model.lateral.as_mut()] {
+        let axis = axis.expect("both axes");
+        axis.input_delay_s = None;
+        axis.input_delay_std_s = None;
+    }
     let dt = log.median_dt_s();
     let lag = 2;
     let mut delayed = model.clone();
