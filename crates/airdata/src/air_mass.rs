@@ -435,10 +435,8 @@ mod tests {
     use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
     use nalgebra::UnitQuaternion;
 
-    /// A mode that breaks down (here a NaN time step) is restarted from the most likely
-    /// healthy one, and the run goes on; with the air fixed, a broken filter ends it.
-    #[test]
-    fn a_broken_mode_restarts_from_the_most_likely_healthy_one() {
+    /// The Ultra Stick's linearisation at 19 m/s, and Filter 1 reporting level flight there.
+    fn level_flight() -> (ModelDynamics, NavMeasurement) {
         let af = airframes::ultrastick120();
         let m = linear_model(
             &af,
@@ -452,6 +450,14 @@ mod tests {
             f_body_mps2: Vector3::new(0.0, 0.0, -9.81),
             cov: SMatrix::<f64, 9, 9>::identity() * 1e-4,
         };
+        (model, nav)
+    }
+
+    /// A mode that breaks down (here a NaN time step) is restarted from the most likely
+    /// healthy one, and the run goes on; with the air fixed, a broken filter ends it.
+    #[test]
+    fn a_broken_mode_restarts_from_the_most_likely_healthy_one() {
+        let (model, nav) = level_flight();
         let u = Inputs::zeros();
         let air = AirMass::Estimated(AirMassConfig::default());
         let mut modes = AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
@@ -476,19 +482,7 @@ mod tests {
     /// rougher ones keep their own, and nothing moves while the calm mode leads.
     #[test]
     fn calmer_modes_are_handed_the_leading_modes_estimate() {
-        let af = airframes::ultrastick120();
-        let m = linear_model(
-            &af,
-            &trim(&af, &TrimSpec::straight_and_level(19.0, 300.0)).expect("trims"),
-        );
-        let model = ModelDynamics::from_model(&m, "us120").expect("model").0;
-        let nav = NavMeasurement {
-            v_ned_mps: Vector3::new(19.0, 0.0, 0.0),
-            quat_ned_body: UnitQuaternion::identity(),
-            omega_body_radps: Vector3::zeros(),
-            f_body_mps2: Vector3::new(0.0, 0.0, -9.81),
-            cov: SMatrix::<f64, 9, 9>::identity() * 1e-4,
-        };
+        let (model, nav) = level_flight();
         let air = AirMass::Estimated(AirMassConfig::default());
         let mut modes = AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
         // Each mode takes a different ground velocity, so that their estimates differ.
