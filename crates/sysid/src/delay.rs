@@ -15,8 +15,9 @@
 //! starting delays, Gauss-Newton steps of every parameter and delay together (the joint
 //! information matrix, R held; halved until the maximum-likelihood cost falls) run until the
 //! delay step is below 5% of its standard error; then the output-error fit of the other
-//! parameters converges at the final delays. The standard errors of every parameter then come from the joint information matrix,
-//! corrected for coloured residuals like the rest ([`crate::crb`]).
+//! parameters converges at the final delays. The standard errors of every parameter then
+//! come from the joint information matrix, corrected for coloured residuals like the rest
+//! ([`crate::crb`]).
 
 use crate::crb::{ParameterPass, coloured_std, pseudo_inverse, pseudo_inverse_blocked};
 use crate::discretise::discretise;
@@ -291,17 +292,12 @@ fn joint(
 }
 
 /// `refit`, started from `before`'s parameters, with the iterations and cost history of both.
-pub(crate) fn continued(before: OeResult, mut refit: OeResult) -> OeResult {
+fn continued(before: OeResult, mut refit: OeResult) -> OeResult {
     refit.iterations += before.iterations;
     let mut history = before.cost_history;
     history.append(&mut refit.cost_history);
     refit.cost_history = history;
     refit
-}
-
-/// The maximum-likelihood cost (N/2) ln det R of a fit.
-fn fit_cost(oe: &OeResult, maneuvers: &[Maneuver]) -> f64 {
-    crate::sensitivity::ml_cost(&oe.r_hat, maneuvers.iter().map(|m| m.z.nrows()).sum())
 }
 
 /// The standard errors of the joint parameters ([`Joint`]'s order) at the fit `oe` and the
@@ -395,7 +391,7 @@ pub(crate) fn fit_delays(
         if small {
             break;
         }
-        let cost_before = fit_cost(&oe, maneuvers);
+        let cost_before = ml_cost(&oe.r_hat, n_total);
         let mut accepted = false;
         let mut scale = 1.0;
         for _ in 0..4 {

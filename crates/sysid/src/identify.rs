@@ -64,8 +64,8 @@ pub struct IdentifyConfig {
     /// kinematics too, and the fit of higher likelihood kept ([`crate::identify_axes`];
     /// `--kinematics auto`).
     pub kinematics_auto: bool,
-    /// Whether the inputs' pure time delays are estimated ([`crate::delay`]); off by default
-    /// (see the README's status for what delays do on the JSBSim flights).
+    /// Whether the inputs' pure time delays are estimated ([`crate::delay`]): by default,
+    /// where the data identify them.
     pub input_delay: DelayChoice,
     /// Delays held at the user's values [s], by input name (they are not estimated).
     pub given_delays_s: Vec<(String, f64)>,
@@ -1222,14 +1222,7 @@ fn fit_input_delays(
     }
     let mut fitted = oe.clone();
     while !which.is_empty() {
-        let fit = fit_delays(
-            data,
-            maneuvers,
-            fitted.clone(),
-            delays_s.clone(),
-            &which,
-            &cfg.oe,
-        )?;
+        let fit = fit_delays(data, maneuvers, fitted, delays_s.clone(), &which, &cfg.oe)?;
         let mut held = Vec::new();
         for (e, &j) in which.iter().enumerate() {
             let (tau, sd) = (fit.delays_s[j], fit.std_s[e]);

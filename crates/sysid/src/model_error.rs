@@ -52,6 +52,9 @@ pub fn row_errors(structure: &Structure, p: &Parameters, maneuvers: &[Maneuver])
         .iter()
         .enumerate()
         .map(|(k, man)| {
+            if structure.unmeasured.is_empty() {
+                return man.z.columns(0, n).into_owned();
+            }
             let x = simulate(p, k, man);
             DMatrix::from_fn(man.z.nrows(), n, |t, j| {
                 if structure.is_measured(j) {
