@@ -478,6 +478,15 @@ mod tests {
         assert!(!one.restart_broken_modes());
     }
 
+    /// Each mode's airspeed estimate.
+    fn airspeeds(modes: &AirMassModes) -> Vec<f64> {
+        modes
+            .filters
+            .iter()
+            .map(|f| f.estimate().airspeed_mps)
+            .collect()
+    }
+
     /// While a rougher mode leads, every calmer one takes its state and covariance; the
     /// rougher ones keep their own, and nothing moves while the calm mode leads.
     #[test]
@@ -493,28 +502,16 @@ mod tests {
                 ..nav
             });
         }
-        let before: Vec<f64> = modes
-            .filters
-            .iter()
-            .map(|f| f.estimate().airspeed_mps)
-            .collect();
+        let before = airspeeds(&modes);
         assert!(
             (before[0] - before[1]).abs() > 0.01 && (before[1] - before[2]).abs() > 0.01,
             "{before:?}"
         );
         modes.hand_down(0);
-        let unchanged: Vec<f64> = modes
-            .filters
-            .iter()
-            .map(|f| f.estimate().airspeed_mps)
-            .collect();
+        let unchanged = airspeeds(&modes);
         assert_eq!(unchanged, before);
         modes.hand_down(1);
-        let after: Vec<f64> = modes
-            .filters
-            .iter()
-            .map(|f| f.estimate().airspeed_mps)
-            .collect();
+        let after = airspeeds(&modes);
         assert_eq!(after[0].to_bits(), before[1].to_bits());
         assert_eq!(after[1..], before[1..]);
     }

@@ -104,6 +104,16 @@ fn bundled(name: &str) -> FlightLog {
     read(&bundled_flights_dir().join(name))
 }
 
+/// The RMS errors of V, alpha and beta, for the tests' reports.
+fn rms_figures(s: &ErrorStats) -> String {
+    format!(
+        "RMS V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg",
+        s.airspeed.rms(),
+        s.alpha.rms().to_degrees(),
+        s.beta.rms().to_degrees()
+    )
+}
+
 /// RMS limits of issue 4 near trim: V 0.5 m/s, alpha 0.5 deg, beta 1.0 deg.
 fn assert_near_trim_accuracy(name: &str, s: &ErrorStats) {
     let (v, a, b) = (
@@ -190,12 +200,7 @@ fn models_identified_without_vanes_meet_the_near_trim_limits() {
         for name in ["us120_v19_holdout.parquet", "us120_v19_turns.parquet"] {
             let (_, s) = estimate(&bundled(name), &model, &EstimatorConfig::default());
             let label = format!("{name} (model without {vanes:?})");
-            eprintln!(
-                "{label}: V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg",
-                s.airspeed.rms(),
-                s.alpha.rms().to_degrees(),
-                s.beta.rms().to_degrees()
-            );
+            eprintln!("{label}: {}", rms_figures(&s));
             assert_near_trim_accuracy(&label, &s);
             assert_inside_3sigma(&label, &s, 0.99);
         }
@@ -213,22 +218,15 @@ fn gps_position_alone_keeps_the_air_data_inside_their_bounds() {
     for name in ["us120_v19_holdout.parquet", "us120_v19_turns.parquet"] {
         let mut log = bundled(name);
         let (_, with) = estimate(&log, us120_model(), &EstimatorConfig::default());
-        eprintln!(
-            "{name} (GPS velocity): V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg",
-            with.airspeed.rms(),
-            with.alpha.rms().to_degrees(),
-            with.beta.rms().to_degrees(),
-        );
+        eprintln!("{name} (GPS velocity): {}", rms_figures(&with));
         for c in aerofit_airdata::GPS_VELOCITY {
             log.remove_column(c).expect("the flight has GPS velocity");
         }
         let (summary, s) = estimate(&log, us120_model(), &EstimatorConfig::default());
         let label = format!("{name} (GPS position alone)");
         eprintln!(
-            "{label}: V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg, wind N {:.3} E {:.3} m/s",
-            s.airspeed.rms(),
-            s.alpha.rms().to_degrees(),
-            s.beta.rms().to_degrees(),
+            "{label}: {}, wind N {:.3} E {:.3} m/s",
+            rms_figures(&s),
             s.wind[0].rms(),
             s.wind[1].rms()
         );
@@ -376,10 +374,8 @@ fn jsbsim_ultrastick25e_in_light_turbulence_stays_inside_its_bounds() {
         let (summary, s) = estimate(&flight, &model, &EstimatorConfig::default());
         let label = format!("us25e in light turbulence ({form} model)");
         eprintln!(
-            "{label}: RMS V {:.2} m/s, alpha {:.2} deg, beta {:.2} deg, {} updates rejected",
-            s.airspeed.rms(),
-            s.alpha.rms().to_degrees(),
-            s.beta.rms().to_degrees(),
+            "{label}: {}, {} updates rejected",
+            rms_figures(&s),
             summary.rejected_updates
         );
         assert_inside_3sigma(&label, &s, 0.99);
@@ -415,10 +411,8 @@ fn the_air_found_from_the_data_meets_the_limits_in_calm_and_light_turbulence() {
     );
     let label = "us120 in light turbulence, air estimated";
     eprintln!(
-        "{label}: RMS V {:.3} m/s, alpha {:.3} deg, beta {:.3} deg; light most likely in {:.1}% of rows",
-        s.airspeed.rms(),
-        s.alpha.rms().to_degrees(),
-        s.beta.rms().to_degrees(),
+        "{label}: {}; light most likely in {:.1}% of rows",
+        rms_figures(&s),
         100.0 * most_likely_share(&summary, 1)
     );
     assert_near_trim_accuracy(label, &s);
