@@ -41,9 +41,9 @@
 //! with 0.67 m/s in `u` for the Ultra Stick), so that the vertical gust made most of the
 //! airspeed error (RMS 0.85 m/s on one doublets flight, 0.56 m/s with its vertical gust
 //! switched off; the crate README). With the biases bounded, the drag and pitch balances
-//! pin that trade. The price is a constant model offset (an elevator reading off by 0.2 deg from the
-//! identification flight's is a pitch moment of 0.12 rad/s^2 on the Ultra Stick), which a
-//! reverting state cannot hold for long.
+//! pin that trade. The price is a constant model offset (an elevator reading off by 0.2 deg
+//! from the identification flight's is a pitch moment of 0.12 rad/s^2 on the Ultra Stick),
+//! which a reverting state cannot hold for long.
 //!
 //! The pitch moment's constant mean. So the turbulence presets also carry the thesis's mean
 //! for the pitch moment, `b_Aero = b_mean + b_GM` (3.46) with `M_b` the Gauss-Markov part:
