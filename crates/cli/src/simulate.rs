@@ -14,7 +14,7 @@ pub struct Args {
     /// Airframe: ultrastick120 or c172.
     #[arg(long)]
     aircraft: String,
-    /// Maneuvers: doublets, turns, speed-sweep or mixed.
+    /// Maneuvers: doublets, turns, speed-sweep, mixed or zoom-climb.
     #[arg(long)]
     maneuver: String,
     /// Trim true airspeed [m/s].
@@ -58,7 +58,7 @@ pub struct Args {
 pub fn scenario(args: &Args) -> Result<Scenario, Failure> {
     let maneuver = ManeuverKind::from_name(&args.maneuver).ok_or_else(|| {
         bad_input(anyhow!(
-            "--maneuver `{}`: expected doublets, turns, speed-sweep or mixed",
+            "--maneuver `{}`: expected doublets, turns, speed-sweep, mixed or zoom-climb",
             args.maneuver
         ))
     })?;

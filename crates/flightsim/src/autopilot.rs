@@ -203,17 +203,59 @@ impl Autopilot {
         // In a bank the lift must grow by 1/cos(phi): the pitch loop holds height, its
         // integrator takes out the steady part.
         let elevator_rad = ff.elevator_rad + g.k_theta * (e.theta_rad - theta_cmd) + g.k_q * w.y;
+        let lateral = self.lateral(cmd.bank_rad, state, &air, ff);
         let v_err = cmd.airspeed_mps - air.airspeed_mps;
         self.v_int = (self.v_int + v_err * dt_s).clamp(-50.0, 50.0);
         let rpm = ff.rpm + g.k_v * v_err + g.k_v_int * self.v_int;
-        let aileron_rad = ff.aileron_rad + g.k_phi * (cmd.bank_rad - e.phi_rad) - g.k_p * w.x;
+        Controls {
+            elevator_rad,
+            rpm,
+            ..lateral
+        }
+    }
+
+    /// Control commands for one step of `dt_s` with the pitch attitude commanded directly
+    /// (`theta_cmd_rad`, no height or speed loop), wings level and the rpm held at `rpm`: a
+    /// zoom climb or a push-over, flown at constant power. The integrators hold.
+    pub fn step_pitch(
+        &self,
+        theta_cmd_rad: f64,
+        rpm: f64,
+        state: &RigidBodyState,
+        wind_ned_mps: &Vector3<f64>,
+    ) -> Controls {
+        let g = &self.gains;
+        let air = AirData::from_uvw(&state.v_air_body_mps(wind_ned_mps));
+        let (_, ff) = self.table.at(air.airspeed_mps);
+        let elevator_rad = ff.elevator_rad
+            + g.k_theta * (state.euler().theta_rad - theta_cmd_rad)
+            + g.k_q * state.omega_body_radps.y;
+        Controls {
+            elevator_rad,
+            rpm,
+            ..self.lateral(0.0, state, &air, ff)
+        }
+    }
+
+    /// Aileron and rudder for the bank `bank_rad` (a coordinated turn: the yaw rate of the
+    /// bank, sideslip held at zero); elevator and rpm at the feed-forward's.
+    fn lateral(
+        &self,
+        bank_rad: f64,
+        state: &RigidBodyState,
+        air: &AirData,
+        ff: Controls,
+    ) -> Controls {
+        let g = &self.gains;
+        let e = state.euler();
+        let w = state.omega_body_radps;
+        let aileron_rad = ff.aileron_rad + g.k_phi * (bank_rad - e.phi_rad) - g.k_p * w.x;
         let r_cmd = G0_MPS2 * e.phi_rad.sin() * e.theta_rad.cos() / air.airspeed_mps.max(1.0);
         let rudder_rad = ff.rudder_rad + g.k_r * (w.z - r_cmd) - g.k_beta * air.beta_rad;
         Controls {
-            elevator_rad,
             aileron_rad,
             rudder_rad,
-            rpm,
+            ..ff
         }
     }
 }

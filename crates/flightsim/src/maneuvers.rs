@@ -98,6 +98,21 @@ pub enum PhaseMode {
         /// Time to roll in (and the command ramps from the previous bank) [s].
         roll_in_s: f64,
     },
+    /// A zoom climb and its recovery, wings level at constant power (the rpm of the trim at
+    /// `airspeed_mps`): the pitch attitude is pulled up to `pitch_rad` and held until the
+    /// airspeed has fallen to `exit_airspeed_mps`, then pushed down to `dive_pitch_rad` until
+    /// it is back to 95% of `airspeed_mps`; the autopilot then holds `airspeed_mps` and the
+    /// flight's height for the rest of the phase.
+    Zoom {
+        /// Pitch attitude of the climb [rad].
+        pitch_rad: f64,
+        /// Airspeed at which the climb ends [m/s].
+        exit_airspeed_mps: f64,
+        /// Pitch attitude of the dive that recovers the speed [rad].
+        dive_pitch_rad: f64,
+        /// Airspeed before and after [m/s].
+        airspeed_mps: f64,
+    },
     /// Controls at trim plus an input, after a lead-in at trim; the autopilot is off.
     OpenLoop {
         /// The input.
@@ -133,6 +148,10 @@ pub enum ManeuverKind {
     SpeedSweep,
     /// Doublets interleaved with turns.
     Mixed,
+    /// Zoom climbs to 30 and 50 deg of pitch that trade the speed down to 55% (at least 1.2x
+    /// the stall speed), each recovered in a dive and followed by doublets: a manoeuvre
+    /// that leaves any linear model.
+    ZoomClimb,
 }
 
 impl ManeuverKind {
@@ -143,6 +162,7 @@ impl ManeuverKind {
             "turns" => Some(Self::Turns),
             "speed-sweep" => Some(Self::SpeedSweep),
             "mixed" => Some(Self::Mixed),
+            "zoom-climb" => Some(Self::ZoomClimb),
             _ => None,
         }
     }
@@ -230,6 +250,30 @@ impl PlanBuilder {
                 airspeed_end_mps: v_mps,
                 bank_rad: 0.0,
                 roll_in_s,
+            },
+        );
+    }
+
+    /// A zoom climb (see [`PhaseMode::Zoom`]), its length from the speed it trades: the
+    /// climb decelerates at about `g sin(pitch)`, the dive at `g sin(dive)` less the drag,
+    /// taken as half of it; 10 s more for the autopilot to settle.
+    fn zoom(&mut self, pitch_rad: f64, exit_airspeed_mps: f64) {
+        let dive_pitch_rad = -(15f64.to_radians());
+        let traded = self.v_cmd - exit_airspeed_mps;
+        let g = aerofit_core::G0_MPS2;
+        let length = 2.0
+            + traded / (g * pitch_rad.sin())
+            + traded / (0.5 * g * dive_pitch_rad.sin().abs())
+            + 10.0;
+        let airspeed_mps = self.v_cmd;
+        self.push(
+            length,
+            -2,
+            PhaseMode::Zoom {
+                pitch_rad,
+                exit_airspeed_mps,
+                dive_pitch_rad,
+                airspeed_mps,
             },
         );
     }
@@ -357,6 +401,16 @@ pub fn flight_plan(
                     b.speed_change(v, 0.25);
                 }
                 b.turn(max_bank(v_hi), 1.0, v_hi, 4.0);
+            }
+            ManeuverKind::ZoomClimb => {
+                let exit = (0.55 * airspeed_mps).max(1.2 * v_stall_mps);
+                for pitch_deg in [30.0, 50.0] {
+                    b.zoom(f64::to_radians(pitch_deg), exit);
+                    b.hold(10.0, -2);
+                }
+                for input in identification_inputs(airframe, set, sign) {
+                    b.window(input, free, recover);
+                }
             }
             ManeuverKind::Mixed => {
                 for input in identification_inputs(airframe, set, sign) {

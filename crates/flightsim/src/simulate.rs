@@ -13,7 +13,7 @@ use crate::sensors::{
 };
 use crate::trim::{TrimPoint, TrimSpec, stall_speed_mps, trim};
 use crate::wind::{TurbulenceLevel, WindModel};
-use aerofit_core::{GeodeticOrigin, wrap_pi};
+use aerofit_core::{AirData, GeodeticOrigin, wrap_pi};
 use aerofit_flightlog::{FlightLog, Meta, columns as col};
 use nalgebra::Vector3;
 use serde_json::json;
@@ -320,6 +320,8 @@ fn fly(
     let mut bank_at_phase_start = 0.0;
     let mut bank_cmd = 0.0;
     let mut phase_index = 0;
+    // Where a zoom phase is: 0 climbing, 1 diving, 2 recovered (see `PhaseMode::Zoom`).
+    let mut zoom_stage = 0;
     let rpm_span = airframe.propeller.rpm_max - airframe.propeller.rpm_min;
     for step in 0..=n_steps {
         let t = step as f64 * dt;
@@ -327,6 +329,7 @@ fn fly(
         if k != phase_index {
             phase_index = k;
             bank_at_phase_start = bank_cmd;
+            zoom_stage = 0;
         }
         let phase = &plan.phases[k];
         let tau = t - phase.start_s;
@@ -347,6 +350,42 @@ fn fly(
                     bank_rad: bank_cmd,
                 };
                 autopilot.step(&cmd, &state, &wind_ned, dt)
+            }
+            PhaseMode::Zoom {
+                pitch_rad,
+                exit_airspeed_mps,
+                dive_pitch_rad,
+                airspeed_mps,
+            } => {
+                bank_cmd = 0.0;
+                let v = AirData::from_uvw(&state.v_air_body_mps(&wind_ned)).airspeed_mps;
+                if zoom_stage == 0 && v < exit_airspeed_mps {
+                    zoom_stage = 1;
+                } else if zoom_stage == 1 && v > 0.95 * airspeed_mps {
+                    zoom_stage = 2;
+                }
+                let (theta_trim, trim_controls) = autopilot.table().at(airspeed_mps);
+                // The pull-up is ramped over 1.5 s, as a pilot would fly it.
+                let ramp = (tau / 1.5).clamp(0.0, 1.0);
+                match zoom_stage {
+                    0 => autopilot.step_pitch(
+                        theta_trim + (pitch_rad - theta_trim) * ramp,
+                        trim_controls.rpm,
+                        &state,
+                        &wind_ned,
+                    ),
+                    1 => autopilot.step_pitch(dive_pitch_rad, trim_controls.rpm, &state, &wind_ned),
+                    _ => autopilot.step(
+                        &Command {
+                            airspeed_mps,
+                            altitude_m,
+                            bank_rad: 0.0,
+                        },
+                        &state,
+                        &wind_ned,
+                        dt,
+                    ),
+                }
             }
             PhaseMode::OpenLoop { input, lead_in_s } => {
                 bank_cmd = 0.0;

@@ -311,3 +311,40 @@ fn too_slow_an_airspeed_fails_naming_the_lowest_that_trims() {
         "C172 clean stall about 25 m/s TAS at 1500 m, got {lowest}"
     );
 }
+
+/// The zoom climbs fly as planned (`ManeuverKind::ZoomClimb`) on both airframes: the pitch
+/// reaches most of the 50 deg asked (the Cessna's slower pitch loop gets to about 41), the
+/// speed falls to 60% of the trim or below, and the dive and the autopilot bring it back
+/// within 5% of the trim by the end of the flight.
+#[test]
+fn zoom_climbs_trade_the_speed_and_recover_it() {
+    for (aircraft, v) in [("ultrastick120", 19.0), ("c172", 55.0)] {
+        let log = simulate(&Scenario {
+            aircraft: aircraft.to_owned(),
+            maneuver: ManeuverKind::ZoomClimb,
+            airspeed_mps: v,
+            duration_s: 100.0,
+            ..Scenario::default()
+        })
+        .expect("the zoom climbs fly")
+        .log;
+        let airspeed = log.column(col::TRUTH_AIRSPEED).expect("truth airspeed");
+        let theta = log.column(col::TRUTH_THETA).expect("truth pitch");
+        let max_pitch_deg = theta.iter().fold(f64::MIN, |m, t| m.max(t.to_degrees()));
+        let min_airspeed = airspeed.iter().fold(f64::MAX, |m, a| m.min(*a));
+        let tail = &airspeed[airspeed.len() - 500..];
+        let end_airspeed = tail.iter().sum::<f64>() / tail.len() as f64;
+        assert!(
+            max_pitch_deg > 40.0,
+            "{aircraft}: pitch {max_pitch_deg:.1} deg"
+        );
+        assert!(
+            min_airspeed < 0.6 * v,
+            "{aircraft}: down to {min_airspeed:.1} m/s"
+        );
+        assert!(
+            (end_airspeed - v).abs() < 0.05 * v,
+            "{aircraft}: {end_airspeed:.1} m/s at the end"
+        );
+    }
+}
