@@ -5,7 +5,7 @@ use crate::exit::{Failure, other};
 use aerofit_airdata::EstimateRow;
 use aerofit_flightlog::{FlightLog, columns as col};
 use aerofit_model::{Axis, LinearModel};
-use aerofit_report::{Report, Series};
+use aerofit_report::{Report, Series, Shade};
 use aerofit_sysid::{AxisFit, InitialState, OutputMetrics, Validation};
 use std::path::Path;
 
@@ -223,11 +223,40 @@ pub struct EstimateTrace {
     nis: Vec<f64>,
     nis_time_s: Vec<f64>,
     model_position: Vec<f64>,
-    /// Stretches (start, end) [s] the consistency test flagged, and the start of the one
-    /// still open.
-    inconsistent_s: Vec<(f64, f64)>,
-    inconsistent_since_s: Option<f64>,
+    /// Stretches the consistency test flagged.
+    inconsistent: Stretches,
+    /// Stretches with the airspeed estimate beyond the models' envelope.
+    out_of_envelope: Stretches,
     last_time_s: f64,
+}
+
+/// Stretches (start, end) \[s\] of the rows a flag marks, and the start of the one still
+/// open.
+#[derive(Clone, Debug, Default)]
+struct Stretches {
+    closed: Vec<(f64, f64)>,
+    open_since_s: Option<f64>,
+}
+
+impl Stretches {
+    /// Takes the flag of the row at `time_s`.
+    fn add(&mut self, flagged: bool, time_s: f64) {
+        match (flagged, self.open_since_s) {
+            (true, None) => self.open_since_s = Some(time_s),
+            (false, Some(t0)) => {
+                self.closed.push((t0, time_s));
+                self.open_since_s = None;
+            }
+            _ => {}
+        }
+    }
+
+    /// The stretches, the open one closed at `last_time_s`.
+    fn spans(&self, last_time_s: f64) -> Vec<(f64, f64)> {
+        let mut spans = self.closed.clone();
+        spans.extend(self.open_since_s.map(|t0| (t0, last_time_s)));
+        spans
+    }
 }
 
 /// Rows a trace keeps at most.
@@ -248,14 +277,8 @@ impl EstimateTrace {
             self.nis.push(u.nis);
             self.nis_time_s.push(r.time_s);
         }
-        match (r.consistent == Some(false), self.inconsistent_since_s) {
-            (true, None) => self.inconsistent_since_s = Some(r.time_s),
-            (false, Some(t0)) => {
-                self.inconsistent_s.push((t0, r.time_s));
-                self.inconsistent_since_s = None;
-            }
-            _ => {}
-        }
+        self.inconsistent.add(r.consistent == Some(false), r.time_s);
+        self.out_of_envelope.add(r.out_of_envelope, r.time_s);
         self.last_time_s = r.time_s;
         self.seen += 1;
         if !(self.seen - 1).is_multiple_of(self.stride) {
@@ -283,15 +306,6 @@ impl EstimateTrace {
     }
 }
 
-impl EstimateTrace {
-    /// The stretches the consistency test flagged, the last one closed at the last row.
-    fn inconsistent_spans(&self) -> Vec<(f64, f64)> {
-        let mut spans = self.inconsistent_s.clone();
-        spans.extend(self.inconsistent_since_s.map(|t0| (t0, self.last_time_s)));
-        spans
-    }
-}
-
 /// The estimation report: V, alpha, beta against the reference with the filter's 3-sigma
 /// band, the errors with their bands and histograms, the wind, NIS, and the active models.
 pub fn estimation(
@@ -308,12 +322,26 @@ pub fn estimation(
     );
     let mut r = Report::new(&format!("Air data estimate: {flight_name}"));
     r.paragraph("Estimated from IMU, GPS, surface positions and rpm only. Bands are the filter's own 3 sigma.");
-    let inconsistent = trace.inconsistent_spans();
-    let flagged_s: f64 = inconsistent.iter().map(|(a, b)| b - a).sum();
+    let inconsistent = trace.inconsistent.spans(trace.last_time_s);
+    let out_of_envelope = trace.out_of_envelope.spans(trace.last_time_s);
+    let total_s = |spans: &[(f64, f64)]| -> f64 { spans.iter().map(|(a, b)| b - a).sum() };
     r.paragraph(&format!(
-        "Shaded: the stretches where the windowed chi-square test of the filter's innovations finds them larger than its covariance allows (the consistent column is 0), {flagged_s:.1} s in {} stretches. There the bounds should not be trusted.",
-        inconsistent.len()
+        "Shaded red: the stretches where the windowed chi-square test of the filter's innovations finds them larger than its covariance allows (the consistent column is 0), {:.1} s in {} stretches. There the bounds should not be trusted. Shaded amber: the stretches where the airspeed estimate is beyond the models' envelope (the out_of_envelope column is 1), {:.1} s in {} stretches. There the model is extrapolated and the bounds are widened by the change of the dynamic pressure; they stand on the estimate's own airspeed.",
+        total_s(&inconsistent),
+        inconsistent.len(),
+        total_s(&out_of_envelope),
+        out_of_envelope.len()
     ));
+    let shades = [
+        Shade {
+            spans: &inconsistent,
+            name: "inconsistent",
+        },
+        Shade {
+            spans: &out_of_envelope,
+            name: "beyond the envelope",
+        },
+    ];
     r.table(
         &[
             "quantity",
@@ -370,8 +398,7 @@ pub fn estimation(
             unit,
             &trace.time_s,
             &series,
-            &inconsistent,
-            "inconsistent",
+            &shades,
         );
         if let Some(reference) = &reference_scaled {
             let error: Vec<f64> = est.iter().zip(reference).map(|(e, t)| e - t).collect();
@@ -382,7 +409,7 @@ pub fn estimation(
                 &Series::line("error", &error),
                 &three,
                 "3 sigma",
-                (&inconsistent, "inconsistent"),
+                &shades,
             );
             // The histogram, like the statistics, leaves out the convergence transient.
             let t0 = trace.time_s.first().copied().unwrap_or(0.0) + settle_s;

@@ -40,6 +40,18 @@ const MAX_POINTS: usize = 1500;
 const WIDTH: u32 = 900;
 const HEIGHT: u32 = 280;
 
+/// Stretches of the x axis filled behind a plot's lines, one legend entry for them all.
+#[derive(Clone, Copy, Debug)]
+pub struct Shade<'a> {
+    /// The stretches, (start, end).
+    pub spans: &'a [(f64, f64)],
+    /// The legend's name.
+    pub name: &'a str,
+}
+
+/// The shades' colours, in the order the shades are given: red, then amber.
+const SHADE_COLOURS: [RGBColor; 2] = [RGBColor(230, 80, 80), RGBColor(230, 160, 40)];
+
 /// One line of a plot.
 #[derive(Clone, Debug)]
 pub struct Series<'a> {
@@ -243,13 +255,12 @@ impl Report {
         x: &[f64],
         series: &[Series<'_>],
     ) {
-        self.time_series_shaded(title, x_label, y_label, x, series, &[], "");
+        self.time_series_shaded(title, x_label, y_label, x, series, &[]);
     }
 
-    /// [`Report::time_series`] with the x spans `shaded` (start, end) filled in a light red
-    /// behind the lines, named `shaded_name` in the legend (stretches where an estimate
-    /// should not be trusted).
-    #[allow(clippy::too_many_arguments)]
+    /// [`Report::time_series`] with each shade's x spans filled in a light colour behind the
+    /// lines (red for the first, amber for the second), named in the legend (stretches
+    /// where an estimate should not be trusted, or where it stands on an extrapolation).
     pub fn time_series_shaded(
         &mut self,
         title: &str,
@@ -257,8 +268,7 @@ impl Report {
         y_label: &str,
         x: &[f64],
         series: &[Series<'_>],
-        shaded: &[(f64, f64)],
-        shaded_name: &str,
+        shades: &[Shade<'_>],
     ) {
         let svg = draw(|area| {
             let ys: Vec<&[f64]> = series.iter().map(|s| s.y).collect();
@@ -278,18 +288,20 @@ impl Report {
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(plot_error)?;
-            let shade = RGBColor(230, 80, 80).mix(0.18);
-            for (k, &(a, b)) in shaded.iter().enumerate() {
-                let drawn = chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(a.max(x0), y0), (b.min(x1), y1)],
-                        shade.filled(),
-                    )))
-                    .map_err(plot_error)?;
-                if k == 0 {
-                    drawn.label(shaded_name.to_owned()).legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.filled())
-                    });
+            for (shade, colour) in shades.iter().zip(SHADE_COLOURS) {
+                let fill = colour.mix(0.18);
+                for (k, &(a, b)) in shade.spans.iter().enumerate() {
+                    let drawn = chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(a.max(x0), y0), (b.min(x1), y1)],
+                            fill.filled(),
+                        )))
+                        .map_err(plot_error)?;
+                    if k == 0 {
+                        drawn.label(shade.name.to_owned()).legend(move |(x, y)| {
+                            Rectangle::new([(x, y - 5), (x + 18, y + 5)], fill.filled())
+                        });
+                    }
                 }
             }
             for (k, s) in series.iter().enumerate() {
@@ -333,14 +345,18 @@ impl Report {
             Ok(())
         });
         let mut names: Vec<&str> = series.iter().map(|s| s.name.as_str()).collect();
-        if !shaded.is_empty() {
-            names.push(shaded_name);
-        }
+        names.extend(
+            shades
+                .iter()
+                .zip(SHADE_COLOURS)
+                .filter(|(shade, _)| !shade.spans.is_empty())
+                .map(|(shade, _)| shade.name),
+        );
         self.figure(title, &names, svg);
     }
 
     /// A value with its +-`bound` band around zero (e.g. an estimate error and the
-    /// filter's 3 sigma), with the x spans `shaded` as in [`Report::time_series_shaded`].
+    /// filter's 3 sigma), with the shades as in [`Report::time_series_shaded`].
     /// `labels` are the x and y axis labels.
     #[allow(clippy::too_many_arguments)]
     pub fn band(
@@ -351,7 +367,7 @@ impl Report {
         value: &Series<'_>,
         bound: &[f64],
         bound_name: &str,
-        (shaded, shaded_name): (&[(f64, f64)], &str),
+        shades: &[Shade<'_>],
     ) {
         let upper: Vec<f64> = bound.to_vec();
         let lower: Vec<f64> = bound.iter().map(|b| -*b).collect();
@@ -365,8 +381,7 @@ impl Report {
                 Series::dashed(&format!("+{bound_name}"), &upper),
                 Series::dashed(&format!("-{bound_name}"), &lower),
             ],
-            shaded,
-            shaded_name,
+            shades,
         );
     }
 
@@ -554,7 +569,16 @@ mod tests {
             &Series::line("error", &y),
             &b,
             "3 sigma",
-            (&[(10.0, 20.0), (60.0, 61.0)], "inconsistent"),
+            &[
+                Shade {
+                    spans: &[(10.0, 20.0), (60.0, 61.0)],
+                    name: "inconsistent",
+                },
+                Shade {
+                    spans: &[(30.0, 35.0)],
+                    name: "beyond the envelope",
+                },
+            ],
         );
         r.histogram("hist", "error [deg]", &y, 0.7);
         r.heatmap(
@@ -567,13 +591,15 @@ mod tests {
         let html = r.finish();
         assert_eq!(html.matches("<svg").count(), 4);
         assert!(html.contains("t &lt;&amp;&gt; t") && html.contains("&lt;2&gt;"));
-        assert!(html.contains("data-series=\"error|+3 sigma|-3 sigma|inconsistent\""));
-        // The shaded spans are drawn: two filled rectangles of the shading's colour.
-        assert_eq!(
-            html.matches("fill=\"#E65050\"").count(),
-            3,
-            "two spans and the legend"
+        assert!(
+            html.contains(
+                "data-series=\"error|+3 sigma|-3 sigma|inconsistent|beyond the envelope\""
+            )
         );
+        // The shaded spans are drawn, each shade in its colour: two spans and the legend,
+        // one span and the legend.
+        assert_eq!(html.matches("fill=\"#E65050\"").count(), 3);
+        assert_eq!(html.matches("fill=\"#E6A028\"").count(), 2);
         assert!(!html.contains("plot failed"));
         // Long series are reduced but keep their extremes.
         let keep = decimate(&x, &[&y]);
