@@ -3,8 +3,8 @@
 //! core, i.e. <= 0.15 s per run. Run `cargo bench -p aerofit-airdata -- --quick`.
 
 use aerofit_airdata::{
-    AirDataTuning, AirMass, Architecture, EstimatorConfig, ModelDynamics, ModelSchedule,
-    run_estimator,
+    AIR_MASS_MODE_NAMES, AIR_MASS_MODES, AirDataFilter, AirDataTuning, AirMass, Architecture,
+    EstimatorConfig, ModelDynamics, ModelSchedule, NavMeasurement, run_estimator,
 };
 use aerofit_flightsim::{
     ManeuverKind, Scenario, TrimSpec, airframes, linear_model, simulate, trim,
@@ -48,6 +48,34 @@ fn bench_estimate(c: &mut Criterion) {
                 })
                 .expect("runs");
                 black_box((summary, last))
+            })
+        });
+    }
+    group.finish();
+    // Filter 2's time update alone, per mode's tuning: 50 steps (1 s at 50 Hz) from the trim.
+    let mut group = c.benchmark_group("filter2_predict_50_steps");
+    let nav = NavMeasurement {
+        v_ned_mps: dynamics.v_trim_body_mps,
+        quat_ned_body: nalgebra::UnitQuaternion::identity(),
+        omega_body_radps: nalgebra::Vector3::zeros(),
+        f_body_mps2: nalgebra::Vector3::new(0.0, 0.0, -9.81),
+        cov: nalgebra::SMatrix::<f64, 9, 9>::identity() * 1e-4,
+    };
+    for (name, turbulence) in AIR_MASS_MODE_NAMES.iter().zip(AIR_MASS_MODES) {
+        let start = AirDataFilter::new(
+            AirDataTuning::for_turbulence(turbulence),
+            &dynamics,
+            &nav,
+            &nalgebra::Vector3::zeros(),
+        );
+        let u = dynamics.u_trim;
+        group.bench_function(*name, |b| {
+            b.iter(|| {
+                let mut f = start.clone();
+                for _ in 0..50 {
+                    f.predict(&dynamics, &u, 0.02);
+                }
+                black_box(f)
             })
         });
     }
