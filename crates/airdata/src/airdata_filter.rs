@@ -1211,7 +1211,12 @@ mod tests {
             } else {
                 m.u_trim + Inputs::new(0.0, 0.0, 0.03, 0.0)
             };
-            let var = m.parameter_error_variance(&f.v_body_mps, &f.omega_radps, &u, 0.0);
+            let var = m.parameter_error_variance(
+                &f.v_body_mps,
+                &f.omega_radps,
+                &u,
+                f.tuning.model_extrapolation_error_scale,
+            );
             f.predict(&m, &u, dt_s);
             (f.p, var)
         };

@@ -98,8 +98,9 @@ pub struct AirDataTuning {
     pub model_parameter_error_tau_s: f64,
     /// Scale on the further model error taken beyond the model's identified airspeed
     /// envelope, where its derivatives have changed with the dynamic pressure (see
-    /// `ModelDynamics::parameter_error_variance`); 0 (the default) leaves it out. Acts
-    /// through the parameter-error noise, so only with `model_parameter_error_scale` > 0.
+    /// `ModelDynamics::parameter_error_variance`): 1 (the default) takes the whole change of
+    /// the dynamic pressure, 0 leaves it out. Acts through the parameter-error noise, so only
+    /// with `model_parameter_error_scale` > 0.
     pub model_extrapolation_error_scale: f64,
     /// Initial 1-sigma of the body velocity u, v, w \[m/s\] (4.29): 5, 2, 2.
     pub init_velocity_std_mps: [f64; 3],
@@ -188,7 +189,7 @@ impl Default for AirDataTuning {
             filter1_attitude_correlated_share: 0.9,
             model_parameter_error_scale: 3.0,
             model_parameter_error_tau_s: 2.0,
-            model_extrapolation_error_scale: 0.0,
+            model_extrapolation_error_scale: 1.0,
             init_velocity_std_mps: [5.0, 2.0, 2.0],
             init_rate_std_radps: 0.1f64.to_radians(),
             init_wind_std_mps: [5.0, 5.0, 3.0],

@@ -242,15 +242,29 @@ fn gps_position_alone_keeps_the_air_data_inside_their_bounds() {
     }
 }
 
-/// Rows the consistency test judged, of them those flagged inconsistent, rows with some
-/// error (V, alpha or beta) outside its 3 sigma, and of those the ones flagged.
+/// Counts of the rows the consistency test judged.
+#[derive(Debug, Default)]
+struct Consistency {
+    checked: u64,
+    flagged: u64,
+    /// Rows with some error (V, alpha or beta) outside its 3 sigma ...
+    outside: u64,
+    /// ... of them those flagged inconsistent ...
+    outside_flagged: u64,
+    /// ... or beyond the model's envelope ...
+    outside_either: u64,
+    /// ... and those inside the envelope, with the ones of them flagged inconsistent.
+    outside_in_envelope: u64,
+    outside_in_envelope_flagged: u64,
+}
+
 fn consistency_against_truth(
     log: &FlightLog,
     model: &LinearModel,
     cfg: &EstimatorConfig,
-) -> (u64, u64, u64, u64) {
+) -> Consistency {
     let reference = Reference::from_log(log).expect("the flight has truth columns");
-    let (mut checked, mut flagged, mut outside, mut outside_flagged) = (0, 0, 0, 0);
+    let mut c = Consistency::default();
     run_estimator(log, &schedule(model), cfg, |row| {
         let Some(consistent) = row.consistent else {
             return Ok(());
@@ -260,20 +274,33 @@ fn consistency_against_truth(
         let out = (a.airspeed_mps - r.airspeed_mps).abs() > 3.0 * a.airspeed_sigma_mps
             || (a.alpha_rad - r.alpha_rad).abs() > 3.0 * a.alpha_sigma_rad
             || (a.beta_rad - r.beta_rad).abs() > 3.0 * a.beta_sigma_rad;
-        checked += 1;
-        flagged += u64::from(!consistent);
-        outside += u64::from(out);
-        outside_flagged += u64::from(out && !consistent);
+        c.checked += 1;
+        c.flagged += u64::from(!consistent);
+        if out {
+            c.outside += 1;
+            c.outside_flagged += u64::from(!consistent);
+            c.outside_either += u64::from(!consistent || row.out_of_envelope);
+            if !row.out_of_envelope {
+                c.outside_in_envelope += 1;
+                c.outside_in_envelope_flagged += u64::from(!consistent);
+            }
+        }
         Ok(())
     })
     .expect("the estimator runs");
-    (checked, flagged, outside, outside_flagged)
+    c
 }
 
 /// Issue 19, item 2: the `consistent` flag. Where the bounds hold (the calm flights and the
-/// turbulent one, with the air found from the data) it flags at most 1% of the rows; on the
+/// turbulent one, with the air found from the data) it flags at most 1% of the rows. On the
 /// turbulent flight with the air fixed as calm, whose errors leave their 3 sigma on most
-/// rows, it flags most of those rows.
+/// rows, the flags a user acts on mark most of those rows. There the gusts the calm filter
+/// takes for wind put its airspeed 2 m/s low, below the model's envelope on half the rows:
+/// the `out_of_envelope` flag marks those, and the model's error beyond the envelope
+/// (`model_extrapolation_error_scale`) widens the filter's own covariance there, so that
+/// its innovations pass the chi-square test. Measured: of the rows outside 3 sigma, 46% are
+/// flagged inconsistent (92% without that model error), 78% of those inside the envelope,
+/// and 91% inconsistent or beyond the envelope. The report shades both.
 #[test]
 fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
     let default = EstimatorConfig::default();
@@ -282,13 +309,14 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
         "us120_v19_turns.parquet",
         "us120_v19_mixed_wind5_turb.parquet",
     ] {
-        let (checked, flagged, _, _) =
-            consistency_against_truth(&bundled(name), us120_model(), &default);
-        eprintln!("{name}: {flagged} of {checked} rows flagged");
-        assert!(checked > 5000, "{name}: {checked} rows judged");
+        let c = consistency_against_truth(&bundled(name), us120_model(), &default);
+        eprintln!("{name}: {} of {} rows flagged", c.flagged, c.checked);
+        assert!(c.checked > 5000, "{name}: {} rows judged", c.checked);
         assert!(
-            flagged as f64 <= 0.01 * checked as f64,
-            "{name}: {flagged} of {checked} rows flagged where the bounds hold"
+            c.flagged as f64 <= 0.01 * c.checked as f64,
+            "{name}: {} of {} rows flagged where the bounds hold",
+            c.flagged,
+            c.checked
         );
     }
     let name = "us120_v19_mixed_wind5_turb.parquet";
@@ -296,18 +324,24 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
         air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::None)),
         ..EstimatorConfig::default()
     };
-    let (checked, flagged, outside, outside_flagged) =
-        consistency_against_truth(&bundled(name), us120_model(), &calm);
-    eprintln!(
-        "{name} (calm tuning): {flagged} of {checked} rows flagged; {outside_flagged} of the {outside} rows outside 3 sigma"
-    );
+    let c = consistency_against_truth(&bundled(name), us120_model(), &calm);
+    eprintln!("{name} (calm tuning): {c:?}");
     assert!(
-        outside as f64 > 0.5 * checked as f64,
+        c.outside as f64 > 0.5 * c.checked as f64,
         "the bounds fail here"
     );
     assert!(
-        outside_flagged as f64 > 0.5 * outside as f64,
-        "{outside_flagged} of the {outside} rows outside 3 sigma flagged"
+        c.outside_either as f64 > 0.5 * c.outside as f64,
+        "{} of the {} rows outside 3 sigma flagged",
+        c.outside_either,
+        c.outside
+    );
+    // Inside the envelope the chi-square test alone marks them.
+    assert!(
+        c.outside_in_envelope_flagged as f64 > 0.5 * c.outside_in_envelope as f64,
+        "{} of the {} rows outside 3 sigma inside the envelope flagged inconsistent",
+        c.outside_in_envelope_flagged,
+        c.outside_in_envelope
     );
 }
 
@@ -352,6 +386,110 @@ fn light_turbulence_with_wind_meets_the_near_trim_limits() {
     assert_near_trim_accuracy("mixed, 5 m/s wind, light turbulence", &s);
     assert_inside_3sigma("mixed, 5 m/s wind, light turbulence", &s, 0.99);
     assert_wind_converged("mixed, 5 m/s wind, light turbulence", &s);
+}
+
+/// The zoom climb flight of our simulator (`ManeuverKind::ZoomClimb`): the Ultra Stick at
+/// 19 m/s pulled up to 30 and then 50 deg of pitch, down to 8 m/s and 17 deg of alpha, and
+/// recovered in a dive; flown with the single 19 m/s model, whose envelope is 17-21 m/s.
+/// Issue 19 item 4 asks that a manoeuvre that leaves the linear model be flagged, its
+/// bounds widened and the estimate recovered afterwards.
+fn zoom_climb_flight() -> FlightLog {
+    aerofit_flightsim::simulate(&aerofit_flightsim::Scenario {
+        maneuver: aerofit_flightsim::ManeuverKind::ZoomClimb,
+        duration_s: 100.0,
+        ..aerofit_flightsim::Scenario::default()
+    })
+    .expect("the zoom climbs fly")
+    .log
+}
+
+/// The estimator on the zoom climbs: statistics over the flight and from 10 s after the
+/// last zoom (its last row below 90% of the trim airspeed), and the share of the rows below
+/// the model's envelope that the estimator flags.
+fn zoom_climb_run(log: &FlightLog, cfg: &EstimatorConfig) -> (ErrorStats, ErrorStats, f64) {
+    let model = us120_model();
+    let [low_mps, _] = model
+        .envelope_airspeed_mps()
+        .expect("an identified envelope");
+    let truth_v = log.column(col::TRUTH_AIRSPEED).expect("truth airspeed");
+    let time = log.time_s();
+    let last_zoom_s = truth_v
+        .iter()
+        .zip(time)
+        .filter(|(v, _)| **v < 0.9 * 19.0)
+        .map(|(_, t)| *t)
+        .fold(f64::NAN, f64::max);
+    assert!(
+        last_zoom_s > 40.0,
+        "the second zoom ends at {last_zoom_s} s"
+    );
+    let reference = Reference::from_log(log).expect("truth columns");
+    let mut whole = ErrorStats::new(DEFAULT_SETTLE_S);
+    let mut after = ErrorStats::new(0.0);
+    let (mut below, mut flagged) = (0usize, 0usize);
+    run_estimator(log, &schedule(model), cfg, |row| {
+        whole.add(row, &reference);
+        if row.time_s > last_zoom_s + 10.0 {
+            after.add(row, &reference);
+        }
+        if truth_v[row.row] < low_mps {
+            below += 1;
+            flagged += usize::from(row.out_of_envelope);
+        }
+        Ok(())
+    })
+    .expect("the estimator runs");
+    (whole, after, flagged as f64 / below.max(1) as f64)
+}
+
+/// With the defaults the zoom climbs are flagged where the airspeed has left the model's
+/// envelope, the bounds hold through them (V, alpha and beta inside 3 sigma 99% of the time)
+/// and 10 s after the second zoom the errors are back within issue 4's near-trim limits.
+/// The mechanism is the model's error beyond its envelope, the change of the dynamic
+/// pressure times its entries (`model_extrapolation_error_scale`): without it the aero-bias
+/// states take up the model's failure in the second zoom as if it were lasting, the wind
+/// with them, and the airspeed stays metres per second off with bounds that claim a
+/// fraction of that (measured: 80% inside 3 sigma, 4 m/s off for 20 s).
+#[test]
+fn zoom_climbs_out_of_the_envelope_are_flagged_bounded_and_recovered_from() {
+    let log = zoom_climb_flight();
+    let (whole, after, flagged) = zoom_climb_run(&log, &EstimatorConfig::default());
+    println!(
+        "zoom climbs: {}; after: {}; {:.0}% of the rows below the envelope flagged",
+        rms_figures(&whole),
+        rms_figures(&after),
+        100.0 * flagged
+    );
+    assert!(flagged >= 0.8, "{:.0}% flagged", 100.0 * flagged);
+    assert_inside_3sigma("zoom climbs", &whole, 0.99);
+    assert!(
+        after.airspeed.count() > 500,
+        "{} rows after",
+        after.airspeed.count()
+    );
+    assert_near_trim_accuracy("after the zoom climbs", &after);
+    let mut without = AirMassConfig::default();
+    for t in &mut without.tunings {
+        t.model_extrapolation_error_scale = 0.0;
+    }
+    let (whole_without, ..) = zoom_climb_run(
+        &log,
+        &EstimatorConfig {
+            air_mass: AirMass::Estimated(without),
+            ..EstimatorConfig::default()
+        },
+    );
+    let inside = whole_without.airspeed.fraction_inside_3sigma();
+    println!(
+        "without the model error beyond the envelope: {}, V inside 3 sigma {:.1}%",
+        rms_figures(&whole_without),
+        100.0 * inside
+    );
+    assert!(
+        inside < 0.95,
+        "V inside 3 sigma {:.1}% without it",
+        100.0 * inside
+    );
 }
 
 /// The JSBSim Ultra Stick 25e at 19 m/s in light Dryden turbulence with a 3 m/s wind, 30 deg

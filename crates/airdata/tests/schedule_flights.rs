@@ -95,11 +95,12 @@ fn deg(rad: f64) -> f64 {
 
 /// Issue 5 on the Ultra Stick sweep (21 -> 13 m/s with 45 deg turns, thesis Flight 26),
 /// with the models fitted in the thesis's form, whose single 19 m/s model degrades off its
-/// trim as the thesis's does (beta below 15 m/s 0.64 deg, the set 0.30). The default
-/// identification's models are better on both sides of the comparison (the input delays,
-/// the nonlinear kinematics and the accelerometers): the single model's 0.50 deg, the set's
-/// 0.28, so that the set's advantage is 0.55x, not the issue's 0.5x; the other tests here
-/// use that set.
+/// trim as the thesis's does (beta below 15 m/s 0.85 deg, the set 0.30). Below 17 m/s the
+/// single model is beyond its envelope, where the estimator widens its error with the
+/// dynamic pressure (`model_extrapolation_error_scale`) and leans less on it: without that,
+/// 0.64 deg. The default identification's models read 0.99 and 0.28 deg; their single
+/// model read 0.50 deg without the widening, a 0.55x advantage against the issue's 0.5x, so
+/// that this comparison keeps the thesis's form. The other tests here use the default set.
 #[test]
 fn ultra_stick_sweep_set_fixes_the_single_model_degradation() {
     let set = ultra_stick_thesis_form_set();
@@ -112,6 +113,12 @@ fn ultra_stick_sweep_set_fixes_the_single_model_degradation() {
         slow,
     );
     let (one_slow, blend_slow) = (&one.bands[0], &blend.bands[0]);
+    println!(
+        "beta below 15 m/s: one model {:.2} deg (whole flight {:.2}), the set {:.2} deg",
+        deg(one_slow.beta.rms()),
+        deg(one.beta.rms()),
+        deg(blend_slow.beta.rms())
+    );
     assert!(
         blend_slow.beta.count() > 1000,
         "the sweep spends time below 15 m/s"
