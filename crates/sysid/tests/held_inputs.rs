@@ -68,7 +68,15 @@ const SUBSTEPS: usize = 4;
 /// [`flight`] with the logged elevator command reaching the aircraft `delay_substeps` x
 /// DT_S / SUBSTEPS later (held between its samples all the same).
 fn delayed_flight(seed: u64, delay_substeps: usize) -> FlightLog {
+    simulated_flight(seed, delay_substeps, 0.0)
+}
+
+/// [`delayed_flight`] with noise of `elevator_noise_deg` 1-sigma on every logged elevator
+/// command, which the aircraft then flies, held: a command logged as the flight computer
+/// sent it, but no longer repeating between its steps.
+fn simulated_flight(seed: u64, delay_substeps: usize, elevator_noise_deg: f64) -> FlightLog {
     let n = 5000;
+    let mut input_rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(1_000_003));
     let pulse = |t: f64, t0: f64, width: f64, pattern: &[f64]| -> f64 {
         let k = ((t - t0) / width).floor();
         if t < t0 || k as usize >= pattern.len() {
@@ -80,12 +88,14 @@ fn delayed_flight(seed: u64, delay_substeps: usize) -> FlightLog {
     let u = DMatrix::from_fn(n, 2, |i, j| {
         let t = i as f64 * DT_S;
         if j == 0 {
-            0.035
-                * (pulse(t, 4.0, 0.35, &[1.0, -1.0])
-                    + pulse(t, 20.0, 0.5, &[-1.0, 1.0])
-                    + pulse(t, 36.0, 0.4, &[1.0, 1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
-                    + pulse(t, 60.0, 0.6, &[1.0, -1.0])
-                    + pulse(t, 76.0, 0.45, &[-1.0, -1.0, -1.0, 1.0, 1.0, -1.0, 1.0]))
+            let z: f64 = StandardNormal.sample(&mut input_rng);
+            elevator_noise_deg.to_radians() * z
+                + 0.035
+                    * (pulse(t, 4.0, 0.35, &[1.0, -1.0])
+                        + pulse(t, 20.0, 0.5, &[-1.0, 1.0])
+                        + pulse(t, 36.0, 0.4, &[1.0, 1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
+                        + pulse(t, 60.0, 0.6, &[1.0, -1.0])
+                        + pulse(t, 76.0, 0.45, &[-1.0, -1.0, -1.0, 1.0, 1.0, -1.0, 1.0]))
         } else {
             300.0
                 * (pulse(t, 12.0, 3.0, &[1.0]) - pulse(t, 52.0, 3.0, &[1.0])
@@ -156,23 +166,58 @@ fn within_3_sigma_of(
     seeds: std::ops::Range<u64>,
     make: impl Fn(u64) -> FlightLog,
 ) -> f64 {
+    monte_carlo(cfg, seeds, make).within_3_sigma
+}
+
+/// What the fits of a set of seeds say of the identifier's standard errors.
+struct MonteCarlo {
+    /// Share of the free entries within 3 of their own standard errors of the truth.
+    within_3_sigma: f64,
+    /// Per free entry, the scatter of the estimates over the seeds against their mean
+    /// reported standard error.
+    scatter_over_sigma: Vec<f64>,
+}
+
+/// Identifies the longitudinal axis from the flight `make` simulates for each seed, with
+/// `cfg`, against the truth.
+fn monte_carlo(
+    cfg: &IdentifyConfig,
+    seeds: std::ops::Range<u64>,
+    make: impl Fn(u64) -> FlightLog,
+) -> MonteCarlo {
     let (a_true, b_true) = truth();
-    let (mut inside, mut total) = (0usize, 0usize);
+    // Per seed, each free entry's error and standard error.
+    let mut fits: Vec<Vec<(f64, f64)>> = Vec::new();
     for seed in seeds {
         let fit = identify_axis(Axis::Longitudinal, &[make(seed)], cfg, &mut Silent)
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        for &(i, j) in &fit.structure.free_a {
-            total += 1;
-            inside +=
-                usize::from((fit.a[(i, j)] - a_true[(i, j)]).abs() <= 3.0 * fit.a_std[(i, j)]);
-        }
-        for &(i, j) in &fit.structure.free_b {
-            total += 1;
-            inside +=
-                usize::from((fit.b[(i, j)] - b_true[(i, j)]).abs() <= 3.0 * fit.b_std[(i, j)]);
-        }
+        let a = fit
+            .structure
+            .free_a
+            .iter()
+            .map(|&(i, j)| (fit.a[(i, j)] - a_true[(i, j)], fit.a_std[(i, j)]));
+        let b = fit
+            .structure
+            .free_b
+            .iter()
+            .map(|&(i, j)| (fit.b[(i, j)] - b_true[(i, j)], fit.b_std[(i, j)]));
+        fits.push(a.chain(b).collect());
     }
-    inside as f64 / total as f64
+    let entries: Vec<(f64, f64)> = fits.iter().flatten().copied().collect();
+    let inside = entries.iter().filter(|(e, s)| e.abs() <= 3.0 * s).count();
+    let n = fits.len() as f64;
+    let scatter_over_sigma = (0..fits[0].len())
+        .map(|k| {
+            let mean = fits.iter().map(|f| f[k].0).sum::<f64>() / n;
+            let var = fits.iter().map(|f| (f[k].0 - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            let sigma = fits.iter().map(|f| f[k].1).sum::<f64>() / n;
+            var.sqrt() / sigma
+        })
+        .collect();
+    MonteCarlo {
+        within_3_sigma: inside as f64 / entries.len() as f64,
+        scatter_over_sigma,
+    }
 }
 
 /// With the defaults the identifier sees that the commands are held (they repeat between
@@ -207,6 +252,100 @@ fn held_commands_are_detected_and_the_truth_is_recovered_within_its_standard_err
         100.0 * as_positions
     );
     assert!(share >= 0.9, "{:.1}% within 3 sigma", 100.0 * share);
+}
+
+/// Issue 17's held commands logged with 0.05 deg of noise, which the aircraft flies: the
+/// command no longer repeats between its steps, so the identifier takes it as a sampled
+/// position (interval mean) and the estimated delay takes up the half sample that the
+/// interval mean leads a held command by (about 10 ms). With the defaults, over 20 seeds,
+/// the issue's three lines hold: at least 90% of the free entries within 3 sigma of the
+/// truth, each entry's scatter between 0.67 and 1.5 of its reported sigma, and a holdout
+/// Theil U at most 1.15x the true model's, on every output (the true model validated with
+/// its inputs held, as they were flown). Measured: 97.7%, scatter 0.76-1.25, Theil U within
+/// 2% of the truth's; without the delay (`--input-delay off`) 81.9% within 3 sigma.
+#[test]
+fn held_commands_logged_with_noise_meet_the_monte_carlo_lines() {
+    let noisy = |seed: u64| simulated_flight(seed, 0, 0.05);
+    let cfg = IdentifyConfig::default();
+    let mc = monte_carlo(&cfg, 0..20, noisy);
+    eprintln!(
+        "noisy held inputs: {:.1}% within 3 sigma, scatter over sigma {:?}",
+        100.0 * mc.within_3_sigma,
+        mc.scatter_over_sigma
+    );
+    assert!(
+        mc.within_3_sigma >= 0.9,
+        "{:.1}%",
+        100.0 * mc.within_3_sigma
+    );
+    for (k, r) in mc.scatter_over_sigma.iter().enumerate() {
+        assert!((0.67..=1.5).contains(r), "entry {k}: scatter {r:.2} sigma");
+    }
+    // The delay is what carries it.
+    let off = IdentifyConfig {
+        input_delay: DelayChoice::Off,
+        ..IdentifyConfig::default()
+    };
+    let without = monte_carlo(&off, 0..20, noisy).within_3_sigma;
+    eprintln!("without the delay: {:.1}% within 3 sigma", 100.0 * without);
+    assert!(
+        without < mc.within_3_sigma,
+        "{without} against {}",
+        mc.within_3_sigma
+    );
+    let fit = identify_axis(Axis::Longitudinal, &[noisy(0)], &cfg, &mut Silent).expect("fits");
+    let (a_true, b_true) = truth();
+    let model = fit.axis_model();
+    let true_model = aerofit_model::AxisModel {
+        a: (0..4)
+            .map(|i| (0..4).map(|j| a_true[(i, j)]).collect())
+            .collect(),
+        b: (0..4)
+            .map(|i| (0..2).map(|j| b_true[(i, j)]).collect())
+            .collect(),
+        bias: vec![0.0; 4],
+        input_delay_s: None,
+        ..model.clone()
+    };
+    let (alpha0, theta0) = (ALPHA0_DEG.to_radians(), THETA0_DEG.to_radians());
+    let true_trim = |name: &str| match name {
+        "u_mps" => Some(V0_MPS * alpha0.cos()),
+        "w_mps" => Some(V0_MPS * alpha0.sin()),
+        "q_radps" => Some(0.0),
+        "theta_rad" => Some(theta0),
+        "elevator_rad" => Some(-0.076),
+        "rpm" => Some(2000.0),
+        _ => None,
+    };
+    let held = IdentifyConfig {
+        input_hold: HoldChoice::Zoh,
+        ..IdentifyConfig::default()
+    };
+    for seed in 100..103 {
+        let holdout = noisy(seed);
+        let fitted = validate_axis(
+            Axis::Longitudinal,
+            &model,
+            &|n| fit.trim_value(n),
+            &holdout,
+            &cfg,
+        )
+        .expect("validates");
+        let true_u = validate_axis(Axis::Longitudinal, &true_model, &true_trim, &holdout, &held)
+            .expect("validates");
+        for (f, t) in fitted.iter().zip(&true_u) {
+            eprintln!(
+                "holdout {seed}: Theil U {:.3} against the truth's {:.3}",
+                f.theil_u, t.theil_u
+            );
+            assert!(
+                f.theil_u <= 1.15 * t.theil_u,
+                "{:.3} against {:.3}",
+                f.theil_u,
+                t.theil_u
+            );
+        }
+    }
 }
 
 /// Issue 17, item 2: the elevator command reaches the aircraft 30 ms (1.5 samples) after it
