@@ -492,6 +492,43 @@ fn zoom_climbs_out_of_the_envelope_are_flagged_bounded_and_recovered_from() {
     );
 }
 
+/// The JSBSim Cessna's zoom climbs (`flights/jsbsim/c172p_v50_zoom`, flown in JSBSim by the
+/// project's script there): from 50 m/s down to 24 m/s at 39 deg of pitch, twice, estimated
+/// with the model identified at 45 m/s alone (envelope about 43-47 m/s). The model's error
+/// beyond its envelope, checked in a simulator it was not written against: with it, issue
+/// 4's near-trim limits hold over the whole flight and every error stays inside its 3 sigma
+/// (measured: V 0.14 m/s, alpha 0.28 deg, beta 0.78 deg, all inside); without it the
+/// airspeed is 0.81 m/s RMS off, alpha 0.84 deg, and 8 updates are rejected.
+#[test]
+fn jsbsim_cessna_zoom_climbs_beyond_the_envelope_meet_the_limits() {
+    let log = read(&jsbsim_flight("c172p_v50_zoom"));
+    let (_, s) = estimate(&log, jsbsim_c172_model(), &EstimatorConfig::default());
+    println!(
+        "JSBSim Cessna zoom climbs, 45 m/s model: {}",
+        rms_figures(&s)
+    );
+    assert_near_trim_accuracy("JSBSim Cessna zoom climbs", &s);
+    assert_inside_3sigma("JSBSim Cessna zoom climbs", &s, 0.99);
+    let mut without = AirMassConfig::default();
+    for t in &mut without.tunings {
+        t.model_extrapolation_error_scale = 0.0;
+    }
+    let cfg = EstimatorConfig {
+        air_mass: AirMass::Estimated(without),
+        ..EstimatorConfig::default()
+    };
+    let (_, s_without) = estimate(&log, jsbsim_c172_model(), &cfg);
+    println!(
+        "without the model error beyond the envelope: {}",
+        rms_figures(&s_without)
+    );
+    assert!(
+        s_without.airspeed.rms() > 0.5,
+        "V {:.3} m/s without it",
+        s_without.airspeed.rms()
+    );
+}
+
 /// The JSBSim Ultra Stick 25e at 19 m/s in light Dryden turbulence with a 3 m/s wind, 30 deg
 /// turns and airspeeds from 16 to 26 m/s, with the model identified from its 17 m/s flight:
 /// an airframe (servo lag, delay and hysteresis) and a simulator no tuning saw, the air found
