@@ -605,7 +605,13 @@ impl<'s, T> Estimator<'s, T> {
         let (ctx, stepped) = match &mut self.driver {
             Driver::Cascaded(c) => {
                 let gps = match c.ins.step(r)? {
-                    InsStep::Waiting | InsStep::Aligned => return Ok(()),
+                    InsStep::Waiting => return Ok(()),
+                    InsStep::Aligned => {
+                        // Aligned again in motion: Filter 2 started on the first attitude
+                        // starts again on this one.
+                        c.filter = None;
+                        return Ok(());
+                    }
                     InsStep::Navigated(gps) => gps,
                 };
                 let accepted = gps.is_some_and(|g| g.accepted);

@@ -32,6 +32,9 @@ pub enum ReferenceKind {
 #[derive(Clone, Copy, Debug)]
 pub struct Reference<'a> {
     kind: ReferenceKind,
+    /// The file's row of the log's first row ([`FlightLog::first_row`]): a log sliced or
+    /// read in chunks numbers its rows from there, as [`crate::EstimateRow::row`] does.
+    first_row: usize,
     airspeed: Option<&'a [f64]>,
     alpha: Option<&'a [f64]>,
     beta: Option<&'a [f64]>,
@@ -58,6 +61,7 @@ impl<'a> Reference<'a> {
             };
             return Some(Self {
                 kind: ReferenceKind::Truth,
+                first_row: log.first_row(),
                 airspeed: Some(v),
                 alpha: Some(a),
                 beta: Some(b),
@@ -67,6 +71,7 @@ impl<'a> Reference<'a> {
         let (airspeed, alpha, beta) = (get(col::AIRSPEED), get(col::ALPHA), get(col::BETA));
         (airspeed.is_some() || alpha.is_some() || beta.is_some()).then_some(Self {
             kind: ReferenceKind::AirData,
+            first_row: log.first_row(),
             airspeed,
             alpha,
             beta,
@@ -79,7 +84,16 @@ impl<'a> Reference<'a> {
         self.kind
     }
 
-    /// The reference values of row `i`.
+    /// The reference values of the file's row `file_row` (an estimate row's
+    /// [`crate::EstimateRow::row`]).
+    ///
+    /// # Panics
+    /// A row outside the log.
+    pub fn at_file_row(&self, file_row: usize) -> ReferenceRow {
+        self.at(file_row - self.first_row)
+    }
+
+    /// The reference values of row `i` of the log.
     pub fn at(&self, i: usize) -> ReferenceRow {
         ReferenceRow {
             kind: self.kind,
@@ -218,7 +232,7 @@ impl ErrorStats {
     /// Adds one estimator row, compared with the reference at the same row of the whole
     /// flight log.
     pub fn add(&mut self, row: &EstimateRow, reference: &Reference<'_>) {
-        self.add_row(row, &reference.at(row.row));
+        self.add_row(row, &reference.at_file_row(row.row));
     }
 
     /// Adds one estimator row, compared with its row's reference values.
@@ -249,5 +263,29 @@ impl ErrorStats {
                 stats.add(a.wind_ned_mps[i] - w[i], a.wind_sigma_mps[i]);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reference taken from a slice of a log answers for the file's rows, as the estimate
+    /// rows number them.
+    #[test]
+    fn a_sliced_logs_reference_is_indexed_by_the_files_row() {
+        let n = 10;
+        let mut log = FlightLog::new((0..n).map(f64::from).collect()).expect("time");
+        for name in [col::TRUTH_AIRSPEED, col::TRUTH_ALPHA, col::TRUTH_BETA] {
+            log.push_column(name, (0..n).map(|i| 100.0 + f64::from(i)).collect())
+                .expect("column");
+        }
+        let slice = log.slice_time(4.0, 9.0).expect("rows 4-9");
+        let reference = Reference::from_log(&slice).expect("truth");
+        // The stored values, copied: exact.
+        let exact = |got: f64, want: f64| assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        exact(reference.at_file_row(4).airspeed_mps, 104.0);
+        exact(reference.at_file_row(9).alpha_rad, 109.0);
+        exact(reference.at(0).beta_rad, 104.0);
     }
 }

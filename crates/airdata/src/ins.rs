@@ -252,6 +252,66 @@ impl SparseTransition {
     }
 }
 
+/// What roll and pitch are levelled from: the specific force the accelerometer measured
+/// (body axes) and the acceleration the GPS velocities show (NED), both means over one
+/// interval, and the course over it.
+///
+/// The accelerometer reads `f_B = C_BN (a_N - g_N)`: in unaccelerated flight `a_N = 0` and the
+/// specific force points against gravity (plain levelling); in a steady 45 deg turn it points
+/// 45 deg from it, and levelling on it alone reads the bank as zero. With
+/// `f_H = R_3(psi) (a_N - g_N)` (heading axes), `f_B = R_1(phi) R_2(theta) f_H` gives pitch
+/// from the x row and roll from the y-z rows:
+///
+/// $$ f_{B,x} = f_{H,x}\cos\theta - f_{H,z}\sin\theta,\qquad
+///    \phi = \operatorname{atan2}(g_z, g_y) - \operatorname{atan2}(f_{B,z}, f_{B,y}),\quad
+///    g = R_2(\theta) f_H $$
+///
+/// (the pitch root nearer level). With `a_N = 0` these are [`Ins::align`]'s formulas.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leveling {
+    /// Mean specific force over the interval \[m/s^2, body\].
+    pub f_body_mps2: Vector3<f64>,
+    /// Mean acceleration over the interval \[m/s^2, NED\]: the change of the GPS velocity
+    /// over it.
+    pub a_ned_mps2: Vector3<f64>,
+    /// Course over the interval \[rad\] (the heading the acceleration is resolved in).
+    pub psi_rad: f64,
+}
+
+impl Leveling {
+    /// Roll and pitch \[rad\]. The specific force's direction is what counts (its
+    /// magnitude is scaled to the expected one's), as in plain levelling, whose formulas
+    /// these are, exactly, without acceleration.
+    pub fn roll_pitch_rad(&self) -> (f64, f64) {
+        let f_b = &self.f_body_mps2;
+        if self.a_ned_mps2 == Vector3::zeros() {
+            return ((-f_b.y).atan2(-f_b.z), f_b.x.atan2(f_b.y.hypot(f_b.z)));
+        }
+        let f_ned = self.a_ned_mps2 - Vector3::new(0.0, 0.0, G0_MPS2);
+        let (s, c) = self.psi_rad.sin_cos();
+        // Into heading axes: x along the course, y to its right, z down.
+        let f_h = Vector3::new(
+            c * f_ned.x + s * f_ned.y,
+            -s * f_ned.x + c * f_ned.y,
+            f_ned.z,
+        );
+        let f_b = f_b * (f_h.norm() / f_b.norm().max(f64::MIN_POSITIVE));
+        // f_B,x = R cos(theta + delta) with R = |(f_H,x, f_H,z)|, delta = atan2(f_H,z, f_H,x).
+        let r = f_h.x.hypot(f_h.z).max(f64::MIN_POSITIVE);
+        let delta = f_h.z.atan2(f_h.x);
+        let base = (f_b.x / r).clamp(-1.0, 1.0).acos();
+        let wrap = aerofit_core::wrap_pi;
+        let theta_rad = [wrap(base - delta), wrap(-base - delta)]
+            .into_iter()
+            .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+            .unwrap_or(0.0);
+        let (st, ct) = theta_rad.sin_cos();
+        let (g_y, g_z) = (f_h.y, f_h.x * st + f_h.z * ct);
+        let phi_rad = wrap(g_z.atan2(g_y) - f_b.z.atan2(f_b.y));
+        (phi_rad, theta_rad)
+    }
+}
+
 impl Ins {
     /// Aligns on a GPS fix and an accelerometer sample: position and velocity from GPS,
     /// roll and pitch from the specific force (leveling, assuming unaccelerated flight),
@@ -260,10 +320,27 @@ impl Ins {
     /// $$ \phi = \operatorname{atan2}(-f_y, -f_z),\quad \theta = \operatorname{atan2}(f_x, \sqrt{f_y^2+f_z^2}),\quad
     ///    \psi = \operatorname{atan2}(v_E, v_N) $$
     pub fn align(cfg: InsConfig, fix: &GpsFix, f_body_mps2: &Vector3<f64>) -> Self {
-        let f = f_body_mps2;
+        let psi_rad = fix.v_ned_mps.y.atan2(fix.v_ned_mps.x);
+        let level = Leveling {
+            f_body_mps2: *f_body_mps2,
+            a_ned_mps2: Vector3::zeros(),
+            psi_rad,
+        };
+        Self::align_leveled(cfg, fix, &level)
+    }
+
+    /// [`Ins::align`] in accelerated flight (a turn, a pull-up): roll and pitch from the
+    /// specific force against the acceleration the GPS velocities show over the same
+    /// interval, heading from the course at the fix (see [`Leveling`]).
+    pub fn align_in_motion(cfg: InsConfig, fix: &GpsFix, level: &Leveling) -> Self {
+        Self::align_leveled(cfg, fix, level)
+    }
+
+    fn align_leveled(cfg: InsConfig, fix: &GpsFix, level: &Leveling) -> Self {
+        let (phi_rad, theta_rad) = level.roll_pitch_rad();
         let euler = Euler {
-            phi_rad: (-f.y).atan2(-f.z),
-            theta_rad: f.x.atan2(f.y.hypot(f.z)),
+            phi_rad,
+            theta_rad,
             psi_rad: fix.v_ned_mps.y.atan2(fix.v_ned_mps.x),
         };
         let mut p = Mat15::zeros();
@@ -316,7 +393,7 @@ impl Ins {
             accel_bias_mps2: Vector3::zeros(),
             gyro_bias_radps: Vector3::zeros(),
             p,
-            last_f_body: *f_body_mps2,
+            last_f_body: level.f_body_mps2,
             last_omega_body: Vector3::zeros(),
             rejections_in_a_row: 0,
             cfg,
@@ -541,6 +618,47 @@ impl Ins {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Levelling recovers roll and pitch exactly from a specific force made as the
+    /// accelerometer reads it, `f_B = C_BN (a_N - g_N)`, in a 45 deg turn, a pull-up and a
+    /// push-over, at any heading, and in unaccelerated flight (the plain formulas).
+    #[test]
+    fn leveling_in_motion_recovers_roll_and_pitch() {
+        for (phi_deg, theta_deg, psi_deg, a_ned) in [
+            (45.0, 2.0, 30.0, [-4.9, 8.5, 0.0]),
+            (-30.0, 10.0, -120.0, [1.0, -3.0, -2.0]),
+            (5.0, 40.0, 200.0, [-3.0, 0.5, -6.0]),
+            (0.0, -15.0, 90.0, [0.0, 2.0, 3.0]),
+            (20.0, 5.0, 10.0, [0.0, 0.0, 0.0]),
+        ] {
+            let att = Euler {
+                phi_rad: f64::to_radians(phi_deg),
+                theta_rad: f64::to_radians(theta_deg),
+                psi_rad: f64::to_radians(psi_deg),
+            };
+            let a = Vector3::from(a_ned);
+            let f = aerofit_core::c_body_ned(&att) * (a - Vector3::new(0.0, 0.0, G0_MPS2));
+            // The direction is what counts: an accelerometer reading 3% high levels the same.
+            for scale in [1.0, 1.03] {
+                let level = Leveling {
+                    f_body_mps2: f * scale,
+                    a_ned_mps2: a,
+                    psi_rad: att.psi_rad,
+                };
+                let (phi, theta) = level.roll_pitch_rad();
+                assert!(
+                    (phi - att.phi_rad).abs() < 1e-12,
+                    "{phi_deg}: {}",
+                    phi.to_degrees()
+                );
+                assert!(
+                    (theta - att.theta_rad).abs() < 1e-12,
+                    "{theta_deg}: {}",
+                    theta.to_degrees()
+                );
+            }
+        }
+    }
 
     /// The error-state transition matrix Phi of `predict` matches a central difference of
     /// the nominal mechanisation: inject +-eps along each error direction, mechanise one step,

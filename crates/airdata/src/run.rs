@@ -6,9 +6,9 @@
 //! flight.
 
 use crate::dynamics::{InputColumns, Inputs, N_INPUTS};
-use crate::ins::DERIVED_VELOCITY_BASELINE_S;
+use crate::ins::{DERIVED_VELOCITY_BASELINE_S, Leveling};
 use crate::{AirDataError, GpsFix, Innovation, Ins, InsConfig, InsEstimate};
-use aerofit_core::{GeodeticOrigin, ned_from_geodetic};
+use aerofit_core::{G0_MPS2, GeodeticOrigin, ned_from_geodetic};
 use aerofit_flightlog::{FlightLog, columns as col};
 use nalgebra::Vector3;
 
@@ -356,23 +356,43 @@ impl NedFrame {
 pub enum InsStep {
     /// Not aligned yet (no fix faster than [`ALIGN_MIN_SPEED_MPS`] so far).
     Waiting,
-    /// Aligned on this row.
+    /// Aligned on this row (or aligned again, levelled in motion: see [`InsStream`]).
     Aligned,
     /// Mechanised over the interval to this row and, if the row has a fix, updated with it.
     Navigated(Option<Innovation>),
 }
 
-/// Filter 1 driven row by row: aligned on the first GPS fix faster than
-/// [`ALIGN_MIN_SPEED_MPS`] (GPS course for heading, accelerometer leveling for roll and
-/// pitch), then the IMU mechanised at every row and the GPS fix applied on the rows that have
-/// one. The NED origin is the flight's first fix.
+/// Filter 1 driven row by row: aligned once the GPS is faster than [`ALIGN_MIN_SPEED_MPS`]
+/// (GPS course for heading, accelerometer leveling for roll and pitch), then the IMU
+/// mechanised at every row and the GPS fix applied on the rows that have one. The NED origin
+/// is the flight's first fix.
+///
+/// A log may start in a turn or a pull-up, where the specific force does not point against
+/// gravity. With GPS velocity the first fix starts a levelling interval; at the first fix
+/// [`InsStream::leveling_baseline_s`] or more later, where the acceleration the two
+/// velocities show is significant (above 3 sigma of their noise over the interval), the
+/// filter is aligned again on that fix, levelled against it ([`Leveling`]), and the step
+/// says [`InsStep::Aligned`] again. Otherwise, and without GPS velocity, the levelling on
+/// the specific force alone stands.
 #[derive(Clone, Debug)]
 pub struct InsStream {
     cfg: InsConfig,
     frame: NedFrame,
     ins: Option<Ins>,
+    /// The first fix of the levelling interval, while the alignment waits for its last.
+    pending: Option<PendingAlignment>,
     /// Fixes without velocity since the alignment (updated on position alone).
     position_only_fixes: u64,
+}
+
+/// The start of the alignment's levelling interval: a fix with velocity, and the specific
+/// force summed over the rows since (its own included).
+#[derive(Clone, Copy, Debug)]
+struct PendingAlignment {
+    time_s: f64,
+    v_ned_mps: Vector3<f64>,
+    f_sum_mps2: Vector3<f64>,
+    rows: u32,
 }
 
 impl InsStream {
@@ -382,8 +402,65 @@ impl InsStream {
             cfg: cfg.clone(),
             frame: NedFrame::default(),
             ins: None,
+            pending: None,
             position_only_fixes: 0,
         }
+    }
+
+    /// Length of the alignment's levelling interval \[s\]: the shortest over which the GPS
+    /// velocities' noise (`sqrt(2) sigma_v / T` of acceleration) moves the levelled tilt by
+    /// no more than the alignment's own tilt sigma (`init_tilt_std_rad`).
+    pub fn leveling_baseline_s(&self) -> f64 {
+        std::f64::consts::SQRT_2 * self.cfg.gps_vel_std_ne_mps
+            / (self.cfg.init_tilt_std_rad.tan() * G0_MPS2)
+    }
+
+    /// The alignment's part of [`InsStream::step`]: aligned on the first fix fast enough,
+    /// levelled on the specific force; with GPS velocity that fix starts the levelling
+    /// interval.
+    fn align(&mut self, r: &CleanRow, fix: Option<GpsFix>) -> InsStep {
+        let Some(fix) = fix.filter(|f| f.v_ned_mps.xy().norm() >= ALIGN_MIN_SPEED_MPS) else {
+            return InsStep::Waiting;
+        };
+        let f = r.imu.accel_mps2;
+        self.ins = Some(Ins::align(self.cfg.clone(), &fix, &f));
+        self.pending = fix.has_velocity.then_some(PendingAlignment {
+            time_s: r.raw.time_s,
+            v_ned_mps: fix.v_ned_mps,
+            f_sum_mps2: f,
+            rows: 1,
+        });
+        InsStep::Aligned
+    }
+
+    /// Takes a row of the levelling interval; at its end, where the acceleration the two
+    /// fixes show is significant (above 3 sigma of their velocities' noise over the
+    /// interval), aligns again on this fix, levelled against it. True if it did.
+    fn relevel(&mut self, r: &CleanRow, fix: Option<&GpsFix>) -> bool {
+        let baseline_s = self.leveling_baseline_s();
+        let Some(p) = self.pending.as_mut() else {
+            return false;
+        };
+        p.f_sum_mps2 += r.imu.accel_mps2;
+        p.rows += 1;
+        let interval_s = r.raw.time_s - p.time_s;
+        let Some(fix) = fix.filter(|f| f.has_velocity && interval_s >= baseline_s) else {
+            return false;
+        };
+        let a_ned_mps2 = (fix.v_ned_mps - p.v_ned_mps) / interval_s;
+        let a_std = std::f64::consts::SQRT_2 * self.cfg.gps_vel_std_ne_mps / interval_s;
+        let v_mid = 0.5 * (fix.v_ned_mps + p.v_ned_mps);
+        let level = Leveling {
+            f_body_mps2: p.f_sum_mps2 / f64::from(p.rows),
+            a_ned_mps2,
+            psi_rad: v_mid.y.atan2(v_mid.x),
+        };
+        self.pending = None;
+        if a_ned_mps2.norm() <= 3.0 * a_std {
+            return false;
+        }
+        self.ins = Some(Ins::align_in_motion(self.cfg.clone(), fix, &level));
+        true
     }
 
     /// How many fixes since the alignment had no velocity (Filter 1 updated on their
@@ -408,12 +485,14 @@ impl InsStream {
     /// The covariance lost positive definiteness.
     pub fn step(&mut self, r: &CleanRow) -> Result<InsStep, AirDataError> {
         let fix = self.frame.fix(&r.raw);
+        if self.ins.is_none() {
+            return Ok(self.align(r, fix));
+        }
+        if self.relevel(r, fix.as_ref()) {
+            return Ok(InsStep::Aligned);
+        }
         let Some(ins) = self.ins.as_mut() else {
-            if let Some(fix) = fix.filter(|f| f.v_ned_mps.xy().norm() >= ALIGN_MIN_SPEED_MPS) {
-                self.ins = Some(Ins::align(self.cfg.clone(), &fix, &r.imu.accel_mps2));
-                return Ok(InsStep::Aligned);
-            }
-            return Ok(InsStep::Waiting);
+            return Ok(InsStep::Waiting); // unreachable: aligned above
         };
         let (Some(dt), Some((gyro, accel))) = (r.dt_s(), r.imu_mean()) else {
             return Ok(InsStep::Waiting); // unreachable: an aligned filter has a previous row

@@ -269,7 +269,7 @@ fn consistency_against_truth(
         let Some(consistent) = row.consistent else {
             return Ok(());
         };
-        let r = reference.at(row.row);
+        let r = reference.at_file_row(row.row);
         let a = &row.air;
         let out = (a.airspeed_mps - r.airspeed_mps).abs() > 3.0 * a.airspeed_sigma_mps
             || (a.alpha_rad - r.alpha_rad).abs() > 3.0 * a.alpha_sigma_rad
@@ -406,7 +406,10 @@ fn zoom_climb_flight() -> FlightLog {
 /// The estimator on the zoom climbs: statistics over the flight and from 10 s after the
 /// last zoom (its last row below 90% of the trim airspeed), and the share of the rows below
 /// the model's envelope that the estimator flags.
-fn zoom_climb_run(log: &FlightLog, cfg: &EstimatorConfig) -> (ErrorStats, ErrorStats, f64) {
+fn zoom_climb_run(
+    log: &FlightLog,
+    cfg: &EstimatorConfig,
+) -> (RunSummary, ErrorStats, ErrorStats, f64) {
     let model = us120_model();
     let [low_mps, _] = model
         .envelope_airspeed_mps()
@@ -427,7 +430,7 @@ fn zoom_climb_run(log: &FlightLog, cfg: &EstimatorConfig) -> (ErrorStats, ErrorS
     let mut whole = ErrorStats::new(DEFAULT_SETTLE_S);
     let mut after = ErrorStats::new(0.0);
     let (mut below, mut flagged) = (0usize, 0usize);
-    run_estimator(log, &schedule(model), cfg, |row| {
+    let summary = run_estimator(log, &schedule(model), cfg, |row| {
         whole.add(row, &reference);
         if row.time_s > last_zoom_s + 10.0 {
             after.add(row, &reference);
@@ -439,21 +442,24 @@ fn zoom_climb_run(log: &FlightLog, cfg: &EstimatorConfig) -> (ErrorStats, ErrorS
         Ok(())
     })
     .expect("the estimator runs");
-    (whole, after, flagged as f64 / below.max(1) as f64)
+    (summary, whole, after, flagged as f64 / below.max(1) as f64)
 }
 
 /// With the defaults the zoom climbs are flagged where the airspeed has left the model's
-/// envelope, the bounds hold through them (V, alpha and beta inside 3 sigma 99% of the time)
-/// and 10 s after the second zoom the errors are back within issue 4's near-trim limits.
-/// The mechanism is the model's error beyond its envelope, the change of the dynamic
-/// pressure times its entries (`model_extrapolation_error_scale`): without it the aero-bias
-/// states take up the model's failure in the second zoom as if it were lasting, the wind
-/// with them, and the airspeed stays metres per second off with bounds that claim a
-/// fraction of that (measured: 80% inside 3 sigma, 4 m/s off for 20 s).
+/// envelope, the bounds hold through them (V, alpha and beta inside 3 sigma 99% of the time,
+/// no update rejected) and 10 s after the second zoom the errors are back within issue 4's
+/// near-trim limits. The mechanism is the model's error beyond its envelope, the change of
+/// the dynamic pressure times its entries (`model_extrapolation_error_scale`). Without it
+/// the filter's covariance does not cover the model's failure in the second zoom: updates
+/// fail the gate, and the aero-bias states take the failure for a lasting bias, the wind
+/// with them (measured: RMS V 2.69 m/s, beta 8.0 deg, 13 updates rejected). How far the
+/// estimate then goes wrong depends on where the filter happens to start: with the
+/// alignment 0.4 s later (tried while changing it) 0.49 m/s and beta 3.7 deg; 12 rejected
+/// updates all the same, which is what this test asks of it.
 #[test]
 fn zoom_climbs_out_of_the_envelope_are_flagged_bounded_and_recovered_from() {
     let log = zoom_climb_flight();
-    let (whole, after, flagged) = zoom_climb_run(&log, &EstimatorConfig::default());
+    let (summary, whole, after, flagged) = zoom_climb_run(&log, &EstimatorConfig::default());
     println!(
         "zoom climbs: {}; after: {}; {:.0}% of the rows below the envelope flagged",
         rms_figures(&whole),
@@ -462,71 +468,95 @@ fn zoom_climbs_out_of_the_envelope_are_flagged_bounded_and_recovered_from() {
     );
     assert!(flagged >= 0.8, "{:.0}% flagged", 100.0 * flagged);
     assert_inside_3sigma("zoom climbs", &whole, 0.99);
+    assert_eq!(summary.rejected_updates, 0, "rejected updates");
     assert!(
         after.airspeed.count() > 500,
         "{} rows after",
         after.airspeed.count()
     );
     assert_near_trim_accuracy("after the zoom climbs", &after);
+    let (summary_without, whole_without, ..) = zoom_climb_run(&log, &without_extrapolation_error());
+    println!(
+        "without the model error beyond the envelope: {}, {} updates rejected",
+        rms_figures(&whole_without),
+        summary_without.rejected_updates
+    );
+    assert!(
+        summary_without.rejected_updates > 0,
+        "no update rejected without it"
+    );
+}
+
+/// The estimator's defaults with the model's error beyond its envelope left out.
+fn without_extrapolation_error() -> EstimatorConfig {
     let mut without = AirMassConfig::default();
     for t in &mut without.tunings {
         t.model_extrapolation_error_scale = 0.0;
     }
-    let (whole_without, ..) = zoom_climb_run(
-        &log,
-        &EstimatorConfig {
-            air_mass: AirMass::Estimated(without),
-            ..EstimatorConfig::default()
-        },
-    );
-    let inside = whole_without.airspeed.fraction_inside_3sigma();
-    println!(
-        "without the model error beyond the envelope: {}, V inside 3 sigma {:.1}%",
-        rms_figures(&whole_without),
-        100.0 * inside
-    );
-    assert!(
-        inside < 0.95,
-        "V inside 3 sigma {:.1}% without it",
-        100.0 * inside
-    );
+    EstimatorConfig {
+        air_mass: AirMass::Estimated(without),
+        ..EstimatorConfig::default()
+    }
 }
 
 /// The JSBSim Cessna's zoom climbs (`flights/jsbsim/c172p_v50_zoom`, flown in JSBSim by the
 /// project's script there): from 50 m/s down to 24 m/s at 39 deg of pitch, twice, estimated
 /// with the model identified at 45 m/s alone (envelope about 43-47 m/s). The model's error
 /// beyond its envelope, checked in a simulator it was not written against: with it, issue
-/// 4's near-trim limits hold over the whole flight and every error stays inside its 3 sigma
-/// (measured: V 0.14 m/s, alpha 0.28 deg, beta 0.78 deg, all inside); without it the
-/// airspeed is 0.81 m/s RMS off, alpha 0.84 deg, and 8 updates are rejected.
+/// 4's near-trim limits hold over the whole flight, every error stays inside its 3 sigma and
+/// no update is rejected (measured: V 0.14 m/s, alpha 0.28 deg, beta 0.78 deg); without it
+/// updates fail the gate in the zooms (8 rejected; V 0.81 m/s and alpha 0.84 deg, and with
+/// the alignment 0.4 s later, tried while changing it, 3 rejected and V 0.18 m/s).
 #[test]
 fn jsbsim_cessna_zoom_climbs_beyond_the_envelope_meet_the_limits() {
     let log = read(&jsbsim_flight("c172p_v50_zoom"));
-    let (_, s) = estimate(&log, jsbsim_c172_model(), &EstimatorConfig::default());
+    let (summary, s) = estimate(&log, jsbsim_c172_model(), &EstimatorConfig::default());
     println!(
         "JSBSim Cessna zoom climbs, 45 m/s model: {}",
         rms_figures(&s)
     );
     assert_near_trim_accuracy("JSBSim Cessna zoom climbs", &s);
     assert_inside_3sigma("JSBSim Cessna zoom climbs", &s, 0.99);
-    let mut without = AirMassConfig::default();
-    for t in &mut without.tunings {
-        t.model_extrapolation_error_scale = 0.0;
-    }
-    let cfg = EstimatorConfig {
-        air_mass: AirMass::Estimated(without),
-        ..EstimatorConfig::default()
-    };
-    let (_, s_without) = estimate(&log, jsbsim_c172_model(), &cfg);
+    assert_eq!(summary.rejected_updates, 0, "rejected updates");
+    let (summary_without, s_without) =
+        estimate(&log, jsbsim_c172_model(), &without_extrapolation_error());
     println!(
-        "without the model error beyond the envelope: {}",
-        rms_figures(&s_without)
+        "without the model error beyond the envelope: {}, {} updates rejected",
+        rms_figures(&s_without),
+        summary_without.rejected_updates
     );
     assert!(
-        s_without.airspeed.rms() > 0.5,
-        "V {:.3} m/s without it",
-        s_without.airspeed.rms()
+        summary_without.rejected_updates > 0,
+        "no update rejected without it"
     );
+}
+
+/// Issue 19 item 4: a record may start in a turn. The bundled 45 deg turns flight, cut 2 s
+/// after the bank first passes 40 deg: the accelerometer there points 45 deg away from
+/// gravity, and levelling on it alone (the alignment before) read the bank as zero and left
+/// the sideslip 6.7 deg RMS off, 67% inside 3 sigma, with 12 updates rejected. Levelled
+/// against the acceleration the GPS velocities show (`Leveling`), the estimate meets issue
+/// 4's near-trim limits and stays inside its bounds from the start.
+#[test]
+fn a_record_that_starts_in_a_45_deg_turn_is_levelled_on_the_turn() {
+    let full = bundled("us120_v19_turns.parquet");
+    let phi = full.column(col::TRUTH_PHI).expect("truth bank");
+    let banked_s = phi
+        .iter()
+        .zip(full.time_s())
+        .find(|(p, _)| p.abs() > 40f64.to_radians())
+        .map(|(_, t)| *t)
+        .expect("the flight banks to 45 deg");
+    let end_s = *full.time_s().last().expect("rows");
+    let log = full
+        .slice_time(banked_s + 2.0, end_s)
+        .expect("a record from inside the turn");
+    let bank_at_start = log.column(col::TRUTH_PHI).expect("truth bank")[0];
+    assert!(bank_at_start.abs() > 40f64.to_radians(), "{bank_at_start}");
+    let (_, s) = estimate(&log, us120_model(), &EstimatorConfig::default());
+    println!("starting in the turn: {}", rms_figures(&s));
+    assert_near_trim_accuracy("starting in a 45 deg turn", &s);
+    assert_inside_3sigma("starting in a 45 deg turn", &s, 0.99);
 }
 
 /// The JSBSim Ultra Stick 25e at 19 m/s in light Dryden turbulence with a 3 m/s wind, 30 deg
