@@ -434,8 +434,9 @@ impl InsStream {
     }
 
     /// Takes a row of the levelling interval; at its end, where the acceleration the two
-    /// fixes show is significant (above 3 sigma of their velocities' noise over the
-    /// interval), aligns again on this fix, levelled against it. True if it did.
+    /// fixes show is significant (horizontally or vertically above 3 sigma of their
+    /// velocities' noise over the interval), aligns again on this fix, levelled against it.
+    /// True if it did.
     fn relevel(&mut self, r: &CleanRow, fix: Option<&GpsFix>) -> bool {
         let baseline_s = self.leveling_baseline_s();
         let Some(p) = self.pending.as_mut() else {
@@ -448,7 +449,11 @@ impl InsStream {
             return false;
         };
         let a_ned_mps2 = (fix.v_ned_mps - p.v_ned_mps) / interval_s;
-        let a_std = std::f64::consts::SQRT_2 * self.cfg.gps_vel_std_ne_mps / interval_s;
+        // The noise of a difference of two velocities over the interval, horizontal and
+        // vertical.
+        let noise = |std: f64| std::f64::consts::SQRT_2 * std / interval_s;
+        let significant = a_ned_mps2.xy().norm() > 3.0 * noise(self.cfg.gps_vel_std_ne_mps)
+            || a_ned_mps2.z.abs() > 3.0 * noise(self.cfg.gps_vel_std_d_mps);
         let v_mid = 0.5 * (fix.v_ned_mps + p.v_ned_mps);
         let level = Leveling {
             f_body_mps2: p.f_sum_mps2 / f64::from(p.rows),
@@ -456,7 +461,7 @@ impl InsStream {
             psi_rad: v_mid.y.atan2(v_mid.x),
         };
         self.pending = None;
-        if a_ned_mps2.norm() <= 3.0 * a_std {
+        if !significant {
             return false;
         }
         self.ins = Some(Ins::align_in_motion(self.cfg.clone(), fix, &level));
