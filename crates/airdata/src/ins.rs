@@ -326,17 +326,13 @@ impl Ins {
             a_ned_mps2: Vector3::zeros(),
             psi_rad,
         };
-        Self::align_leveled(cfg, fix, &level)
+        Self::align_in_motion(cfg, fix, &level)
     }
 
     /// [`Ins::align`] in accelerated flight (a turn, a pull-up): roll and pitch from the
     /// specific force against the acceleration the GPS velocities show over the same
     /// interval, heading from the course at the fix (see [`Leveling`]).
     pub fn align_in_motion(cfg: InsConfig, fix: &GpsFix, level: &Leveling) -> Self {
-        Self::align_leveled(cfg, fix, level)
-    }
-
-    fn align_leveled(cfg: InsConfig, fix: &GpsFix, level: &Leveling) -> Self {
         let (phi_rad, theta_rad) = level.roll_pitch_rad();
         let euler = Euler {
             phi_rad,

@@ -438,6 +438,9 @@ impl InsStream {
     /// velocities' noise over the interval), aligns again on this fix, levelled against it.
     /// True if it did.
     fn relevel(&mut self, r: &CleanRow, fix: Option<&GpsFix>) -> bool {
+        if self.pending.is_none() {
+            return false;
+        }
         let baseline_s = self.leveling_baseline_s();
         let Some(p) = self.pending.as_mut() else {
             return false;

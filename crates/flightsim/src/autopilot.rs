@@ -190,8 +190,6 @@ impl Autopilot {
     ) -> Controls {
         let g = &self.gains;
         let air = AirData::from_uvw(&state.v_air_body_mps(wind_ned_mps));
-        let e = state.euler();
-        let w = state.omega_body_radps;
         let (theta_ff, ff) = self.table.at(cmd.airspeed_mps);
         let h = -state.pos_ned_m.z;
         let h_dot = -state.v_ned_mps().z;
@@ -202,7 +200,7 @@ impl Autopilot {
                 .clamp(-THETA_AUTHORITY_RAD, THETA_AUTHORITY_RAD);
         // In a bank the lift must grow by 1/cos(phi): the pitch loop holds height, its
         // integrator takes out the steady part.
-        let elevator_rad = ff.elevator_rad + g.k_theta * (e.theta_rad - theta_cmd) + g.k_q * w.y;
+        let elevator_rad = self.pitch_loop(ff.elevator_rad, theta_cmd, state);
         let lateral = self.lateral(cmd.bank_rad, state, &air, ff);
         let v_err = cmd.airspeed_mps - air.airspeed_mps;
         self.v_int = (self.v_int + v_err * dt_s).clamp(-50.0, 50.0);
@@ -224,17 +222,22 @@ impl Autopilot {
         state: &RigidBodyState,
         wind_ned_mps: &Vector3<f64>,
     ) -> Controls {
-        let g = &self.gains;
         let air = AirData::from_uvw(&state.v_air_body_mps(wind_ned_mps));
         let (_, ff) = self.table.at(air.airspeed_mps);
-        let elevator_rad = ff.elevator_rad
-            + g.k_theta * (state.euler().theta_rad - theta_cmd_rad)
-            + g.k_q * state.omega_body_radps.y;
         Controls {
-            elevator_rad,
+            elevator_rad: self.pitch_loop(ff.elevator_rad, theta_cmd_rad, state),
             rpm,
             ..self.lateral(0.0, state, &air, ff)
         }
+    }
+
+    /// Elevator holding the pitch attitude `theta_cmd_rad` about the feed-forward's
+    /// `elevator_ff_rad`, damped by the pitch rate.
+    fn pitch_loop(&self, elevator_ff_rad: f64, theta_cmd_rad: f64, state: &RigidBodyState) -> f64 {
+        let g = &self.gains;
+        elevator_ff_rad
+            + g.k_theta * (state.euler().theta_rad - theta_cmd_rad)
+            + g.k_q * state.omega_body_radps.y
     }
 
     /// Aileron and rudder for the bank `bank_rad` (a coordinated turn: the yaw rate of the
