@@ -79,23 +79,7 @@ pub(crate) fn coloured_std(
             ) {
                 dst.copy_from_slice(src);
             }
-            // Autocovariance of the residual within the maneuver, to the first lag where it
-            // is no longer positive.
-            let mean = res.iter().sum::<f64>() / len as f64;
-            let autocov = |lag: usize| {
-                (0..len - lag)
-                    .map(|t| (res[t] - mean) * (res[t + lag] - mean))
-                    .sum::<f64>()
-                    / len as f64
-            };
-            let mut lags = vec![autocov(0)];
-            for lag in 1..MAX_CORRELATION_LAG.min(len / 4) {
-                let c = autocov(lag);
-                if c <= 0.0 {
-                    break;
-                }
-                lags.push(c);
-            }
+            let lags = residual_autocovariance(&res);
             // sum_t sum_s c(|t - s|) a_t a_s^T = c(0) A A^T + L + L^T with
             // L = sum_t a_t f_t^T, f_t = sum_{tau >= 1} c(tau) a_{t + tau}: one one-sided FIR
             // and two matrix products instead of a product per lag. In column-major storage
@@ -122,6 +106,73 @@ pub(crate) fn coloured_std(
     }
     let cov = m_inv * middle * m_inv;
     cov.diagonal().map(|v| v.max(0.0).sqrt())
+}
+
+/// The autocovariance of one output's residual `res` within a maneuver, from lag 0 to the
+/// last lag before it is first no longer positive (at most [`MAX_CORRELATION_LAG`], and a
+/// quarter of the maneuver).
+fn residual_autocovariance(res: &[f64]) -> Vec<f64> {
+    let len = res.len();
+    let mean = res.iter().sum::<f64>() / len as f64;
+    let autocov = |lag: usize| {
+        (0..len - lag)
+            .map(|t| (res[t] - mean) * (res[t + lag] - mean))
+            .sum::<f64>()
+            / len as f64
+    };
+    let mut lags = vec![autocov(0)];
+    for lag in 1..MAX_CORRELATION_LAG.min(len / 4) {
+        let c = autocov(lag);
+        if c <= 0.0 {
+            break;
+        }
+        lags.push(c);
+    }
+    lags
+}
+
+/// [`coloured_std`] of the parameters `which` alone: the coloured-residual variance of
+/// parameter j is `v' Mid v` with `v = M^-1 e_j`, so each output's sensitivities are first
+/// projected on v (one sequence per output and maneuver) and the residual autocovariance
+/// applied to that sequence, instead of forming the whole middle term.
+pub(crate) fn coloured_std_of(
+    n: usize,
+    passes: &[ParameterPass<'_>],
+    m_inv: &DMatrix<f64>,
+    which: &[usize],
+) -> Vec<f64> {
+    let mut variance = vec![0.0; which.len()];
+    for pass in passes {
+        let local = &pass.local;
+        let n_local = local.len();
+        let len = pass.residual.len() / n;
+        let columns = pass.rows_t.as_slice().chunks_exact(n_local);
+        for i in 0..n {
+            let res: Vec<f64> = (0..len).map(|t| pass.residual[t * n + i]).collect();
+            let lags = residual_autocovariance(&res);
+            for (var, &j) in variance.iter_mut().zip(which) {
+                let v: Vec<f64> = local.iter().map(|&g| m_inv[(g, j)]).collect();
+                let b: Vec<f64> = columns
+                    .clone()
+                    .skip(i)
+                    .step_by(n)
+                    .map(|a| a.iter().zip(&v).map(|(a, v)| a * v).sum())
+                    .collect();
+                // sum_t sum_s c(|t - s|) b_t b_s.
+                *var += lags[0] * b.iter().map(|x| x * x).sum::<f64>();
+                for (lag, &c) in lags.iter().enumerate().skip(1) {
+                    *var += 2.0
+                        * c
+                        * b[..len - lag]
+                            .iter()
+                            .zip(&b[lag..])
+                            .map(|(x, y)| x * y)
+                            .sum::<f64>();
+                }
+            }
+        }
+    }
+    variance.into_iter().map(|v| v.max(0.0).sqrt()).collect()
 }
 
 /// M scaled to unit diagonal, D^-1 M D^-1 with D = sqrt(diag M), so that the singular-value
@@ -318,5 +369,53 @@ mod tests {
         assert_eq!(rank, n);
         let err = (&general - &blocked).amax() / general.amax();
         assert!(err < 1e-10, "relative difference {err}");
+    }
+
+    /// The projected coloured-residual standard errors of a few parameters equal those
+    /// entries of the full ones, on passes with coloured residuals (a first-order filter of
+    /// white noise, so that several lags count) and overlapping local parameters.
+    #[test]
+    fn projected_coloured_std_matches_the_full_one() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (n_out, n_theta, len) = (3, 9, 400);
+        let locals = [vec![0, 1, 2, 3, 4, 5], vec![0, 1, 2, 6, 7, 8]];
+        let mut rows = Vec::new();
+        let mut residuals = Vec::new();
+        for local in &locals {
+            rows.push(DMatrix::from_fn(local.len(), len * n_out, |_, _| next()));
+            let mut coloured = vec![0.0; n_out];
+            residuals.push(DVector::from_fn(len * n_out, |k, _| {
+                let c = &mut coloured[k % n_out];
+                *c = 0.9 * *c + next();
+                *c
+            }));
+        }
+        let passes: Vec<ParameterPass<'_>> = locals
+            .iter()
+            .zip(rows.iter().zip(&residuals))
+            .map(|(local, (rows_t, residual))| ParameterPass {
+                rows_t,
+                residual,
+                local: local.clone(),
+            })
+            .collect();
+        let a = DMatrix::from_fn(n_theta, n_theta, |_, _| next());
+        let m_inv = &a * a.transpose() + DMatrix::identity(n_theta, n_theta);
+        let full = coloured_std(n_out, &passes, &m_inv);
+        let which = [1, 4, 8];
+        let projected = coloured_std_of(n_out, &passes, &m_inv, &which);
+        for (&j, p) in which.iter().zip(&projected) {
+            assert!(
+                ((p - full[j]) / full[j]).abs() < 1e-12,
+                "{j}: {p} against {}",
+                full[j]
+            );
+        }
     }
 }

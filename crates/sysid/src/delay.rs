@@ -19,10 +19,13 @@
 //! come from the joint information matrix, corrected for coloured residuals like the rest
 //! ([`crate::crb`]).
 
-use crate::crb::{ParameterPass, coloured_std, pseudo_inverse, pseudo_inverse_blocked};
+use crate::crb::{
+    ParameterPass, coloured_std, coloured_std_of, pseudo_inverse, pseudo_inverse_blocked,
+};
 use crate::discretise::discretise;
-use crate::sensitivity::{Propagator, cost, evaluate, ml_cost, r_from_rss};
-use crate::{Maneuver, OeConfig, OeError, OeResult, Parameters, Silent, Structure, fit_observed};
+use crate::oe::fit_deferred;
+use crate::sensitivity::{Evaluation, Propagator, cost, evaluate, ml_cost, r_from_rss};
+use crate::{Maneuver, OeConfig, OeError, OeResult, Parameters, Silent, Structure};
 use nalgebra::{DMatrix, DVector};
 
 /// Upper end of the delays searched [s]: real chains lag 10-100 ms.
@@ -229,16 +232,27 @@ struct Joint {
     locals: Vec<Vec<usize>>,
 }
 
+/// The evaluation at the fit `oe`'s parameters and R.
+pub(crate) fn evaluate_at(
+    st: &Structure,
+    oe: &OeResult,
+    maneuvers: &[Maneuver],
+) -> Result<Evaluation, OeError> {
+    evaluate(st, &oe.params, maneuvers, &oe.r_hat)
+        .map_err(|why| OeError::Diverged { iteration: 0, why })
+}
+
+/// [`Joint`] from the evaluation `ev` at the fit `oe` (its parameters and R, the maneuvers
+/// carrying the inputs at `delays_s`).
 fn joint(
     data: &DelayData<'_>,
+    ev: &Evaluation,
     oe: &OeResult,
     maneuvers: &[Maneuver],
     delays_s: &[f64],
     which: &[usize],
-) -> Result<Joint, OeError> {
+) -> Joint {
     let st = data.structure;
-    let ev = evaluate(st, &oe.params, maneuvers, &oe.r_hat)
-        .map_err(|why| OeError::Diverged { iteration: 0, why })?;
     let (n_shared, q) = (st.n_shared(), which.len());
     let n_theta = ev.information.nrows();
     let to_joint = |i: usize| if i < n_shared { i } else { i + q };
@@ -254,7 +268,7 @@ fn joint(
     let mut rows_t = Vec::with_capacity(maneuvers.len());
     let mut residuals = Vec::with_capacity(maneuvers.len());
     let mut locals = Vec::with_capacity(maneuvers.len());
-    for (k, (pass, s)) in ev.passes.into_iter().zip(s_tau).enumerate() {
+    for (k, (pass, s)) in ev.passes.iter().zip(s_tau).enumerate() {
         let local: Vec<usize> = Propagator::local(st, k)
             .into_iter()
             .map(to_joint)
@@ -279,16 +293,31 @@ fn joint(
         stacked.rows_mut(0, n_local).copy_from(&pass.rows_t);
         stacked.rows_mut(n_local, q).copy_from(&s);
         rows_t.push(stacked);
-        residuals.push(pass.residual);
+        residuals.push(pass.residual.clone());
         locals.push(local);
     }
-    Ok(Joint {
+    Joint {
         information,
         gradient,
         rows_t,
         residuals,
         locals,
-    })
+    }
+}
+
+impl Joint {
+    fn passes(&self) -> Vec<ParameterPass<'_>> {
+        self.rows_t
+            .iter()
+            .zip(&self.residuals)
+            .zip(&self.locals)
+            .map(|((rows_t, residual), local)| ParameterPass {
+                rows_t,
+                residual,
+                local: local.clone(),
+            })
+            .collect()
+    }
 }
 
 /// `refit`, started from `before`'s parameters, with the iterations and cost history of both.
@@ -300,64 +329,64 @@ fn continued(before: OeResult, mut refit: OeResult) -> OeResult {
     refit
 }
 
-/// The standard errors of the joint parameters ([`Joint`]'s order) at the fit `oe` and the
-/// delays `delays_s`: corrected for coloured residuals ([`crate::crb`]), and as white.
-fn joint_std(
-    data: &DelayData<'_>,
-    oe: &OeResult,
-    maneuvers: &[Maneuver],
-    delays_s: &[f64],
-    which: &[usize],
-    cfg: &OeConfig,
-) -> Result<(DVector<f64>, DVector<f64>), OeError> {
-    let j = joint(data, oe, maneuvers, delays_s, which)?;
-    let (inv, _) = pseudo_inverse(&j.information, cfg.svd_cutoff);
-    let passes: Vec<ParameterPass<'_>> = j
-        .rows_t
-        .iter()
-        .zip(&j.residuals)
-        .zip(&j.locals)
-        .map(|((rows_t, residual), local)| ParameterPass {
-            rows_t,
-            residual,
-            local: local.clone(),
-        })
-        .collect();
-    let coloured = coloured_std(data.structure.n_out(), &passes, &inv);
-    let white = inv.diagonal().map(|v| v.max(0.0).sqrt());
-    Ok((coloured, white))
-}
-
-/// The standard errors [s] of the delays of `which` at the fit `oe` and the delays
-/// `delays_s`, coloured-residual corrected, as [`fit_delays`] reports them: how well the data
-/// place each, before it is estimated.
+/// The standard errors [s] of the delays of `which` at the fit `oe` (`ev` its evaluation)
+/// and the delays `delays_s`, coloured-residual corrected, as [`fit_delays`] reports them:
+/// how well the data place each, before it is estimated.
 pub(crate) fn delay_std_s(
     data: &DelayData<'_>,
+    ev: &Evaluation,
     oe: &OeResult,
     maneuvers: &[Maneuver],
     delays_s: &[f64],
     which: &[usize],
     cfg: &OeConfig,
-) -> Result<Vec<f64>, OeError> {
+) -> Vec<f64> {
     let n_shared = data.structure.n_shared();
-    let (coloured, _) = joint_std(data, oe, maneuvers, delays_s, which, cfg)?;
-    Ok((0..which.len()).map(|e| coloured[n_shared + e]).collect())
+    let j = joint(data, ev, oe, maneuvers, delays_s, which);
+    let (inv, _) = pseudo_inverse(&j.information, cfg.svd_cutoff);
+    let delays: Vec<usize> = (n_shared..n_shared + which.len()).collect();
+    coloured_std_of(data.structure.n_out(), &j.passes(), &inv, &delays)
 }
 
 /// The result of [`fit_delays`].
 pub(crate) struct DelayFit {
-    /// The output-error fit at the final delays, with standard errors from the joint
-    /// information matrix.
+    /// The output-error fit at the final delays, its standard errors not yet formed
+    /// ([`Self::with_standard_errors`]).
     pub(crate) oe: OeResult,
     /// Every input's delay [s] (those not in `which` as given).
     pub(crate) delays_s: Vec<f64>,
-    /// Standard errors of the delays of `which` [s], in that order.
+    /// Standard errors of the delays of `which` [s], in that order, coloured-residual
+    /// corrected.
     pub(crate) std_s: Vec<f64>,
+    /// The joint information at the final fit and delays, and its inverse.
+    joint: Joint,
+    joint_inv: DMatrix<f64>,
+}
+
+impl DelayFit {
+    /// The fit with the standard errors of all its parameters from the joint information,
+    /// coloured-residual corrected and white, in the fit's own order.
+    pub(crate) fn with_standard_errors(self, n_out: usize, n_shared: usize) -> OeResult {
+        let q = self.std_s.len();
+        let from_joint = |i: usize| if i < n_shared { i } else { i + q };
+        let coloured = coloured_std(n_out, &self.joint.passes(), &self.joint_inv);
+        let mut oe = self.oe;
+        let n_theta = oe.theta.len();
+        oe.theta_std = DVector::from_fn(n_theta, |i, _| coloured[from_joint(i)]);
+        oe.theta_std_white = DVector::from_fn(n_theta, |i, _| {
+            self.joint_inv[(from_joint(i), from_joint(i))]
+                .max(0.0)
+                .sqrt()
+        });
+        oe
+    }
 }
 
 /// Estimates the delays of the inputs `which`, starting from `delays_s` (the others are held
 /// at their values there) and from the fit `oe` made at those delays; `maneuvers` end
-/// carrying the inputs at the final delays.
+/// carrying the inputs at the final delays. `converged` is the evaluation at `oe` where `oe`
+/// is a converged fit at these delays (as it comes from the fit without them): where no
+/// joint step improves on it, it is the fit at the final delays, with no refit.
 ///
 /// # Errors
 /// An output-error failure of one of the refits.
@@ -365,6 +394,7 @@ pub(crate) fn fit_delays(
     data: &DelayData<'_>,
     maneuvers: &mut [Maneuver],
     mut oe: OeResult,
+    converged: Option<&Evaluation>,
     mut delays_s: Vec<f64>,
     which: &[usize],
     cfg: &OeConfig,
@@ -373,8 +403,20 @@ pub(crate) fn fit_delays(
     let (n_shared, q) = (st.n_shared(), which.len());
     let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
     let from_joint = |i: usize| if i < n_shared { i } else { i + q };
-    for _ in 0..MAX_DELAY_STEPS {
-        let j = joint(data, &oe, maneuvers, &delays_s, which)?;
+    // The joint information at `oe` while it is still the converged fit that came in.
+    let mut unmoved = None;
+    for step_index in 0..MAX_DELAY_STEPS {
+        let j = match (step_index, converged) {
+            (0, Some(ev)) => joint(data, ev, &oe, maneuvers, &delays_s, which),
+            _ => joint(
+                data,
+                &evaluate_at(st, &oe, maneuvers)?,
+                &oe,
+                maneuvers,
+                &delays_s,
+                which,
+            ),
+        };
         // The Gauss-Newton step of every parameter and delay together, from the joint
         // information (R held, as in the output-error iteration's held candidate).
         let (inv, _) = pseudo_inverse_blocked(
@@ -388,7 +430,11 @@ pub(crate) fn fit_delays(
             let k = n_shared + e;
             step[k].abs() <= STEP_OVER_STD_TOL * inv[(k, k)].max(0.0).sqrt().max(f64::MIN_POSITIVE)
         });
+        let first_of_converged = step_index == 0 && converged.is_some();
         if small {
+            if first_of_converged {
+                unmoved = Some(j);
+            }
             break;
         }
         let cost_before = ml_cost(&oe.r_hat, n_total);
@@ -424,24 +470,34 @@ pub(crate) fn fit_delays(
         }
         if !accepted {
             data.apply(maneuvers, &delays_s);
+            if first_of_converged {
+                unmoved = Some(j);
+            }
             break;
         }
     }
-    // The other parameters converged at the final delays, by the fit's own test (R
-    // re-estimated, the step under its tolerance in standard errors).
-    let refit = fit_observed(st, &oe.params, maneuvers, cfg, &mut Silent)?;
-    oe = continued(oe, refit);
-    // Standard errors of everything from the joint information, coloured-residual
-    // corrected; theta's go back into the fit in its own order.
-    let (coloured, white) = joint_std(data, &oe, maneuvers, &delays_s, which, cfg)?;
-    let n_theta = oe.theta.len();
-    oe.theta_std = DVector::from_fn(n_theta, |i, _| coloured[from_joint(i)]);
-    oe.theta_std_white = DVector::from_fn(n_theta, |i, _| white[from_joint(i)]);
-    let std_s = (0..q).map(|e| coloured[n_shared + e]).collect();
+    let joint_at_end = match unmoved {
+        // No step from the converged fit: it is the fit at these delays.
+        Some(j) => j,
+        None => {
+            // The other parameters converged at the final delays, by the fit's own test (R
+            // re-estimated, the step under its tolerance in standard errors); its own
+            // standard errors are not formed, they come from the joint information at its
+            // evaluation.
+            let refit = fit_deferred(st, &oe.params, maneuvers, cfg, &mut Silent)?;
+            oe = continued(oe, refit.result);
+            joint(data, &refit.evaluation, &oe, maneuvers, &delays_s, which)
+        }
+    };
+    let (joint_inv, _) = pseudo_inverse(&joint_at_end.information, cfg.svd_cutoff);
+    let delays: Vec<usize> = (n_shared..n_shared + q).collect();
+    let std_s = coloured_std_of(st.n_out(), &joint_at_end.passes(), &joint_inv, &delays);
     Ok(DelayFit {
         oe,
         delays_s,
         std_s,
+        joint: joint_at_end,
+        joint_inv,
     })
 }
 

@@ -5,6 +5,7 @@ use crate::inputs::{HoldChoice, InputTreatment, SmoothingChoice, interval_value,
 use crate::kinematics::{
     KinematicTrim, Kinematics, apply_forcing, forcing, forcing_names, with_forcing_gains,
 };
+use crate::oe::{Deferred, fit_deferred};
 use crate::prepare::{
     AxisSignals, MIN_QUIET_S, SegmentConfig, Window, auto_trim_window, axis_signals, median_dt,
     split_maneuvers, window_of_times,
@@ -12,7 +13,6 @@ use crate::prepare::{
 use crate::stats::{OutputMetrics, output_metrics};
 use crate::{
     IdentifyError, Maneuver, Observer, OeConfig, OeResult, Parameters, Structure, equation_error,
-    fit_observed,
 };
 use aerofit_core::AirData;
 use aerofit_flightlog::FlightLog;
@@ -1014,11 +1014,11 @@ pub fn identify_axis(
         axis: axis_key,
         source,
     };
-    let oe = fit_observed(&fit_structure, &ee, &maneuvers, &cfg.oe, observer).map_err(oe_err)?;
+    let fit = fit_deferred(&fit_structure, &ee, &maneuvers, &cfg.oe, observer).map_err(oe_err)?;
     let (oe, delays) = fit_input_delays(
         &delay_data,
         &mut maneuvers,
-        oe,
+        fit,
         delays_s,
         &given,
         &inputs,
@@ -1187,10 +1187,11 @@ fn reconstructed_state(man: &Maneuver, n: usize, c_offset: &DVector<f64>) -> Vec
 /// the fit without delays) is held at 0 from the start; the others are estimated, and one
 /// whose estimate lies within two standard errors of 0 is held at 0 and the rest estimated
 /// again. Where every delay ends held, the fit is the one without delays, as it came in.
+/// The coloured-residual standard errors are formed only for the fit kept.
 fn fit_input_delays(
     data: &DelayData<'_>,
     maneuvers: &mut [Maneuver],
-    oe: OeResult,
+    start: Deferred<'_>,
     mut delays_s: Vec<f64>,
     given: &[bool],
     inputs: &[&str],
@@ -1211,7 +1212,15 @@ fn fit_input_delays(
     let start_delays = delays_s.clone();
     let unplaced = |std_s: f64| std_s.is_nan() || std_s > 0.5 * dt;
     if !which.is_empty() {
-        let std_s = delay_std_s(data, &oe, maneuvers, &delays_s, &which, &cfg.oe)?;
+        let std_s = delay_std_s(
+            data,
+            &start.evaluation,
+            &start.result,
+            maneuvers,
+            &delays_s,
+            &which,
+            &cfg.oe,
+        );
         for (&j, sd) in which.iter().zip(std_s) {
             status[j].1 = sd;
             if unplaced(sd) {
@@ -1220,9 +1229,27 @@ fn fit_input_delays(
         }
         which.retain(|&j| status[j].0 == DelayStatus::Estimated);
     }
-    let mut fitted = oe.clone();
+    if which.is_empty() {
+        // Nothing to estimate: the fit that came in, at the delays it came in with.
+        return Ok((
+            start.with_standard_errors(),
+            estimates(inputs, &delays_s, &status),
+        ));
+    }
+    let mut fitted = start.result.clone();
+    // The first delay fit starts from the evaluation the fit ended on.
+    let mut converged = Some(&start.evaluation);
+    let mut kept = None;
     while !which.is_empty() {
-        let fit = fit_delays(data, maneuvers, fitted, delays_s.clone(), &which, &cfg.oe)?;
+        let fit = fit_delays(
+            data,
+            maneuvers,
+            fitted,
+            converged.take(),
+            delays_s.clone(),
+            &which,
+            &cfg.oe,
+        )?;
         let mut held = Vec::new();
         for (e, &j) in which.iter().enumerate() {
             let (tau, sd) = (fit.delays_s[j], fit.std_s[e]);
@@ -1233,11 +1260,12 @@ fn fit_input_delays(
                 held.push((j, DelayStatus::NotSignificant { estimate_s: tau }));
             }
         }
-        delays_s = fit.delays_s;
-        fitted = fit.oe;
+        delays_s.clone_from(&fit.delays_s);
         if held.is_empty() {
+            kept = Some(fit);
             break;
         }
+        fitted = fit.oe;
         // Hold those at 0 and estimate the others again, from this fit's parameters (the
         // joint steps move them with the delays).
         for (j, st) in held {
@@ -1247,24 +1275,38 @@ fn fit_input_delays(
         }
         data.apply(maneuvers, &delays_s);
     }
-    let any_estimated = status.iter().any(|(st, _)| *st == DelayStatus::Estimated);
-    let oe = if any_estimated {
-        fitted
-    } else {
-        // Every delay held where it started: the fit that came in is the one at them.
-        delays_s.clone_from(&start_delays);
-        data.apply(maneuvers, &delays_s);
-        oe
+    let st = data.structure;
+    let oe = match kept {
+        // Standard errors of everything from the joint information.
+        Some(fit) => fit.with_standard_errors(st.n_out(), st.n_shared()),
+        None => {
+            // Every delay held where it started: the fit that came in is the one at them,
+            // with its standard errors from the evaluation there.
+            delays_s.clone_from(&start_delays);
+            data.apply(maneuvers, &delays_s);
+            start.with_standard_errors()
+        }
     };
-    let estimates = (0..m)
-        .map(|j| DelayEstimate {
-            input: inputs[j].to_owned(),
-            delay_s: delays_s[j],
-            std_s: status[j].1,
-            status: status[j].0.clone(),
+    Ok((oe, estimates(inputs, &delays_s, &status)))
+}
+
+/// Each input's delay as the fit ended on it.
+fn estimates(
+    inputs: &[&str],
+    delays_s: &[f64],
+    status: &[(DelayStatus, f64)],
+) -> Vec<DelayEstimate> {
+    inputs
+        .iter()
+        .zip(delays_s)
+        .zip(status)
+        .map(|((input, &delay_s), (status, std_s))| DelayEstimate {
+            input: (*input).to_owned(),
+            delay_s,
+            std_s: *std_s,
+            status: status.clone(),
         })
-        .collect();
-    Ok((oe, estimates))
+        .collect()
 }
 
 /// Pitch trim for the lateral kinematics, from the flights' attitude when they have it.

@@ -216,6 +216,43 @@ pub fn fit_observed(
     config: &OeConfig,
     observer: &mut dyn Observer,
 ) -> Result<OeResult, OeError> {
+    Ok(fit_deferred(structure, initial, maneuvers, config, observer)?.with_standard_errors())
+}
+
+/// An output-error fit before its coloured-residual standard errors are formed, with the
+/// evaluation at its parameters and the inverse of that evaluation's M, from which they come
+/// ([`Self::with_standard_errors`]). A caller that goes on from the fit (the delay fit,
+/// [`crate::delay`]) starts from the evaluation instead of simulating again, and forms the
+/// standard errors only of the fit it keeps.
+pub(crate) struct Deferred<'a> {
+    structure: &'a Structure,
+    /// The fit, its `theta_std` not yet formed (NaN).
+    pub(crate) result: OeResult,
+    /// The evaluation at `result.params` and `result.r_hat`.
+    pub(crate) evaluation: Evaluation,
+    m_inv: DMatrix<f64>,
+}
+
+impl Deferred<'_> {
+    /// The fit with its coloured-residual standard errors.
+    pub(crate) fn with_standard_errors(mut self) -> OeResult {
+        self.result.theta_std =
+            coloured_residual_std(self.structure, &self.evaluation, &self.m_inv);
+        self.result
+    }
+}
+
+/// [`fit_observed`] up to its coloured-residual standard errors ([`Deferred`]).
+///
+/// # Errors
+/// As [`fit`].
+pub(crate) fn fit_deferred<'a>(
+    structure: &'a Structure,
+    initial: &Parameters,
+    maneuvers: &[Maneuver],
+    config: &OeConfig,
+    observer: &mut dyn Observer,
+) -> Result<Deferred<'a>, OeError> {
     check_data(structure, initial, maneuvers)?;
     let fitted = Fitted {
         structure,
@@ -269,14 +306,13 @@ pub fn fit_observed(
             && last_r_change < r_rel_tol
             && step_over_std(&step) < config.step_over_std_tol
         {
-            return Ok(fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv));
+            return Ok(fitted.finish(p, r, cost_history, iteration - 1, ev, m_inv));
         }
         if config.stall_iterations > 0 && stalled_steps >= config.stall_iterations {
-            let mut result = fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv);
-            result.stop_reason = StopReason::Stalled {
-                step_over_std: step_over_std(&step),
-            };
-            return Ok(result);
+            let step_over_std = step_over_std(&step);
+            let mut fit = fitted.finish(p, r, cost_history, iteration - 1, ev, m_inv);
+            fit.result.stop_reason = StopReason::Stalled { step_over_std };
+            return Ok(fit);
         }
         if iteration > config.max_iterations {
             break;
@@ -355,9 +391,9 @@ pub fn fit_observed(
         else {
             // No descent along the Gauss-Newton direction: at the minimum to rounding.
             cost_history.push(ml_cost(&r));
-            let mut result = fitted.finish(p, r, cost_history, iteration - 1, &ev, &m_inv);
-            result.stop_reason = StopReason::NoDescent;
-            return Ok(result);
+            let mut fit = fitted.finish(p, r, cost_history, iteration - 1, ev, m_inv);
+            fit.result.stop_reason = StopReason::NoDescent;
+            return Ok(fit);
         };
         let gradient_scaled = ev
             .gradient
@@ -458,41 +494,45 @@ struct Fitted<'a> {
     names: Vec<String>,
 }
 
-impl Fitted<'_> {
-    /// The result at the converged parameters: M and both kinds of standard error from the
-    /// evaluation at those parameters and the final R, and the inverse of that M the
-    /// iteration formed.
+impl<'a> Fitted<'a> {
+    /// The result at the converged parameters: M and the white-residual standard errors from
+    /// the evaluation at those parameters and the final R, kept with the inverse of that M the
+    /// iteration formed for the coloured-residual ones ([`Deferred`]).
     fn finish(
         &self,
         params: Parameters,
         r_hat: DVector<f64>,
         cost_history: Vec<f64>,
         iterations: usize,
-        evaluation: &Evaluation,
-        m_inv: &DMatrix<f64>,
-    ) -> OeResult {
+        evaluation: Evaluation,
+        m_inv: DMatrix<f64>,
+    ) -> Deferred<'a> {
         let theta_names = self.names.clone();
         // theta is what the parameters pack to (the iteration unpacked them from it).
         let theta = self.structure.pack(&params);
-        let theta_std = coloured_residual_std(self.structure, evaluation, m_inv);
         let information = evaluation.information.clone();
         let theta_std_white = crb_std(&information, self.cutoff);
-        OeResult {
-            params,
-            theta,
-            theta_std,
-            theta_std_white,
-            theta_names,
-            r_hat,
-            cost_history,
-            iterations,
-            stop_reason: StopReason::Converged,
-            information,
+        Deferred {
+            structure: self.structure,
+            result: OeResult {
+                params,
+                theta_std: DVector::from_element(theta.len(), f64::NAN),
+                theta,
+                theta_std_white,
+                theta_names,
+                r_hat,
+                cost_history,
+                iterations,
+                stop_reason: StopReason::Converged,
+                information,
+            },
+            evaluation,
+            m_inv,
         }
     }
 }
 
-impl Fitted<'_> {
+impl<'a> Fitted<'a> {
     /// [`OeMethod::ArgminTrustRegion`]: the run's end, with M and the standard errors there;
     /// `iterations` is the first iterate that met the step test.
     #[cfg(feature = "argmin")]
@@ -501,7 +541,7 @@ impl Fitted<'_> {
         initial: &Parameters,
         maneuvers: &[Maneuver],
         config: &OeConfig,
-    ) -> Result<OeResult, OeError> {
+    ) -> Result<Deferred<'a>, OeError> {
         let run = crate::trust_region::fit_trust_region(
             self.structure,
             initial,
@@ -528,7 +568,7 @@ impl Fitted<'_> {
             self.structure.n_per_maneuver(),
             self.cutoff,
         );
-        Ok(self.finish(run.params, r, run.cost_history, iterations, &ev, &m_inv))
+        Ok(self.finish(run.params, r, run.cost_history, iterations, ev, m_inv))
     }
 
     #[cfg(not(feature = "argmin"))]
@@ -537,7 +577,7 @@ impl Fitted<'_> {
         _initial: &Parameters,
         _maneuvers: &[Maneuver],
         _config: &OeConfig,
-    ) -> Result<OeResult, OeError> {
+    ) -> Result<Deferred<'a>, OeError> {
         Err(OeError::Data(
             "the argmin trust region needs aerofit-sysid built with the `argmin` feature".into(),
         ))
