@@ -2,7 +2,7 @@
 //! for coloured residuals.
 #![allow(non_snake_case)]
 
-use crate::sensitivity::{Evaluation, Propagator, transposed_view};
+use crate::sensitivity::{Evaluation, Propagator, WeightedPass, transposed_view};
 use crate::{OeError, Structure};
 use nalgebra::{DMatrix, DVector};
 
@@ -35,22 +35,58 @@ pub(crate) fn coloured_residual_std(
         .passes
         .iter()
         .enumerate()
-        .map(|(k, pass)| ParameterPass {
-            rows_t: &pass.rows_t,
-            residual: &pass.residual,
-            local: Propagator::local(structure, k),
+        .map(|(k, pass)| {
+            ParameterPass::new(
+                structure.n_out(),
+                pass,
+                None,
+                Propagator::local(structure, k),
+            )
         })
         .collect();
     coloured_std(structure.n_out(), &passes, m_inv)
 }
 
 /// One maneuver's weighted sensitivities (`rows_t`, local parameters by `n_out` samples'
-/// columns, as [`crate::sensitivity::WeightedPass`]), its weighted residuals, and the global
-/// index of each local parameter.
+/// columns, as [`crate::sensitivity::WeightedPass`]) with, in `extra_rows_t`, those of further
+/// parameters in the same layout (the delays, [`crate::delay`]), its weighted residuals and
+/// their autocovariances, and the global index of each local parameter (`rows_t`'s, then
+/// `extra_rows_t`'s).
 pub(crate) struct ParameterPass<'a> {
     pub(crate) rows_t: &'a DMatrix<f64>,
+    pub(crate) extra_rows_t: Option<&'a DMatrix<f64>>,
     pub(crate) residual: &'a DVector<f64>,
+    /// Per output, [`residual_autocovariance`] of its residual.
+    pub(crate) autocovariance: &'a [Vec<f64>],
     pub(crate) local: Vec<usize>,
+}
+
+impl<'a> ParameterPass<'a> {
+    pub(crate) fn new(
+        n: usize,
+        pass: &'a WeightedPass,
+        extra_rows_t: Option<&'a DMatrix<f64>>,
+        local: Vec<usize>,
+    ) -> Self {
+        Self {
+            rows_t: &pass.rows_t,
+            extra_rows_t,
+            residual: &pass.residual,
+            autocovariance: pass.autocovariance(n),
+            local,
+        }
+    }
+
+    /// Output i's sensitivity column at sample t over every local parameter, into `dst`.
+    fn gather(&self, n: usize, i: usize, t: usize, dst: &mut [f64]) {
+        let n_rows = self.rows_t.nrows();
+        let col = t * n + i;
+        dst[..n_rows].copy_from_slice(&self.rows_t.as_slice()[col * n_rows..(col + 1) * n_rows]);
+        if let Some(extra) = self.extra_rows_t {
+            let n_extra = extra.nrows();
+            dst[n_rows..].copy_from_slice(&extra.as_slice()[col * n_extra..(col + 1) * n_extra]);
+        }
+    }
 }
 
 /// [`coloured_residual_std`] over any parameter set: `m_inv` is the inverse information
@@ -67,19 +103,12 @@ pub(crate) fn coloured_std(
         let n_local = local.len();
         let len = pass.residual.len() / n;
         for i in 0..n {
-            // Output i's weighted residual and sensitivity columns, gathered contiguously.
-            let res: Vec<f64> = (0..len).map(|t| pass.residual[t * n + i]).collect();
+            // Output i's weighted sensitivity columns, gathered contiguously.
             let mut rows = DMatrix::zeros(n_local, len);
-            for (dst, src) in rows.as_mut_slice().chunks_exact_mut(n_local).zip(
-                pass.rows_t
-                    .as_slice()
-                    .chunks_exact(n_local)
-                    .skip(i)
-                    .step_by(n),
-            ) {
-                dst.copy_from_slice(src);
+            for (t, dst) in rows.as_mut_slice().chunks_exact_mut(n_local).enumerate() {
+                pass.gather(n, i, t, dst);
             }
-            let lags = residual_autocovariance(&res);
+            let lags = &pass.autocovariance[i];
             // sum_t sum_s c(|t - s|) a_t a_s^T = c(0) A A^T + L + L^T with
             // L = sum_t a_t f_t^T, f_t = sum_{tau >= 1} c(tau) a_{t + tau}: one one-sided FIR
             // and two matrix products instead of a product per lag. In column-major storage
@@ -111,7 +140,7 @@ pub(crate) fn coloured_std(
 /// The autocovariance of one output's residual `res` within a maneuver, from lag 0 to the
 /// last lag before it is first no longer positive (at most [`MAX_CORRELATION_LAG`], and a
 /// quarter of the maneuver).
-fn residual_autocovariance(res: &[f64]) -> Vec<f64> {
+pub(crate) fn residual_autocovariance(res: &[f64]) -> Vec<f64> {
     let len = res.len();
     let mean = res.iter().sum::<f64>() / len as f64;
     let autocov = |lag: usize| {
@@ -146,17 +175,16 @@ pub(crate) fn coloured_std_of(
         let local = &pass.local;
         let n_local = local.len();
         let len = pass.residual.len() / n;
-        let columns = pass.rows_t.as_slice().chunks_exact(n_local);
+        let mut column = vec![0.0; n_local];
         for i in 0..n {
-            let res: Vec<f64> = (0..len).map(|t| pass.residual[t * n + i]).collect();
-            let lags = residual_autocovariance(&res);
+            let lags = &pass.autocovariance[i];
             for (var, &j) in variance.iter_mut().zip(which) {
                 let v: Vec<f64> = local.iter().map(|&g| m_inv[(g, j)]).collect();
-                let b: Vec<f64> = columns
-                    .clone()
-                    .skip(i)
-                    .step_by(n)
-                    .map(|a| a.iter().zip(&v).map(|(a, v)| a * v).sum())
+                let b: Vec<f64> = (0..len)
+                    .map(|t| {
+                        pass.gather(n, i, t, &mut column);
+                        column.iter().zip(&v).map(|(a, v)| a * v).sum()
+                    })
                     .collect();
                 // sum_t sum_s c(|t - s|) b_t b_s.
                 *var += lags[0] * b.iter().map(|x| x * x).sum::<f64>();
@@ -385,26 +413,28 @@ mod tests {
         };
         let (n_out, n_theta, len) = (3, 9, 400);
         let locals = [vec![0, 1, 2, 3, 4, 5], vec![0, 1, 2, 6, 7, 8]];
-        let mut rows = Vec::new();
-        let mut residuals = Vec::new();
+        // The last local parameter of each pass comes as an extra row.
+        let mut weighted = Vec::new();
+        let mut extras = Vec::new();
         for local in &locals {
-            rows.push(DMatrix::from_fn(local.len(), len * n_out, |_, _| next()));
+            let rows_t = DMatrix::from_fn(local.len() - 1, len * n_out, |_, _| next());
+            extras.push(DMatrix::from_fn(1, len * n_out, |_, _| next()));
             let mut coloured = vec![0.0; n_out];
-            residuals.push(DVector::from_fn(len * n_out, |k, _| {
+            let residual = DVector::from_fn(len * n_out, |k, _| {
                 let c = &mut coloured[k % n_out];
                 *c = 0.9 * *c + next();
                 *c
-            }));
+            });
+            weighted.push(WeightedPass::new(rows_t, residual));
         }
         let passes: Vec<ParameterPass<'_>> = locals
             .iter()
-            .zip(rows.iter().zip(&residuals))
-            .map(|(local, (rows_t, residual))| ParameterPass {
-                rows_t,
-                residual,
-                local: local.clone(),
+            .zip(weighted.iter().zip(&extras))
+            .map(|(local, (pass, extra))| {
+                ParameterPass::new(n_out, pass, Some(extra), local.clone())
             })
             .collect();
+        assert!(passes[0].autocovariance[0].len() > 3, "coloured residuals");
         let a = DMatrix::from_fn(n_theta, n_theta, |_, _| next());
         let m_inv = &a * a.transpose() + DMatrix::identity(n_theta, n_theta);
         let full = coloured_std(n_out, &passes, &m_inv);

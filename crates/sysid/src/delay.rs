@@ -222,13 +222,15 @@ impl DelayData<'_> {
 }
 
 /// The joint information of the fit's parameters and the delays of `which`, ordered
-/// [shared A and B, the delays, per-maneuver parameters], with its gradient and passes.
+/// [shared A and B, the delays, per-maneuver parameters], with its gradient, from an
+/// evaluation of the fit and the delays' sensitivities.
 struct Joint {
     information: DMatrix<f64>,
     gradient: DVector<f64>,
-    /// Per maneuver: its weighted sensitivities over [its local parameters, the delays].
-    rows_t: Vec<DMatrix<f64>>,
-    residuals: Vec<DVector<f64>>,
+    /// Per maneuver: the weighted sensitivities to the delays, in the layout of the
+    /// evaluation's passes.
+    delay_rows_t: Vec<DMatrix<f64>>,
+    /// Per maneuver: the joint index of each local parameter, the delays last.
     locals: Vec<Vec<usize>>,
 }
 
@@ -264,19 +266,17 @@ fn joint(
             information[(to_joint(i), to_joint(j))] = ev.information[(i, j)];
         }
     }
-    let s_tau = data.sensitivities(&oe.params, maneuvers, delays_s, which, &oe.r_hat);
-    let mut rows_t = Vec::with_capacity(maneuvers.len());
-    let mut residuals = Vec::with_capacity(maneuvers.len());
+    let delay_rows_t = data.sensitivities(&oe.params, maneuvers, delays_s, which, &oe.r_hat);
     let mut locals = Vec::with_capacity(maneuvers.len());
-    for (k, (pass, s)) in ev.passes.iter().zip(s_tau).enumerate() {
+    for (k, (pass, s)) in ev.passes.iter().zip(&delay_rows_t).enumerate() {
         let local: Vec<usize> = Propagator::local(st, k)
             .into_iter()
             .map(to_joint)
             .chain(n_shared..n_shared + q)
             .collect();
-        let tau_tau = &s * s.transpose();
+        let tau_tau = s * s.transpose();
         let theta_tau = &pass.rows_t * s.transpose();
-        let g_tau = &s * &pass.residual;
+        let g_tau = s * &pass.residual;
         let n_local = pass.rows_t.nrows();
         for e in 0..q {
             gradient[n_shared + e] += g_tau[e];
@@ -289,32 +289,25 @@ fn joint(
                 information[(n_shared + e, g)] += theta_tau[(a, e)];
             }
         }
-        let mut stacked = DMatrix::zeros(n_local + q, s.ncols());
-        stacked.rows_mut(0, n_local).copy_from(&pass.rows_t);
-        stacked.rows_mut(n_local, q).copy_from(&s);
-        rows_t.push(stacked);
-        residuals.push(pass.residual.clone());
         locals.push(local);
     }
     Joint {
         information,
         gradient,
-        rows_t,
-        residuals,
+        delay_rows_t,
         locals,
     }
 }
 
 impl Joint {
-    fn passes(&self) -> Vec<ParameterPass<'_>> {
-        self.rows_t
+    /// The passes over the joint parameters, with `ev` the evaluation the joint came from.
+    fn passes<'a>(&'a self, n_out: usize, ev: &'a Evaluation) -> Vec<ParameterPass<'a>> {
+        ev.passes
             .iter()
-            .zip(&self.residuals)
+            .zip(&self.delay_rows_t)
             .zip(&self.locals)
-            .map(|((rows_t, residual), local)| ParameterPass {
-                rows_t,
-                residual,
-                local: local.clone(),
+            .map(|((pass, delay_rows_t), local)| {
+                ParameterPass::new(n_out, pass, Some(delay_rows_t), local.clone())
             })
             .collect()
     }
@@ -345,7 +338,8 @@ pub(crate) fn delay_std_s(
     let j = joint(data, ev, oe, maneuvers, delays_s, which);
     let (inv, _) = pseudo_inverse(&j.information, cfg.svd_cutoff);
     let delays: Vec<usize> = (n_shared..n_shared + which.len()).collect();
-    coloured_std_of(data.structure.n_out(), &j.passes(), &inv, &delays)
+    let n_out = data.structure.n_out();
+    coloured_std_of(n_out, &j.passes(n_out, ev), &inv, &delays)
 }
 
 /// The result of [`fit_delays`].
@@ -361,15 +355,27 @@ pub(crate) struct DelayFit {
     /// The joint information at the final fit and delays, and its inverse.
     joint: Joint,
     joint_inv: DMatrix<f64>,
+    /// The evaluation the joint information came from: the refit's, or none where the fit
+    /// is the converged one [`fit_delays`] was given with its evaluation.
+    evaluation: Option<Evaluation>,
 }
 
 impl DelayFit {
     /// The fit with the standard errors of all its parameters from the joint information,
-    /// coloured-residual corrected and white, in the fit's own order.
-    pub(crate) fn with_standard_errors(self, n_out: usize, n_shared: usize) -> OeResult {
+    /// coloured-residual corrected and white, in the fit's own order; `converged` is the
+    /// evaluation [`fit_delays`] was given, if it was.
+    pub(crate) fn with_standard_errors(
+        self,
+        n_out: usize,
+        n_shared: usize,
+        converged: Option<&Evaluation>,
+    ) -> OeResult {
         let q = self.std_s.len();
         let from_joint = |i: usize| if i < n_shared { i } else { i + q };
-        let coloured = coloured_std(n_out, &self.joint.passes(), &self.joint_inv);
+        let Some(ev) = self.evaluation.as_ref().or(converged) else {
+            unreachable!("a delay fit without a refit starts from a converged evaluation")
+        };
+        let coloured = coloured_std(n_out, &self.joint.passes(n_out, ev), &self.joint_inv);
         let mut oe = self.oe;
         let n_theta = oe.theta.len();
         oe.theta_std = DVector::from_fn(n_theta, |i, _| coloured[from_joint(i)]);
@@ -405,18 +411,20 @@ pub(crate) fn fit_delays(
     let from_joint = |i: usize| if i < n_shared { i } else { i + q };
     // The joint information at `oe` while it is still the converged fit that came in.
     let mut unmoved = None;
+    // The evaluation at `oe` where the iteration stops on one after a step of its own (so
+    // that `oe`'s R is the one from the residuals there, not one from other delays): the
+    // refit's first.
+    let mut at_stop = None;
+    let mut stepped = false;
     for step_index in 0..MAX_DELAY_STEPS {
-        let j = match (step_index, converged) {
-            (0, Some(ev)) => joint(data, ev, &oe, maneuvers, &delays_s, which),
-            _ => joint(
-                data,
-                &evaluate_at(st, &oe, maneuvers)?,
-                &oe,
-                maneuvers,
-                &delays_s,
-                which,
-            ),
+        let own = match (step_index, converged) {
+            (0, Some(_)) => None,
+            _ => Some(evaluate_at(st, &oe, maneuvers)?),
         };
+        let Some(ev) = own.as_ref().or(converged) else {
+            unreachable!("the caller's evaluation serves only the first step")
+        };
+        let j = joint(data, ev, &oe, maneuvers, &delays_s, which);
         // The Gauss-Newton step of every parameter and delay together, from the joint
         // information (R held, as in the output-error iteration's held candidate).
         let (inv, _) = pseudo_inverse_blocked(
@@ -435,6 +443,7 @@ pub(crate) fn fit_delays(
             if first_of_converged {
                 unmoved = Some(j);
             }
+            at_stop = own.filter(|_| stepped);
             break;
         }
         let cost_before = ml_cost(&oe.r_hat, n_total);
@@ -473,31 +482,41 @@ pub(crate) fn fit_delays(
             if first_of_converged {
                 unmoved = Some(j);
             }
+            at_stop = own.filter(|_| stepped);
             break;
         }
+        stepped = true;
     }
-    let joint_at_end = match unmoved {
+    let (joint_at_end, evaluation) = match unmoved {
         // No step from the converged fit: it is the fit at these delays.
-        Some(j) => j,
+        Some(j) => (j, None),
         None => {
             // The other parameters converged at the final delays, by the fit's own test (R
             // re-estimated, the step under its tolerance in standard errors); its own
             // standard errors are not formed, they come from the joint information at its
             // evaluation.
-            let refit = fit_deferred(st, &oe.params, maneuvers, cfg, &mut Silent)?;
+            // (From the evaluation the iteration stopped on, where it has one: its R is the
+            // one from the residuals there, as the refit's own start would be.)
+            let refit = fit_deferred(st, &oe.params, maneuvers, cfg, &mut Silent, at_stop)?;
             oe = continued(oe, refit.result);
-            joint(data, &refit.evaluation, &oe, maneuvers, &delays_s, which)
+            let j = joint(data, &refit.evaluation, &oe, maneuvers, &delays_s, which);
+            (j, Some(refit.evaluation))
         }
     };
     let (joint_inv, _) = pseudo_inverse(&joint_at_end.information, cfg.svd_cutoff);
     let delays: Vec<usize> = (n_shared..n_shared + q).collect();
-    let std_s = coloured_std_of(st.n_out(), &joint_at_end.passes(), &joint_inv, &delays);
+    let Some(ev) = evaluation.as_ref().or(converged) else {
+        unreachable!("no refit only from a converged evaluation")
+    };
+    let n_out = st.n_out();
+    let std_s = coloured_std_of(n_out, &joint_at_end.passes(n_out, ev), &joint_inv, &delays);
     Ok(DelayFit {
         oe,
         delays_s,
         std_s,
         joint: joint_at_end,
         joint_inv,
+        evaluation,
     })
 }
 

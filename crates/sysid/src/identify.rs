@@ -1014,7 +1014,8 @@ pub fn identify_axis(
         axis: axis_key,
         source,
     };
-    let fit = fit_deferred(&fit_structure, &ee, &maneuvers, &cfg.oe, observer).map_err(oe_err)?;
+    let fit =
+        fit_deferred(&fit_structure, &ee, &maneuvers, &cfg.oe, observer, None).map_err(oe_err)?;
     let (oe, delays) = fit_input_delays(
         &delay_data,
         &mut maneuvers,
@@ -1278,7 +1279,7 @@ fn fit_input_delays(
     let st = data.structure;
     let oe = match kept {
         // Standard errors of everything from the joint information.
-        Some(fit) => fit.with_standard_errors(st.n_out(), st.n_shared()),
+        Some(fit) => fit.with_standard_errors(st.n_out(), st.n_shared(), Some(&start.evaluation)),
         None => {
             // Every delay held where it started: the fit that came in is the one at them,
             // with its standard errors from the evaluation there.

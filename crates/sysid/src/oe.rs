@@ -216,7 +216,7 @@ pub fn fit_observed(
     config: &OeConfig,
     observer: &mut dyn Observer,
 ) -> Result<OeResult, OeError> {
-    Ok(fit_deferred(structure, initial, maneuvers, config, observer)?.with_standard_errors())
+    Ok(fit_deferred(structure, initial, maneuvers, config, observer, None)?.with_standard_errors())
 }
 
 /// An output-error fit before its coloured-residual standard errors are formed, with the
@@ -242,7 +242,9 @@ impl Deferred<'_> {
     }
 }
 
-/// [`fit_observed`] up to its coloured-residual standard errors ([`Deferred`]).
+/// [`fit_observed`] up to its coloured-residual standard errors ([`Deferred`]). `first`, where
+/// the caller has it, is the evaluation at `initial` with R from its residuals (3.42), which
+/// the first iteration then takes instead of its own.
 ///
 /// # Errors
 /// As [`fit`].
@@ -252,6 +254,7 @@ pub(crate) fn fit_deferred<'a>(
     maneuvers: &[Maneuver],
     config: &OeConfig,
     observer: &mut dyn Observer,
+    mut first: Option<Evaluation>,
 ) -> Result<Deferred<'a>, OeError> {
     check_data(structure, initial, maneuvers)?;
     let fitted = Fitted {
@@ -282,8 +285,11 @@ pub(crate) fn fit_deferred<'a>(
     // Evaluation `iteration` is at the parameters after `iteration - 1` accepted steps; the
     // last one allowed only confirms convergence.
     for iteration in 1..=config.max_iterations + 1 {
-        let ev = evaluate(structure, &p, maneuvers, &r)
-            .map_err(|why| OeError::Diverged { iteration, why })?;
+        let ev = match first.take() {
+            Some(ev) => ev,
+            None => evaluate(structure, &p, maneuvers, &r)
+                .map_err(|why| OeError::Diverged { iteration, why })?,
+        };
         // (3.41), with one inverse serving the step and the standard errors.
         let (m_inv, rank) = pseudo_inverse_blocked(
             &ev.information,

@@ -127,6 +127,32 @@ pub(crate) struct Evaluation {
 pub(crate) struct WeightedPass {
     pub(crate) rows_t: DMatrix<f64>,
     pub(crate) residual: DVector<f64>,
+    /// Per output, the residual's autocovariance ([`crate::crb::residual_autocovariance`]),
+    /// formed when first asked for.
+    autocovariance: std::sync::OnceLock<Vec<Vec<f64>>>,
+}
+
+impl WeightedPass {
+    pub(crate) fn new(rows_t: DMatrix<f64>, residual: DVector<f64>) -> Self {
+        Self {
+            rows_t,
+            residual,
+            autocovariance: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// Per output (of `n`), the autocovariance of the residual within the maneuver.
+    pub(crate) fn autocovariance(&self, n: usize) -> &[Vec<f64>] {
+        self.autocovariance.get_or_init(|| {
+            let len = self.residual.len() / n;
+            (0..n)
+                .map(|i| {
+                    let res: Vec<f64> = (0..len).map(|t| self.residual[t * n + i]).collect();
+                    crate::crb::residual_autocovariance(&res)
+                })
+                .collect()
+        })
+    }
 }
 
 /// The cost J under `r`, and the residual sum of squares per output (from which R is
@@ -171,6 +197,15 @@ pub(crate) struct Fast4 {
     d_phi: Vec<nalgebra::Matrix4<f64>>,
     d_gamma: Vec<nalgebra::Matrix4x2<f64>>,
     constant: Vec<nalgebra::Vector4<f64>>,
+}
+
+/// How a parameter enters an extra output directly (see [`Propagator::run`]).
+#[derive(Clone, Copy)]
+enum Direct {
+    None,
+    State(usize),
+    Input(usize),
+    Unit,
 }
 
 /// The discretisation and its sensitivity blocks for one parameter set.
@@ -300,6 +335,41 @@ impl Propagator {
             .iter()
             .map(|e| (e.c_row(&p.a), e.d_row(&p.b)))
             .collect();
+        // How each local parameter enters each extra output directly, beyond C dx/dtheta:
+        // y_e = C x + D u + b, so a parameter of its own row adds the state or input it
+        // multiplies, and its own bias adds 1.
+        let n_a = structure.free_a.len();
+        let direct: Vec<Vec<Direct>> = structure
+            .extra_outputs
+            .iter()
+            .map(|e| {
+                (0..n_local)
+                    .map(|c| {
+                        if c < n_a {
+                            let (i, j) = structure.free_a[c];
+                            if e.measures_row(i) {
+                                Direct::State(j)
+                            } else {
+                                Direct::None
+                            }
+                        } else if c < n_shared {
+                            let (i, j) = structure.free_b[c - n_a];
+                            if e.measures_row(i) {
+                                Direct::Input(j)
+                            } else {
+                                Direct::None
+                            }
+                        } else if c - n_shared < structure.free_bias.len()
+                            && e.measures_row(structure.free_bias[c - n_shared])
+                        {
+                            Direct::Unit
+                        } else {
+                            Direct::None
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
         if structure.estimate_x0 {
             // Initial sensitivities of x0 entries are unit vectors.
             let x0_start = n_shared + structure.free_bias.len();
@@ -326,31 +396,27 @@ impl Propagator {
                 visit(step, &v, &sens);
             } else {
                 out_sens.view_mut((0, 0), (n, n_local)).copy_from(&sens);
-                for (q, (e, (c_row, d_row))) in
-                    structure.extra_outputs.iter().zip(&extras).enumerate()
+                for (q, ((e, (c_row, d_row)), direct)) in structure
+                    .extra_outputs
+                    .iter()
+                    .zip(&extras)
+                    .zip(&direct)
+                    .enumerate()
                 {
                     let o = n + q;
                     v[o] = man.z[(step, o)] - (c_row.dot(&x) + d_row.dot(&u_direct) + e.bias(bias));
-                    for c in 0..n_local {
-                        // y_e = C x + D u + b: C dx/dtheta, plus the direct terms of the
-                        // parameters of its own row.
-                        let mut d = c_row.dot(&sens.column(c));
-                        if c < structure.free_a.len() {
-                            let (i, j) = structure.free_a[c];
-                            if e.measures_row(i) {
-                                d += x[j];
-                            }
-                        } else if c < n_shared {
-                            let (i, j) = structure.free_b[c - structure.free_a.len()];
-                            if e.measures_row(i) {
-                                d += u_direct[j];
-                            }
-                        } else if c - n_shared < structure.free_bias.len()
-                            && e.measures_row(structure.free_bias[c - n_shared])
-                        {
-                            d += 1.0;
-                        }
-                        out_sens[(o, c)] = d;
+                    let c_row = c_row.as_slice();
+                    for (c, (column, how)) in
+                        sens.as_slice().chunks_exact(n).zip(direct).enumerate()
+                    {
+                        // C dx/dtheta, plus the direct term.
+                        let d = c_row.iter().zip(column).map(|(a, b)| a * b).sum::<f64>();
+                        out_sens[(o, c)] = match *how {
+                            Direct::None => d,
+                            Direct::State(j) => d + x[j],
+                            Direct::Input(j) => d + u_direct[j],
+                            Direct::Unit => d + 1.0,
+                        };
                     }
                 }
                 visit(step, &v, &out_sens);
@@ -443,25 +509,20 @@ pub(crate) fn evaluate(
             // All samples' S rows stacked as the columns of an n_local x (len n) matrix,
             // weighted by R^-1/2, so that M = S' R^-1 S and g = S' R^-1 v are one large
             // product each (3.40), (3.41); each sample writes contiguous memory.
-            let mut rows_t = DMatrix::zeros(n_local, len * n);
+            let mut rows: Vec<f64> = Vec::with_capacity(n_local * len * n);
             let mut residual = DVector::zeros(len * n);
-            let block = n * n_local;
             prop.run(structure, p, k, man, &mut |step, v, sens| {
-                // This sample's n columns of rows_t are one contiguous n_local x n block:
-                // the weighted transpose of S (column-major n x n_local).
-                let dst = &mut rows_t.as_mut_slice()[step * block..(step + 1) * block];
+                // The samples come in order, and each one's n columns of rows_t are one
+                // contiguous n_local x n block: the weighted transpose of S (column-major
+                // n x n_local, entry (i, c) at c n + i).
                 let src = sens.as_slice();
                 for i in 0..n {
                     let w = w_sqrt[i];
                     residual[step * n + i] = w * v[i];
-                    for (d, s) in dst[i * n_local..(i + 1) * n_local]
-                        .iter_mut()
-                        .zip(src.iter().skip(i).step_by(n))
-                    {
-                        *d = w * s;
-                    }
+                    rows.extend((0..n_local).map(|c| w * src[c * n + i]));
                 }
             })?;
+            let rows_t = DMatrix::from_vec(n_local, len * n, rows);
             let m_local = &rows_t * transposed_view(&rows_t);
             let gradient = &rows_t * &residual;
             let mut output_gradients = DMatrix::zeros(n_local, n);
@@ -472,7 +533,7 @@ pub(crate) fn evaluate(
                 information: m_local,
                 gradient,
                 output_gradients,
-                pass: WeightedPass { rows_t, residual },
+                pass: WeightedPass::new(rows_t, residual),
             })
         })
         .collect();
