@@ -368,6 +368,16 @@ pub(crate) fn singular(
 mod tests {
     use super::*;
 
+    /// Uniform numbers in [-0.5, 0.5) from a linear congruential generator seeded `seed`.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
     /// The block inverse equals the general one on a random SPD matrix of the OE shape.
     #[test]
     fn block_inverse_matches_the_general_inverse() {
@@ -375,13 +385,7 @@ mod tests {
         let n = n_shared + n_per * n_man;
         // SPD with the OE sparsity: J' J where maneuver blocks of J do not overlap.
         let mut j = DMatrix::zeros(3 * n, n);
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = uniform(7);
         for r in 0..3 * n {
             let k = r % n_man;
             for c in 0..n_shared {
@@ -404,13 +408,7 @@ mod tests {
     /// white noise, so that several lags count) and overlapping local parameters.
     #[test]
     fn projected_coloured_std_matches_the_full_one() {
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = uniform(11);
         let (n_out, n_theta, len) = (3, 9, 400);
         let locals = [vec![0, 1, 2, 3, 4, 5], vec![0, 1, 2, 6, 7, 8]];
         // The last local parameter of each pass comes as an extra row.
