@@ -15,7 +15,8 @@
 //! starting delays, Gauss-Newton steps of every parameter and delay together (the joint
 //! information matrix, R held; halved until the maximum-likelihood cost falls) run until the
 //! delay step is below 5% of its standard error; then the output-error fit of the other
-//! parameters converges at the final delays. The standard errors of every parameter then
+//! parameters converges at the final delays (where no step improved on the fit it started
+//! from, that fit is kept as it was). The standard errors of every parameter then
 //! come from the joint information matrix, corrected for coloured residuals like the rest
 //! ([`crate::crb`]).
 
