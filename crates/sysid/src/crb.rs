@@ -175,17 +175,23 @@ pub(crate) fn coloured_std_of(
         let local = &pass.local;
         let n_local = local.len();
         let len = pass.residual.len() / n;
+        // Per parameter of `which`, its column of M^-1 over the pass's local parameters.
+        let directions: Vec<Vec<f64>> = which
+            .iter()
+            .map(|&j| local.iter().map(|&g| m_inv[(g, j)]).collect())
+            .collect();
         let mut column = vec![0.0; n_local];
         for i in 0..n {
             let lags = &pass.autocovariance[i];
-            for (var, &j) in variance.iter_mut().zip(which) {
-                let v: Vec<f64> = local.iter().map(|&g| m_inv[(g, j)]).collect();
-                let b: Vec<f64> = (0..len)
-                    .map(|t| {
-                        pass.gather(n, i, t, &mut column);
-                        column.iter().zip(&v).map(|(a, v)| a * v).sum()
-                    })
-                    .collect();
+            // b[e][t]: output i's sensitivity at sample t projected on direction e.
+            let mut b = vec![vec![0.0; len]; which.len()];
+            for t in 0..len {
+                pass.gather(n, i, t, &mut column);
+                for (b_e, v) in b.iter_mut().zip(&directions) {
+                    b_e[t] = column.iter().zip(v).map(|(a, v)| a * v).sum();
+                }
+            }
+            for (var, b) in variance.iter_mut().zip(&b) {
                 // sum_t sum_s c(|t - s|) b_t b_s.
                 *var += lags[0] * b.iter().map(|x| x * x).sum::<f64>();
                 for (lag, &c) in lags.iter().enumerate().skip(1) {

@@ -301,6 +301,22 @@ fn joint(
 }
 
 impl Joint {
+    /// The inverse of the joint information, and the delays' coloured-residual standard
+    /// errors [s] from it (by projection), with `ev` the evaluation the joint came from.
+    fn delay_std_s(
+        &self,
+        st: &Structure,
+        ev: &Evaluation,
+        cutoff: f64,
+    ) -> (DMatrix<f64>, Vec<f64>) {
+        let (inv, _) = pseudo_inverse(&self.information, cutoff);
+        let n_shared = st.n_shared();
+        let q = self.information.nrows() - ev.information.nrows();
+        let delays: Vec<usize> = (n_shared..n_shared + q).collect();
+        let std_s = coloured_std_of(st.n_out(), &self.passes(st.n_out(), ev), &inv, &delays);
+        (inv, std_s)
+    }
+
     /// The passes over the joint parameters, with `ev` the evaluation the joint came from.
     fn passes<'a>(&'a self, n_out: usize, ev: &'a Evaluation) -> Vec<ParameterPass<'a>> {
         ev.passes
@@ -335,12 +351,9 @@ pub(crate) fn delay_std_s(
     which: &[usize],
     cfg: &OeConfig,
 ) -> Vec<f64> {
-    let n_shared = data.structure.n_shared();
-    let j = joint(data, ev, oe, maneuvers, delays_s, which);
-    let (inv, _) = pseudo_inverse(&j.information, cfg.svd_cutoff);
-    let delays: Vec<usize> = (n_shared..n_shared + which.len()).collect();
-    let n_out = data.structure.n_out();
-    coloured_std_of(n_out, &j.passes(n_out, ev), &inv, &delays)
+    joint(data, ev, oe, maneuvers, delays_s, which)
+        .delay_std_s(data.structure, ev, cfg.svd_cutoff)
+        .1
 }
 
 /// The result of [`fit_delays`].
@@ -504,13 +517,10 @@ pub(crate) fn fit_delays(
             (j, Some(refit.evaluation))
         }
     };
-    let (joint_inv, _) = pseudo_inverse(&joint_at_end.information, cfg.svd_cutoff);
-    let delays: Vec<usize> = (n_shared..n_shared + q).collect();
     let Some(ev) = evaluation.as_ref().or(converged) else {
         unreachable!("no refit only from a converged evaluation")
     };
-    let n_out = st.n_out();
-    let std_s = coloured_std_of(n_out, &joint_at_end.passes(n_out, ev), &joint_inv, &delays);
+    let (joint_inv, std_s) = joint_at_end.delay_std_s(st, ev, cfg.svd_cutoff);
     Ok(DelayFit {
         oe,
         delays_s,
