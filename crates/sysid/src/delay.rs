@@ -203,6 +203,7 @@ impl DelayData<'_> {
                     let (history, samples) = (&self.histories[f][j], &self.sample_histories[f][j]);
                     let gamma = d.gamma.column(j);
                     let mut x = DVector::zeros(n);
+                    let mut x_next = DVector::zeros(n);
                     for k in 0..len {
                         let du = delayed_rate(history, start + k, delays_s[j] / dt) / dt;
                         let du_direct = delayed_rate(samples, start + k, delays_s[j] / dt) / dt;
@@ -213,7 +214,10 @@ impl DelayData<'_> {
                             let y = c.dot(&x) + d[j] * du_direct;
                             s[(e, k * n_out + n + q)] = w_sqrt[n + q] * y;
                         }
-                        x = &d.phi * &x + gamma * du;
+                        // x <- Phi x + gamma du, in place.
+                        x_next.gemv(1.0, &d.phi, &x, 0.0);
+                        x_next.axpy(du, &gamma, 1.0);
+                        std::mem::swap(&mut x, &mut x_next);
                     }
                 }
                 s

@@ -101,13 +101,10 @@ pub fn row_errors(structure: &Structure, p: &Parameters, maneuvers: &[Maneuver])
             let (slow, noise_var) = match accel {
                 Some(q) => {
                     let e = &structure.extra_outputs[q];
-                    let (c, d, b) = (e.c_row(&p.a), e.d_row(&p.b), e.bias(&p.bias[k]));
+                    let (c, d, b) = e.output_rows(&p.a, &p.b, &p.bias[k]);
                     let resid: Vec<f64> = (0..len)
                         .map(|t| {
-                            man.z[(t, n + q)]
-                                - x.row(t).dot(&c.transpose())
-                                - man.u_direct.row(t).dot(&d.transpose())
-                                - b
+                            man.z[(t, n + q)] - x.row(t).dot(&c) - man.u_direct.row(t).dot(&d) - b
                         })
                         .collect();
                     let mut d2: Vec<f64> = (2..len)

@@ -4,7 +4,8 @@
 use crate::discretise::{Discrete, discretise};
 use crate::oe::{Maneuver, R_FLOOR};
 use crate::{Parameters, Structure};
-use nalgebra::{DMatrix, DVector, Dyn};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, Dyn, OVector, U1, U4};
 use rayon::prelude::*;
 
 /// Model outputs y (N x n) of maneuver `k` under `p`.
@@ -29,34 +30,51 @@ pub fn simulate_outputs(
     let mut y = DMatrix::zeros(n_samples, structure.n_out());
     y.view_mut((0, 0), (n_samples, n)).copy_from(&x);
     for (q, e) in structure.extra_outputs.iter().enumerate() {
-        let (c, d, b) = (e.c_row(&p.a), e.d_row(&p.b), e.bias(&p.bias[k]));
+        let (c, d, b) = e.output_rows(&p.a, &p.b, &p.bias[k]);
         for t in 0..n_samples {
-            y[(t, n + q)] =
-                x.row(t).dot(&c.transpose()) + maneuver.u_direct.row(t).dot(&d.transpose()) + b;
+            y[(t, n + q)] = x.row(t).dot(&c) + maneuver.u_direct.row(t).dot(&d) + b;
         }
     }
     y
 }
 
 pub(crate) fn run(d: &Discrete, x0: &DVector<f64>, maneuver: &Maneuver) -> DMatrix<f64> {
-    let n_samples = maneuver.u.nrows();
+    match x0.len() {
+        // Four states (every aircraft axis): fixed-size vectors the compiler unrolls.
+        4 => run_in(U4, d, x0, maneuver),
+        n => run_in(Dyn(n), d, x0, maneuver),
+    }
+}
+
+/// `x_{k+1} = gamma_b + Phi x_k + Gamma u_k` from `x0`, the states stacked as the rows of the
+/// result, in vectors of dimension `dim`. Each state is summed in the same order whatever
+/// the dimension (`gamma_b`, then Phi's columns, then Gamma's), so fixed-size and general
+/// runs agree to the bit.
+fn run_in<D: Dim>(dim: D, d: &Discrete, x0: &DVector<f64>, maneuver: &Maneuver) -> DMatrix<f64>
+where
+    DefaultAllocator: Allocator<D>,
+{
     let n = x0.len();
-    let m = maneuver.u.ncols();
+    let vector = |s: &[f64]| OVector::<f64, D>::from_column_slice_generic(dim, U1, s);
+    let phi: Vec<OVector<f64, D>> = d.phi.as_slice().chunks_exact(n).map(vector).collect();
+    let gamma: Vec<OVector<f64, D>> = d.gamma.as_slice().chunks_exact(n).map(vector).collect();
+    let gamma_bias = vector(d.gamma_bias.as_slice());
+    let mut x = vector(x0.as_slice());
+    let mut next = gamma_bias.clone();
+    let n_samples = maneuver.u.nrows();
     let mut y = DMatrix::zeros(n_samples, n);
-    let mut x = x0.clone();
-    let mut x_next = DVector::zeros(n);
-    let mut u = DVector::zeros(m);
     for k in 0..n_samples {
-        for i in 0..n {
-            y[(k, i)] = x[i];
+        for (i, x_i) in x.iter().enumerate() {
+            y[(k, i)] = *x_i;
         }
-        for j in 0..m {
-            u[j] = maneuver.u[(k, j)];
+        next.copy_from(&gamma_bias);
+        for (phi_j, x_j) in phi.iter().zip(x.iter()) {
+            next.axpy(*x_j, phi_j, 1.0);
         }
-        x_next.copy_from(&d.gamma_bias);
-        x_next.gemv(1.0, &d.phi, &x, 1.0);
-        x_next.gemv(1.0, &d.gamma, &u, 1.0);
-        std::mem::swap(&mut x, &mut x_next);
+        for (j, gamma_j) in gamma.iter().enumerate() {
+            next.axpy(maneuver.u[(k, j)], gamma_j, 1.0);
+        }
+        std::mem::swap(&mut x, &mut next);
     }
     y
 }
@@ -519,7 +537,7 @@ pub(crate) fn evaluate(
                 for i in 0..n {
                     let w = w_sqrt[i];
                     residual[step * n + i] = w * v[i];
-                    rows.extend((0..n_local).map(|c| w * src[c * n + i]));
+                    rows.extend(src.chunks_exact(n).map(|column| w * column[i]));
                 }
             })?;
             let rows_t = DMatrix::from_vec(n_local, len * n, rows);

@@ -1,6 +1,6 @@
 //! Which entries of the model are free, and the packing of the parameter vector theta.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, RowDVector};
 
 /// The model structure: sizes, names, and the free entries.
 ///
@@ -67,6 +67,21 @@ impl ExtraOutput {
     /// Its share of a maneuver's bias: bias[row], or 0.
     pub fn bias(&self, bias: &DVector<f64>) -> f64 {
         self.row.map_or(0.0, |i| bias[i])
+    }
+
+    /// Its rows C and D, as rows to meet a sample's state and input rows, and its share of
+    /// the maneuver's `bias`: the output at sample t is `x_t . C + u_t . D + bias`.
+    pub fn output_rows(
+        &self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        bias: &DVector<f64>,
+    ) -> (RowDVector<f64>, RowDVector<f64>, f64) {
+        (
+            self.c_row(a).transpose(),
+            self.d_row(b).transpose(),
+            self.bias(bias),
+        )
     }
 
     /// Whether it measures state-equation row `i` (and so depends on that row's
