@@ -25,7 +25,9 @@ use crate::crb::{
 };
 use crate::discretise::discretise;
 use crate::oe::fit_deferred;
-use crate::sensitivity::{Evaluation, Propagator, cost, evaluate, ml_cost, r_from_rss};
+use crate::sensitivity::{
+    Evaluation, Propagator, cost, evaluate, ml_cost, r_from_rss, transposed_view,
+};
 use crate::{Maneuver, OeConfig, OeError, OeResult, Parameters, Silent, Structure};
 use nalgebra::{DMatrix, DVector};
 
@@ -279,8 +281,8 @@ fn joint(
             .map(to_joint)
             .chain(n_shared..n_shared + q)
             .collect();
-        let tau_tau = s * s.transpose();
-        let theta_tau = &pass.rows_t * s.transpose();
+        let tau_tau = s * transposed_view(s);
+        let theta_tau = &pass.rows_t * transposed_view(s);
         let g_tau = s * &pass.residual;
         let n_local = pass.rows_t.nrows();
         for e in 0..q {
