@@ -303,12 +303,31 @@ fn decay_series_coefficients(l: f64) -> [f64; 4] {
     ]
 }
 
+/// `a b` for the 9x9 dynamic block, leaving out the terms of `b`'s exact zeros. `F_dd` has
+/// 27 of them (the rates do not depend on the attitude, and the attitude only on the rates),
+/// its square 9. Each entry is summed in the order of the general product, so the result is
+/// that of `a * b` to the bit (but for the sign of an exact zero).
+fn mul_past_zeros(a: &Dyn9, b: &Dyn9) -> Dyn9 {
+    let mut out = Dyn9::zeros();
+    for j in 0..9 {
+        let mut column = SVector::<f64, 9>::zeros();
+        for k in 0..9 {
+            let b_kj = b[(k, j)];
+            if b_kj != 0.0 {
+                column += a.column(k) * b_kj;
+            }
+        }
+        out.set_column(j, &column);
+    }
+    out
+}
+
 impl Transition {
     fn new(f_dd: Dyn9, k_air: &Matrix3<f64>, dt_s: f64, tuning: &AirDataTuning) -> Self {
         let m = f_dd * dt_s;
-        let m2 = m * m;
-        let m3 = m2 * m;
-        let m4 = m2 * m2;
+        let m2 = mul_past_zeros(&m, &m);
+        let m3 = mul_past_zeros(&m2, &m);
+        let m4 = mul_past_zeros(&m2, &m2);
         let phi_dd = Dyn9::identity() + m + m2 * 0.5 + m3 * (1.0 / 6.0) + m4 * (1.0 / 24.0);
         let integral = (Dyn9::identity() + m * 0.5 + m2 * (1.0 / 6.0) + m3 * (1.0 / 24.0)) * dt_s;
         // Phi_{d,a}, grouped by powers of m = F_dd dt: with l = -lambda dt per column and
@@ -1278,6 +1297,27 @@ mod tests {
         }
         // The update correlates the mean and the gust (one velocity sees their sum).
         assert!(f.p[(ix::WIND, ix::GUST)] < 0.0);
+    }
+
+    /// The product past zeros is the general product to the bit, on the filter's own dynamic
+    /// Jacobian (with its zero blocks) and on its square.
+    #[test]
+    fn the_product_past_zeros_is_the_general_product() {
+        let m = model();
+        let c = UnitQuaternion::from_euler_angles(0.3, -0.1, 1.2)
+            .to_rotation_matrix()
+            .into_inner();
+        let f_dd = m.dynamic_jacobian(&c, &m.v_trim_body_mps, &Vector3::new(0.1, -0.05, 0.2));
+        let f2 = f_dd * f_dd;
+        assert!(f_dd.iter().filter(|x| **x == 0.0).count() >= 27);
+        for (a, b) in [(f_dd, f_dd), (f2, f_dd), (f2, f2)] {
+            let (fast, general) = (mul_past_zeros(&a, &b), a * b);
+            assert!(
+                fast.iter()
+                    .zip(general.iter())
+                    .all(|(x, y)| x.to_bits() == y.to_bits() || (*x == 0.0 && *y == 0.0))
+            );
+        }
     }
 
     /// `Transition::apply` equals `Phi P Phi'` with the gust and the pitch mean each on or off,
