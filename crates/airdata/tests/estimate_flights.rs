@@ -242,6 +242,64 @@ fn gps_position_alone_keeps_the_air_data_inside_their_bounds() {
     }
 }
 
+/// `log` at every `n`-th row, the columns of `averaged` as the mean over the rows each kept
+/// row stands for (the `n` rows centred on it, fewer at the ends) and the others as point
+/// samples: a record from a data system that filters its IMU and surface readings before it
+/// samples them at the lower rate, or (with `averaged` empty) one that only samples.
+fn every_nth_row(log: &FlightLog, n: usize, averaged: &[&str]) -> FlightLog {
+    let kept: Vec<usize> = (0..log.len()).step_by(n).collect();
+    let mut cut = FlightLog::new(kept.iter().map(|&i| log.time_s()[i]).collect())
+        .expect("a subset of increasing times");
+    for name in log.column_names() {
+        if name == col::TIME_S {
+            continue;
+        }
+        let values = log.column(name).expect("a listed column");
+        let row = |i: usize| {
+            if !averaged.contains(&name) {
+                return values[i];
+            }
+            let window = &values[i.saturating_sub(n / 2)..(i + n / 2 + 1).min(values.len())];
+            window.iter().sum::<f64>() / window.len() as f64
+        };
+        cut.push_column(name, kept.iter().map(|&i| row(i)).collect())
+            .expect("a column of the cut");
+    }
+    if let Some(meta) = log.meta() {
+        cut.set_meta(meta.clone());
+    }
+    cut
+}
+
+/// Issue 19: 10 Hz rows. The bundled calm holdout cut from 50 Hz to 10 Hz, as a data system
+/// that averages its IMU and surface readings over each 0.1 s writes it, meets the calm-air
+/// limits inside its bounds, with the model from the 50 Hz identification flight. Taking
+/// every fifth reading alone keeps the bounds honest too; its alpha is the least precise
+/// (five times fewer readings, each as noisy), and it is held to the same limits.
+#[test]
+fn ten_hertz_rows_meet_the_calm_air_limits_inside_their_bounds() {
+    let log = bundled("us120_v19_holdout.parquet");
+    let mut averaged: Vec<&str> = col::IMU.to_vec();
+    averaged.extend([col::ELEVATOR, col::AILERON, col::RUDDER, col::THROTTLE]);
+    for (label, cut) in [
+        ("10 Hz, interval means", every_nth_row(&log, 5, &averaged)),
+        ("10 Hz, point samples", every_nth_row(&log, 5, &[])),
+    ] {
+        assert!((cut.median_dt_s() - 0.1).abs() < 1e-9, "{label}");
+        let (summary, s) = estimate(&cut, us120_model(), &EstimatorConfig::default());
+        eprintln!(
+            "{label}: {}, inside 3 sigma {:.4} / {:.4} / {:.4}, {} rejected updates",
+            rms_figures(&s),
+            s.airspeed.fraction_inside_3sigma(),
+            s.alpha.fraction_inside_3sigma(),
+            s.beta.fraction_inside_3sigma(),
+            summary.rejected_updates
+        );
+        assert_near_trim_accuracy(label, &s);
+        assert_inside_3sigma(label, &s, 0.99);
+    }
+}
+
 /// Counts of the rows the consistency test judged.
 #[derive(Debug, Default)]
 struct Consistency {
