@@ -244,3 +244,83 @@ fn jsbsim_ultra_sticks_lateral_models_without_a_beta_vane_match_the_ones_with_it
         check(Axis::Lateral, &jsbsim(id), &jsbsim(holdout));
     }
 }
+
+/// Each of `fit`'s maneuver windows ended where the bank first leaves `max_bank_rad` of its
+/// value at the window's start (windows shorter than 3 s left out): maneuvers cut to the
+/// range where a linear model holds, as a user would with `--window`.
+fn within_bank(
+    fit: &AxisFit,
+    log: &aerofit_flightlog::FlightLog,
+    max_bank_rad: f64,
+) -> Vec<(f64, f64)> {
+    let (t, phi) = (
+        log.time_s(),
+        log.column(aerofit_flightlog::columns::PHI).expect("phi"),
+    );
+    fit.windows
+        .iter()
+        .filter_map(|&(_, t0, t1)| {
+            let rows: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= t0 && t[k] <= t1).collect();
+            let start = phi[*rows.first()?];
+            let end = rows
+                .iter()
+                .find(|&&k| (phi[k] - start).abs() > max_bank_rad)
+                .map_or(t1, |&k| t[k]);
+            (end - t0 >= 3.0).then_some((t0, end))
+        })
+        .collect()
+}
+
+/// The JSBSim Ultra Stick 120 at 15 m/s: its lateral maneuvers bank to 21-25 deg as the
+/// unstable spiral diverges within each free response, and fitted whole without the beta
+/// vane the fit trades r for phi and takes a 0.86 rad/s Dutch roll (2.45 with the vane;
+/// N_v 0.10 against 0.41 +- 0.005). Cut where the bank leaves 10 deg of its start, the
+/// vaneless fit meets the vaneless criterion (every entry the with-vane fit determines to
+/// 10% within 2 of its sigma) and both Dutch rolls agree. By default `identify` fits the
+/// whole maneuvers, so this is what `--window` makes of such a record.
+#[test]
+fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_range() {
+    let cfg = IdentifyConfig {
+        kinematics_auto: false,
+        ..IdentifyConfig::default()
+    };
+    let id = jsbsim("us120_v15_all");
+    let whole = fit(Axis::Lateral, &id, &cfg);
+    let cfg = IdentifyConfig {
+        windows_s: within_bank(&whole, &id, 10f64.to_radians()),
+        ..cfg
+    };
+    assert!(cfg.windows_s.len() >= 5, "{:?}", cfg.windows_s);
+    let mut no_beta = id.clone();
+    no_beta
+        .remove_column(aerofit_flightlog::columns::BETA)
+        .expect("the flight has a beta vane");
+    let (with, without) = (
+        fit(Axis::Lateral, &id, &cfg),
+        fit(Axis::Lateral, &no_beta, &cfg),
+    );
+    let entries = compared(&with, &without);
+    assert!(
+        entries.len() >= 8,
+        "only {} well-determined entries",
+        entries.len()
+    );
+    for (name, x, sd, y, sd_y) in &entries {
+        eprintln!("15 m/s {name}: with vane {x:+.4} +- {sd:.4}, without {y:+.4} +- {sd_y:.4}");
+        assert!(
+            (y - x).abs() <= 2.0 * sd,
+            "15 m/s {name}: without the vane {y:+.4}, with it {x:+.4} +- {sd:.4}"
+        );
+    }
+    // The Dutch roll: the complex pair of the lateral A.
+    let dutch_roll = |f: &AxisFit| {
+        f.a.complex_eigenvalues()
+            .iter()
+            .filter(|e| e.im > 0.5)
+            .map(|e| e.norm())
+            .fold(0.0, f64::max)
+    };
+    let (w_with, w_without) = (dutch_roll(&with), dutch_roll(&without));
+    eprintln!("15 m/s Dutch roll: {w_with:.3} rad/s with the vane, {w_without:.3} without");
+    assert!(w_with > 2.0 && (w_without - w_with).abs() <= 0.05 * w_with);
+}
