@@ -634,3 +634,36 @@ pub(crate) fn measured_r(structure: &Structure, mut r: DVector<f64>) -> DVector<
     }
     r
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fixed-size simulation of four states is the general one to the bit.
+    #[test]
+    fn the_four_state_simulation_is_the_general_one() {
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                -0.4, -0.6, 6.4, -9.8, -0.6, -4.3, 18.2, -0.8, -0.1, -2.1, -2.8, 0.0, 0.0, 0.0,
+                1.0, 0.0,
+            ],
+        );
+        let b = DMatrix::from_row_slice(4, 2, &[11.7, 0.001, -0.4, 0.0, -33.7, 0.0, 0.0, 0.0]);
+        let bias = DVector::from_column_slice(&[0.01, -0.02, 0.003, 0.0]);
+        let d = discretise(&a, &b, &bias, 0.02);
+        let u = DMatrix::from_fn(500, 2, |k, j| ((k * (j + 3)) % 17) as f64 * 0.01 - 0.08);
+        let man = Maneuver::held(0.02, u, DMatrix::zeros(500, 4));
+        let x0 = DVector::from_column_slice(&[0.3, -0.1, 0.02, 0.01]);
+        let fixed = run(&d, &x0, &man);
+        let general = run_in(Dyn(4), &d, &x0, &man);
+        assert!(fixed.iter().any(|x| x.abs() > 0.1));
+        assert!(
+            fixed
+                .iter()
+                .zip(general.iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+        );
+    }
+}
