@@ -351,6 +351,17 @@ fn summary_table(fit: &AxisFit) -> String {
     for (f, source) in fit.trim_sources.iter().enumerate() {
         out.push_str(&format!("  trim of flight {f}: {source}\n"));
     }
+    if !fit.excursions.is_empty() {
+        let listed: Vec<String> = fit
+            .excursions
+            .iter()
+            .map(|(state, x)| format!("{state} {x:.3}"))
+            .collect();
+        out.push_str(&format!(
+            "  largest excursion from the trim over the maneuvers: {}\n",
+            listed.join(", ")
+        ));
+    }
     for (f, treatments) in fit.input_treatments.iter().enumerate() {
         for tr in treatments {
             out.push_str(&format!("  input of flight {f}: {tr}\n"));

@@ -290,6 +290,11 @@ pub struct AxisFit {
     pub delays: Vec<DelayEstimate>,
     /// Airspeed range over the maneuvers [m/s].
     pub airspeed_range_mps: [f64; 2],
+    /// The largest deviation from the trim of each measured state over the maneuvers, in the
+    /// state's unit: how far they took the aircraft from the point the linear model is
+    /// about (a maneuver that banks far from it can bend a fit the linear model cannot
+    /// follow there).
+    pub excursions: Vec<(String, f64)>,
     /// Things a user should know (correlated parameters, weak excitation).
     pub warnings: Vec<String>,
     /// The model's error in its force and moment rows on these flights
@@ -1101,6 +1106,17 @@ pub fn identify_axis(
         w0,
     ));
     let model_error = crate::model_error::row_errors(&fit_structure, p, &maneuvers);
+    // The maneuvers' measured states are their deviations from the trim.
+    let excursions = (0..n)
+        .filter(|&j| structure.is_measured(j))
+        .map(|j| {
+            let largest = maneuvers
+                .iter()
+                .flat_map(|man| man.z.column(j).iter().map(|x| x.abs()).collect::<Vec<_>>())
+                .fold(0.0, f64::max);
+            (structure.states[j].clone(), largest)
+        })
+        .collect();
     Ok(AxisFit {
         axis,
         trim,
@@ -1119,6 +1135,7 @@ pub fn identify_axis(
         input_treatments: preps.iter().map(|p| p.treatments.clone()).collect(),
         delays,
         airspeed_range_mps: v_range,
+        excursions,
         warnings,
         model_error,
         correlation,

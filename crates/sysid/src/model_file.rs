@@ -72,6 +72,7 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
                 "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
                 "warnings": fit.warnings,
                 "model_error": fit.model_error,
+                "excursions": fit.excursions.iter().map(|(name, x)| (name.clone(), json!(x))).collect::<serde_json::Map<_, _>>(),
                 "correlation": {
                     "parameters": fit.oe.theta_names[..fit.structure.n_shared()],
                     "matrix": (0..fit.correlation.nrows()).map(|i| fit.correlation.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),

@@ -286,6 +286,31 @@ fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_ra
     };
     let id = jsbsim("us120_v15_all");
     let whole = fit(Axis::Lateral, &id, &cfg);
+    // The fit reports how far its maneuvers banked from the trim: the logged bank's largest
+    // deviation over its windows.
+    let phi_excursion = |f: &AxisFit| {
+        f.excursions
+            .iter()
+            .find(|(state, _)| state == "phi_rad")
+            .map(|(_, x)| *x)
+            .expect("phi is measured")
+    };
+    let phi0 = whole.trim_value("phi_rad").expect("a bank trim");
+    let (t, phi) = (
+        id.time_s(),
+        id.column(aerofit_flightlog::columns::PHI).expect("phi"),
+    );
+    let logged = whole
+        .windows
+        .iter()
+        .flat_map(|&(_, t0, t1)| (0..t.len()).filter(move |&k| t[k] >= t0 && t[k] <= t1))
+        .map(|k| (phi[k] - phi0).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        (phi_excursion(&whole) - logged).abs() < 1e-9 && logged > 20f64.to_radians(),
+        "reported {} rad, logged {logged} rad",
+        phi_excursion(&whole)
+    );
     let cfg = IdentifyConfig {
         windows_s: within_bank(&whole, &id, 10f64.to_radians()),
         ..cfg
@@ -298,6 +323,12 @@ fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_ra
     let (with, without) = (
         fit(Axis::Lateral, &id, &cfg),
         fit(Axis::Lateral, &no_beta, &cfg),
+    );
+    // (The windows start where the last recovery left the bank, up to 6 deg from the trim.)
+    assert!(
+        phi_excursion(&without) < 0.5 * phi_excursion(&whole),
+        "{:?}",
+        without.excursions
     );
     let entries = compared(&with, &without);
     assert!(
