@@ -56,6 +56,26 @@ fn compared(with: &AxisFit, without: &AxisFit) -> Vec<(String, f64, f64, f64, f6
     out
 }
 
+/// At least `at_least` entries the with-vane fit determines to 10% or better, each within 2
+/// of its sigma without the vane.
+fn assert_entries_agree(label: &str, with: &AxisFit, without: &AxisFit, at_least: usize) {
+    let entries = compared(with, without);
+    assert!(
+        entries.len() >= at_least,
+        "{label}: only {} well-determined entries",
+        entries.len()
+    );
+    for (name, x, sd, y, sd_y) in &entries {
+        eprintln!("{label} {name}: with vane {x:+.4} +- {sd:.4}, without {y:+.4} +- {sd_y:.4}");
+    }
+    for (name, x, sd, y, _) in &entries {
+        assert!(
+            (y - x).abs() <= 2.0 * sd,
+            "{label} {name}: without the vane {y:+.4}, with it {x:+.4} +- {sd:.4}"
+        );
+    }
+}
+
 /// The vaneless fits of `id` against the with-vane ones, both with the linear kinematics
 /// and the accelerometers (the default where they are logged), so that the two differ by
 /// the vanes alone (a with-vane fit without a_y determines the side-force row's A[v, r],
@@ -110,21 +130,7 @@ fn check(
         "{label}: the output says there is no vane: {:?}",
         without.warnings
     );
-    let entries = compared(&with, &without);
-    assert!(
-        entries.len() >= 6,
-        "{label}: only {} well-determined entries",
-        entries.len()
-    );
-    for (name, x, sd, y, sd_y) in &entries {
-        eprintln!("{label} {name}: with vane {x:+.4} +- {sd:.4}, without {y:+.4} +- {sd_y:.4}");
-    }
-    for (name, x, sd, y, _) in &entries {
-        assert!(
-            (y - x).abs() <= 2.0 * sd,
-            "{label} {name}: without the vane {y:+.4}, with it {x:+.4} +- {sd:.4}"
-        );
-    }
+    assert_entries_agree(&label, &with, &without, 6);
     let theil = |fit: &AxisFit, log: &aerofit_flightlog::FlightLog| -> Vec<f64> {
         let model = fit.axis_model();
         let trim_of = |name: &str| fit.trim_value(name);
@@ -330,19 +336,7 @@ fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_ra
         "{:?}",
         without.excursions
     );
-    let entries = compared(&with, &without);
-    assert!(
-        entries.len() >= 8,
-        "only {} well-determined entries",
-        entries.len()
-    );
-    for (name, x, sd, y, sd_y) in &entries {
-        eprintln!("15 m/s {name}: with vane {x:+.4} +- {sd:.4}, without {y:+.4} +- {sd_y:.4}");
-        assert!(
-            (y - x).abs() <= 2.0 * sd,
-            "15 m/s {name}: without the vane {y:+.4}, with it {x:+.4} +- {sd:.4}"
-        );
-    }
+    assert_entries_agree("15 m/s", &with, &without, 8);
     // The Dutch roll: the complex pair of the lateral A.
     let dutch_roll = |f: &AxisFit| {
         f.a.complex_eigenvalues()
