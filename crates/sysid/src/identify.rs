@@ -1112,7 +1112,7 @@ pub fn identify_axis(
         .map(|j| {
             let largest = maneuvers
                 .iter()
-                .flat_map(|man| man.z.column(j).iter().map(|x| x.abs()).collect::<Vec<_>>())
+                .map(|man| man.z.column(j).amax())
                 .fold(0.0, f64::max);
             (structure.states[j].clone(), largest)
         })
