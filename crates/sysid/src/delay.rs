@@ -228,6 +228,12 @@ impl DelayData<'_> {
     }
 }
 
+/// The index in [`Joint`]'s order of the fit's parameter `i`, with `q` delays after the
+/// `n_shared` shared ones.
+fn joint_index(i: usize, n_shared: usize, q: usize) -> usize {
+    if i < n_shared { i } else { i + q }
+}
+
 /// The joint information of the fit's parameters and the delays of `which`, ordered
 /// [shared A and B, the delays, per-maneuver parameters], with its gradient, from an
 /// evaluation of the fit and the delays' sensitivities.
@@ -264,7 +270,7 @@ fn joint(
     let st = data.structure;
     let (n_shared, q) = (st.n_shared(), which.len());
     let n_theta = ev.information.nrows();
-    let to_joint = |i: usize| if i < n_shared { i } else { i + q };
+    let to_joint = |i: usize| joint_index(i, n_shared, q);
     let mut information = DMatrix::zeros(n_theta + q, n_theta + q);
     let mut gradient = DVector::zeros(n_theta + q);
     for i in 0..n_theta {
@@ -391,7 +397,7 @@ impl DelayFit {
         converged: Option<&Evaluation>,
     ) -> OeResult {
         let q = self.std_s.len();
-        let from_joint = |i: usize| if i < n_shared { i } else { i + q };
+        let from_joint = |i: usize| joint_index(i, n_shared, q);
         let Some(ev) = self.evaluation.as_ref().or(converged) else {
             unreachable!("a delay fit without a refit starts from a converged evaluation")
         };
@@ -428,7 +434,7 @@ pub(crate) fn fit_delays(
     let st = data.structure;
     let (n_shared, q) = (st.n_shared(), which.len());
     let n_total: usize = maneuvers.iter().map(|m| m.z.nrows()).sum();
-    let from_joint = |i: usize| if i < n_shared { i } else { i + q };
+    let from_joint = |i: usize| joint_index(i, n_shared, q);
     // The joint information at `oe` while it is still the converged fit that came in.
     let mut unmoved = None;
     // The evaluation at `oe` where the iteration stops on one after a step of its own (so
@@ -458,48 +464,47 @@ pub(crate) fn fit_delays(
             let k = n_shared + e;
             step[k].abs() <= STEP_OVER_STD_TOL * inv[(k, k)].max(0.0).sqrt().max(f64::MIN_POSITIVE)
         });
-        let first_of_converged = step_index == 0 && converged.is_some();
-        if small {
-            if first_of_converged {
-                unmoved = Some(j);
-            }
-            at_stop = own.filter(|_| stepped);
-            break;
-        }
-        let cost_before = ml_cost(&oe.r_hat, n_total);
-        let mut accepted = false;
-        let mut scale = 1.0;
-        for _ in 0..4 {
-            let mut trial_delays = delays_s.clone();
-            for (e, &i) in which.iter().enumerate() {
-                trial_delays[i] =
-                    (delays_s[i] + scale * step[n_shared + e]).clamp(0.0, MAX_SEARCH_DELAY_S);
-            }
-            let trial_theta = DVector::from_fn(oe.theta.len(), |i, _| {
-                oe.theta[i] + scale * step[from_joint(i)]
-            });
-            let mut trial = oe.params.clone();
-            st.unpack(&trial_theta, &mut trial);
-            data.apply(maneuvers, &trial_delays);
-            if let Ok((_, rss)) = cost(st, &trial, maneuvers, &oe.r_hat) {
-                let r = r_from_rss(st, &rss, n_total);
-                let ml = ml_cost(&r, n_total);
-                if ml <= cost_before {
-                    oe.params = trial;
-                    oe.theta = trial_theta;
-                    oe.r_hat = r;
-                    oe.cost_history.push(ml);
-                    oe.iterations += 1;
-                    delays_s = trial_delays;
-                    accepted = true;
-                    break;
+        // A step along it, halved until the maximum-likelihood cost falls; the maneuvers
+        // back at the current delays where none does.
+        let accepted = !small && {
+            let cost_before = ml_cost(&oe.r_hat, n_total);
+            let mut accepted = false;
+            let mut scale = 1.0;
+            for _ in 0..4 {
+                let mut trial_delays = delays_s.clone();
+                for (e, &i) in which.iter().enumerate() {
+                    trial_delays[i] =
+                        (delays_s[i] + scale * step[n_shared + e]).clamp(0.0, MAX_SEARCH_DELAY_S);
                 }
+                let trial_theta = DVector::from_fn(oe.theta.len(), |i, _| {
+                    oe.theta[i] + scale * step[from_joint(i)]
+                });
+                let mut trial = oe.params.clone();
+                st.unpack(&trial_theta, &mut trial);
+                data.apply(maneuvers, &trial_delays);
+                if let Ok((_, rss)) = cost(st, &trial, maneuvers, &oe.r_hat) {
+                    let r = r_from_rss(st, &rss, n_total);
+                    let ml = ml_cost(&r, n_total);
+                    if ml <= cost_before {
+                        oe.params = trial;
+                        oe.theta = trial_theta;
+                        oe.r_hat = r;
+                        oe.cost_history.push(ml);
+                        oe.iterations += 1;
+                        delays_s = trial_delays;
+                        accepted = true;
+                        break;
+                    }
+                }
+                scale *= 0.5;
             }
-            scale *= 0.5;
-        }
+            if !accepted {
+                data.apply(maneuvers, &delays_s);
+            }
+            accepted
+        };
         if !accepted {
-            data.apply(maneuvers, &delays_s);
-            if first_of_converged {
+            if step_index == 0 && converged.is_some() {
                 unmoved = Some(j);
             }
             at_stop = own.filter(|_| stepped);
