@@ -27,16 +27,25 @@ fn bench_estimate(c: &mut Criterion) {
     let schedule = ModelSchedule::single(dynamics, columns);
     let mut group = c.benchmark_group("estimate_300s_50hz");
     // The cascade as it runs by default (the air found from the data: three modes of Filter
-    // 2), the cascade with the air fixed as calm (one Filter 2), and the single filter.
+    // 2, the covariance stepped as the model's fastest mode allows), the same with the
+    // covariance stepped every row, the cascade with the air fixed as calm (one Filter 2),
+    // and the single filter.
     let calm = || AirMass::Fixed(AirDataTuning::default());
-    for (name, architecture, air_mass) in [
-        ("cascaded", Architecture::Cascaded, AirMass::default()),
-        ("cascaded_air_fixed", Architecture::Cascaded, calm()),
-        ("single", Architecture::Single, calm()),
+    for (name, architecture, air_mass, covariance_step_s) in [
+        ("cascaded", Architecture::Cascaded, AirMass::default(), None),
+        (
+            "cascaded_covariance_every_row",
+            Architecture::Cascaded,
+            AirMass::default(),
+            Some(0.0),
+        ),
+        ("cascaded_air_fixed", Architecture::Cascaded, calm(), None),
+        ("single", Architecture::Single, calm(), None),
     ] {
         let cfg = EstimatorConfig {
             architecture,
             air_mass,
+            covariance_step_s,
             ..EstimatorConfig::default()
         };
         group.bench_function(name, |b| {

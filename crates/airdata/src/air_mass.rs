@@ -217,6 +217,11 @@ impl AirMassModes {
         self.filters.iter_mut().for_each(f);
     }
 
+    /// Covariance steps the first (calm) mode's filter took.
+    pub fn covariance_steps(&self) -> u64 {
+        self.filters[0].covariance_steps()
+    }
+
     /// Time update of every mode ([`AirDataFilter::predict`]).
     pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
         for f in &mut self.filters {
@@ -240,6 +245,7 @@ impl AirMassModes {
         // The velocity and attitude Filter 1 reports, as each mode predicts them before any
         // update on them: their likelihood weighs the modes, and the consistency test's NIS
         // is of them, as a fixed filter's.
+        self.for_each(AirDataFilter::settle_covariance);
         let nav_only: [(SVector<f64, 6>, SMatrix<f64, 6, 6>); N_MODES] =
             std::array::from_fn(|j| self.filters[j].nav_prediction(nav));
         let log_likelihood = nav_only.map(|(nu, s)| gaussian_log_likelihood(&nu, &s));

@@ -18,7 +18,9 @@
 //!   `b_Aero` decays instead with `aero_bias_reverts`), `b_att` decays with its correlation
 //!   time. Covariance:
 //!   `Phi = exp(F dt)` (C.1) with F from (C.2)-(C.7), and the noise of the measured inputs
-//!   through the input matrix (C.9).
+//!   through the input matrix (C.9), in steps of whole rows that the run sets from the
+//!   models' fastest mode (the state steps every row; the 1-sigma of the rows between are
+//!   carried forward to each row).
 //! - Measurement update (4.16)-(4.27) on Filter 1's NED velocity and attitude with R its
 //!   covariance block (4.18); chi-square gate, Joseph form, error reset (4.27).
 //!
@@ -76,7 +78,7 @@
 //! to 0.67 deg and beta from 0.88 to 0.84 deg.
 #![allow(non_snake_case)]
 
-use crate::dynamics::{Inputs, ModelDynamics};
+use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS};
 use crate::input_noise::InputNoise;
 use crate::kalman::{consistent_scale, joseph_update};
 use crate::tuning::AirDataTuning;
@@ -213,6 +215,12 @@ pub struct AirDataFilter {
     /// Filter 1's attitude variance about each NED axis when `b_att` was last brought
     /// within it \[rad^2\].
     f1_att_var_at_cap: Vector3<f64>,
+    /// The covariance step in progress.
+    covariance_step: Option<CovarianceStep>,
+    /// Longest covariance step \[s\]: whole rows up to this, one at least.
+    covariance_step_s: f64,
+    /// Covariance steps taken.
+    covariance_steps: u64,
 }
 
 /// `exp(M)` by a Taylor series to fourth order (the tests' reference for [`Transition`]). For
@@ -284,11 +292,165 @@ struct Transition {
     /// The pitch-moment mean is a state (`aero_pitch_moment_mean_std_radps2 > 0`); off, its
     /// row and column of P stay zero and `apply` leaves them out.
     pitch_mean_active: bool,
-    wind_d_decay: f64,
-    att_corr_decay: f64,
-    gust_decay: f64,
-    /// Decay of the six `b_Aero` states over the step (1 unless `aero_bias_reverts`).
-    aero_decay: [f64; 6],
+    decay: Decay,
+}
+
+/// How far the Gauss-Markov states decay over a step, in the estimate and in the covariance.
+#[derive(Clone, Copy, Debug)]
+struct Decay {
+    wind_d: f64,
+    att_corr: f64,
+    gust: f64,
+    /// The six `b_Aero` states (1 unless `aero_bias_reverts`).
+    aero: [f64; 6],
+}
+
+impl Decay {
+    fn over(tuning: &AirDataTuning, dt_s: f64) -> Self {
+        Self {
+            wind_d: (-dt_s / tuning.wind_d.tau_s).exp(),
+            att_corr: (-dt_s / tuning.attitude_correlated.tau_s).exp(),
+            gust: (-dt_s / tuning.wind_gust_ne.tau_s).exp(),
+            aero: tuning.aero_bias_decay(dt_s),
+        }
+    }
+}
+
+/// A covariance step in progress (see [`AirDataFilter::settle_covariance`]): the rows and
+/// time it has covered, and what it is taken with, summed over its rows, each row's as it
+/// stood at the row's start. The step takes their mean (the Jacobian's is the first term of
+/// the Magnus series of the time-varying transition): each held at the step's first row
+/// would err in proportion to the step, not to a row (the attitude's rows turn with the
+/// aircraft, the model's parameter error changes with the perturbation).
+#[derive(Clone, Debug)]
+struct CovarianceStep {
+    /// `F_dd` with the air mass's coupling to the attitude.
+    f_dd: Dyn9,
+    /// The air mass's coupling to the air-relative velocity.
+    k_air: Matrix3<f64>,
+    c_ned_body: Matrix3<f64>,
+    /// The model's parameter error variance summed over the rows (with
+    /// `model_parameter_error_scale > 0`).
+    parameter_error_var: Option<SVector<f64, 6>>,
+    /// The model's input matrix (V and omega rows).
+    b: SMatrix<f64, 6, N_INPUTS>,
+    dt_s: f64,
+    rows: u32,
+}
+
+impl CovarianceStep {
+    /// Adds a row's.
+    fn add(&mut self, row: &Self) {
+        self.f_dd += row.f_dd;
+        self.k_air += row.k_air;
+        self.c_ned_body += row.c_ned_body;
+        if let (Some(sum), Some(var)) = (&mut self.parameter_error_var, &row.parameter_error_var) {
+            *sum += var;
+        }
+        self.b += row.b;
+        self.dt_s += row.dt_s;
+        self.rows += row.rows;
+    }
+
+    /// The mean over the rows (the time and rows kept whole); one row's is its own.
+    fn mean(&self) -> Self {
+        if self.rows == 1 {
+            return self.clone();
+        }
+        let n = f64::from(self.rows);
+        Self {
+            f_dd: self.f_dd / n,
+            k_air: self.k_air / n,
+            c_ned_body: self.c_ned_body / n,
+            parameter_error_var: self.parameter_error_var.map(|v| v / n),
+            b: self.b / n,
+            dt_s: self.dt_s,
+            rows: self.rows,
+        }
+    }
+}
+
+/// The continuous driving noise of Filter 2's error state over a covariance step: `Q`, a
+/// diagonal with two blocks where the gust coupling and Filter 1's correlated attitude error
+/// make them.
+struct DrivingNoise {
+    /// The diagonal \[unit^2 / s\].
+    diagonal: ErrorVector,
+    /// The correlated attitude error's block.
+    att_corr: Matrix3<f64>,
+    /// With the gust coupling: the `V_B` block, and `V_B`'s with the wind and the gust.
+    coupling: Option<(Matrix3<f64>, Matrix3<f64>, SMatrix<f64, 3, 2>)>,
+}
+
+impl DrivingNoise {
+    fn new(t: &AirDataTuning, step: &CovarianceStep, f1_att_cov: &Matrix3<f64>) -> Self {
+        let mut diagonal = ErrorVector::zeros();
+        let q_wind = Vector3::new(t.wind_ne.psd(), t.wind_ne.psd(), t.wind_d.psd());
+        for k in 0..3 {
+            diagonal[ix::WIND + k] = q_wind[k];
+            diagonal[ix::ATT_CORR + k] = t.attitude_correlated.psd();
+        }
+        for (k, q) in t.aero_bias_psd().into_iter().enumerate() {
+            diagonal[ix::AERO_FORCE + k] = q;
+        }
+        for k in 0..2 {
+            diagonal[ix::GUST + k] = t.wind_gust_ne.psd();
+        }
+        // The model's parameter error at this perturbation from the trim, `dA dx + dB du`
+        // (see `ModelDynamics::parameter_error_variance`), is a model error that comes with
+        // the manoeuvre: it drives b_Aero as a Gauss-Markov process of that variance and the
+        // correlation time `model_parameter_error_tau_s`, so the bias states are free to
+        // take it up while it lasts. (Reverting biases decay at their own tau, so the variance
+        // this adds to them in a lasting manoeuvre is var s^2 tau_bias / tau_parameter_error.)
+        if let Some(var) = step.parameter_error_var {
+            let gain = 2.0 * t.model_parameter_error_scale.powi(2) / t.model_parameter_error_tau_s;
+            for k in 0..6 {
+                diagonal[ix::AERO_FORCE + k] += gain * var[k];
+            }
+        }
+        let coupling = t.gust_coupling.then(|| {
+            // A change of the air mass's velocity changes the air-relative velocity by the
+            // opposite amount, not the ground velocity (the aircraft's inertia): the wind's
+            // driving noise n_w enters as dW_dot = n_w, dV_B_dot = -C_body_ned n_w, and the
+            // gust's n_g as dG_dot = n_g, dV_B_dot = -C_body_ned [n_g; 0].
+            let c_bn = step.c_ned_body.transpose();
+            (
+                gust_coupling_velocity_noise(t, &step.c_ned_body),
+                -c_bn * Matrix3::from_diagonal(&q_wind),
+                -c_bn.fixed_columns::<2>(0) * t.wind_gust_ne.psd(),
+            )
+        });
+        // The correlated share of Filter 1's attitude error: a Gauss-Markov process whose
+        // steady covariance is that share of Filter 1's attitude covariance.
+        let att_corr =
+            f1_att_cov * (2.0 * t.filter1_attitude_correlated_share / t.attitude_correlated.tau_s);
+        Self {
+            diagonal,
+            att_corr,
+            coupling,
+        }
+    }
+
+    /// `P += Q h`.
+    fn add_to(&self, p: &mut ErrorCovariance, h: f64) {
+        for k in 0..ix::N {
+            p[(k, k)] += h * self.diagonal[k];
+        }
+        let mut b = p.fixed_view_mut::<3, 3>(ix::ATT_CORR, ix::ATT_CORR);
+        b += self.att_corr * h;
+        if let Some((vv, vw, vg)) = &self.coupling {
+            let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::VEL);
+            b += vv * h;
+            let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::WIND);
+            b += vw * h;
+            let mut b = p.fixed_view_mut::<3, 3>(ix::WIND, ix::VEL);
+            b += vw.transpose() * h;
+            let mut b = p.fixed_view_mut::<3, 2>(ix::VEL, ix::GUST);
+            b += vg * h;
+            let mut b = p.fixed_view_mut::<2, 3>(ix::GUST, ix::VEL);
+            b += vg.transpose() * h;
+        }
+    }
 }
 
 /// `c_0..c_3` of the series for a column driven by a state decaying as `exp(l)` over the
@@ -320,6 +482,40 @@ fn mul_past_zeros(a: &Dyn9, b: &Dyn9) -> Dyn9 {
         out.set_column(j, &column);
     }
     out
+}
+
+/// The air mass's block of P, over `[W_N, W_E, W_D, G_N, G_E]`.
+fn air_mass_block(p: &ErrorCovariance) -> SMatrix<f64, 5, 5> {
+    const AIR_MASS_STATES: [usize; 5] =
+        [ix::WIND, ix::WIND + 1, ix::WIND + 2, ix::GUST, ix::GUST + 1];
+    SMatrix::from_fn(|i, j| p[(AIR_MASS_STATES[i], AIR_MASS_STATES[j])])
+}
+
+/// Covariance of the air mass's velocity (the pseudo-wind plus the gust) from its block
+/// [`air_mass_block`]: `J P J'` with `J = [I_3 | E]`, `E = [I_2; 0]`.
+fn air_mass_velocity_cov(p_air: &SMatrix<f64, 5, 5>) -> Matrix3<f64> {
+    let wg = p_air.fixed_view::<3, 2>(0, 3);
+    let mut cov = p_air.fixed_view::<3, 3>(0, 0).into_owned();
+    let mut ne = cov.fixed_view_mut::<3, 2>(0, 0);
+    ne += wg;
+    let mut en = cov.fixed_view_mut::<2, 3>(0, 0);
+    en += wg.transpose();
+    let mut gg = cov.fixed_view_mut::<2, 2>(0, 0);
+    gg += p_air.fixed_view::<2, 2>(3, 3);
+    cov
+}
+
+/// With the gust coupling, the driving noise of `V_B`'s own block: the air mass's noise seen
+/// from the body, `C_body_ned (Q_W + E q_G E') C_ned_body`.
+fn gust_coupling_velocity_noise(t: &AirDataTuning, c_ned_body: &Matrix3<f64>) -> Matrix3<f64> {
+    let c_bn = c_ned_body.transpose();
+    let q_w = Matrix3::from_diagonal(&Vector3::new(
+        t.wind_ne.psd(),
+        t.wind_ne.psd(),
+        t.wind_d.psd(),
+    ));
+    let c_bn_ne = c_bn.fixed_columns::<2>(0);
+    c_bn * q_w * c_ned_body + c_bn_ne * c_bn_ne.transpose() * t.wind_gust_ne.psd()
 }
 
 impl Transition {
@@ -360,12 +556,12 @@ impl Transition {
                 });
             phi_d_air.set_column(col, &column);
         }
-        let aero_decay = tuning.aero_bias_decay(dt_s);
+        let decay = Decay::over(tuning, dt_s);
         let mut phi_da = SMatrix::<f64, 9, BIAS_BLOCK>::zeros();
         if tuning.aero_bias_reverts {
             // The same series with E for K: column j of dt (c_0 + c_1 m + c_2 m^2 + c_3 m^3),
             // l = ln(decay) = -dt / tau_j.
-            for (j, decay) in aero_decay.iter().enumerate() {
+            for (j, decay) in decay.aero.iter().enumerate() {
                 let c = decay_series_coefficients(decay.ln());
                 let mut column = m.column(j) * c[1] + m2.column(j) * c[2] + m3.column(j) * c[3];
                 column[j] += c[0];
@@ -391,20 +587,17 @@ impl Transition {
             phi_dw: phi_d_air.column(0).into_owned(),
             gust_active: tuning.wind_gust_ne.std > 0.0,
             pitch_mean_active: tuning.aero_pitch_moment_mean_std_radps2 > 0.0,
-            wind_d_decay: (-dt_s / tuning.wind_d.tau_s).exp(),
-            att_corr_decay: (-dt_s / tuning.attitude_correlated.tau_s).exp(),
-            gust_decay: (-dt_s / tuning.wind_gust_ne.tau_s).exp(),
-            aero_decay,
+            decay,
         }
     }
 
     /// Scales rows (`left`) or columns of the scalar-state blocks.
     fn diagonal(&self) -> [f64; ix::N - 9] {
         let mut d = [1.0; ix::N - 9];
-        d[ix::WIND + 2 - 9] = self.wind_d_decay;
-        d[ix::ATT_CORR - 9..ix::ATT_CORR - 9 + 3].fill(self.att_corr_decay);
-        d[ix::GUST - 9..ix::GUST - 9 + 2].fill(self.gust_decay);
-        d[ix::AERO_FORCE - 9..ix::AERO_FORCE - 9 + 6].copy_from_slice(&self.aero_decay);
+        d[ix::WIND + 2 - 9] = self.decay.wind_d;
+        d[ix::ATT_CORR - 9..ix::ATT_CORR - 9 + 3].fill(self.decay.att_corr);
+        d[ix::GUST - 9..ix::GUST - 9 + 2].fill(self.decay.gust);
+        d[ix::AERO_FORCE - 9..ix::AERO_FORCE - 9 + 6].copy_from_slice(&self.decay.aero);
         d
     }
 
@@ -511,6 +704,9 @@ impl AirDataFilter {
             input_noise,
             nav_rejections_in_a_row: 0,
             tuning,
+            covariance_step: None,
+            covariance_step_s: 0.0,
+            covariance_steps: 0,
         }
     }
 
@@ -532,27 +728,55 @@ impl AirDataFilter {
         self.input_noise.set_frozen(slot, frozen);
     }
 
+    /// Steps the covariance over whole rows up to `seconds` (0, the default: every row);
+    /// see [`AirDataFilter::predict`].
+    pub fn set_covariance_step_s(&mut self, seconds: f64) {
+        self.covariance_step_s = seconds;
+    }
+
+    /// Covariance steps taken so far.
+    pub fn covariance_steps(&self) -> u64 {
+        self.covariance_steps
+    }
+
     /// Time update over `dt_s` with the measured inputs `u` (held over the step).
     ///
-    /// State: second-order Runge-Kutta (midpoint) of (3.51), (3.52) with the attitude
-    /// integrated alongside. Covariance: `P = Phi P Phi' + Q_d`, `Phi = exp(F dt)` (C.1),
-    /// input noise as per-sample white noise through `Gamma = (I + F dt / 2) G dt` (C.9),
-    /// Gauss-Markov driving noise by the trapezoid rule.
+    /// State, every row: second-order Runge-Kutta (midpoint) of (3.51), (3.52) with the
+    /// attitude integrated alongside. Covariance: in steps of whole rows, up to
+    /// [`AirDataFilter::set_covariance_step_s`] (see [`AirDataFilter::settle_covariance`]).
+    /// Navigation filters commonly step their
+    /// covariance more slowly than their state: its own dynamics are those of the model's
+    /// modes, and the series of the transition stays accurate while the fastest mode moves
+    /// little over the step. The 1-sigma of the rows within a step are carried forward from
+    /// its start (see [`AirDataFilter::estimate`]).
     pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
-        // Jacobian, and the model's parameter error, at the start of the step.
+        // This row's Jacobian and model parameter error, at its start: the covariance step
+        // takes their mean over its rows (see `CovarianceStep`).
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
         let mut f_dd = model.dynamic_jacobian(&c, &self.v_body_mps, &self.omega_radps);
         let (k_air, f_vel_att) = self.air_mass_coupling(&c);
         let mut b = f_dd.fixed_view_mut::<3, 3>(ix::VEL, ix::ATT);
         b += f_vel_att;
-        let parameter_error_var = (self.tuning.model_parameter_error_scale > 0.0).then(|| {
-            model.parameter_error_variance(
-                &self.v_body_mps,
-                &self.omega_radps,
-                u,
-                self.tuning.model_extrapolation_error_scale,
-            )
-        });
+        let row = CovarianceStep {
+            f_dd,
+            k_air,
+            c_ned_body: c,
+            parameter_error_var: (self.tuning.model_parameter_error_scale > 0.0).then(|| {
+                model.parameter_error_variance(
+                    &self.v_body_mps,
+                    &self.omega_radps,
+                    u,
+                    self.tuning.model_extrapolation_error_scale,
+                )
+            }),
+            b: model.b,
+            dt_s,
+            rows: 1,
+        };
+        match &mut self.covariance_step {
+            None => self.covariance_step = Some(row),
+            Some(step) => step.add(&row),
+        }
         // Nominal state, midpoint rule.
         (self.v_body_mps, self.omega_radps, self.quat_ned_body) = model.midpoint_step(
             (&self.v_body_mps, &self.omega_radps, &self.quat_ned_body),
@@ -564,96 +788,63 @@ impl AirDataFilter {
         // covariance (the transition's). The vertical wind has no sustained mean (no lasting
         // up- or downdraught at the scale of a test flight), and the gust reverts to the mean
         // wind.
-        let t = &self.tuning;
-        let transition = Transition::new(f_dd, &k_air, dt_s, t);
-        self.att_corr_rad *= transition.att_corr_decay;
+        let decay = Decay::over(&self.tuning, dt_s);
+        self.att_corr_rad *= decay.att_corr;
         let air_before = self.air_mass_velocity_ned_mps();
-        self.wind_ned_mps.z *= transition.wind_d_decay;
-        self.gust_ne_mps *= transition.gust_decay;
+        self.wind_ned_mps.z *= decay.wind_d;
+        self.gust_ne_mps *= decay.gust;
         // (Like the gust's, the biases' decay is applied after the step, which held them; Phi's
         // dynamic columns integrate the decay within it, a gain difference of dt / (2 tau),
         // 0.5% at 2 s.)
-        for (b, decay) in self.aero_bias.iter_mut().zip(transition.aero_decay) {
+        for (b, decay) in self.aero_bias.iter_mut().zip(decay.aero) {
             *b *= decay;
         }
-        if t.gust_coupling {
+        if self.tuning.gust_coupling {
             // The air mass's reversion moves the air-relative velocity, not the aircraft.
             self.v_body_mps -= c.transpose() * (self.air_mass_velocity_ned_mps() - air_before);
         }
-        // Covariance.
-        let mut q_cont = ErrorVector::zeros();
-        let q_wind = Vector3::new(t.wind_ne.psd(), t.wind_ne.psd(), t.wind_d.psd());
-        for k in 0..3 {
-            q_cont[ix::WIND + k] = q_wind[k];
-            q_cont[ix::ATT_CORR + k] = t.attitude_correlated.psd();
+        let step = self.covariance_step.as_ref().expect("this row's at least");
+        // Whole rows, as many as fit the longest step if the next comes after this one's
+        // interval.
+        if step.dt_s + dt_s > self.covariance_step_s + 1e-9 {
+            self.settle_covariance();
         }
-        for (k, q) in t.aero_bias_psd().into_iter().enumerate() {
-            q_cont[ix::AERO_FORCE + k] = q;
-        }
-        for k in 0..2 {
-            q_cont[ix::GUST + k] = t.wind_gust_ne.psd();
-        }
-        // The model's parameter error at this perturbation from the trim, `dA dx + dB du`
-        // (see `ModelDynamics::parameter_error_variance`), is a model error that comes with
-        // the manoeuvre: it drives b_Aero as a Gauss-Markov process of that variance and the
-        // correlation time `model_parameter_error_tau_s`, so the bias states are free to
-        // take it up while it lasts. (Reverting biases decay at their own tau, so the variance
-        // this adds to them in a lasting manoeuvre is var s^2 tau_bias / tau_parameter_error.)
-        if let Some(var) = parameter_error_var {
-            let gain = 2.0 * t.model_parameter_error_scale.powi(2) / t.model_parameter_error_tau_s;
-            for k in 0..6 {
-                q_cont[ix::AERO_FORCE + k] += gain * var[k];
-            }
-        }
+    }
+
+    /// Brings the covariance up to the state: the covariance step in progress is taken now
+    /// (nothing where none is). Every update, and every reading of the covariance that must
+    /// be of this instant, comes after it.
+    ///
+    /// `P = Phi P Phi' + Q_d`, `Phi = exp(F dt)` (C.1) over the step's rows with the mean of
+    /// their Jacobians (see [`CovarianceStep`]), input noise as per-sample white noise through
+    /// `Gamma = (I + F dt / 2) G dt` (C.9), summed over the rows, Gauss-Markov driving noise
+    /// by the trapezoid rule.
+    pub fn settle_covariance(&mut self) {
+        let Some(step) = self.covariance_step.take().map(|sum| sum.mean()) else {
+            return;
+        };
+        self.covariance_steps += 1;
+        let dt_s = step.dt_s;
+        let t = &self.tuning;
+        let transition = Transition::new(step.f_dd, &step.k_air, dt_s, t);
+        let noise = DrivingNoise::new(t, &step, &self.f1_att_cov);
         // Trapezoid rule for the driving noise, Q_d = (Phi Q Phi' + Q) dt / 2, folded into
         // one transition: P = Phi (P + Q dt / 2) Phi' + Q dt / 2.
-        let coupling = t.gust_coupling.then(|| {
-            // A change of the air mass's velocity changes the air-relative velocity by the
-            // opposite amount, not the ground velocity (the aircraft's inertia): the wind's
-            // driving noise n_w enters as dW_dot = n_w, dV_B_dot = -C_body_ned n_w, and the
-            // gust's n_g as dG_dot = n_g, dV_B_dot = -C_body_ned [n_g; 0].
-            let c_bn = c.transpose();
-            let q_w = Matrix3::from_diagonal(&q_wind);
-            let q_g = t.wind_gust_ne.psd();
-            let c_bn_ne = c_bn.fixed_columns::<2>(0);
-            (
-                c_bn * q_w * c + c_bn_ne * c_bn_ne.transpose() * q_g,
-                -c_bn * q_w,
-                -c_bn_ne * q_g,
-            )
-        });
-        // The correlated share of Filter 1's attitude error: a Gauss-Markov process whose
-        // steady covariance is that share of Filter 1's attitude covariance.
-        let q_att_corr = self.f1_att_cov
-            * (2.0 * t.filter1_attitude_correlated_share / t.attitude_correlated.tau_s);
-        let add_half_q = |p: &mut ErrorCovariance| {
-            for k in 0..ix::N {
-                p[(k, k)] += 0.5 * dt_s * q_cont[k];
-            }
-            let mut b = p.fixed_view_mut::<3, 3>(ix::ATT_CORR, ix::ATT_CORR);
-            b += q_att_corr * (0.5 * dt_s);
-            if let Some((vv, vw, vg)) = &coupling {
-                let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::VEL);
-                b += vv * (0.5 * dt_s);
-                let mut b = p.fixed_view_mut::<3, 3>(ix::VEL, ix::WIND);
-                b += vw * (0.5 * dt_s);
-                let mut b = p.fixed_view_mut::<3, 3>(ix::WIND, ix::VEL);
-                b += vw.transpose() * (0.5 * dt_s);
-                let mut b = p.fixed_view_mut::<3, 2>(ix::VEL, ix::GUST);
-                b += vg * (0.5 * dt_s);
-                let mut b = p.fixed_view_mut::<2, 3>(ix::GUST, ix::VEL);
-                b += vg.transpose() * (0.5 * dt_s);
-            }
-        };
+        let add_half_q = |p: &mut ErrorCovariance| noise.add_to(p, 0.5 * dt_s);
         add_half_q(&mut self.p);
         transition.apply(&mut self.p);
         add_half_q(&mut self.p);
-        // The measured inputs' noise, per sample, through Gamma = (I + F dt / 2) G dt (C.9);
-        // G has rows in the dynamic block only.
+        // The measured inputs' noise, per sample, through Gamma = (I + F dt / 2) G dt (C.9)
+        // of one row; G has rows in the dynamic block only. Over rows of the mean interval
+        // `h`, the noise of row k is carried on through the rows after it: to first order in
+        // `F` the step's sum is `rows Gamma_mid Q Gamma_mid'` with `Gamma_mid = (I + F dt / 2)
+        // G h`, the propagation to the step's middle (one row: `Gamma` itself).
+        let rows = f64::from(step.rows);
+        let row_dt_s = dt_s / rows;
         let gamma = (Dyn9::identity() + transition.f_dd * (0.5 * dt_s)).fixed_columns::<6>(0)
-            * model.b
-            * dt_s;
-        let input_noise = gamma * self.input_noise.covariance() * gamma.transpose();
+            * step.b
+            * row_dt_s;
+        let input_noise = gamma * self.input_noise.covariance() * gamma.transpose() * rows;
         let mut dd = self.p.fixed_view_mut::<9, 9>(0, 0);
         dd += input_noise;
         crate::kalman::symmetrize(&mut self.p);
@@ -742,6 +933,7 @@ impl AirDataFilter {
     /// innovation is as likely as its degrees of freedom say, `nu' (l H P H' + R)^-1 nu = 6`,
     /// and the update is applied ([`Innovation::inflated`] says so).
     pub fn update_nav(&mut self, nav: &NavMeasurement) -> Innovation {
+        self.settle_covariance();
         let (nu, H, R) = self.nav_innovation(nav);
         self.f1_att_cov = nav.cov.fixed_view::<3, 3>(3, 3).into_owned();
         let share = self.tuning.filter1_attitude_correlated_share;
@@ -812,6 +1004,10 @@ impl AirDataFilter {
     /// on them: the innovation `nu` and its covariance `S = H P H' + R` (their likelihood
     /// under this filter's tuning, for [`crate::AirMassModes`]).
     pub fn nav_prediction(&self, nav: &NavMeasurement) -> (SVector<f64, 6>, SMatrix<f64, 6, 6>) {
+        debug_assert!(
+            self.covariance_step.is_none(),
+            "the covariance is settled before a prediction of Filter 1's solution"
+        );
         let (nu, H, R) = self.nav_innovation(nav);
         (nu, H * self.p * H.transpose() + R)
     }
@@ -864,6 +1060,7 @@ impl AirDataFilter {
         nav: &NavMeasurement,
         u: &Inputs,
     ) -> Innovation {
+        self.settle_covariance();
         let (nu, H, R) = self.force_innovation(model, nav, u);
         self.apply_update(&nu, &H, &R, self.tuning.gate_chi2_force, false)
     }
@@ -944,20 +1141,61 @@ impl AirDataFilter {
         self.wind_ned_mps + Vector3::new(self.gust_ne_mps.x, self.gust_ne_mps.y, 0.0)
     }
 
-    /// Covariance of the air mass's velocity: `J P J'` with `J = [I_3 | E]` over the wind and
-    /// gust states.
-    fn air_mass_velocity_cov(&self) -> Matrix3<f64> {
-        let ww = self.p.fixed_view::<3, 3>(ix::WIND, ix::WIND);
-        let wg = self.p.fixed_view::<3, 2>(ix::WIND, ix::GUST);
-        let gg = self.p.fixed_view::<2, 2>(ix::GUST, ix::GUST);
-        let mut cov = ww.into_owned();
-        let mut ne = cov.fixed_view_mut::<3, 2>(0, 0);
-        ne += wg;
-        let mut en = cov.fixed_view_mut::<2, 3>(0, 0);
-        en += wg.transpose();
-        let mut gg_block = cov.fixed_view_mut::<2, 2>(0, 0);
-        gg_block += gg;
-        cov
+    /// The covariances the air data are made of, `V_B`'s and the air mass's, carried from the
+    /// last covariance step to this row by the covariance's differential equation to first
+    /// order, `P(tau) = P + tau (F P + P F' + Q)` over the blocks they need, with the step's
+    /// `F`, and the per-row input noise of the rows since (see
+    /// [`AirDataFilter::settle_covariance`]). Without it the 1-sigma of the rows between two
+    /// steps would be the last step's, short of the growth since.
+    fn carried_forward(&self, step: &CovarianceStep) -> (Matrix3<f64>, Matrix3<f64>) {
+        let tau = step.dt_s;
+        let p = &self.p;
+        let t = &self.tuning;
+        // F's V_B rows: F_dd's, the air mass's coupling K over [W_D, G_N, G_E], and the
+        // force biases' identity.
+        let p_v = p.fixed_columns::<3>(ix::VEL);
+        let mut p_air_v = Matrix3::zeros();
+        for (r, k) in [ix::WIND + 2, ix::GUST, ix::GUST + 1]
+            .into_iter()
+            .enumerate()
+        {
+            p_air_v.set_row(r, &p_v.row(k));
+        }
+        let f_p = step.f_dd.fixed_rows::<3>(ix::VEL) * p_v.fixed_rows::<9>(0)
+            + step.k_air * p_air_v
+            + p_v.fixed_rows::<3>(ix::AERO_FORCE);
+        let mut p_vv = p_v.fixed_rows::<3>(ix::VEL) + (f_p + f_p.transpose()) * tau;
+        if t.gust_coupling {
+            p_vv += gust_coupling_velocity_noise(t, &step.c_ned_body) * tau;
+        }
+        // The input noise of the rows since, each `(B dt) Q (B dt)'` to first order.
+        let rows = f64::from(step.rows);
+        let b_v = step.b.fixed_rows::<3>(0) * (tau / rows);
+        p_vv += b_v * self.input_noise.covariance() * b_v.transpose() * rows;
+        // The air mass's states revert on their own (F = -diag(lambda), no other state drives
+        // them): their block grows as P_ij + tau (Q_ij - (lambda_i + lambda_j) P_ij).
+        let rate = [
+            0.0,
+            0.0,
+            1.0 / t.wind_d.tau_s,
+            1.0 / t.wind_gust_ne.tau_s,
+            1.0 / t.wind_gust_ne.tau_s,
+        ];
+        let q = [
+            t.wind_ne.psd(),
+            t.wind_ne.psd(),
+            t.wind_d.psd(),
+            t.wind_gust_ne.psd(),
+            t.wind_gust_ne.psd(),
+        ];
+        let mut p_air = air_mass_block(p);
+        for i in 0..5 {
+            for j in 0..5 {
+                p_air[(i, j)] *= 1.0 - tau * (rate[i] + rate[j]);
+            }
+            p_air[(i, i)] += tau * q[i];
+        }
+        (p_vv, air_mass_velocity_cov(&p_air))
     }
 
     /// Error covariance P (24x24, layout [`idx2`]).
@@ -981,6 +1219,7 @@ impl AirDataFilter {
         self.gust_ne_mps = donor.gust_ne_mps;
         self.pitch_moment_mean_radps2 = donor.pitch_moment_mean_radps2;
         self.p = donor.p;
+        self.covariance_step.clone_from(&donor.covariance_step);
         self.nav_rejections_in_a_row = 0;
         let mut fold = ErrorCovariance::identity();
         let mut left_out = [false; ix::N];
@@ -1019,18 +1258,27 @@ impl AirDataFilter {
             && self.v_body_mps.iter().all(|v| v.is_finite())
     }
 
-    /// V, alpha, beta and wind with their 1-sigma.
+    /// V, alpha, beta and wind with their 1-sigma. Within a covariance step, the covariances
+    /// they come from are carried forward from its start to this row to first order
+    /// (`P + tau (F P + P F' + Q)` over their blocks).
     pub fn estimate(&self) -> AirDataEstimate {
         self.air_state().estimate()
     }
 
     /// The states the air data solution is made of, with their covariances.
     pub(crate) fn air_state(&self) -> AirState {
+        let (p_vv, air_mass_cov) = match &self.covariance_step {
+            None => (
+                self.p.fixed_view::<3, 3>(ix::VEL, ix::VEL).into_owned(),
+                air_mass_velocity_cov(&air_mass_block(&self.p)),
+            ),
+            Some(sum) => self.carried_forward(&sum.mean()),
+        };
         AirState {
             v_body_mps: self.v_body_mps,
-            p_vv: self.p.fixed_view::<3, 3>(ix::VEL, ix::VEL).into_owned(),
+            p_vv,
             air_mass_ned_mps: self.air_mass_velocity_ned_mps(),
-            air_mass_cov: self.air_mass_velocity_cov(),
+            air_mass_cov,
             omega_body_radps: self.omega_radps,
             quat_ned_body: self.quat_ned_body,
             aero_bias: self.aero_bias_total(),
@@ -1190,6 +1438,126 @@ mod tests {
             .copy_from(&(a.gust_ne_mps - b.gust_ne_mps));
         e[ix::PITCH_MEAN] = a.pitch_moment_mean_radps2 - b.pitch_moment_mean_radps2;
         e
+    }
+
+    /// [`filter`] without input noise: the per-sample noise of the measured inputs depends
+    /// on the row rate by design, so without it every stepping solves the same equation.
+    fn filter_without_input_noise(model: &ModelDynamics) -> AirDataFilter {
+        let mut f = filter(model);
+        let mut quiet = f.tuning.clone();
+        quiet.surface_noise_std_rad = 0.0;
+        quiet.rpm_noise_std = 0.0;
+        f.input_noise = InputNoise::new(&quiet);
+        f
+    }
+
+    /// `rows` time updates of `dt`, the covariance stepped over up to `step_s`.
+    fn stepped(
+        base: &AirDataFilter,
+        m: &ModelDynamics,
+        step_s: f64,
+        dt: f64,
+        rows: usize,
+    ) -> AirDataFilter {
+        let mut f = base.clone();
+        f.set_covariance_step_s(step_s);
+        for _ in 0..rows {
+            f.predict(m, &m.u_trim, dt);
+        }
+        f
+    }
+
+    /// Largest relative difference of the dynamic states' variances.
+    fn dynamic_variance_error(f: &AirDataFilter, reference: &AirDataFilter) -> f64 {
+        (0..9)
+            .map(|k| ((f.p[(k, k)] - reference.p[(k, k)]) / reference.p[(k, k)]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Over an update interval (0.4 s) away from trim (banked, rolling and yawing), steps of
+    /// three 20 ms rows follow the covariance's equation `P_dot = F P + P F' + Q`, solved
+    /// here by steps of 2 ms (a hundredth of the rows' discretisation error), as closely as
+    /// steps of one row: within 0.25% on every dynamic state's variance. (With the Jacobian
+    /// and the model's parameter error held at the step's first row instead of their mean
+    /// over its rows, the attitude's variance was three times as far off.)
+    #[test]
+    fn covariance_steps_of_several_rows_follow_the_covariance_equation() {
+        let m = model();
+        let base = filter_without_input_noise(&m);
+        let dt = 0.02;
+        let mut fine = stepped(&base, &m, 0.0, dt / 10.0, 200);
+        let mut per_row = stepped(&base, &m, 0.0, dt, 20);
+        let mut three = stepped(&base, &m, 3.0 * dt, dt, 20);
+        for f in [&mut fine, &mut per_row, &mut three] {
+            f.settle_covariance();
+        }
+        // Six steps of three rows and one of the two left.
+        assert_eq!(three.covariance_steps(), 7);
+        let (e1, e3) = (
+            dynamic_variance_error(&per_row, &fine),
+            dynamic_variance_error(&three, &fine),
+        );
+        eprintln!("largest relative variance error: per row {e1:.2e}, three rows {e3:.2e}");
+        assert!(e3 <= 1.5 * e1, "three-row steps: {e3:.2e} against {e1:.2e}");
+    }
+
+    /// Within a covariance step, the 1-sigma of V, alpha, beta and the wind are carried from
+    /// its start to the row, to first order: against a filter stepping every row they err by
+    /// a fraction of what the step's start would (a quarter at most, from the large initial
+    /// covariance, which grows fastest), and the error is of second order, four times as
+    /// large two rows in as one (a wrong first-order term would leave it growing as the row).
+    #[test]
+    fn the_sigma_within_a_covariance_step_is_carried_to_the_row() {
+        let m = model();
+        let base = filter(&m);
+        let dt = 0.02;
+        let sigmas = |e: &AirDataEstimate| {
+            [
+                e.airspeed_sigma_mps,
+                e.alpha_sigma_rad,
+                e.beta_sigma_rad,
+                e.wind_sigma_mps[0],
+                e.wind_sigma_mps[2],
+            ]
+        };
+        let errors = |rows_in: usize| {
+            let per_row = sigmas(&stepped(&base, &m, 0.0, dt, 3 + rows_in).estimate());
+            let mut within = stepped(&base, &m, 3.0 * dt, dt, 3 + rows_in);
+            assert!(
+                within.covariance_step.is_some(),
+                "{rows_in} rows into a step"
+            );
+            let carried = sigmas(&within.estimate());
+            within.covariance_step = None;
+            let held = sigmas(&within.estimate());
+            std::array::from_fn::<_, 5, _>(|k| {
+                (
+                    (carried[k] / per_row[k] - 1.0).abs(),
+                    (held[k] / per_row[k] - 1.0).abs(),
+                )
+            })
+        };
+        let (one, two) = (errors(1), errors(2));
+        for (k, name) in ["V", "alpha", "beta", "wind N", "wind D"]
+            .iter()
+            .enumerate()
+        {
+            eprintln!(
+                "{name}: carried {:.2e} / {:.2e}, held {:.2e} / {:.2e} (one / two rows in)",
+                one[k].0, two[k].0, one[k].1, two[k].1
+            );
+            for (rows_in, (carried, held)) in [(1, one[k]), (2, two[k])] {
+                assert!(
+                    carried < 0.25 * held,
+                    "{name}, {rows_in} rows in: {carried:.2e} against {held:.2e}"
+                );
+            }
+            let order = two[k].0 / one[k].0;
+            assert!(
+                (3.0..6.0).contains(&order),
+                "{name}: the error grows {order:.2}x from one row to two"
+            );
+        }
     }
 
     fn nav_with_attitude_sigma(sigma_rad: [f64; 3]) -> NavMeasurement {

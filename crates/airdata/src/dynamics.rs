@@ -387,6 +387,17 @@ impl ModelDynamics {
         a
     }
 
+    /// The largest eigenvalue magnitude of [`ModelDynamics::a6`] \[rad/s\]: the rate of the
+    /// model's fastest mode (the roll subsidence, or the short period), which sets how long
+    /// a step the filter's covariance can take.
+    pub fn fastest_mode_radps(&self) -> f64 {
+        self.a6()
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max)
+    }
+
     /// `[V_B_dot; omega_dot]` of (3.51), (3.52) without the `b_Aero` states (the filter adds
     /// them): body velocity \[m/s\], body rates \[rad/s\], attitude \[rad\], packed inputs.
     pub fn derivative(

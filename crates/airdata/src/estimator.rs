@@ -60,7 +60,20 @@ pub struct EstimatorConfig {
     pub architecture: Architecture,
     /// The windowed chi-square test of the innovations behind the `consistent` flag.
     pub consistency: crate::ConsistencyConfig,
+    /// Longest covariance step of the cascade's Filter 2 \[s\] (whole rows, one at
+    /// least; 0 steps every row). `None`, the default, takes it from the models:
+    /// [`COVARIANCE_STEP_MODE_FRACTION`] over the fastest mode of any of them.
+    pub covariance_step_s: Option<f64>,
 }
+
+/// The default covariance step as a fraction of the time constant of the models' fastest
+/// mode: `|lambda|max T <= 1/2`. The transition's fourth-order series then omits at most
+/// (1/2)^5 / 120 = 2.6e-4 of the identity, and with the Jacobian and the model's parameter
+/// error averaged over the step's rows, the step follows the covariance's equation as closely
+/// as a step of one 20 ms row does (the filter's tests). The test
+/// `the_default_covariance_step_keeps_the_sigma_at_the_updates` measures the 1-sigma it
+/// leaves at the updates against stepping every row.
+pub const COVARIANCE_STEP_MODE_FRACTION: f64 = 0.5;
 
 /// One output sample of the estimator (estimate-v1 row plus health).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,6 +144,13 @@ pub struct RunSummary {
     /// Where the air is estimated: per mode ([`crate::AIR_MASS_MODES`] order), the sum
     /// over the rows of its probability, and the rows it was the most likely in.
     pub air_mass: Option<AirMassSummary>,
+    /// The largest eigenvalue magnitude of any model's `[V_B; omega]` dynamics \[rad/s\].
+    pub fastest_mode_radps: f64,
+    /// Longest covariance step of Filter 2 in use \[s\] (see
+    /// [`EstimatorConfig::covariance_step_s`]; capped at the update period).
+    pub covariance_step_limit_s: f64,
+    /// Covariance steps Filter 2 took (in its calm mode, where the air is estimated).
+    pub covariance_steps: u64,
 }
 
 /// What the estimator concluded about the air over a run.
@@ -476,7 +496,16 @@ impl<'s, T> Estimator<'s, T> {
                 schedule,
                 cfg: cfg.clone(),
                 scheduler: schedule.cursor(),
-                summary: RunSummary::default(),
+                summary: RunSummary {
+                    fastest_mode_radps: schedule.fastest_mode_radps(),
+                    covariance_step_limit_s: cfg
+                        .covariance_step_s
+                        .unwrap_or_else(|| {
+                            COVARIANCE_STEP_MODE_FRACTION / schedule.fastest_mode_radps()
+                        })
+                        .min(cfg.air_mass.run_tuning().update_period_s),
+                    ..RunSummary::default()
+                },
                 uses_thrust: schedule.input_columns().0[3].as_deref() == Some("thrust_n"),
                 propulsion_noise_std: schedule
                     .models()
@@ -733,6 +762,7 @@ fn step_cascade(
         let model = run.scheduler.model_at(v.norm(), 0.0);
         let mut f2 = AirMassModes::new(&run.cfg.air_mass, &model, &nav, &ins.omega_body_radps(), t);
         f2.for_each(|f| {
+            f.set_covariance_step_s(run.summary.covariance_step_limit_s);
             if run.uses_thrust {
                 f.use_thrust_input();
             }
@@ -774,6 +804,7 @@ fn step_cascade(
     if !f2.restart_broken_modes() {
         return Err(AirDataError::CovarianceNotPositiveDefinite { time_s: t });
     }
+    run.summary.covariance_steps = f2.covariance_steps();
     Ok(Some((f2.estimate(), update)))
 }
 

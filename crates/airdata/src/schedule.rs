@@ -173,6 +173,15 @@ impl ModelSchedule {
             .lerp(&models[j + 1].input_delay_s, t)
     }
 
+    /// The largest eigenvalue magnitude of any model's `[V_B; omega]` dynamics \[rad/s\]
+    /// ([`ModelDynamics::fastest_mode_radps`]).
+    pub fn fastest_mode_radps(&self) -> f64 {
+        self.models
+            .iter()
+            .map(ModelDynamics::fastest_mode_radps)
+            .fold(0.0, f64::max)
+    }
+
     /// The longest delay of any input of any model \[s\].
     pub fn max_input_delay_s(&self) -> f64 {
         self.models

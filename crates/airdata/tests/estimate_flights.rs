@@ -813,3 +813,91 @@ fn check_jsbsim_cessna(v45: &LinearModel, v60: &LinearModel, label: &str) {
         assert_inside_3sigma(name, &s, 0.99);
     }
 }
+
+/// The 1-sigma of V, alpha and beta after each update, by row.
+fn sigma_after_updates(
+    log: &FlightLog,
+    schedule: &ModelSchedule,
+    cfg: &EstimatorConfig,
+) -> (RunSummary, Vec<(usize, [f64; 3])>) {
+    let mut sigma = Vec::new();
+    let summary = run_estimator(log, schedule, cfg, |row| {
+        if row.update.is_some() {
+            let a = &row.air;
+            sigma.push((
+                row.row,
+                [a.airspeed_sigma_mps, a.alpha_sigma_rad, a.beta_sigma_rad],
+            ));
+        }
+        Ok(())
+    })
+    .expect("the estimator runs");
+    (summary, sigma)
+}
+
+/// The default covariance step, several rows from the models' fastest mode, leaves the
+/// 1-sigma of V, alpha and beta at the updates, where the gains are made, within 1% of
+/// stepping every row at 95% of the updates: on the bundled Ultra Stick holdout (fastest
+/// mode 7.9 rad/s, steps of three 20 ms rows) and on the JSBSim Cessna's 50 m/s holdout with
+/// its 45 m/s model (5.8 rad/s, four rows). The air is fixed (calm) so that one filter's
+/// covariance is compared: with the air estimated, the modes' probabilities take a slightly
+/// different path, and the mixture's 1-sigma, which adds the modes' spread, moves by up to
+/// 6% over 10 s of the Cessna's flight.
+#[test]
+fn the_default_covariance_step_keeps_the_sigma_at_the_updates() {
+    for (name, log, model, rows_per_step) in [
+        (
+            "us120_v19_holdout",
+            bundled("us120_v19_holdout.parquet"),
+            us120_model(),
+            3,
+        ),
+        (
+            "c172p_v50_holdout",
+            read(&jsbsim_flight("c172p_v50_holdout")),
+            jsbsim_c172_model(),
+            4,
+        ),
+    ] {
+        let schedule = schedule(model);
+        let fixed = EstimatorConfig {
+            air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::None)),
+            ..EstimatorConfig::default()
+        };
+        let every_row = EstimatorConfig {
+            covariance_step_s: Some(0.0),
+            ..fixed.clone()
+        };
+        let (per_row_summary, per_row) = sigma_after_updates(&log, &schedule, &every_row);
+        let (summary, stepped) = sigma_after_updates(&log, &schedule, &fixed);
+        let step_s = summary.covariance_step_limit_s;
+        assert_eq!(
+            (step_s / log.median_dt_s()).floor() as usize,
+            rows_per_step,
+            "{name}: up to {step_s:.4} s (fastest mode {:.2} rad/s)",
+            summary.fastest_mode_radps
+        );
+        assert!(per_row_summary.covariance_steps > summary.covariance_steps);
+        assert_eq!(
+            per_row.iter().map(|r| r.0).collect::<Vec<_>>(),
+            stepped.iter().map(|r| r.0).collect::<Vec<_>>(),
+            "{name}: the same updates"
+        );
+        for (k, quantity) in ["V", "alpha", "beta"].iter().enumerate() {
+            let mut error: Vec<f64> = per_row
+                .iter()
+                .zip(&stepped)
+                .map(|(a, b)| (b.1[k] / a.1[k] - 1.0).abs())
+                .collect();
+            error.sort_by(f64::total_cmp);
+            let (median, p95) = (error[error.len() / 2], error[error.len() * 19 / 20]);
+            eprintln!(
+                "{name} {quantity}: 1-sigma at {} updates within {:.2}% (median), {:.2}% (95%)",
+                error.len(),
+                100.0 * median,
+                100.0 * p95
+            );
+            assert!(p95 < 0.01, "{name} {quantity}: {median:.4} / {p95:.4}");
+        }
+    }
+}
