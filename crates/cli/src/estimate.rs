@@ -55,6 +55,11 @@ pub struct Args {
     settle_s: f64,
     #[arg(long = "sensor-positions", help = crate::sensors::HELP)]
     sensor_positions: Option<PathBuf>,
+    /// Longest covariance step of the air data filter, in seconds (whole rows, one at
+    /// least; 0 steps every row), or `auto` (the default): half the time constant of the
+    /// models' fastest mode.
+    #[arg(long = "covariance-step", default_value = "auto")]
+    covariance_step: String,
 }
 
 /// Refuses a model of another aircraft than the flight's (when the flight's sidecar names it).
@@ -270,6 +275,11 @@ pub fn stats_json(
             "inconsistent_rows": summary.inconsistent_rows,
         },
         "air_mass": air_mass_json(summary),
+        "covariance_step": {
+            "limit_s": summary.covariance_step_limit_s,
+            "steps": summary.covariance_steps,
+            "fastest_mode_radps": summary.fastest_mode_radps,
+        },
     });
     if let Some((s, reference)) = stats {
         v["reference"] = json!(reference);
@@ -534,9 +544,24 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             1e3 * max_delay_s
         );
     }
+    let covariance_step_s = match args.covariance_step.as_str() {
+        "auto" => None,
+        text => Some(
+            text.parse::<f64>()
+                .ok()
+                .filter(|s| s.is_finite() && *s >= 0.0)
+                .ok_or_else(|| {
+                    bad_input(anyhow!(
+                        "--covariance-step `{text}`: expected auto or a non-negative number of \
+                         seconds"
+                    ))
+                })?,
+        ),
+    };
     let cfg = EstimatorConfig {
         air_mass,
         architecture,
+        covariance_step_s,
         ..EstimatorConfig::default()
     };
     let bands = args
@@ -603,6 +628,18 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     finish(args, &summary, stats.as_ref(), envelope)
 }
 
+/// What set the longest covariance step, for the closing lines.
+fn covariance_step_said(args: &Args, summary: &RunSummary) -> String {
+    let limit_ms = 1e3 * summary.covariance_step_limit_s;
+    if args.covariance_step == "auto" {
+        format!(
+            "up to {limit_ms:.0} ms, half the fastest mode's time constant; --covariance-step S overrides"
+        )
+    } else {
+        format!("up to {limit_ms:.0} ms, as --covariance-step gave")
+    }
+}
+
 /// Prints the `--json` statistics (with the model's airspeed envelope, `null` when unknown)
 /// and the closing line.
 fn finish(
@@ -623,6 +660,14 @@ fn finish(
             })
             .collect();
         eprintln!("air: most likely {}", said.join(", "));
+    }
+    if summary.covariance_steps > 0 {
+        eprintln!(
+            "air data filter: covariance stepped every {:.1} rows on average ({}; the models' fastest mode {:.1} rad/s)",
+            summary.rows as f64 / summary.covariance_steps as f64,
+            covariance_step_said(args, summary),
+            summary.fastest_mode_radps
+        );
     }
     if summary.gps_position_only_fixes > 0 {
         eprintln!(

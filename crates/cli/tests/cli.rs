@@ -428,6 +428,18 @@ fn estimate_writes_estimate_v1_rows_and_json_statistics() {
     // The same limit as the library test of this flight (issue 4: 0.5 m/s).
     assert!(rms_v > 0.0 && rms_v < 0.5, "RMS V {rms_v}");
     assert!(json["transient"]["settle_s"].as_f64() == Some(30.0));
+    // The covariance step by default: half the time constant of the model's fastest mode,
+    // whole 20 ms rows.
+    let step = &json["covariance_step"];
+    let fastest = step["fastest_mode_radps"].as_f64().expect("fastest mode");
+    let limit = step["limit_s"].as_f64().expect("limit");
+    assert!((limit - 0.5 / fastest).abs() < 1e-12, "{step}");
+    let steps = step["steps"].as_f64().expect("steps");
+    let rows_per_step = rows.len() as f64 / steps;
+    assert!(
+        rows_per_step > 1.0 && rows_per_step <= (limit / 0.02).floor(),
+        "{rows_per_step} rows per step, up to {limit} s"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -454,6 +466,15 @@ fn estimate_refuses_bad_input_with_exit_2_and_no_output() {
     assert!(stderr(&out).contains("--architecture"), "{}", stderr(&out));
     let out = run(&["--turbulence", "severe"], &flight, &model);
     assert_eq!(out.status.code(), Some(2));
+    for step in ["--covariance-step=-0.1", "--covariance-step=fast"] {
+        let out = run(&[step], &flight, &model);
+        assert_eq!(out.status.code(), Some(2), "{step}");
+        assert!(
+            stderr(&out).contains("--covariance-step"),
+            "{}",
+            stderr(&out)
+        );
+    }
     // A flight without the rpm column the model's input needs.
     let no_rpm = bundled_without(&dir, &["rpm"], "no_rpm.parquet");
     let out = run(&[], &no_rpm, &model);
