@@ -217,16 +217,16 @@ pub struct AirDataFilter {
     f1_att_var_at_cap: Vector3<f64>,
     /// The covariance step in progress.
     covariance_step: Option<CovarianceStep>,
-    /// Longest covariance step \[s\]: whole rows up to this, one at least.
+    /// Longest covariance step \[s\]: whole rows, as many as fit, one at least.
     covariance_step_s: f64,
     /// Covariance steps taken.
     covariance_steps: u64,
 }
 
 /// `exp(M)` by a Taylor series to fourth order (the tests' reference for [`Transition`]). For
-/// the filter's `F dt` (largest eigenvalue magnitude of order `|L_p| dt` = 8 x 0.02 = 0.16) the
-/// first omitted term is below 0.16^5 / 120 = 9e-7 of the identity: far under the covariance's
-/// own accuracy.
+/// the tests' one-row `F dt` (largest eigenvalue magnitude of order `|L_p| dt` = 8 x 0.02 =
+/// 0.16) the first omitted term is of order 0.16^5 / 120 = 9e-7 of the identity: far under
+/// the covariance's own accuracy.
 #[cfg(test)]
 fn expm_taylor4(m: &ErrorCovariance) -> ErrorCovariance {
     let m2 = m * m;
@@ -267,8 +267,9 @@ const M_B_SLOT: usize = ix::AERO_MOMENT + 1 - ix::AERO_FORCE;
 ///    \Phi_{att} = e^{-\Delta t/\tau} I,\quad \Phi_{aero} = I,\quad
 ///    \Phi_{gust} = e^{-\Delta t/\tau_G} I,\quad \Phi_{mean} = 1 $$
 ///
-/// with both series to fourth order (the first omitted term is below (|F_dd| dt)^5 / 120 =
-/// 9e-7 for |L_p| dt = 0.16), and `Phi P Phi'` costs a 9x24 and a 9x9 product instead of
+/// with both series to fourth order (the first omitted term is of order (|lambda| dt)^5 / 120
+/// for the fastest mode: 9e-7 over one 20 ms row at |L_p| = 8, 2.6e-4 at the longest default
+/// step, |lambda| dt = 1/2), and `Phi P Phi'` costs a 9x24 and a 9x9 product instead of
 /// two 24x24x24 ones (see [`Transition::apply`]). With reverting aero biases
 /// (`aero_bias_reverts`), `Phi_aero = diag(e^{-dt / tau_k})` and `Phi_{d,aero}` is the series
 /// below with `E` for `K` and `Lambda = diag(1 / tau_k)`. The pitch moment's mean is held and
@@ -317,11 +318,12 @@ impl Decay {
 }
 
 /// A covariance step in progress (see [`AirDataFilter::settle_covariance`]): the rows and
-/// time it has covered, and what it is taken with, summed over its rows, each row's as it
-/// stood at the row's start. The step takes their mean (the Jacobian's is the first term of
-/// the Magnus series of the time-varying transition): each held at the step's first row
-/// would err in proportion to the step, not to a row (the attitude's rows turn with the
-/// aircraft, the model's parameter error changes with the perturbation).
+/// time it has covered, and what it is taken with, each row's as it stood at the row's
+/// start, summed with the row's interval as its weight. The step takes their time mean (the
+/// Jacobian's is the first term of the Magnus series of the time-varying transition, `exp of
+/// the integral of F`): each held at the step's first row would err in proportion to the
+/// step, not to a row (the attitude's rows turn with the aircraft, the model's parameter
+/// error changes with the perturbation).
 #[derive(Clone, Debug)]
 struct CovarianceStep {
     /// `F_dd` with the air mass's coupling to the attitude.
@@ -329,43 +331,58 @@ struct CovarianceStep {
     /// The air mass's coupling to the air-relative velocity.
     k_air: Matrix3<f64>,
     c_ned_body: Matrix3<f64>,
-    /// The model's parameter error variance summed over the rows (with
-    /// `model_parameter_error_scale > 0`).
+    /// The model's parameter error variance (with `model_parameter_error_scale > 0`).
     parameter_error_var: Option<SVector<f64, 6>>,
     /// The model's input matrix (V and omega rows).
     b: SMatrix<f64, 6, N_INPUTS>,
+    /// The measured inputs' covariance at the first row (per sample).
+    input_cov: SMatrix<f64, N_INPUTS, N_INPUTS>,
+    /// The per-sample input noise of `[V_B; omega]` summed over the rows,
+    /// `sum_k (b dt_k) Q_k (b dt_k)'` (each row with its own input covariance).
+    input_noise_sum: SMatrix<f64, 6, 6>,
+    /// Sum of the rows' weights, their intervals over the first's.
+    weight: f64,
+    /// The first row's interval \[s\].
+    first_dt_s: f64,
     dt_s: f64,
     rows: u32,
 }
 
 impl CovarianceStep {
-    /// Adds a row's.
+    /// Adds a row's, weighted by its interval over the first row's.
     fn add(&mut self, row: &Self) {
-        self.f_dd += row.f_dd;
-        self.k_air += row.k_air;
-        self.c_ned_body += row.c_ned_body;
-        if let (Some(sum), Some(var)) = (&mut self.parameter_error_var, &row.parameter_error_var) {
-            *sum += var;
+        let w = row.dt_s / self.first_dt_s;
+        self.f_dd += row.f_dd * w;
+        self.k_air += row.k_air * w;
+        self.c_ned_body += row.c_ned_body * w;
+        match (&mut self.parameter_error_var, &row.parameter_error_var) {
+            (Some(sum), Some(var)) => *sum += var * w,
+            // (A mode restarted mid-step from one without the parameter error.)
+            (None, Some(var)) => self.parameter_error_var = Some(var * w),
+            _ => {}
         }
-        self.b += row.b;
+        self.b += row.b * w;
+        self.input_noise_sum += row.input_noise_sum;
+        self.weight += w;
         self.dt_s += row.dt_s;
         self.rows += row.rows;
     }
 
-    /// The mean over the rows (the time and rows kept whole); one row's is its own.
+    /// The time mean over the rows (the sums of time, rows and input noise kept whole);
+    /// one row's is its own.
     fn mean(&self) -> Self {
         if self.rows == 1 {
             return self.clone();
         }
-        let n = f64::from(self.rows);
+        let n = self.weight;
         Self {
             f_dd: self.f_dd / n,
             k_air: self.k_air / n,
             c_ned_body: self.c_ned_body / n,
             parameter_error_var: self.parameter_error_var.map(|v| v / n),
             b: self.b / n,
-            dt_s: self.dt_s,
-            rows: self.rows,
+            weight: 1.0,
+            ..self.clone()
         }
     }
 }
@@ -739,7 +756,7 @@ impl AirDataFilter {
         self.covariance_steps
     }
 
-    /// Time update over `dt_s` with the measured inputs `u` (held over the step).
+    /// Time update over the row's `dt_s` with the measured inputs `u` (held over the row).
     ///
     /// State, every row: second-order Runge-Kutta (midpoint) of (3.51), (3.52) with the
     /// attitude integrated alongside. Covariance: in steps of whole rows, up to
@@ -750,9 +767,18 @@ impl AirDataFilter {
     /// little over the step. The 1-sigma of the rows within a step are carried forward from
     /// its start (see [`AirDataFilter::estimate`]).
     pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
-        // This row's Jacobian and model parameter error, at its start: the covariance step
-        // takes their mean over its rows (see `CovarianceStep`).
+        // A row that would take the step in progress past the longest settles it first.
+        if self
+            .covariance_step
+            .as_ref()
+            .is_some_and(|step| step.dt_s + dt_s > self.covariance_step_s + 1e-9)
+        {
+            self.settle_covariance();
+        }
+        // This row's Jacobian, model parameter error and input noise, at its start: the
+        // covariance step takes their mean over its rows (see `CovarianceStep`).
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
+        let input_cov = self.input_noise.covariance();
         let mut f_dd = model.dynamic_jacobian(&c, &self.v_body_mps, &self.omega_radps);
         let (k_air, f_vel_att) = self.air_mass_coupling(&c);
         let mut b = f_dd.fixed_view_mut::<3, 3>(ix::VEL, ix::ATT);
@@ -770,6 +796,13 @@ impl AirDataFilter {
                 )
             }),
             b: model.b,
+            input_cov,
+            input_noise_sum: {
+                let b_dt = model.b * dt_s;
+                b_dt * input_cov * b_dt.transpose()
+            },
+            weight: 1.0,
+            first_dt_s: dt_s,
             dt_s,
             rows: 1,
         };
@@ -803,9 +836,8 @@ impl AirDataFilter {
             // The air mass's reversion moves the air-relative velocity, not the aircraft.
             self.v_body_mps -= c.transpose() * (self.air_mass_velocity_ned_mps() - air_before);
         }
+        // Settled now if another row of this interval would not fit.
         let step = self.covariance_step.as_ref().expect("this row's at least");
-        // Whole rows, as many as fit the longest step if the next comes after this one's
-        // interval.
         if step.dt_s + dt_s > self.covariance_step_s + 1e-9 {
             self.settle_covariance();
         }
@@ -815,10 +847,10 @@ impl AirDataFilter {
     /// (nothing where none is). Every update, and every reading of the covariance that must
     /// be of this instant, comes after it.
     ///
-    /// `P = Phi P Phi' + Q_d`, `Phi = exp(F dt)` (C.1) over the step's rows with the mean of
-    /// their Jacobians (see [`CovarianceStep`]), input noise as per-sample white noise through
-    /// `Gamma = (I + F dt / 2) G dt` (C.9), summed over the rows, Gauss-Markov driving noise
-    /// by the trapezoid rule.
+    /// `P = Phi P Phi' + Q_d`, `Phi = exp(F T)` (C.1) over the step's time `T` with the time
+    /// mean of its rows' Jacobians (see [`CovarianceStep`]), input noise as per-sample white
+    /// noise through `Gamma = (I + F dt / 2) G dt` (C.9) for each row, Gauss-Markov driving
+    /// noise by the trapezoid rule.
     pub fn settle_covariance(&mut self) {
         let Some(step) = self.covariance_step.take().map(|sum| sum.mean()) else {
             return;
@@ -834,17 +866,20 @@ impl AirDataFilter {
         add_half_q(&mut self.p);
         transition.apply(&mut self.p);
         add_half_q(&mut self.p);
-        // The measured inputs' noise, per sample, through Gamma = (I + F dt / 2) G dt (C.9)
-        // of one row; G has rows in the dynamic block only. Over rows of the mean interval
-        // `h`, the noise of row k is carried on through the rows after it: to first order in
-        // `F` the step's sum is `rows Gamma_mid Q Gamma_mid'` with `Gamma_mid = (I + F dt / 2)
-        // G h`, the propagation to the step's middle (one row: `Gamma` itself).
-        let rows = f64::from(step.rows);
-        let row_dt_s = dt_s / rows;
-        let gamma = (Dyn9::identity() + transition.f_dd * (0.5 * dt_s)).fixed_columns::<6>(0)
-            * step.b
-            * row_dt_s;
-        let input_noise = gamma * self.input_noise.covariance() * gamma.transpose() * rows;
+        // The measured inputs' noise, per sample, through Gamma = (I + F dt / 2) G dt (C.9);
+        // G has rows in the dynamic block only. Over several rows, the noise of row k is
+        // carried on through the rows after it: to first order in `F` the step's sum is
+        // `M (sum_k G_k Q_k G_k' dt_k^2) M'` with `M = I + F T / 2`, the propagation to the
+        // step's middle on average over its rows.
+        let m = (Dyn9::identity() + transition.f_dd * (0.5 * dt_s))
+            .fixed_columns::<6>(0)
+            .into_owned();
+        let input_noise = if step.rows == 1 {
+            let gamma = m * step.b * dt_s;
+            gamma * step.input_cov * gamma.transpose()
+        } else {
+            m * step.input_noise_sum * m.transpose()
+        };
         let mut dd = self.p.fixed_view_mut::<9, 9>(0, 0);
         dd += input_noise;
         crate::kalman::symmetrize(&mut self.p);
@@ -1169,9 +1204,7 @@ impl AirDataFilter {
             p_vv += gust_coupling_velocity_noise(t, &step.c_ned_body) * tau;
         }
         // The input noise of the rows since, each `(B dt) Q (B dt)'` to first order.
-        let rows = f64::from(step.rows);
-        let b_v = step.b.fixed_rows::<3>(0) * (tau / rows);
-        p_vv += b_v * self.input_noise.covariance() * b_v.transpose() * rows;
+        p_vv += step.input_noise_sum.fixed_view::<3, 3>(0, 0);
         // The air mass's states revert on their own (F = -diag(lambda), no other state drives
         // them): their block grows as P_ij + tau (Q_ij - (lambda_i + lambda_j) P_ij).
         let rate = [
@@ -1198,7 +1231,8 @@ impl AirDataFilter {
         (p_vv, air_mass_velocity_cov(&p_air))
     }
 
-    /// Error covariance P (24x24, layout [`idx2`]).
+    /// Error covariance P (24x24, layout [`idx2`]) as of the last covariance step: within a
+    /// step, [`AirDataFilter::settle_covariance`] brings it to this row.
     pub fn covariance(&self) -> &SMatrix<f64, { ix::N }, { ix::N }> {
         &self.p
     }
@@ -1499,6 +1533,59 @@ mod tests {
         );
         eprintln!("largest relative variance error: per row {e1:.2e}, three rows {e3:.2e}");
         assert!(e3 <= 1.5 * e1, "three-row steps: {e3:.2e} against {e1:.2e}");
+    }
+
+    /// Rows of uneven intervals: a row that would take the step past the longest settles it
+    /// first (0.02 + 0.02, then the 0.1 s row alone, then three 0.02 s rows), each row's
+    /// Jacobian weighs by its interval, and the input noise is each row's own: the variances
+    /// stay within 0.5% of stepping every row.
+    #[test]
+    fn uneven_rows_end_a_step_before_it_would_pass_the_longest() {
+        let m = model();
+        let base = filter(&m);
+        let intervals = [0.02, 0.02, 0.1, 0.02, 0.02, 0.02];
+        let run = |step_s: f64| {
+            let mut f = base.clone();
+            f.set_covariance_step_s(step_s);
+            for dt in intervals {
+                f.predict(&m, &m.u_trim, dt);
+            }
+            f.settle_covariance();
+            f
+        };
+        let (per_row, stepped) = (run(0.0), run(0.063));
+        assert_eq!(stepped.covariance_steps(), 3);
+        let error = dynamic_variance_error(&stepped, &per_row);
+        eprintln!("uneven rows: {error:.2e}");
+        // (A step that took the 0.1 s row in after two of 0.02 s, at equal weights and with
+        // the input noise of even rows, was 3.4% off.)
+        assert!(error < 5e-3, "{error:.2e}");
+    }
+
+    /// A surface frozen on the third row of a three-row step raises the input noise of that
+    /// row only, as stepping every row does.
+    #[test]
+    fn a_surface_frozen_within_a_step_raises_the_noise_of_its_rows_only() {
+        let m = model();
+        let base = filter(&m);
+        let run = |step_s: f64| {
+            let mut f = base.clone();
+            f.set_covariance_step_s(step_s);
+            for row in 0..3 {
+                f.set_input_frozen(0, row == 2);
+                f.predict(&m, &m.u_trim, 0.02);
+            }
+            f.settle_covariance();
+            f
+        };
+        let (per_row, stepped) = (run(0.0), run(0.06));
+        assert_eq!(stepped.covariance_steps(), 1);
+        let q = ix::RATE + 1;
+        let error = (stepped.p[(q, q)] / per_row.p[(q, q)] - 1.0).abs();
+        let all = dynamic_variance_error(&stepped, &per_row);
+        eprintln!("frozen within a step: q {error:.2e}, all {all:.2e}");
+        // (With the settle's input noise for every row of the step, q's was 5.1% high.)
+        assert!(error < 5e-3 && all < 1e-2, "{error:.2e}, {all:.2e}");
     }
 
     /// Within a covariance step, the 1-sigma of V, alpha, beta and the wind are carried from

@@ -67,8 +67,8 @@ pub struct EstimatorConfig {
 }
 
 /// The default covariance step as a fraction of the time constant of the models' fastest
-/// mode: `|lambda|max T <= 1/2`. The transition's fourth-order series then omits at most
-/// (1/2)^5 / 120 = 2.6e-4 of the identity, and with the Jacobian and the model's parameter
+/// mode: `|lambda|max T <= 1/2`. The transition's fourth-order series then omits a term of
+/// order (1/2)^5 / 120 = 2.6e-4 of the identity, and with the Jacobian and the model's parameter
 /// error averaged over the step's rows, the step follows the covariance's equation as closely
 /// as a step of one 20 ms row does (the filter's tests). The test
 /// `the_default_covariance_step_keeps_the_sigma_at_the_updates` measures the 1-sigma it
@@ -783,6 +783,7 @@ fn step_cascade(
             f.set_input_frozen(slot, *seconds > FROZEN_INPUT_S);
         }
     });
+    let steps_before = f2.covariance_steps();
     f2.predict(&model, &row.mean, dt);
     let mut update = None;
     // Updates follow Filter 1's accepted GPS fixes; when the fixes stop (an outage, or a
@@ -804,7 +805,7 @@ fn step_cascade(
     if !f2.restart_broken_modes() {
         return Err(AirDataError::CovarianceNotPositiveDefinite { time_s: t });
     }
-    run.summary.covariance_steps = f2.covariance_steps();
+    run.summary.covariance_steps += f2.covariance_steps() - steps_before;
     Ok(Some((f2.estimate(), update)))
 }
 

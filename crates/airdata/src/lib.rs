@@ -21,7 +21,7 @@
 //! | (3.51), (3.52), (3.43) model dynamics, nonlinear gravity | [`ModelDynamics::derivative`] |
 //! | (3.16) nonlinear attitude kinematics | [`ModelDynamics::midpoint_step`] |
 //! | (C.2)-(C.7) dynamic block of the Jacobian | [`ModelDynamics::dynamic_jacobian`] |
-//! | (C.1), (C.8), (C.9) transition and input noise, (3.29) covariance | [`AirDataFilter::predict`] |
+//! | (C.1), (C.8), (C.9) transition and input noise, (3.29) covariance | [`AirDataFilter::predict`], [`AirDataFilter::settle_covariance`] |
 //! | (3.46)-(3.49), (3.55)-(3.57) Gauss-Markov states, (5.1), (5.2) defaults | [`AirDataTuning`] |
 //! | (4.19)-(4.27) Filter 2 update, error reset | [`AirDataFilter::update_nav`] |
 //! | specific force against the model's force rows (extension) | [`AirDataFilter::update_specific_force`] |

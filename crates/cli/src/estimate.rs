@@ -275,11 +275,12 @@ pub fn stats_json(
             "inconsistent_rows": summary.inconsistent_rows,
         },
         "air_mass": air_mass_json(summary),
-        "covariance_step": {
+        // The cascade's Filter 2 only (the single filter steps every row).
+        "covariance_step": (architecture == "cascaded").then(|| json!({
             "limit_s": summary.covariance_step_limit_s,
             "steps": summary.covariance_steps,
             "fastest_mode_radps": summary.fastest_mode_radps,
-        },
+        })),
     });
     if let Some((s, reference)) = stats {
         v["reference"] = json!(reference);
@@ -558,6 +559,17 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 })?,
         ),
     };
+    // Beyond the fastest mode's time constant the transition's series and the carried
+    // 1-sigma no longer hold (the default is half of it).
+    let longest_s = 1.0 / schedule.fastest_mode_radps();
+    if let Some(step_s) = covariance_step_s.filter(|s| *s > longest_s) {
+        return Err(bad_input(anyhow!(
+            "--covariance-step {step_s}: longer than the time constant of the models' fastest \
+             mode ({longest_s:.3} s, {:.1} rad/s), where the covariance's series and the 1-sigma \
+             carried between steps no longer hold; at most {longest_s:.3}",
+            schedule.fastest_mode_radps()
+        )));
+    }
     let cfg = EstimatorConfig {
         air_mass,
         architecture,

@@ -466,7 +466,12 @@ fn estimate_refuses_bad_input_with_exit_2_and_no_output() {
     assert!(stderr(&out).contains("--architecture"), "{}", stderr(&out));
     let out = run(&["--turbulence", "severe"], &flight, &model);
     assert_eq!(out.status.code(), Some(2));
-    for step in ["--covariance-step=-0.1", "--covariance-step=fast"] {
+    // Negative, not a number, and longer than the model's fastest mode's time constant.
+    for step in [
+        "--covariance-step=-0.1",
+        "--covariance-step=fast",
+        "--covariance-step=0.3",
+    ] {
         let out = run(&[step], &flight, &model);
         assert_eq!(out.status.code(), Some(2), "{step}");
         assert!(
