@@ -362,6 +362,29 @@ fn summary_table(fit: &AxisFit) -> String {
             listed.join(", ")
         ));
     }
+    if fit.maneuver_fits.len() > 1 {
+        let mut ranked: Vec<&aerofit_sysid::ManeuverFit> = fit.maneuver_fits.iter().collect();
+        ranked.sort_by(|a, b| b.residual_ratio.total_cmp(&a.residual_ratio));
+        let listed: Vec<String> = ranked
+            .iter()
+            .take(3)
+            .map(|m| {
+                format!(
+                    "flight {} {:.1}-{:.1} s {:.1}x (airspeed {:.1}-{:.1} m/s)",
+                    m.flight,
+                    m.window_s.0,
+                    m.window_s.1,
+                    m.residual_ratio,
+                    m.airspeed_mps[0],
+                    m.airspeed_mps[1]
+                )
+            })
+            .collect();
+        out.push_str(&format!(
+            "  maneuvers the model follows least (residual power per sample over the axis's mean; --window leaves one out): {}\n",
+            listed.join(", ")
+        ));
+    }
     for (f, treatments) in fit.input_treatments.iter().enumerate() {
         for tr in treatments {
             out.push_str(&format!("  input of flight {f}: {tr}\n"));

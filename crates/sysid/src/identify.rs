@@ -249,6 +249,23 @@ pub fn axis_structure(
     (structure, a, DMatrix::zeros(4, m))
 }
 
+/// How well the fitted model follows one maneuver: a maneuver that leaves the range where
+/// the linear model holds (a spiral that dives, the airspeed far from the trim) stands out
+/// by its residuals, and `--window` can leave it out.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ManeuverFit {
+    /// The flight (index into the flights given).
+    pub flight: usize,
+    /// Its window \[s\].
+    pub window_s: (f64, f64),
+    /// Its residual power per sample (each measured output over its noise variance `R`)
+    /// over that of all the axis's maneuvers together: 1 for a maneuver fitted as well as
+    /// the average.
+    pub residual_ratio: f64,
+    /// Its airspeed range \[m/s\].
+    pub airspeed_mps: [f64; 2],
+}
+
 /// The identified axis with its statistics.
 #[derive(Clone, Debug)]
 pub struct AxisFit {
@@ -295,6 +312,8 @@ pub struct AxisFit {
     /// about (a maneuver that banks far from it can bend a fit the linear model cannot
     /// follow there).
     pub excursions: Vec<(String, f64)>,
+    /// How well the model follows each maneuver (the order of `windows`).
+    pub maneuver_fits: Vec<ManeuverFit>,
     /// Things a user should know (correlated parameters, weak excitation).
     pub warnings: Vec<String>,
     /// The model's error in its force and moment rows on these flights
@@ -675,6 +694,7 @@ pub fn identify_axis(
     // excited, even though its RMS over all of them is small.
     let mut input_rms = vec![0.0f64; m];
     let mut v_range = [f64::INFINITY, f64::NEG_INFINITY];
+    let mut maneuver_airspeed: Vec<[f64; 2]> = Vec::new();
     // Per flight: the air data [V, alpha, beta] and gyro means over its trim window; per
     // maneuver: its flight and window (for the kinematic forcing, once the trim is known).
     let mut flight_trims: Vec<([f64; 3], [f64; 3])> = Vec::new();
@@ -762,9 +782,12 @@ pub fn identify_axis(
             for (rms, column) in input_rms.iter_mut().zip(u.column_iter()) {
                 *rms = rms.max((column.norm_squared() / len as f64).sqrt());
             }
+            let mut range = [f64::INFINITY, f64::NEG_INFINITY];
             for v in &s.airspeed_mps[w.start..w.end] {
-                v_range = [v_range[0].min(*v), v_range[1].max(*v)];
+                range = [range[0].min(*v), range[1].max(*v)];
             }
+            v_range = [v_range[0].min(range[0]), v_range[1].max(range[1])];
+            maneuver_airspeed.push(range);
             windows.push((f, s.time_s[w.start], s.time_s[w.end - 1]));
             maneuver_spans.push((f, *w));
             let u_direct = DMatrix::from_fn(len, m, |k, j| samples[j][w.start + k]);
@@ -1054,13 +1077,35 @@ pub fn identify_axis(
     let n_out = structure.n_out();
     let mut z_all: Vec<Vec<f64>> = vec![Vec::new(); n_out];
     let mut y_all: Vec<Vec<f64>> = vec![Vec::new(); n_out];
+    // Each maneuver's residual power per sample, each output over its noise variance.
+    let mut residual_power = Vec::with_capacity(maneuvers.len());
     for (k, man) in maneuvers.iter().enumerate() {
         let y = crate::simulate_outputs(&fit_structure, p, k, man);
+        let mut power = 0.0;
         for j in 0..n_out {
             z_all[j].extend(man.z.column(j).iter());
             y_all[j].extend(y.column(j).iter());
+            if structure.is_measured(j) {
+                power += (man.z.column(j) - y.column(j)).norm_squared() / oe.r_hat[j];
+            }
         }
+        residual_power.push((power, man.z.nrows()));
     }
+    let mean_power = residual_power.iter().map(|(p, _)| p).sum::<f64>()
+        / residual_power.iter().map(|(_, n)| *n as f64).sum::<f64>();
+    let maneuver_fits = residual_power
+        .iter()
+        .zip(&windows)
+        .zip(&maneuver_airspeed)
+        .map(
+            |((&(power, rows), &(flight, t0, t1)), &airspeed_mps)| ManeuverFit {
+                flight,
+                window_s: (t0, t1),
+                residual_ratio: power / rows as f64 / mean_power,
+                airspeed_mps,
+            },
+        )
+        .collect();
     let output_names: Vec<&str> = structure
         .states
         .iter()
@@ -1136,6 +1181,7 @@ pub fn identify_axis(
         delays,
         airspeed_range_mps: v_range,
         excursions,
+        maneuver_fits,
         warnings,
         model_error,
         correlation,

@@ -47,8 +47,8 @@ pub use discretise::{Discrete, discretise};
 pub use equation_error::equation_error;
 pub use error::{IdentifyError, OeError};
 pub use identify::{
-    AccelOutputs, AxisFit, Entry, EntryValue, IdentifyConfig, TrimSource, axis_structure,
-    identify_axis,
+    AccelOutputs, AxisFit, Entry, EntryValue, IdentifyConfig, ManeuverFit, TrimSource,
+    axis_structure, identify_axis,
 };
 pub use model_file::{assemble_model, identify_axes, identify_model};
 pub use oe::{

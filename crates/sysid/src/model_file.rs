@@ -69,7 +69,7 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
                     "std_s": d.std_s,
                     "status": d.to_string(),
                 })).collect::<Vec<_>>(),
-                "maneuvers": fit.windows.iter().map(|(f, t0, t1)| json!({"flight": f, "t0_s": t0, "t1_s": t1})).collect::<Vec<_>>(),
+                "maneuvers": fit.maneuver_fits.iter().map(|m| json!({"flight": m.flight, "t0_s": m.window_s.0, "t1_s": m.window_s.1, "residual_ratio": m.residual_ratio, "airspeed_mps": m.airspeed_mps})).collect::<Vec<_>>(),
                 "warnings": fit.warnings,
                 "model_error": fit.model_error,
                 "excursions": fit.excursions.iter().map(|(name, x)| (name.clone(), json!(x))).collect::<serde_json::Map<_, _>>(),

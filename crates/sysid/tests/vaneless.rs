@@ -349,3 +349,59 @@ fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_ra
     eprintln!("15 m/s Dutch roll: {w_with:.3} rad/s with the vane, {w_without:.3} without");
     assert!(w_with > 2.0 && (w_without - w_with).abs() <= 0.05 * w_with);
 }
+
+/// The JSBSim Ultra Stick 120 at 15 m/s: twice in the record the spiral diverges into a dive
+/// (bank to 41 deg, the airspeed from 15 to above 19 m/s) before the recovery's inputs. The
+/// fit ranks its maneuvers by how well the model follows them (`AxisFit::maneuver_fits`):
+/// without the beta vane the two that begin in those dives stand out, the only ones above
+/// 19 m/s, each with more than twice the residual power of any other (4.5x the mean,
+/// against 1.5x for the next). Left out, the vaneless fit's Dutch roll comes within 5% of
+/// the vane's on the whole record (2.55 against 2.52 rad/s; 0.87 with them in).
+#[test]
+fn the_maneuvers_the_model_follows_least_are_the_spiral_dives() {
+    let cfg = IdentifyConfig {
+        kinematics_auto: false,
+        ..IdentifyConfig::default()
+    };
+    let id = jsbsim("us120_v15_all");
+    let mut no_beta = id.clone();
+    no_beta
+        .remove_column(aerofit_flightlog::columns::BETA)
+        .expect("the flight has a beta vane");
+    let (with, without) = (
+        fit(Axis::Lateral, &id, &cfg),
+        fit(Axis::Lateral, &no_beta, &cfg),
+    );
+    let mut ranked = without.maneuver_fits.clone();
+    ranked.sort_by(|a, b| b.residual_ratio.total_cmp(&a.residual_ratio));
+    for m in &ranked[..4] {
+        eprintln!(
+            "{:.1}-{:.1} s: {:.2}x, airspeed {:.1}-{:.1} m/s",
+            m.window_s.0, m.window_s.1, m.residual_ratio, m.airspeed_mps[0], m.airspeed_mps[1]
+        );
+    }
+    assert!(ranked[..2].iter().all(|m| m.airspeed_mps[1] > 19.0));
+    assert!(ranked[2..].iter().all(|m| m.airspeed_mps[1] < 19.0));
+    assert!(ranked[1].residual_ratio > 2.0 * ranked[2].residual_ratio);
+    let cut = IdentifyConfig {
+        windows_s: ranked[2..].iter().map(|m| m.window_s).collect(),
+        ..cfg
+    };
+    let dutch_roll = |f: &AxisFit| {
+        f.a.complex_eigenvalues()
+            .iter()
+            .filter(|e| e.im > 0.5)
+            .map(|e| e.norm())
+            .fold(0.0, f64::max)
+    };
+    let cut_without = fit(Axis::Lateral, &no_beta, &cut);
+    let (w_with, w_whole, w_cut) = (
+        dutch_roll(&with),
+        dutch_roll(&without),
+        dutch_roll(&cut_without),
+    );
+    eprintln!(
+        "Dutch roll: {w_with:.3} rad/s with the vane, without {w_whole:.3} whole, {w_cut:.3} with the two left out"
+    );
+    assert!((w_cut - w_with).abs() <= 0.05 * w_with);
+}
