@@ -559,6 +559,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 })?,
         ),
     };
+    if covariance_step_s.is_some() && architecture == Architecture::Single {
+        eprintln!(
+            "note: --covariance-step sets the cascade's air data filter; the single filter steps its covariance every row"
+        );
+    }
     // Beyond the fastest mode's time constant the transition's series and the carried
     // 1-sigma no longer hold (the default is half of it).
     let longest_s = 1.0 / schedule.fastest_mode_radps();
