@@ -281,6 +281,34 @@ fn identify_writes_a_model_that_loads_and_names_its_inputs() {
         .envelope_airspeed_mps()
         .expect("an identified model has an envelope");
     assert!(low < 19.0 && high > 19.0, "envelope {low}..{high}");
+    // Each maneuver's residual power over the axis's mean: weighted by its samples (50 Hz
+    // rows, t0 to t1 inclusive) the ratios average to 1, and each maneuver's airspeed range
+    // lies within the envelope.
+    let value: serde_json::Value = serde_json::from_str(&text).expect("json");
+    for axis in ["longitudinal", "lateral"] {
+        let maneuvers = value["fit"][axis]["maneuvers"]
+            .as_array()
+            .expect("maneuvers");
+        let (mut weighted, mut rows) = (0.0, 0.0);
+        for m in maneuvers {
+            let n = ((m["t1_s"].as_f64().expect("t1") - m["t0_s"].as_f64().expect("t0")) / 0.02)
+                .round()
+                + 1.0;
+            weighted += m["residual_ratio"].as_f64().expect("residual_ratio") * n;
+            rows += n;
+            let v = &m["airspeed_mps"];
+            let (lo, hi) = (v[0].as_f64().expect("lo"), v[1].as_f64().expect("hi"));
+            assert!(
+                low <= lo && lo <= hi && hi <= high,
+                "{axis}: {v} in {low}..{high}"
+            );
+        }
+        assert!(
+            (weighted / rows - 1.0).abs() < 1e-9,
+            "{axis}: {}",
+            weighted / rows
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 
