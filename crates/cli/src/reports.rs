@@ -156,6 +156,32 @@ pub fn identification(
             r.paragraph(&format!("warning: {w}"));
         }
         metrics_table(&mut r, &fit.metrics);
+        if !fit.maneuver_fits.is_empty() {
+            r.paragraph(
+                "Maneuvers, each with its residual power per sample (every measured output over its noise variance R) over the axis's mean: one far above the rest has left the range where the linear model holds (--window leaves it out).",
+            );
+            let rows: Vec<Vec<String>> = fit
+                .maneuver_fits
+                .iter()
+                .map(|m| {
+                    vec![
+                        m.flight.to_string(),
+                        format!("{:.2}-{:.2}", m.window_s.0, m.window_s.1),
+                        format!("{:.2}", m.residual_ratio),
+                        format!("{:.1}-{:.1}", m.airspeed_mps[0], m.airspeed_mps[1]),
+                    ]
+                })
+                .collect();
+            r.table(
+                &[
+                    "flight",
+                    "window [s]",
+                    "residual power / mean",
+                    "airspeed [m/s]",
+                ],
+                &rows,
+            );
+        }
         let names: Vec<String> = fit.oe.theta_names[..n_shared].to_vec();
         let matrix: Vec<Vec<f64>> = (0..fit.correlation.nrows())
             .map(|i| fit.correlation.row(i).iter().copied().collect())
