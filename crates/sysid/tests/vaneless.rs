@@ -251,6 +251,34 @@ fn jsbsim_ultra_sticks_lateral_models_without_a_beta_vane_match_the_ones_with_it
     }
 }
 
+/// The Dutch roll's natural frequency \[rad/s\]: the complex pair of the lateral A.
+fn dutch_roll_radps(f: &AxisFit) -> f64 {
+    f.a.complex_eigenvalues()
+        .iter()
+        .filter(|e| e.im > 0.5)
+        .map(|e| e.norm())
+        .fold(0.0, f64::max)
+}
+
+/// The JSBSim Ultra Stick 120's 15 m/s identification flight, with and without its beta
+/// vane, and the settings both tests of it fit with.
+fn us120_v15() -> (
+    IdentifyConfig,
+    aerofit_flightlog::FlightLog,
+    aerofit_flightlog::FlightLog,
+) {
+    let cfg = IdentifyConfig {
+        kinematics_auto: false,
+        ..IdentifyConfig::default()
+    };
+    let id = jsbsim("us120_v15_all");
+    let mut no_beta = id.clone();
+    no_beta
+        .remove_column(aerofit_flightlog::columns::BETA)
+        .expect("the flight has a beta vane");
+    (cfg, id, no_beta)
+}
+
 /// Each of `fit`'s maneuver windows ended where the bank first leaves `max_bank_rad` of its
 /// value at the window's start (windows shorter than 3 s left out): maneuvers cut to the
 /// range where a linear model holds, as a user would with `--window`.
@@ -278,19 +306,15 @@ fn within_bank(
 }
 
 /// The JSBSim Ultra Stick 120 at 15 m/s: its lateral maneuvers bank to 21-25 deg as the
-/// unstable spiral diverges within each free response, and fitted whole without the beta
-/// vane the fit trades r for phi and takes a 0.86 rad/s Dutch roll (2.45 with the vane;
-/// N_v 0.10 against 0.41 +- 0.005). Cut where the bank leaves 10 deg of its start, the
+/// unstable spiral diverges within each free response (twice into a dive, see the next
+/// test), and fitted whole without the beta vane the fit trades r for phi and takes a 0.87
+/// rad/s Dutch roll (2.52 with the vane; N_v 0.10 against 0.41 +- 0.005). Cut where the bank leaves 10 deg of its start, the
 /// vaneless fit meets the vaneless criterion (every entry the with-vane fit determines to
 /// 10% within 2 of its sigma) and both Dutch rolls agree. By default `identify` fits the
 /// whole maneuvers, so this is what `--window` makes of such a record.
 #[test]
 fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_range() {
-    let cfg = IdentifyConfig {
-        kinematics_auto: false,
-        ..IdentifyConfig::default()
-    };
-    let id = jsbsim("us120_v15_all");
+    let (cfg, id, no_beta) = us120_v15();
     let whole = fit(Axis::Lateral, &id, &cfg);
     // The fit reports how far its maneuvers banked from the trim: the logged bank's largest
     // deviation over its windows.
@@ -322,10 +346,6 @@ fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_ra
         ..cfg
     };
     assert!(cfg.windows_s.len() >= 5, "{:?}", cfg.windows_s);
-    let mut no_beta = id.clone();
-    no_beta
-        .remove_column(aerofit_flightlog::columns::BETA)
-        .expect("the flight has a beta vane");
     let (with, without) = (
         fit(Axis::Lateral, &id, &cfg),
         fit(Axis::Lateral, &no_beta, &cfg),
@@ -337,15 +357,7 @@ fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_ra
         without.excursions
     );
     assert_entries_agree("15 m/s", &with, &without, 8);
-    // The Dutch roll: the complex pair of the lateral A.
-    let dutch_roll = |f: &AxisFit| {
-        f.a.complex_eigenvalues()
-            .iter()
-            .filter(|e| e.im > 0.5)
-            .map(|e| e.norm())
-            .fold(0.0, f64::max)
-    };
-    let (w_with, w_without) = (dutch_roll(&with), dutch_roll(&without));
+    let (w_with, w_without) = (dutch_roll_radps(&with), dutch_roll_radps(&without));
     eprintln!("15 m/s Dutch roll: {w_with:.3} rad/s with the vane, {w_without:.3} without");
     assert!(w_with > 2.0 && (w_without - w_with).abs() <= 0.05 * w_with);
 }
@@ -359,15 +371,7 @@ fn jsbsim_ultra_stick_at_15_mps_without_a_beta_vane_matches_within_the_linear_ra
 /// the vane's on the whole record (2.55 against 2.52 rad/s; 0.87 with them in).
 #[test]
 fn the_maneuvers_the_model_follows_least_are_the_spiral_dives() {
-    let cfg = IdentifyConfig {
-        kinematics_auto: false,
-        ..IdentifyConfig::default()
-    };
-    let id = jsbsim("us120_v15_all");
-    let mut no_beta = id.clone();
-    no_beta
-        .remove_column(aerofit_flightlog::columns::BETA)
-        .expect("the flight has a beta vane");
+    let (cfg, id, no_beta) = us120_v15();
     let (with, without) = (
         fit(Axis::Lateral, &id, &cfg),
         fit(Axis::Lateral, &no_beta, &cfg),
@@ -387,18 +391,11 @@ fn the_maneuvers_the_model_follows_least_are_the_spiral_dives() {
         windows_s: ranked[2..].iter().map(|m| m.window_s).collect(),
         ..cfg
     };
-    let dutch_roll = |f: &AxisFit| {
-        f.a.complex_eigenvalues()
-            .iter()
-            .filter(|e| e.im > 0.5)
-            .map(|e| e.norm())
-            .fold(0.0, f64::max)
-    };
     let cut_without = fit(Axis::Lateral, &no_beta, &cut);
     let (w_with, w_whole, w_cut) = (
-        dutch_roll(&with),
-        dutch_roll(&without),
-        dutch_roll(&cut_without),
+        dutch_roll_radps(&with),
+        dutch_roll_radps(&without),
+        dutch_roll_radps(&cut_without),
     );
     eprintln!(
         "Dutch roll: {w_with:.3} rad/s with the vane, without {w_whole:.3} whole, {w_cut:.3} with the two left out"
