@@ -68,9 +68,9 @@ pub struct EstimatorConfig {
 
 /// The default covariance step as a fraction of the time constant of the models' fastest
 /// mode: `|lambda|max T <= 1/2`. The transition's fourth-order series then omits a term of
-/// order (1/2)^5 / 120 = 2.6e-4 of the identity, and with the Jacobian and the model's parameter
-/// error averaged over the step's rows, the step follows the covariance's equation as closely
-/// as a step of one 20 ms row does (the filter's tests). The test
+/// order (1/2)^5 / 120 = 2.6e-4 of the identity, and with the Jacobian and the model's
+/// parameter error averaged over the step's rows, the step follows the covariance's
+/// equation as closely as a step of one 20 ms row does (the filter's tests). The test
 /// `the_default_covariance_step_keeps_the_sigma_at_the_updates` measures the 1-sigma it
 /// leaves at the updates against stepping every row.
 pub const COVARIANCE_STEP_MODE_FRACTION: f64 = 0.5;
