@@ -402,16 +402,16 @@ struct DrivingNoise {
 impl DrivingNoise {
     fn new(t: &AirDataTuning, step: &CovarianceStep, f1_att_cov: &Matrix3<f64>) -> Self {
         let mut diagonal = ErrorVector::zeros();
-        let q_wind = Vector3::new(t.wind_ne.psd(), t.wind_ne.psd(), t.wind_d.psd());
+        let (_, q_air) = air_mass_rates_and_psd(t);
+        for (k, q) in AIR_MASS_STATES.into_iter().zip(q_air) {
+            diagonal[k] = q;
+        }
+        let q_wind = Vector3::new(q_air[0], q_air[1], q_air[2]);
         for k in 0..3 {
-            diagonal[ix::WIND + k] = q_wind[k];
             diagonal[ix::ATT_CORR + k] = t.attitude_correlated.psd();
         }
         for (k, q) in t.aero_bias_psd().into_iter().enumerate() {
             diagonal[ix::AERO_FORCE + k] = q;
-        }
-        for k in 0..2 {
-            diagonal[ix::GUST + k] = t.wind_gust_ne.psd();
         }
         // The model's parameter error at this perturbation from the trim, `dA dx + dB du`
         // (see `ModelDynamics::parameter_error_variance`), is a model error that comes with
@@ -501,10 +501,11 @@ fn mul_past_zeros(a: &Dyn9, b: &Dyn9) -> Dyn9 {
     out
 }
 
-/// The air mass's block of P, over `[W_N, W_E, W_D, G_N, G_E]`.
+/// The error-state indices of the air mass's states, `[W_N, W_E, W_D, G_N, G_E]`.
+const AIR_MASS_STATES: [usize; 5] = [ix::WIND, ix::WIND + 1, ix::WIND + 2, ix::GUST, ix::GUST + 1];
+
+/// The air mass's block of P, over [`AIR_MASS_STATES`].
 fn air_mass_block(p: &ErrorCovariance) -> SMatrix<f64, 5, 5> {
-    const AIR_MASS_STATES: [usize; 5] =
-        [ix::WIND, ix::WIND + 1, ix::WIND + 2, ix::GUST, ix::GUST + 1];
     SMatrix::from_fn(|i, j| p[(AIR_MASS_STATES[i], AIR_MASS_STATES[j])])
 }
 
@@ -522,17 +523,30 @@ fn air_mass_velocity_cov(p_air: &SMatrix<f64, 5, 5>) -> Matrix3<f64> {
     cov
 }
 
+/// The air mass's states `[W_N, W_E, W_D, G_N, G_E]`: each one's reversion rate `1 / tau`
+/// (0 for the random-walk horizontal wind) and its driving noise's PSD.
+fn air_mass_rates_and_psd(t: &AirDataTuning) -> ([f64; 5], [f64; 5]) {
+    let gust_rate = 1.0 / t.wind_gust_ne.tau_s;
+    (
+        [0.0, 0.0, 1.0 / t.wind_d.tau_s, gust_rate, gust_rate],
+        [
+            t.wind_ne.psd(),
+            t.wind_ne.psd(),
+            t.wind_d.psd(),
+            t.wind_gust_ne.psd(),
+            t.wind_gust_ne.psd(),
+        ],
+    )
+}
+
 /// With the gust coupling, the driving noise of `V_B`'s own block: the air mass's noise seen
 /// from the body, `C_body_ned (Q_W + E q_G E') C_ned_body`.
 fn gust_coupling_velocity_noise(t: &AirDataTuning, c_ned_body: &Matrix3<f64>) -> Matrix3<f64> {
+    let (_, q) = air_mass_rates_and_psd(t);
     let c_bn = c_ned_body.transpose();
-    let q_w = Matrix3::from_diagonal(&Vector3::new(
-        t.wind_ne.psd(),
-        t.wind_ne.psd(),
-        t.wind_d.psd(),
-    ));
+    let q_w = Matrix3::from_diagonal(&Vector3::new(q[0], q[1], q[2]));
     let c_bn_ne = c_bn.fixed_columns::<2>(0);
-    c_bn * q_w * c_ned_body + c_bn_ne * c_bn_ne.transpose() * t.wind_gust_ne.psd()
+    c_bn * q_w * c_ned_body + c_bn_ne * c_bn_ne.transpose() * q[3]
 }
 
 impl Transition {
@@ -768,11 +782,7 @@ impl AirDataFilter {
     /// its start (see [`AirDataFilter::estimate`]).
     pub fn predict(&mut self, model: &ModelDynamics, u: &Inputs, dt_s: f64) {
         // A row that would take the step in progress past the longest settles it first.
-        if self
-            .covariance_step
-            .as_ref()
-            .is_some_and(|step| step.dt_s + dt_s > self.covariance_step_s + 1e-9)
-        {
+        if self.step_would_pass_longest(dt_s) {
             self.settle_covariance();
         }
         // This row's Jacobian, model parameter error and input noise, at its start: the
@@ -837,10 +847,16 @@ impl AirDataFilter {
             self.v_body_mps -= c.transpose() * (self.air_mass_velocity_ned_mps() - air_before);
         }
         // Settled now if another row of this interval would not fit.
-        let step = self.covariance_step.as_ref().expect("this row's at least");
-        if step.dt_s + dt_s > self.covariance_step_s + 1e-9 {
+        if self.step_would_pass_longest(dt_s) {
             self.settle_covariance();
         }
+    }
+
+    /// Whether a row of `dt_s` would take the covariance step in progress past the longest.
+    fn step_would_pass_longest(&self, dt_s: f64) -> bool {
+        self.covariance_step
+            .as_ref()
+            .is_some_and(|step| step.dt_s + dt_s > self.covariance_step_s + 1e-9)
     }
 
     /// Brings the covariance up to the state: the covariance step in progress is taken now
@@ -1207,20 +1223,7 @@ impl AirDataFilter {
         p_vv += step.input_noise_sum.fixed_view::<3, 3>(0, 0);
         // The air mass's states revert on their own (F = -diag(lambda), no other state drives
         // them): their block grows as P_ij + tau (Q_ij - (lambda_i + lambda_j) P_ij).
-        let rate = [
-            0.0,
-            0.0,
-            1.0 / t.wind_d.tau_s,
-            1.0 / t.wind_gust_ne.tau_s,
-            1.0 / t.wind_gust_ne.tau_s,
-        ];
-        let q = [
-            t.wind_ne.psd(),
-            t.wind_ne.psd(),
-            t.wind_d.psd(),
-            t.wind_gust_ne.psd(),
-            t.wind_gust_ne.psd(),
-        ];
+        let (rate, q) = air_mass_rates_and_psd(t);
         let mut p_air = air_mass_block(p);
         for i in 0..5 {
             for j in 0..5 {

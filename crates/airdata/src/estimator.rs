@@ -491,18 +491,17 @@ impl<'s, T> Estimator<'s, T> {
                 last_fix_s: f64::NEG_INFINITY,
             })),
         };
+        let fastest_mode_radps = schedule.fastest_mode_radps();
         Ok(Self {
             run: Run {
                 schedule,
                 cfg: cfg.clone(),
                 scheduler: schedule.cursor(),
                 summary: RunSummary {
-                    fastest_mode_radps: schedule.fastest_mode_radps(),
+                    fastest_mode_radps,
                     covariance_step_limit_s: cfg
                         .covariance_step_s
-                        .unwrap_or_else(|| {
-                            COVARIANCE_STEP_MODE_FRACTION / schedule.fastest_mode_radps()
-                        })
+                        .unwrap_or(COVARIANCE_STEP_MODE_FRACTION / fastest_mode_radps)
                         .min(cfg.air_mass.run_tuning().update_period_s),
                     ..RunSummary::default()
                 },

@@ -566,13 +566,14 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     }
     // Beyond the fastest mode's time constant the transition's series and the carried
     // 1-sigma no longer hold (the default is half of it).
-    let longest_s = 1.0 / schedule.fastest_mode_radps();
+    let fastest_mode_radps = schedule.fastest_mode_radps();
+    let longest_s = 1.0 / fastest_mode_radps;
     if let Some(step_s) = covariance_step_s.filter(|s| *s > longest_s) {
         return Err(bad_input(anyhow!(
             "--covariance-step {step_s}: longer than the time constant of the models' fastest \
              mode ({longest_s:.3} s, {:.1} rad/s), where the covariance's series and the 1-sigma \
              carried between steps no longer hold; at most {longest_s:.3}",
-            schedule.fastest_mode_radps()
+            fastest_mode_radps
         )));
     }
     let cfg = EstimatorConfig {
