@@ -355,10 +355,11 @@ fn summary_table(fit: &AxisFit) -> String {
         let listed: Vec<String> = fit
             .excursions
             .iter()
-            .map(|(state, x)| format!("{state} {x:.3}"))
+            .chain(fit.input_excursions.iter())
+            .map(|(name, x)| format!("{name} {x:.3}"))
             .collect();
         out.push_str(&format!(
-            "  largest excursion from the trim over the maneuvers: {}\n",
+            "  largest excursion from the trim over the maneuvers (beyond it the estimator takes the model as extrapolated): {}\n",
             listed.join(", ")
         ));
     }

@@ -409,6 +409,17 @@ impl LinearModel {
             .reduce(f64::max)
     }
 
+    /// How far the maneuvers `axis` was identified on took `name`, one of its states or
+    /// inputs, from the trim, in its unit (`fit.<axis>.excursions` for a state,
+    /// `fit.<axis>.input_excursions` for an input), if the file records it.
+    pub fn fitted_excursion(&self, axis: Axis, name: &str) -> Option<f64> {
+        let fit = self.fit.as_ref()?.get(axis.key())?;
+        ["excursions", "input_excursions"]
+            .iter()
+            .find_map(|key| fit.get(key)?.get(name)?.as_f64())
+            .filter(|x| x.is_finite() && *x >= 0.0)
+    }
+
     /// Parses and checks a model file's text; `source_name` names it in errors.
     ///
     /// # Errors

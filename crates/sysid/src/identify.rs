@@ -312,6 +312,9 @@ pub struct AxisFit {
     /// about (a maneuver that banks far from it can bend a fit the linear model cannot
     /// follow there).
     pub excursions: Vec<(String, f64)>,
+    /// The largest deviation from the trim of each input over the maneuvers, in the input's
+    /// unit (input order).
+    pub input_excursions: Vec<(String, f64)>,
     /// How well the model follows each maneuver (the order of `windows`).
     pub maneuver_fits: Vec<ManeuverFit>,
     /// Things a user should know (correlated parameters, weak excitation).
@@ -1162,6 +1165,20 @@ pub fn identify_axis(
             (structure.states[j].clone(), largest)
         })
         .collect();
+    // Likewise each input's, from its logged samples: beyond it the model's input
+    // derivatives are extrapolated (a throttle cut far below the rpm the maneuvers held).
+    let input_excursions = structure
+        .inputs
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let largest = maneuvers
+                .iter()
+                .map(|man| man.u_direct.column(k).amax())
+                .fold(0.0, f64::max);
+            (name.clone(), largest)
+        })
+        .collect();
     Ok(AxisFit {
         axis,
         trim,
@@ -1181,6 +1198,7 @@ pub fn identify_axis(
         delays,
         airspeed_range_mps: v_range,
         excursions,
+        input_excursions,
         maneuver_fits,
         warnings,
         model_error,

@@ -73,6 +73,7 @@ pub fn assemble_model(fits: &[AxisFit], aircraft: &str) -> LinearModel {
                 "warnings": fit.warnings,
                 "model_error": fit.model_error,
                 "excursions": fit.excursions.iter().map(|(name, x)| (name.clone(), json!(x))).collect::<serde_json::Map<_, _>>(),
+                "input_excursions": fit.input_excursions.iter().map(|(name, x)| (name.clone(), json!(x))).collect::<serde_json::Map<_, _>>(),
                 "correlation": {
                     "parameters": fit.oe.theta_names[..fit.structure.n_shared()],
                     "matrix": (0..fit.correlation.nrows()).map(|i| fit.correlation.row(i).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
