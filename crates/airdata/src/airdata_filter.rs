@@ -333,6 +333,9 @@ struct CovarianceStep {
     c_ned_body: Matrix3<f64>,
     /// The model's parameter error variance (with `model_parameter_error_scale > 0`).
     parameter_error_var: Option<SVector<f64, 6>>,
+    /// The model's error beyond the identification maneuvers' excursions
+    /// (`ModelDynamics::beyond_excursion_variance`).
+    beyond_excursion_var: SVector<f64, 6>,
     /// The model's input matrix (V and omega rows).
     b: SMatrix<f64, 6, N_INPUTS>,
     /// The measured inputs' covariance at the first row (per sample).
@@ -361,6 +364,7 @@ impl CovarianceStep {
             (None, Some(var)) => self.parameter_error_var = Some(var * w),
             _ => {}
         }
+        self.beyond_excursion_var += row.beyond_excursion_var * w;
         self.b += row.b * w;
         self.input_noise_sum += row.input_noise_sum;
         self.weight += w;
@@ -380,6 +384,7 @@ impl CovarianceStep {
             k_air: self.k_air / n,
             c_ned_body: self.c_ned_body / n,
             parameter_error_var: self.parameter_error_var.map(|v| v / n),
+            beyond_excursion_var: self.beyond_excursion_var / n,
             b: self.b / n,
             weight: 1.0,
             ..self.clone()
@@ -424,6 +429,12 @@ impl DrivingNoise {
             for k in 0..6 {
                 diagonal[ix::AERO_FORCE + k] += gain * var[k];
             }
+        }
+        // Beyond the maneuvers' excursions the model is extrapolated: an error of the model,
+        // not of the air, so every mode takes it alike (unscaled), over the same time.
+        for k in 0..6 {
+            diagonal[ix::AERO_FORCE + k] +=
+                2.0 * step.beyond_excursion_var[k] / t.model_parameter_error_tau_s;
         }
         let coupling = t.gust_coupling.then(|| {
             // A change of the air mass's velocity changes the air-relative velocity by the
@@ -805,6 +816,12 @@ impl AirDataFilter {
                     self.tuning.model_extrapolation_error_scale,
                 )
             }),
+            beyond_excursion_var: model.beyond_excursion_variance(
+                &self.v_body_mps,
+                &self.omega_radps,
+                u,
+                self.tuning.model_extrapolation_error_scale,
+            ),
             b: model.b,
             input_cov,
             input_noise_sum: {

@@ -98,6 +98,12 @@ pub struct ModelDynamics {
     /// put into A), and between the two in a blend of one of each (the blend's derivative
     /// being the blend of the two models' derivatives).
     pub rate_velocity_product: f64,
+    /// How far the identification maneuvers took each of `[u v w p q r]` from the trim (the
+    /// model file's `fit.<axis>.excursions`) \[m/s, rad/s\]; infinite where the file does
+    /// not say (a state the axis did not measure, a model written by hand).
+    pub state_excursion: SVector<f64, 6>,
+    /// Likewise each packed input's (`fit.<axis>.input_excursions`), in its unit.
+    pub input_excursion: Inputs,
 }
 
 /// Which flight-log column each packed input slot reads (None: the model has no such input).
@@ -219,6 +225,24 @@ impl ModelDynamics {
                 bias[row6] = axis.bias[row_axis];
             }
         }
+        let excursion =
+            |axis: Axis, name: &str| model.fitted_excursion(axis, name).unwrap_or(f64::INFINITY);
+        let state_excursion = SVector::<f64, 6>::from([
+            excursion(Axis::Longitudinal, "u_mps"),
+            excursion(Axis::Lateral, "v_mps"),
+            excursion(Axis::Longitudinal, "w_mps"),
+            excursion(Axis::Lateral, "p_radps"),
+            excursion(Axis::Longitudinal, "q_radps"),
+            excursion(Axis::Lateral, "r_radps"),
+        ]);
+        let mut input_excursion = Inputs::repeat(f64::INFINITY);
+        for (axis, model_axis) in [(Axis::Longitudinal, lon), (Axis::Lateral, lat)] {
+            for name in &model_axis.inputs {
+                if let Some(slot) = input_slot(name) {
+                    input_excursion[slot] = excursion(axis, name);
+                }
+            }
+        }
         let mut dynamics = Self {
             a_vv,
             a_vw,
@@ -243,6 +267,8 @@ impl ModelDynamics {
             } else {
                 0.0
             },
+            state_excursion,
+            input_excursion,
         };
         dynamics.offset = dynamics.full_state_offset();
         Ok((dynamics, InputColumns(columns)))
@@ -441,12 +467,7 @@ impl ModelDynamics {
         u: &Inputs,
         extrapolation_scale: f64,
     ) -> SVector<f64, 6> {
-        let mut dx = SVector::<f64, 6>::zeros();
-        dx.fixed_rows_mut::<3>(0)
-            .copy_from(&(v_body_mps - self.v_trim_body_mps));
-        dx.fixed_rows_mut::<3>(3)
-            .copy_from(&(omega_radps - self.omega_trim_radps));
-        let du = u - self.u_trim;
+        let (dx, du) = self.perturbation(v_body_mps, omega_radps, u);
         let airspeed = v_body_mps.norm();
         // An unknown envelope gives no extrapolation error: nothing is known to lie beyond it.
         let r = extrapolation_scale
@@ -467,6 +488,83 @@ impl ModelDynamics {
             }
         }
         var
+    }
+
+    /// Whether a state (other than `u`, whose range is the envelope's) or an input lies
+    /// beyond how far the identification maneuvers took it: the model is extrapolated there,
+    /// and [`ModelDynamics::beyond_excursion_variance`] is not zero.
+    pub fn beyond_excursions(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+        u: &Inputs,
+    ) -> bool {
+        let (dx, du) = self.perturbation(v_body_mps, omega_radps, u);
+        (1..6).any(|j| dx[j].abs() > self.state_excursion[j])
+            || (0..N_INPUTS).any(|k| du[k].abs() > self.input_excursion[k])
+    }
+
+    /// `[V_B; omega]` and the inputs as perturbations from the trim.
+    fn perturbation(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+        u: &Inputs,
+    ) -> (SVector<f64, 6>, Inputs) {
+        let mut dx = SVector::<f64, 6>::zeros();
+        dx.fixed_rows_mut::<3>(0)
+            .copy_from(&(v_body_mps - self.v_trim_body_mps));
+        dx.fixed_rows_mut::<3>(3)
+            .copy_from(&(omega_radps - self.omega_trim_radps));
+        (dx, u - self.u_trim)
+    }
+
+    /// Variance of the model's `[V_B_dot; omega_dot]` rows from the share of each
+    /// perturbation that lies beyond how far the identification maneuvers went
+    /// ([`ModelDynamics::state_excursion`], [`ModelDynamics::input_excursion`]): there the
+    /// linear terms are extrapolated, and their contribution is taken as uncertain by its
+    /// own size, `sigma_i^2 = sum_j (a_ij e_j)^2 + sum_k (b_ik e_k)^2` with
+    /// `e = max(|dx| - excursion, 0)` times `extrapolation_scale`. The trim kinematics'
+    /// share of `a` is exact and left out, and `u` is left to the envelope's extrapolation.
+    /// Zero within the excursions.
+    pub fn beyond_excursion_variance(
+        &self,
+        v_body_mps: &Vector3<f64>,
+        omega_radps: &Vector3<f64>,
+        u: &Inputs,
+        extrapolation_scale: f64,
+    ) -> SVector<f64, 6> {
+        let (dx, du) = self.perturbation(v_body_mps, omega_radps, u);
+        let beyond = |d: f64, excursion: f64| extrapolation_scale * (d.abs() - excursion).max(0.0);
+        let mut e_x = dx.zip_map(&self.state_excursion, beyond);
+        // Along the airspeed the model's change is known in form, with the dynamic pressure:
+        // that extrapolation is the envelope's (`parameter_error_variance`).
+        e_x[0] = 0.0;
+        let e_u = du.zip_map(&self.input_excursion, beyond);
+        let a_aero = self.a6() - self.trim_kinematics();
+        let mut var = SVector::<f64, 6>::zeros();
+        for i in 0..6 {
+            for j in 0..6 {
+                var[i] += (a_aero[(i, j)] * e_x[j]).powi(2);
+            }
+            for k in 0..N_INPUTS {
+                var[i] += (self.b[(i, k)] * e_u[k]).powi(2);
+            }
+        }
+        var
+    }
+
+    /// The kinematic share of [`ModelDynamics::a6`]: `-omega x V_B` linearised about the
+    /// trim velocity (`u_dot` has `-w0 q`, `v_dot` `w0 p - u0 r`, `w_dot` `u0 q`), which
+    /// is exact wherever the aircraft flies; the rest of each entry is aerodynamic.
+    fn trim_kinematics(&self) -> SMatrix<f64, 6, 6> {
+        let (u0, w0) = (self.v_trim_body_mps.x, self.v_trim_body_mps.z);
+        let mut k = SMatrix::<f64, 6, 6>::zeros();
+        k[(0, 4)] = -w0;
+        k[(1, 3)] = w0;
+        k[(1, 5)] = -u0;
+        k[(2, 4)] = u0;
+        k
     }
 
     /// `c` of [`ModelDynamics::offset`] from the perturbation form.
@@ -492,6 +590,13 @@ impl ModelDynamics {
     /// for initialisation and reporting) likewise.
     pub fn lerp(&self, other: &Self, t: f64) -> Self {
         let mix = |a: f64, b: f64| a + t * (b - a);
+        let mix_known = |a: f64, b: f64| {
+            if a.is_finite() && b.is_finite() {
+                mix(a, b)
+            } else {
+                f64::INFINITY
+            }
+        };
         Self {
             a_vv: self.a_vv + (other.a_vv - self.a_vv) * t,
             a_vw: self.a_vw + (other.a_vw - self.a_vw) * t,
@@ -518,6 +623,13 @@ impl ModelDynamics {
                 (Some([l0, h0]), Some([l1, h1])) => Some([mix(l0, l1), mix(h0, h1)]),
                 _ => None,
             },
+            // An excursion one model does not know is unknown in the blend.
+            state_excursion: self
+                .state_excursion
+                .zip_map(&other.state_excursion, mix_known),
+            input_excursion: self
+                .input_excursion
+                .zip_map(&other.input_excursion, mix_known),
         }
     }
 }
@@ -526,6 +638,7 @@ impl ModelDynamics {
 mod tests {
     use super::*;
     use aerofit_flightsim::{TrimSpec, airframes, linear_model, trim};
+    use serde_json::json;
 
     fn us120_model() -> LinearModel {
         let af = airframes::ultrastick120();
@@ -745,6 +858,66 @@ mod tests {
     /// Beyond the envelope the entries themselves are taken as off by `r = (V / V_e)^2 - 1`
     /// (times the scale): a model without standard errors, pushed along `u` past the end of
     /// its envelope, has the row variances `(r a_i,u du)^2`; inside the envelope none.
+    /// Beyond how far the identification maneuvers took a rate or an input, the model's term
+    /// in it is taken as uncertain by its own size beyond that point: a pitch rate 0.1 rad/s
+    /// past its excursion gives the q column's aerodynamic share times 0.1 in each row (the
+    /// `u0 q` of the w row is kinematics, exact, and left out), an rpm 500 past its own the
+    /// rpm column times 500; within the excursions, or along `u` (the envelope's), nothing.
+    #[test]
+    fn beyond_the_maneuvers_excursions_a_term_is_uncertain_by_its_own_size() {
+        let mut model = us120_model();
+        let excursions = json!({
+            "longitudinal": {
+                "excursions": {"u_mps": 1.0, "w_mps": 1.0, "q_radps": 0.3, "theta_rad": 0.1},
+                "input_excursions": {"elevator_rad": 0.05, "rpm": 400.0},
+            },
+            "lateral": {"excursions": {"p_radps": 0.5}},
+        });
+        model.fit = Some(excursions);
+        let (m, _) = ModelDynamics::from_model(&model, "us120").unwrap();
+        assert_eq!(m.state_excursion[4], 0.3);
+        assert_eq!(m.input_excursion[3], 400.0);
+        assert!(
+            m.state_excursion[5].is_infinite(),
+            "r unknown: never beyond"
+        );
+        let (v0, w0, u0) = (m.v_trim_body_mps, m.omega_trim_radps, m.u_trim);
+        let within = w0 + Vector3::new(0.0, 0.29, 0.0);
+        assert_eq!(
+            m.beyond_excursion_variance(&v0, &within, &u0, 1.0),
+            SVector::<f64, 6>::zeros()
+        );
+        assert!(!m.beyond_excursions(&v0, &within, &u0));
+        let far_along_u = v0 + Vector3::new(5.0, 0.0, 0.0);
+        assert_eq!(
+            m.beyond_excursion_variance(&far_along_u, &w0, &u0, 1.0),
+            SVector::<f64, 6>::zeros()
+        );
+        let omega = w0 + Vector3::new(0.0, 0.4, 5.0);
+        let mut u = u0;
+        u[3] += 900.0;
+        let var = m.beyond_excursion_variance(&v0, &omega, &u, 1.0);
+        let a6 = m.a6();
+        for i in 0..6 {
+            let kinematic = match i {
+                0 => -v0.z,
+                2 => v0.x,
+                _ => 0.0,
+            };
+            let a_iq = a6[(i, 4)] - kinematic;
+            let expected = (a_iq * 0.1).powi(2) + (m.b[(i, 3)] * 500.0).powi(2);
+            assert!(
+                (var[i] - expected).abs() <= 1e-9 * (1.0 + expected),
+                "row {i}: {} against {expected}",
+                var[i]
+            );
+        }
+        assert!(var[0] > 0.0 && var[2] > 0.0 && var[4] > 0.0);
+        assert!(m.beyond_excursions(&v0, &omega, &u));
+        let doubled = m.beyond_excursion_variance(&v0, &omega, &u, 2.0);
+        assert!((doubled[4] - 4.0 * var[4]).abs() <= 1e-9 * var[4]);
+    }
+
     #[test]
     fn beyond_the_envelope_the_entries_are_off_with_the_dynamic_pressure() {
         let (m, _) = ModelDynamics::from_model(&us120_model(), "us120").unwrap();

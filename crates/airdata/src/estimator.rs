@@ -7,7 +7,7 @@
 
 use crate::air_mass::{AirMass, AirMassModes, N_MODES};
 use crate::airdata_filter::{AirDataEstimate, NavMeasurement};
-use crate::dynamics::{InputColumns, Inputs, N_INPUTS};
+use crate::dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS};
 use crate::run::{
     ALIGN_MIN_SPEED_MPS, CleanRow, InsStep, InsStream, Lookahead, NedFrame, SensorColumns,
     SensorRow,
@@ -101,6 +101,11 @@ pub struct EstimateRow {
     pub stuck_input_s: f64,
     /// The airspeed estimate lies outside the model's (or model set's) envelope.
     pub out_of_envelope: bool,
+    /// A state or input lies beyond how far the identification maneuvers took it, so the
+    /// model is extrapolated (the cascade's Filter 2 takes its error as growing with the
+    /// excess: see [`ModelDynamics::beyond_excursion_variance`]; the single filter flags it
+    /// only).
+    pub extrapolated: bool,
     /// The model(s) of the set in use.
     pub active: ActiveModels,
     /// Whether the recent innovations are consistent with the filter's covariance (the
@@ -137,6 +142,8 @@ pub struct RunSummary {
     pub imu_spikes: u64,
     /// Rows with the airspeed outside the envelope.
     pub out_of_envelope_rows: u64,
+    /// Rows with the model extrapolated beyond the identification maneuvers' excursions.
+    pub extrapolated_rows: u64,
     /// Rows the consistency test gave a verdict on.
     pub consistency_checked_rows: u64,
     /// Of `consistency_checked_rows`, those flagged inconsistent.
@@ -684,7 +691,12 @@ impl<'s, T> Estimator<'s, T> {
                 (ctx, stepped)
             }
         };
-        let Some((air, update)) = stepped else {
+        let Some(Stepped {
+            air,
+            update,
+            extrapolated,
+        }) = stepped
+        else {
             return Ok(());
         };
         run.airspeed_mps = air.airspeed_mps;
@@ -701,6 +713,7 @@ impl<'s, T> Estimator<'s, T> {
         let s = &mut run.summary;
         s.rows += 1;
         s.out_of_envelope_rows += u64::from(out_of_envelope);
+        s.extrapolated_rows += u64::from(extrapolated);
         s.consistency_checked_rows += u64::from(consistent.is_some());
         s.inconsistent_rows += u64::from(consistent == Some(false));
         if let Some(p) = &air_mass_probability {
@@ -721,6 +734,7 @@ impl<'s, T> Estimator<'s, T> {
                 rpm_age_s: ctx.rpm_age_s,
                 stuck_input_s: ctx.frozen_s.iter().copied().fold(0.0, f64::max),
                 out_of_envelope,
+                extrapolated,
                 active: run.scheduler.active(),
                 consistent,
                 air_mass_probability,
@@ -741,7 +755,7 @@ fn step_cascade(
     run: &mut Run<'_>,
     ctx: &RowContext,
     row: &RowInputs,
-) -> Result<Option<(AirDataEstimate, Option<Innovation>)>, AirDataError> {
+) -> Result<Option<Stepped>, AirDataError> {
     let t = ctx.time_s;
     let Cascade {
         ins,
@@ -773,7 +787,11 @@ fn step_cascade(
         *last_update_s = t;
         let air = f2.estimate();
         *filter = Some(f2);
-        return Ok(Some((air, None)));
+        return Ok(Some(Stepped {
+            air,
+            update: None,
+            extrapolated: false,
+        }));
     };
     let dt = ctx.dt_s;
     let model = run.scheduler.model_at(run.airspeed_mps, dt);
@@ -805,7 +823,7 @@ fn step_cascade(
         return Err(AirDataError::CovarianceNotPositiveDefinite { time_s: t });
     }
     run.summary.covariance_steps += f2.covariance_steps() - steps_before;
-    Ok(Some((f2.estimate(), update)))
+    Ok(Some(Stepped::new(f2.estimate(), update, &model, row)))
 }
 
 /// One row of the single filter (from the first fix fast enough to align on): it starts on
@@ -818,7 +836,7 @@ fn step_single(
     run: &mut Run<'_>,
     ctx: &RowContext,
     row: &RowInputs,
-) -> Result<Option<(AirDataEstimate, Option<Innovation>)>, AirDataError> {
+) -> Result<Option<Stepped>, AirDataError> {
     let (gyro, accel) = (r.imu.gyro_radps, r.imu.accel_mps2);
     let Some(f) = sf.filter.as_mut() else {
         let Some(fix) = fix.filter(|f| {
@@ -845,7 +863,11 @@ fn step_single(
         run.summary.start_time_s = Some(ctx.time_s);
         let air = f.estimate();
         sf.filter = Some(f);
-        return Ok(Some((air, None)));
+        return Ok(Some(Stepped {
+            air,
+            update: None,
+            extrapolated: false,
+        }));
     };
     let dt = ctx.dt_s;
     let model = run.scheduler.model_at(run.airspeed_mps, dt);
@@ -864,11 +886,38 @@ fn step_single(
     if !f.is_healthy() {
         return Err(AirDataError::CovarianceNotPositiveDefinite { time_s: ctx.time_s });
     }
-    Ok(Some((f.estimate(), update)))
+    Ok(Some(Stepped::new(f.estimate(), update, &model, row)))
 }
 
 /// What is known of a row before the filter runs on it: where it is, and the health of its
 /// inputs.
+/// What Filter 2 made of a row.
+struct Stepped {
+    air: AirDataEstimate,
+    /// This row's update, if one was made.
+    update: Option<Innovation>,
+    /// Whether the model is extrapolated at the estimate (see
+    /// [`ModelDynamics::beyond_excursions`]).
+    extrapolated: bool,
+}
+
+impl Stepped {
+    fn new(
+        air: AirDataEstimate,
+        update: Option<Innovation>,
+        model: &ModelDynamics,
+        row: &RowInputs,
+    ) -> Self {
+        let extrapolated =
+            model.beyond_excursions(&air.v_body_mps, &air.omega_body_radps, &row.mean);
+        Self {
+            air,
+            update,
+            extrapolated,
+        }
+    }
+}
+
 struct RowContext {
     row: usize,
     time_s: f64,

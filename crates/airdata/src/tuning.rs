@@ -100,7 +100,11 @@ pub struct AirDataTuning {
     /// envelope, where its derivatives have changed with the dynamic pressure (see
     /// `ModelDynamics::parameter_error_variance`): 1 (the default) takes the whole change of
     /// the dynamic pressure, 0 leaves it out. Acts through the parameter-error noise, so only
-    /// with `model_parameter_error_scale` > 0.
+    /// with `model_parameter_error_scale` > 0. The same scale applies to the error taken
+    /// beyond the identification maneuvers' excursions (see
+    /// `ModelDynamics::beyond_excursion_variance`), which drives the aero-bias states
+    /// unscaled by the mode, over `model_parameter_error_tau_s`: 1 takes each term past its
+    /// excursion as uncertain by its own size.
     pub model_extrapolation_error_scale: f64,
     /// Initial 1-sigma of the body velocity u, v, w \[m/s\] (4.29): 5, 2, 2.
     pub init_velocity_std_mps: [f64; 3],

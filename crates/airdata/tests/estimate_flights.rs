@@ -650,6 +650,80 @@ fn jsbsim_ultrastick25e_in_light_turbulence_stays_inside_its_bounds() {
     }
 }
 
+/// Issue 19 item 4, large maneuvers: the same JSBSim Ultra Stick 25e flight with the set
+/// of its 17 and 22 m/s models. Its dives reach 26 m/s and the pull-ups after them cut the
+/// throttle to 3400 rpm, where the 22 m/s model was identified within 814 rpm of its 7080:
+/// extrapolated that far, its rpm column overstates the lost thrust by half (3 m/s^2). The
+/// model's terms beyond the identification maneuvers' excursions are taken as uncertain by
+/// their own size, and the run meets issue 19's light-turbulence limits with every error
+/// inside its 3 sigma at least 97% of the time (measured: V 0.36 m/s, 99.9%; alpha 0.40 deg,
+/// 98.0%; beta 0.57 deg, 99.9%). With the models' excursions removed (as a model file
+/// without them reads), the turbulent modes, which have no accelerometer update, put the
+/// missing drag into the wind: 2-4 m/s of airspeed error at 3-5 sigma in every pull-up
+/// (measured V 0.67 m/s, 96.4% inside).
+#[test]
+fn throttle_cuts_beyond_the_identified_range_widen_the_bounds() {
+    let flight = read(&jsbsim_flight("us25e_v19_mixed_wind3N_turb"));
+    let models = [
+        ("us25e_v17", identify(&jsbsim_flight("us25e_v17_all"))),
+        ("us25e_v22", identify(&jsbsim_flight("us25e_v22_all"))),
+    ];
+    let set_of = |models: &[(&str, LinearModel)]| {
+        let set = ModelSet::new(
+            models
+                .iter()
+                .map(|(name, m)| ((*name).to_owned(), m.clone()))
+                .collect(),
+            "airspeed_mps",
+            "linear",
+            true,
+        )
+        .expect("a consistent set");
+        ModelSchedule::from_set(&set, "us25e set").expect("the set has both axes")
+    };
+    let (summary, s) = estimate_with(&flight, &set_of(&models), &EstimatorConfig::default());
+    eprintln!(
+        "us25e set: {}, {} of {} rows extrapolated",
+        rms_figures(&s),
+        summary.extrapolated_rows,
+        summary.rows
+    );
+    assert_near_trim_accuracy("us25e set in light turbulence", &s);
+    assert_inside_3sigma("us25e set in light turbulence", &s, 0.97);
+    assert!(summary.extrapolated_rows > 0);
+    let without: Vec<(&str, LinearModel)> = models
+        .iter()
+        .map(|(name, m)| {
+            let mut m = m.clone();
+            for axis in m
+                .fit
+                .iter_mut()
+                .flat_map(|f| f.as_object_mut())
+                .flat_map(|f| f.values_mut())
+            {
+                if let Some(axis) = axis.as_object_mut() {
+                    axis.remove("excursions");
+                    axis.remove("input_excursions");
+                }
+            }
+            (*name, m)
+        })
+        .collect();
+    let (summary_without, s_without) =
+        estimate_with(&flight, &set_of(&without), &EstimatorConfig::default());
+    let inside = s_without.airspeed.fraction_inside_3sigma();
+    eprintln!(
+        "without the excursions: {}, V inside 3 sigma {:.1}%",
+        rms_figures(&s_without),
+        100.0 * inside
+    );
+    assert_eq!(summary_without.extrapolated_rows, 0);
+    assert!(
+        inside < 0.97,
+        "V inside 3 sigma {inside} without the excursions"
+    );
+}
+
 /// Issue 19, item 1 (in part): the air found from the data (`AirMass::Estimated`, the
 /// default), told nothing of the turbulence. On the JSBSim Ultra Stick 120 at 18 m/s in light Dryden
 /// turbulence with a 3 m/s wind (a simulator no tuning saw; the model from its calm 18 m/s

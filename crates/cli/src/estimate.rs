@@ -135,6 +135,7 @@ pub const COLUMNS: &[&str] = &[
     "air_calm_probability",
     "air_light_probability",
     "air_moderate_probability",
+    "model_extrapolated",
 ];
 
 /// Reads a model file (`aerofit-linear-model`) or a model set (`aerofit-model-set`) as the
@@ -204,6 +205,7 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
         r.air_mass_probability.map_or(f64::NAN, |p| p[0]),
         r.air_mass_probability.map_or(f64::NAN, |p| p[1]),
         r.air_mass_probability.map_or(f64::NAN, |p| p[2]),
+        f64::from(u8::from(r.extrapolated)),
     ];
     out.clear();
     for (i, v) in cells.iter().enumerate() {
@@ -269,6 +271,7 @@ pub fn stats_json(
         "gps_fixes": summary.gps_fixes,
         "gps_position_only_fixes": summary.gps_position_only_fixes,
         "out_of_envelope_rows": summary.out_of_envelope_rows,
+        "extrapolated_rows": summary.extrapolated_rows,
         "consistency": {
             "test": "windowed chi-square of Filter 2's normalised innovations, upper tail",
             "checked_rows": summary.consistency_checked_rows,
@@ -685,6 +688,12 @@ fn finish(
             summary.rows as f64 / summary.covariance_steps as f64,
             covariance_step_said(args, summary),
             summary.fastest_mode_radps
+        );
+    }
+    if summary.extrapolated_rows > 0 {
+        eprintln!(
+            "model extrapolated on {:.1}% of rows (model_extrapolated 1): a rate, velocity component or input beyond how far the identification maneuvers took it (the model files' fit.<axis>.excursions and input_excursions); the bounds widen there",
+            100.0 * summary.extrapolated_rows as f64 / summary.rows.max(1) as f64
         );
     }
     if summary.gps_position_only_fixes > 0 {

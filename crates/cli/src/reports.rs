@@ -253,6 +253,8 @@ pub struct EstimateTrace {
     inconsistent: Stretches,
     /// Stretches with the airspeed estimate beyond the models' envelope.
     out_of_envelope: Stretches,
+    /// Stretches with the model extrapolated beyond the identification's excursions.
+    extrapolated: Stretches,
     last_time_s: f64,
 }
 
@@ -305,6 +307,7 @@ impl EstimateTrace {
         }
         self.inconsistent.add(r.consistent == Some(false), r.time_s);
         self.out_of_envelope.add(r.out_of_envelope, r.time_s);
+        self.extrapolated.add(r.extrapolated, r.time_s);
         self.last_time_s = r.time_s;
         self.seen += 1;
         if !(self.seen - 1).is_multiple_of(self.stride) {
@@ -350,13 +353,16 @@ pub fn estimation(
     r.paragraph("Estimated from IMU, GPS, surface positions and rpm only. Bands are the filter's own 3 sigma.");
     let inconsistent = trace.inconsistent.spans(trace.last_time_s);
     let out_of_envelope = trace.out_of_envelope.spans(trace.last_time_s);
+    let extrapolated = trace.extrapolated.spans(trace.last_time_s);
     let total_s = |spans: &[(f64, f64)]| -> f64 { spans.iter().map(|(a, b)| b - a).sum() };
     r.paragraph(&format!(
-        "Shaded red: the stretches where the windowed chi-square test of the filter's innovations finds them larger than its covariance allows (the consistent column is 0), {:.1} s in {} stretches. There the bounds should not be trusted. Shaded amber: the stretches where the airspeed estimate is beyond the models' envelope (the out_of_envelope column is 1), {:.1} s in {} stretches. There the model is extrapolated and the bounds are widened by the change of the dynamic pressure; they stand on the estimate's own airspeed.",
+        "Shaded red: the stretches where the windowed chi-square test of the filter's innovations finds them larger than its covariance allows (the consistent column is 0), {:.1} s in {} stretches. There the bounds should not be trusted. Shaded amber: the stretches where the airspeed estimate is beyond the models' envelope (the out_of_envelope column is 1), {:.1} s in {} stretches. There the model is extrapolated and the bounds are widened by the change of the dynamic pressure; they stand on the estimate's own airspeed. Shaded blue: the stretches where a rate, a velocity component or an input lies beyond how far the identification maneuvers took it (the model_extrapolated column is 1), {:.1} s in {} stretches. There the model's terms beyond that range are taken as uncertain by their own size, and the bounds widen with them.",
         total_s(&inconsistent),
         inconsistent.len(),
         total_s(&out_of_envelope),
-        out_of_envelope.len()
+        out_of_envelope.len(),
+        total_s(&extrapolated),
+        extrapolated.len()
     ));
     let shades = [
         Shade {
@@ -366,6 +372,10 @@ pub fn estimation(
         Shade {
             spans: &out_of_envelope,
             name: "beyond the envelope",
+        },
+        Shade {
+            spans: &extrapolated,
+            name: "model extrapolated",
         },
     ];
     r.table(

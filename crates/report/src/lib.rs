@@ -49,8 +49,12 @@ pub struct Shade<'a> {
     pub name: &'a str,
 }
 
-/// The shades' colours, in the order the shades are given: red, then amber.
-const SHADE_COLOURS: [RGBColor; 2] = [RGBColor(230, 80, 80), RGBColor(230, 160, 40)];
+/// The shades' colours, in the order the shades are given: red, amber, then blue.
+const SHADE_COLOURS: [RGBColor; 3] = [
+    RGBColor(230, 80, 80),
+    RGBColor(230, 160, 40),
+    RGBColor(80, 120, 220),
+];
 
 /// One line of a plot.
 #[derive(Clone, Debug)]
@@ -259,7 +263,8 @@ impl Report {
     }
 
     /// [`Report::time_series`] with each shade's x spans filled in a light colour behind the
-    /// lines (red for the first, amber for the second), named in the legend (stretches
+    /// lines (red for the first, amber for the second, blue for the third), named in the
+    /// legend (stretches
     /// where an estimate should not be trusted, or where it stands on an extrapolation).
     pub fn time_series_shaded(
         &mut self,
