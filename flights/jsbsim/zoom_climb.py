@@ -140,5 +140,7 @@ meta['maneuver_settings'] = {'maneuvers': 'zoom-climb', 'zoom_start_s': [z[0] fo
                              'dive_pitch_rad': D(-15), 'recovered_fraction': 0.95}
 meta['maneuvers'] = []
 meta['sensors']['grade'] = 'consumer'; meta['sensors']['seed'] = SEED
+# The consumer IMU's block (the wind flight whose sidecar this is has the tactical one).
+meta['sensors']['imu'] = json.load(open(os.path.join(here, 'us25e_v17_all.meta.json')))['sensors']['imu']
 meta.pop('sensor_truth', None)
 json.dump(meta, open(OUT + '.meta.json', 'w'), indent=1)

@@ -318,12 +318,12 @@ struct Consistency {
 
 fn consistency_against_truth(
     log: &FlightLog,
-    model: &LinearModel,
+    schedule: &ModelSchedule,
     cfg: &EstimatorConfig,
 ) -> Consistency {
     let reference = Reference::from_log(log).expect("the flight has truth columns");
     let mut c = Consistency::default();
-    run_estimator(log, &schedule(model), cfg, |row| {
+    run_estimator(log, schedule, cfg, |row| {
         let Some(consistent) = row.consistent else {
             return Ok(());
         };
@@ -367,7 +367,7 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
         "us120_v19_turns.parquet",
         "us120_v19_mixed_wind5_turb.parquet",
     ] {
-        let c = consistency_against_truth(&bundled(name), us120_model(), &default);
+        let c = consistency_against_truth(&bundled(name), &schedule(us120_model()), &default);
         eprintln!("{name}: {} of {} rows flagged", c.flagged, c.checked);
         assert!(c.checked > 5000, "{name}: {} rows judged", c.checked);
         assert!(
@@ -382,7 +382,7 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
         air_mass: AirMass::Fixed(AirDataTuning::for_turbulence(Turbulence::None)),
         ..EstimatorConfig::default()
     };
-    let c = consistency_against_truth(&bundled(name), us120_model(), &calm);
+    let c = consistency_against_truth(&bundled(name), &schedule(us120_model()), &calm);
     eprintln!("{name} (calm tuning): {c:?}");
     assert!(
         c.outside as f64 > 0.5 * c.checked as f64,
@@ -400,6 +400,40 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
         "{} of the {} rows outside 3 sigma inside the envelope flagged inconsistent",
         c.outside_in_envelope_flagged,
         c.outside_in_envelope
+    );
+}
+
+/// Issue 19's moderate turbulence in a simulator nobody here wrote: the JSBSim c172p at 50
+/// m/s and 1500 m in a 5 m/s wind and JSBSim's moderate Dryden turbulence (3.2 m/s gusts
+/// with 533 m scale lengths; `flights/jsbsim/moderate_turbulence.py`), with the set of its
+/// 45 and 60 m/s models. This air is rougher than the estimator's roughest mode (2 m/s
+/// gusts over 5 s), and the estimate fails: RMS V 5.6 m/s against the 0.60 m/s an optimal
+/// linear filter would reach (`tuning/turbulence_bound.py --high-altitude-sigma-mps 3` on
+/// the calm twin), with half its rows outside 3 sigma and 201 updates rejected. What must
+/// hold meanwhile is that the estimator says so: the consistency test flags the rows whose
+/// bounds fail (measured: 7604 of 7667), here at least 95% of them.
+#[test]
+fn in_air_rougher_than_its_modes_the_consistency_flag_marks_the_failed_bounds() {
+    let set = ModelSet::new(
+        vec![
+            ("c172p_v45".to_owned(), jsbsim_c172_model().clone()),
+            ("c172p_v60".to_owned(), jsbsim_c172_v60_model().clone()),
+        ],
+        "airspeed_mps",
+        "linear",
+        true,
+    )
+    .expect("a consistent set");
+    let set = ModelSchedule::from_set(&set, "c172p set").expect("the set has both axes");
+    let log = read(&jsbsim_flight("c172p_v50_mixed_moderate_turb"));
+    let c = consistency_against_truth(&log, &set, &EstimatorConfig::default());
+    eprintln!("JSBSim c172p in moderate turbulence: {c:?}");
+    assert!(c.checked > 10_000, "{} rows judged", c.checked);
+    assert!(
+        c.outside_flagged as f64 >= 0.95 * c.outside as f64,
+        "{} of the {} rows outside 3 sigma flagged inconsistent",
+        c.outside_flagged,
+        c.outside
     );
 }
 

@@ -49,6 +49,7 @@ models costs little; the air data filter's pitch-moment mean
 
 Usage: turbulence_bound.py MODEL.json CALM_FLIGHT.csv [--altitude-agl-m H]
        [--airspeed-mps V] [--model-error-scale S] [--known-mean-wind] [--surface-offset]
+       [--w20-mps W] [--high-altitude-sigma-mps S]
 """
 import argparse
 import json
@@ -77,10 +78,11 @@ def expm(m):
     return e
 
 
-def dryden_light(altitude_agl_m):
-    """MIL-F-8785C low-altitude light turbulence: (sigma_u = sigma_w [m/s], L_u, L_w [m])."""
+def dryden_light(altitude_agl_m, w20_mps=W20_LIGHT_KT * KT_TO_MPS):
+    """MIL-F-8785C low-altitude turbulence of wind speed `w20_mps` at 20 ft (light by
+    default, 15 kt; moderate is 30 kt): (sigma_u, sigma_w [m/s], L_u, L_w [m])."""
     h_ft = min(max(altitude_agl_m / FT_TO_M, 10.0), 1000.0)
-    sigma_w = 0.1 * W20_LIGHT_KT * KT_TO_MPS
+    sigma_w = 0.1 * w20_mps
     sigma_u = sigma_w / (0.177 + 0.000823 * h_ft) ** 0.4
     length_u_m = h_ft / (0.177 + 0.000823 * h_ft) ** 1.2 * FT_TO_M
     return sigma_u, sigma_w, length_u_m, h_ft * FT_TO_M
@@ -128,7 +130,8 @@ def model_error_spectrum(model, flight):
         flight["truth_theta_rad"] - trim["theta_rad"],
     ]).T
     u = np.vstack([
-        flight["truth_elevator_rad"] - trim["elevator_rad"],
+        # A flight without the true surface (JSBSim's) gives its reading, noise and all.
+        flight.get("truth_elevator_rad", flight["elevator_rad"]) - trim["elevator_rad"],
         hold_last(flight["rpm"]) - trim["rpm"],
     ]).T
     predicted = x[:, :3] @ a[:3, :3].T + u @ b[:3].T + bias[:3]
@@ -148,14 +151,43 @@ def model_error_spectrum(model, flight):
     return parts
 
 
+def sensor_numbers(sensors):
+    """The sidecar's IMU, GPS, surface and attitude noise, in the keys of `aerofit simulate`'s
+    sidecars; a JSBSim flight's (flights/jsbsim) names them otherwise and is translated."""
+    imu, gps, surfaces = sensors["imu"], sensors["gps"], sensors["surfaces"]
+    att = sensors["ins_attitude"]
+    if "gyro_white_std_radps" in imu:
+        return imu, gps, surfaces, att
+    return (
+        {"gyro_white_std_radps": imu["gyro_white_noise_std_radps"],
+         "accel_white_std_mps2": imu["accel_white_noise_std_mps2"],
+         "accel_turn_on_bias_std_mps2": imu["accel_bias_turn_on_std_mps2"]},
+        {"rate_hz": gps["rate_hz"],
+         "vel_white_std_ne_mps": gps["velocity_white_noise_std_mps"]["north"],
+         "vel_white_std_d_mps": gps["velocity_white_noise_std_mps"]["down"]},
+        {"white_std_rad": surfaces["white_noise_std_rad"],
+         "bias_std_rad": surfaces["constant_bias_std_rad"]},
+        {"theta_std_rad": att["white_noise_std_rad"]["theta"]},
+    )
+
+
+def dryden_high_altitude(sigma_mps):
+    """MIL-F-8785C above 2000 ft: one intensity for all components (read from its
+    probability-of-exceedance table for the severity), L_u = 1750 ft, L_w = 875 ft."""
+    return sigma_mps, sigma_mps, 1750.0 * FT_TO_M, 875.0 * FT_TO_M
+
+
 def optimal_airspeed_sigma(model, meta, parts, dt_s, airspeed_mps, altitude_agl_m, scale,
-                           known_mean_wind, surface_offset):
+                           known_mean_wind, surface_offset, w20_mps=W20_LIGHT_KT * KT_TO_MPS,
+                           high_altitude_sigma_mps=None):
     a = np.array(model["longitudinal"]["a"])
     b = np.array(model["longitudinal"]["b"])
     trim = model["trim"]
-    imu, gps, surfaces = meta["sensors"]["imu"], meta["sensors"]["gps"], meta["sensors"]["surfaces"]
-    att = meta["sensors"]["ins_attitude"]
-    sigma_u, sigma_w, length_u_m, length_w_m = dryden_light(altitude_agl_m)
+    imu, gps, surfaces, att = sensor_numbers(meta["sensors"])
+    if high_altitude_sigma_mps is None:
+        sigma_u, sigma_w, length_u_m, length_w_m = dryden_light(altitude_agl_m, w20_mps)
+    else:
+        sigma_u, sigma_w, length_u_m, length_w_m = dryden_high_altitude(high_altitude_sigma_mps)
     names = ["ue", "we", "q", "theta", "mean_wind", "gust_u", "gust_w1", "gust_w2",
              "bx_slow", "bz_slow", "bm_slow", "bx_fast", "bz_fast", "bm_fast",
              "accel_bias_x", "accel_bias_z", "elevator_error", "elevator_offset"]
@@ -283,6 +315,10 @@ def main():
     ap.add_argument("--airspeed-mps", type=float, default=None)
     ap.add_argument("--model-error-scale", type=float, default=1.0)
     ap.add_argument("--known-mean-wind", action="store_true")
+    ap.add_argument("--w20-mps", type=float, default=W20_LIGHT_KT * KT_TO_MPS,
+                    help="MIL-F-8785C wind speed at 20 ft (light 15 kt, the default; moderate 30 kt)")
+    ap.add_argument("--high-altitude-sigma-mps", type=float, default=None,
+                    help="above 2000 ft: the turbulence intensity (all components) instead of W20")
     ap.add_argument("--surface-offset", action="store_true",
                     help="the elevator reading has an unknown constant offset (a state)")
     args = ap.parse_args()
@@ -297,8 +333,10 @@ def main():
     dt_s = flight["time_s"][1] - flight["time_s"][0]
     sigma, sigma_u, length_u = optimal_airspeed_sigma(
         model, meta, parts, dt_s, airspeed, args.altitude_agl_m, args.model_error_scale,
-        args.known_mean_wind, args.surface_offset)
-    print(f"Dryden light at {args.altitude_agl_m:.0f} m: sigma_u {sigma_u:.2f} m/s, "
+        args.known_mean_wind, args.surface_offset, args.w20_mps, args.high_altitude_sigma_mps)
+    air = (f"W20 {args.w20_mps:.1f} m/s at {args.altitude_agl_m:.0f} m"
+           if args.high_altitude_sigma_mps is None else "high altitude")
+    print(f"Dryden {air}: sigma_u {sigma_u:.2f} m/s, "
           f"L_u {length_u:.0f} m ({length_u / airspeed:.1f} s at {airspeed:.1f} m/s)")
     print(f"optimal linear filter: RMS airspeed error {sigma:.3f} m/s (30 s to 150 s)")
 
