@@ -10,6 +10,11 @@
 //! probability from vanishing). The air data and their 1-sigma are the modes' mixture: the
 //! probability-weighted mean, and a covariance that adds the modes' spread to their own.
 //!
+//! The roughest mode's intensity is not fixed: its gust and vertical-wind 1-sigma follow its
+//! own innovations, from its preset's up to [`ROUGHEST_INTENSITY_MAX`] times them
+//! ([`AirMassModes::update`]), so that air rougher than the preset is reached; in air no
+//! rougher it stays at the preset.
+//!
 //! Why modes, not one adapted process noise: the three conditions differ in structure, not
 //! only in intensity (a gust state, reverting model biases), which no scale on one Q reaches.
 //! Covariance matching (Mehra 1972) needs tens of seconds of 2.5 Hz updates for one estimate
@@ -37,7 +42,7 @@
 use crate::Innovation;
 use crate::airdata_filter::{AirDataEstimate, AirDataFilter, AirState, NavMeasurement};
 use crate::dynamics::{Inputs, ModelDynamics};
-use crate::tuning::{AirDataTuning, Turbulence};
+use crate::tuning::{AirDataTuning, GaussMarkov, Turbulence};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// The modes of the air, in the order every per-mode array here takes.
@@ -58,6 +63,19 @@ pub const AIR_MASS_MODE_NAMES: [&str; N_MODES] = ["calm", "light", "moderate"];
 /// whose innovations one mode explains and another does not.
 pub const MEAN_SOJOURN_S: f64 = 60.0;
 
+/// The most the roughest mode's air-mass intensity may grow over its preset's: twice the
+/// moderate gusts, MIL-F-8785C's severe turbulence at altitude (at low altitude severe is
+/// 1.5 times moderate).
+pub const ROUGHEST_INTENSITY_MAX: f64 = 2.0;
+
+/// Time constant of the estimate of that intensity \[s\]: the consistency test's window
+/// (`ConsistencyConfig::window_s`), tens of updates.
+pub const INTENSITY_TIME_CONSTANT_S: f64 = 10.0;
+
+/// Cap on one update's NIS over its dimension in that estimate: a rejected update's NIS of
+/// hundreds is one piece of evidence, not a hundred.
+const INTENSITY_NIS_RATIO_CAP: f64 = 5.0;
+
 /// The multiple-model estimator's settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AirMassConfig {
@@ -67,6 +85,9 @@ pub struct AirMassConfig {
     pub prior: [f64; N_MODES],
     /// Mean time the air holds one condition \[s\] ([`MEAN_SOJOURN_S`]).
     pub mean_sojourn_s: f64,
+    /// The most the roughest mode's air-mass intensity may grow over its preset's
+    /// ([`ROUGHEST_INTENSITY_MAX`]; 1 holds it at the preset).
+    pub roughest_intensity_max: f64,
 }
 
 impl Default for AirMassConfig {
@@ -76,6 +97,7 @@ impl Default for AirMassConfig {
             tunings: AIR_MASS_MODES.map(AirDataTuning::for_turbulence),
             prior: [1.0 / N_MODES as f64; N_MODES],
             mean_sojourn_s: MEAN_SOJOURN_S,
+            roughest_intensity_max: ROUGHEST_INTENSITY_MAX,
         }
     }
 }
@@ -93,6 +115,12 @@ impl AirMassConfig {
             return Err(format!(
                 "air-mass prior {:?}: each mode's probability must be above 0",
                 self.prior
+            ));
+        }
+        if !(self.roughest_intensity_max.is_finite() && self.roughest_intensity_max >= 1.0) {
+            return Err(format!(
+                "roughest_intensity_max = {}: expected 1 or more",
+                self.roughest_intensity_max
             ));
         }
         if !(self.mean_sojourn_s.is_finite() && self.mean_sojourn_s > 0.0) {
@@ -167,6 +195,11 @@ pub struct AirMassModes {
     mean_sojourn_s: f64,
     /// Time of the last update \[s\].
     last_update_s: f64,
+    /// The roughest mode's gust and vertical-wind settings as its preset gives them, and
+    /// the intensity the innovations have found over them (1 to [`ROUGHEST_INTENSITY_MAX`]).
+    roughest_preset: (GaussMarkov, GaussMarkov),
+    roughest_intensity: f64,
+    roughest_intensity_max: f64,
 }
 
 impl AirMassModes {
@@ -179,11 +212,11 @@ impl AirMassModes {
         time_s: f64,
     ) -> Self {
         let start = |t: &AirDataTuning| AirDataFilter::new(t.clone(), model, nav, omega_body_radps);
-        let (filters, probability, mean_sojourn_s) = match air {
+        let (filters, probability, mean_sojourn_s, roughest_intensity_max) = match air {
             AirMass::Fixed(t) => {
                 let mut p = [0.0; N_MODES];
                 p[0] = 1.0;
-                (vec![start(t)], p, f64::INFINITY)
+                (vec![start(t)], p, f64::INFINITY, 1.0)
             }
             AirMass::Estimated(c) => {
                 let sum: f64 = c.prior.iter().sum();
@@ -191,15 +224,27 @@ impl AirMassModes {
                     c.tunings.iter().map(start).collect(),
                     c.prior.map(|p| p / sum),
                     c.mean_sojourn_s,
+                    c.roughest_intensity_max,
                 )
             }
         };
+        let roughest = filters[filters.len() - 1].tuning();
+        let roughest_preset = (roughest.wind_gust_ne, roughest.wind_d);
         Self {
             filters,
             probability,
             mean_sojourn_s,
             last_update_s: time_s,
+            roughest_preset,
+            roughest_intensity: 1.0,
+            roughest_intensity_max,
         }
+    }
+
+    /// Where the air is estimated, the roughest mode's air-mass intensity over its preset's
+    /// (1: as the preset says; see [`AirMassModes::update`]).
+    pub fn roughest_intensity(&self) -> Option<f64> {
+        self.is_estimated().then_some(self.roughest_intensity)
     }
 
     /// Whether the air is estimated (several modes), not fixed.
@@ -250,6 +295,10 @@ impl AirMassModes {
             std::array::from_fn(|j| self.filters[j].nav_prediction(nav));
         let log_likelihood = nav_only.map(|(nu, s)| gaussian_log_likelihood(&nu, &s));
         let mixture_nis = mixture_nis(&nav_only, &self.probability);
+        let (nu_rough, s_rough) = &nav_only[N_MODES - 1];
+        let roughest_nis = s_rough
+            .cholesky()
+            .map_or(f64::INFINITY, |c| nu_rough.dot(&c.solve(nu_rough)));
         let filters = &mut self.filters;
         let records: [(Innovation, Option<Innovation>); N_MODES] =
             std::array::from_fn(|j| update_mode(&mut filters[j], model, nav, u));
@@ -259,6 +308,7 @@ impl AirMassModes {
         let dt_s = time_s - self.last_update_s;
         self.last_update_s = time_s;
         self.predict_probabilities(dt_s);
+        self.follow_roughest_intensity(roughest_nis, dt_s);
         let (nav_record, force) = records[lead];
         ModesUpdate {
             nav: Innovation {
@@ -283,6 +333,36 @@ impl AirMassModes {
                 .map(|i| if i == j { stay } else { arrive } * mu[i])
                 .sum()
         });
+    }
+
+    /// The roughest mode's intensity from its own innovations (covariance matching on one
+    /// scalar, Mehra 1972): air rougher than its preset gives NIS above the innovations'
+    /// dimension, and the intensity `lambda` grows until they match,
+    /// `d ln(lambda) / dt = (min(NIS / m, cap) - 1) / (2 tau)` (the NIS goes as
+    /// `1 / lambda^2` where the gusts make the innovations), held between 1 and
+    /// `roughest_intensity_max` ([`ROUGHEST_INTENSITY_MAX`]). The mode's gust and vertical-wind 1-sigma are its preset's
+    /// times `lambda`. In air no rougher than the preset it stays at 1 and changes nothing.
+    fn follow_roughest_intensity(&mut self, nis: f64, dt_s: f64) {
+        let ratio = (nis / 6.0).min(INTENSITY_NIS_RATIO_CAP);
+        let step = dt_s.max(0.0) / (2.0 * INTENSITY_TIME_CONSTANT_S) * (ratio - 1.0);
+        let intensity = (self.roughest_intensity.ln() + step)
+            .exp()
+            .clamp(1.0, self.roughest_intensity_max);
+        if intensity == self.roughest_intensity {
+            return;
+        }
+        self.roughest_intensity = intensity;
+        let (gust, vertical) = self.roughest_preset;
+        self.filters[N_MODES - 1].set_air_mass(
+            GaussMarkov {
+                std: gust.std * intensity,
+                ..gust
+            },
+            GaussMarkov {
+                std: vertical.std * intensity,
+                ..vertical
+            },
+        );
     }
 
     /// Restarts every mode calmer than the leading one from it (see the module docs).
@@ -482,6 +562,48 @@ mod tests {
         let mut one = AirMassModes::new(&fixed, &model, &nav, &Vector3::zeros(), 0.0);
         one.predict(&model, &u, f64::NAN);
         assert!(!one.restart_broken_modes());
+    }
+
+    /// The roughest mode's intensity follows `d ln(lambda)/dt = (NIS/6 - 1) / (2 tau)`: one
+    /// 0.4 s update at twice the expected NIS raises it by `exp(0.4 / 20)`, its gust and
+    /// vertical-wind 1-sigma with it (the calmer modes' untouched); innovations as large as
+    /// the preset expects leave it where it is, smaller ones bring it back, never below 1,
+    /// and a long stretch of large ones stops at the maximum.
+    #[test]
+    fn the_roughest_modes_intensity_follows_its_innovations() {
+        let (model, nav) = level_flight();
+        let air = AirMass::Estimated(AirMassConfig::default());
+        let mut modes = AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
+        let preset = AirDataTuning::for_turbulence(Turbulence::Moderate);
+        modes.follow_roughest_intensity(6.0, 0.4);
+        assert_eq!(modes.roughest_intensity(), Some(1.0));
+        modes.follow_roughest_intensity(12.0, 0.4);
+        let expected = (0.4f64 / (2.0 * INTENSITY_TIME_CONSTANT_S)).exp();
+        let lambda = modes.roughest_intensity().expect("estimated air");
+        assert!(
+            (lambda - expected).abs() < 1e-12,
+            "{lambda} against {expected}"
+        );
+        let rough = modes.filters[N_MODES - 1].tuning();
+        assert!((rough.wind_gust_ne.std - preset.wind_gust_ne.std * expected).abs() < 1e-12);
+        assert!((rough.wind_d.std - preset.wind_d.std * expected).abs() < 1e-12);
+        assert_eq!(rough.wind_gust_ne.tau_s, preset.wind_gust_ne.tau_s);
+        let light = AirDataTuning::for_turbulence(Turbulence::Light);
+        assert_eq!(modes.filters[1].tuning().wind_gust_ne, light.wind_gust_ne);
+        modes.follow_roughest_intensity(6.0, 0.4);
+        assert_eq!(modes.roughest_intensity(), Some(lambda));
+        for _ in 0..10 {
+            modes.follow_roughest_intensity(0.0, 0.4);
+        }
+        assert_eq!(modes.roughest_intensity(), Some(1.0));
+        assert_eq!(
+            modes.filters[N_MODES - 1].tuning().wind_gust_ne,
+            preset.wind_gust_ne
+        );
+        for _ in 0..100 {
+            modes.follow_roughest_intensity(1e6, 0.4);
+        }
+        assert_eq!(modes.roughest_intensity(), Some(ROUGHEST_INTENSITY_MAX));
     }
 
     /// Each mode's airspeed estimate.

@@ -81,7 +81,7 @@
 use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS};
 use crate::input_noise::InputNoise;
 use crate::kalman::{consistent_scale, joseph_update};
-use crate::tuning::AirDataTuning;
+use crate::tuning::{AirDataTuning, GaussMarkov};
 use crate::{Innovation, idx as idx1};
 use aerofit_core::{Euler, euler_from_quat_ned_body};
 use nalgebra::{Matrix3, RowVector3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
@@ -1299,6 +1299,14 @@ impl AirDataFilter {
                 self.p.column_mut(i).fill(0.0);
             }
         }
+    }
+
+    /// Sets the air mass's gust and vertical-wind settings (the rest of the tuning kept),
+    /// from the next covariance step on: the settled step was taken with the old ones.
+    pub fn set_air_mass(&mut self, gust_ne: GaussMarkov, vertical: GaussMarkov) {
+        self.settle_covariance();
+        self.tuning.wind_gust_ne = gust_ne;
+        self.tuning.wind_d = vertical;
     }
 
     /// The tuning this filter runs with.

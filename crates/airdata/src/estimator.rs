@@ -115,6 +115,9 @@ pub struct EstimateRow {
     /// Where the air is estimated, each of its modes' probability now
     /// ([`crate::AIR_MASS_MODES`] order: calm, light, moderate).
     pub air_mass_probability: Option<[f64; N_MODES]>,
+    /// Where the air is estimated, the roughest mode's air-mass intensity over its preset's
+    /// (1 to [`crate::ROUGHEST_INTENSITY_MAX`]: the gusts the innovations show beyond it).
+    pub roughest_intensity: Option<f64>,
 }
 
 /// What a run did, beyond the rows.
@@ -167,14 +170,21 @@ pub struct AirMassSummary {
     pub probability_sum: [f64; N_MODES],
     /// Per mode, the rows in which it was the most likely.
     pub most_likely_rows: [u64; N_MODES],
+    /// The roughest mode's intensity over its preset's, summed over the rows (over `rows`:
+    /// the mean).
+    pub roughest_intensity_sum: f64,
+    /// Its largest.
+    pub roughest_intensity_max: f64,
 }
 
 impl AirMassSummary {
-    fn add(&mut self, probability: &[f64; N_MODES]) {
+    fn add(&mut self, probability: &[f64; N_MODES], roughest_intensity: f64) {
         for (sum, p) in self.probability_sum.iter_mut().zip(probability) {
             *sum += p;
         }
         self.most_likely_rows[crate::air_mass::argmax(probability)] += 1;
+        self.roughest_intensity_sum += roughest_intensity;
+        self.roughest_intensity_max = self.roughest_intensity_max.max(roughest_intensity);
     }
 
     /// Per mode, its mean probability over `rows` rows and the share of them it led.
@@ -700,9 +710,11 @@ impl<'s, T> Estimator<'s, T> {
             return Ok(());
         };
         run.airspeed_mps = air.airspeed_mps;
-        let air_mass_probability = match &self.driver {
-            Driver::Cascaded(c) => c.filter.as_ref().and_then(AirMassModes::probabilities),
-            Driver::Single(_) => None,
+        let (air_mass_probability, roughest_intensity) = match &self.driver {
+            Driver::Cascaded(c) => c.filter.as_ref().map_or((None, None), |f| {
+                (f.probabilities(), f.roughest_intensity())
+            }),
+            Driver::Single(_) => (None, None),
         };
         let out_of_envelope = !run.schedule.inside_envelope(air.airspeed_mps);
         match &update {
@@ -719,7 +731,7 @@ impl<'s, T> Estimator<'s, T> {
         if let Some(p) = &air_mass_probability {
             s.air_mass
                 .get_or_insert_with(AirMassSummary::default)
-                .add(p);
+                .add(p, roughest_intensity.unwrap_or(1.0));
         }
         sink(
             &EstimateRow {
@@ -738,6 +750,7 @@ impl<'s, T> Estimator<'s, T> {
                 active: run.scheduler.active(),
                 consistent,
                 air_mass_probability,
+                roughest_intensity,
             },
             tag,
         )

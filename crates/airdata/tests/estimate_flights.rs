@@ -406,12 +406,12 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
 /// Issue 19's moderate turbulence in a simulator nobody here wrote: the JSBSim c172p at 50
 /// m/s and 1500 m in a 5 m/s wind and JSBSim's moderate Dryden turbulence (3.2 m/s gusts
 /// with 533 m scale lengths; `flights/jsbsim/moderate_turbulence.py`), with the set of its
-/// 45 and 60 m/s models. This air is rougher than the estimator's roughest mode (2 m/s
-/// gusts over 5 s), and the estimate fails: RMS V 5.6 m/s against the 0.60 m/s an optimal
-/// linear filter would reach (`tuning/turbulence_bound.py --high-altitude-sigma-mps 3` on
-/// the calm twin), with half its rows outside 3 sigma and 201 updates rejected. What must
+/// 45 and 60 m/s models. The estimate fails here, even with the moderate mode's gusts taken
+/// at twice its preset's: RMS V 6.4 m/s against the 0.60 m/s an optimal linear filter would
+/// reach (`tuning/turbulence_bound.py --high-altitude-sigma-mps 3` on the calm twin), 64%
+/// inside 3 sigma, 124 updates rejected (the 45 m/s model alone: the next test). What must
 /// hold meanwhile is that the estimator says so: the consistency test flags the rows whose
-/// bounds fail (measured: 7604 of 7667), here at least 95% of them.
+/// bounds fail (measured: 5631 of 5702), here at least 95% of them.
 #[test]
 fn in_air_rougher_than_its_modes_the_consistency_flag_marks_the_failed_bounds() {
     let set = ModelSet::new(
@@ -435,6 +435,55 @@ fn in_air_rougher_than_its_modes_the_consistency_flag_marks_the_failed_bounds() 
         c.outside_flagged,
         c.outside
     );
+}
+
+/// Issue 19 item 1, the intensity: the same moderate-turbulence flight with the 45 m/s model
+/// alone. The moderate mode takes its gusts up to twice its preset's as its innovations
+/// show them (mean 1.69 times here, where this air's 3.2 m/s gusts are 1.6 times the
+/// preset's 2 m/s), and the bounds hold as issue 19 asks in moderate turbulence, at least
+/// 95% inside, with alpha and beta within its limits (measured: V 2.73 m/s, 98.9%; alpha
+/// 0.87 deg, 96.6%; beta 1.88 deg, 99.6%; 15 updates rejected). Held at the preset
+/// (`roughest_intensity_max` 1) they do not: V 4.33 m/s, 86.2%; alpha 1.24 deg, 90.6%;
+/// beta 2.89 deg, 91.0%; 84 updates rejected. RMS V stays above the 1.5 m/s line: the
+/// along-track split of ground speed into airspeed and wind in straight flight, which the
+/// Cessna's small `X_u` ties to the drag balance, is the part still missing (an optimal
+/// linear filter: 0.60 m/s; see the crate README).
+#[test]
+fn in_moderate_turbulence_the_roughest_mode_takes_the_gusts_the_innovations_show() {
+    let log = read(&jsbsim_flight("c172p_v50_mixed_moderate_turb"));
+    let (summary, s) = estimate(&log, jsbsim_c172_model(), &EstimatorConfig::default());
+    let a = summary.air_mass.expect("the air is estimated");
+    let mean_intensity = a.roughest_intensity_sum / summary.rows as f64;
+    eprintln!(
+        "c172p in moderate turbulence: {}, inside {:.1} / {:.1} / {:.1}%, intensity mean {mean_intensity:.2}, {} rejected",
+        rms_figures(&s),
+        100.0 * s.airspeed.fraction_inside_3sigma(),
+        100.0 * s.alpha.fraction_inside_3sigma(),
+        100.0 * s.beta.fraction_inside_3sigma(),
+        summary.rejected_updates
+    );
+    assert!(mean_intensity > 1.2, "intensity {mean_intensity}");
+    assert_inside_3sigma("c172p in moderate turbulence", &s, 0.95);
+    let (alpha_deg, beta_deg) = (s.alpha.rms().to_degrees(), s.beta.rms().to_degrees());
+    assert!(
+        alpha_deg <= 1.5 && beta_deg <= 2.0,
+        "alpha {alpha_deg}, beta {beta_deg}"
+    );
+    let mut held = AirMassConfig::default();
+    held.roughest_intensity_max = 1.0;
+    let held = EstimatorConfig {
+        air_mass: AirMass::Estimated(held),
+        ..EstimatorConfig::default()
+    };
+    let (summary_held, s_held) = estimate(&log, jsbsim_c172_model(), &held);
+    let inside = s_held.airspeed.fraction_inside_3sigma();
+    eprintln!(
+        "held at the preset: {}, V inside {:.1}%, {} rejected",
+        rms_figures(&s_held),
+        100.0 * inside,
+        summary_held.rejected_updates
+    );
+    assert!(inside < 0.95, "V inside {inside} with the intensity held");
 }
 
 /// Issue 4's light-turbulence case, with the air found from the data (told nothing): V

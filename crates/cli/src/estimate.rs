@@ -136,6 +136,7 @@ pub const COLUMNS: &[&str] = &[
     "air_light_probability",
     "air_moderate_probability",
     "model_extrapolated",
+    "air_moderate_intensity",
 ];
 
 /// Reads a model file (`aerofit-linear-model`) or a model set (`aerofit-model-set`) as the
@@ -206,6 +207,7 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
         r.air_mass_probability.map_or(f64::NAN, |p| p[1]),
         r.air_mass_probability.map_or(f64::NAN, |p| p[2]),
         f64::from(u8::from(r.extrapolated)),
+        r.roughest_intensity.unwrap_or(f64::NAN),
     ];
     out.clear();
     for (i, v) in cells.iter().enumerate() {
@@ -238,6 +240,10 @@ fn air_mass_json(summary: &RunSummary) -> Value {
     json!({
         "method": "switching multiple-model estimator over Filter 2 tuned for calm, light and moderate air",
         "modes": modes,
+        "moderate_intensity": {
+            "mean": a.roughest_intensity_sum / summary.rows.max(1) as f64,
+            "max": a.roughest_intensity_max,
+        },
     })
 }
 
@@ -681,6 +687,13 @@ fn finish(
             })
             .collect();
         eprintln!("air: most likely {}", said.join(", "));
+        if a.roughest_intensity_max > 1.0 {
+            eprintln!(
+                "air: rougher than the moderate preset at times: its gusts taken up to {:.2} times the preset's (mean {:.2}), from the moderate mode's innovations",
+                a.roughest_intensity_max,
+                a.roughest_intensity_sum / summary.rows.max(1) as f64
+            );
+        }
     }
     if summary.covariance_steps > 0 {
         eprintln!(
