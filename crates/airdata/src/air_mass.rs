@@ -348,7 +348,7 @@ impl AirMassModes {
         let intensity = (self.roughest_intensity.ln() + step)
             .exp()
             .clamp(1.0, self.roughest_intensity_max);
-        if intensity == self.roughest_intensity {
+        if intensity.to_bits() == self.roughest_intensity.to_bits() {
             return;
         }
         self.roughest_intensity = intensity;
@@ -587,7 +587,10 @@ mod tests {
         let rough = modes.filters[N_MODES - 1].tuning();
         assert!((rough.wind_gust_ne.std - preset.wind_gust_ne.std * expected).abs() < 1e-12);
         assert!((rough.wind_d.std - preset.wind_d.std * expected).abs() < 1e-12);
-        assert_eq!(rough.wind_gust_ne.tau_s, preset.wind_gust_ne.tau_s);
+        assert_eq!(
+            rough.wind_gust_ne.tau_s.to_bits(),
+            preset.wind_gust_ne.tau_s.to_bits()
+        );
         let light = AirDataTuning::for_turbulence(Turbulence::Light);
         assert_eq!(modes.filters[1].tuning().wind_gust_ne, light.wind_gust_ne);
         modes.follow_roughest_intensity(6.0, 0.4);

@@ -875,8 +875,8 @@ mod tests {
         });
         model.fit = Some(excursions);
         let (m, _) = ModelDynamics::from_model(&model, "us120").unwrap();
-        assert_eq!(m.state_excursion[4], 0.3);
-        assert_eq!(m.input_excursion[3], 400.0);
+        assert_eq!(m.state_excursion[4].to_bits(), 0.3f64.to_bits());
+        assert_eq!(m.input_excursion[3].to_bits(), 400f64.to_bits());
         assert!(
             m.state_excursion[5].is_infinite(),
             "r unknown: never beyond"

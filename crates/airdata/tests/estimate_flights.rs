@@ -469,10 +469,11 @@ fn in_moderate_turbulence_the_roughest_mode_takes_the_gusts_the_innovations_show
         alpha_deg <= 1.5 && beta_deg <= 2.0,
         "alpha {alpha_deg}, beta {beta_deg}"
     );
-    let mut held = AirMassConfig::default();
-    held.roughest_intensity_max = 1.0;
     let held = EstimatorConfig {
-        air_mass: AirMass::Estimated(held),
+        air_mass: AirMass::Estimated(AirMassConfig {
+            roughest_intensity_max: 1.0,
+            ..AirMassConfig::default()
+        }),
         ..EstimatorConfig::default()
     };
     let (summary_held, s_held) = estimate(&log, jsbsim_c172_model(), &held);
