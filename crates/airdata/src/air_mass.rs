@@ -63,13 +63,13 @@ pub const AIR_MASS_MODE_NAMES: [&str; N_MODES] = ["calm", "light", "moderate"];
 /// whose innovations one mode explains and another does not.
 pub const MEAN_SOJOURN_S: f64 = 60.0;
 
-/// The most the roughest mode's air-mass intensity may grow over its preset's: twice the
-/// moderate gusts, MIL-F-8785C's severe turbulence at altitude (at low altitude severe is
-/// 1.5 times moderate).
+/// The most the roughest mode's air-mass intensity may grow over its preset's (the roughest
+/// of the default modes is the moderate one): twice its gusts, MIL-F-8785C's severe
+/// turbulence at altitude over its moderate (at low altitude severe is 1.5 times moderate).
 pub const ROUGHEST_INTENSITY_MAX: f64 = 2.0;
 
-/// Time constant of the estimate of that intensity \[s\]: the consistency test's window
-/// (`ConsistencyConfig::window_s`), tens of updates.
+/// Time constant of the estimate of that intensity \[s\]: as long as the consistency test's
+/// default window (`ConsistencyConfig::window_s`), tens of updates.
 pub const INTENSITY_TIME_CONSTANT_S: f64 = 10.0;
 
 /// Cap on one update's NIS over its dimension in that estimate: a rejected update's NIS of
@@ -296,9 +296,9 @@ impl AirMassModes {
         let log_likelihood = nav_only.map(|(nu, s)| gaussian_log_likelihood(&nu, &s));
         let mixture_nis = mixture_nis(&nav_only, &self.probability);
         let (nu_rough, s_rough) = &nav_only[N_MODES - 1];
-        let roughest_nis = s_rough
+        let roughest_nis_ratio = s_rough
             .cholesky()
-            .map_or(f64::INFINITY, |c| nu_rough.dot(&c.solve(nu_rough)));
+            .map(|c| nu_rough.dot(&c.solve(nu_rough)) / nu_rough.len() as f64);
         let filters = &mut self.filters;
         let records: [(Innovation, Option<Innovation>); N_MODES] =
             std::array::from_fn(|j| update_mode(&mut filters[j], model, nav, u));
@@ -308,7 +308,10 @@ impl AirMassModes {
         let dt_s = time_s - self.last_update_s;
         self.last_update_s = time_s;
         self.predict_probabilities(dt_s);
-        self.follow_roughest_intensity(roughest_nis, dt_s);
+        // (An innovation covariance that is not positive definite says nothing of the air.)
+        if let Some(ratio) = roughest_nis_ratio {
+            self.follow_roughest_intensity(ratio, dt_s);
+        }
         let (nav_record, force) = records[lead];
         ModesUpdate {
             nav: Innovation {
@@ -338,12 +341,14 @@ impl AirMassModes {
     /// The roughest mode's intensity from its own innovations (covariance matching on one
     /// scalar, Mehra 1972): air rougher than its preset gives NIS above the innovations'
     /// dimension, and the intensity `lambda` grows until they match,
-    /// `d ln(lambda) / dt = (min(NIS / m, cap) - 1) / (2 tau)` (the NIS goes as
+    /// `d ln(lambda) / dt = (min(NIS / m, cap) - 1) / (2 tau)`, from `nis_ratio = NIS / m` (the NIS goes as
     /// `1 / lambda^2` where the gusts make the innovations), held between 1 and
     /// `roughest_intensity_max` ([`ROUGHEST_INTENSITY_MAX`]). The mode's gust and vertical-wind 1-sigma are its preset's
     /// times `lambda`. In air no rougher than the preset it stays at 1 and changes nothing.
-    fn follow_roughest_intensity(&mut self, nis: f64, dt_s: f64) {
-        let ratio = (nis / 6.0).min(INTENSITY_NIS_RATIO_CAP);
+    /// Any excess of the NIS is taken for the air: a model error beyond what the modes carry
+    /// raises it too, and widens the roughest mode's bounds with it.
+    fn follow_roughest_intensity(&mut self, nis_ratio: f64, dt_s: f64) {
+        let ratio = nis_ratio.min(INTENSITY_NIS_RATIO_CAP);
         let step = dt_s.max(0.0) / (2.0 * INTENSITY_TIME_CONSTANT_S) * (ratio - 1.0);
         let intensity = (self.roughest_intensity.ln() + step)
             .exp()
@@ -575,9 +580,9 @@ mod tests {
         let air = AirMass::Estimated(AirMassConfig::default());
         let mut modes = AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
         let preset = AirDataTuning::for_turbulence(Turbulence::Moderate);
-        modes.follow_roughest_intensity(6.0, 0.4);
+        modes.follow_roughest_intensity(1.0, 0.4);
         assert_eq!(modes.roughest_intensity(), Some(1.0));
-        modes.follow_roughest_intensity(12.0, 0.4);
+        modes.follow_roughest_intensity(2.0, 0.4);
         let expected = (0.4f64 / (2.0 * INTENSITY_TIME_CONSTANT_S)).exp();
         let lambda = modes.roughest_intensity().expect("estimated air");
         assert!(
@@ -593,7 +598,7 @@ mod tests {
         );
         let light = AirDataTuning::for_turbulence(Turbulence::Light);
         assert_eq!(modes.filters[1].tuning().wind_gust_ne, light.wind_gust_ne);
-        modes.follow_roughest_intensity(6.0, 0.4);
+        modes.follow_roughest_intensity(1.0, 0.4);
         assert_eq!(modes.roughest_intensity(), Some(lambda));
         for _ in 0..10 {
             modes.follow_roughest_intensity(0.0, 0.4);

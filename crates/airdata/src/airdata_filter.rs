@@ -334,7 +334,7 @@ struct CovarianceStep {
     /// The model's parameter error variance (with `model_parameter_error_scale > 0`).
     parameter_error_var: Option<SVector<f64, 6>>,
     /// The model's error beyond the identification maneuvers' excursions
-    /// (`ModelDynamics::beyond_excursion_variance`).
+    /// (`ModelDynamics::beyond_excursion_variance`) \[m^2/s^4, rad^2/s^4\].
     beyond_excursion_var: SVector<f64, 6>,
     /// The model's input matrix (V and omega rows).
     b: SMatrix<f64, 6, N_INPUTS>,

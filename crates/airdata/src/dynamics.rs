@@ -235,11 +235,12 @@ impl ModelDynamics {
             excursion(Axis::Longitudinal, "q_radps"),
             excursion(Axis::Lateral, "r_radps"),
         ]);
+        // An input of both axes keeps the smaller of its excursions.
         let mut input_excursion = Inputs::repeat(f64::INFINITY);
         for (axis, model_axis) in [(Axis::Longitudinal, lon), (Axis::Lateral, lat)] {
             for name in &model_axis.inputs {
                 if let Some(slot) = input_slot(name) {
-                    input_excursion[slot] = excursion(axis, name);
+                    input_excursion[slot] = input_excursion[slot].min(excursion(axis, name));
                 }
             }
         }
@@ -492,7 +493,8 @@ impl ModelDynamics {
 
     /// Whether a state (other than `u`, whose range is the envelope's) or an input lies
     /// beyond how far the identification maneuvers took it: the model is extrapolated there,
-    /// and [`ModelDynamics::beyond_excursion_variance`] is not zero.
+    /// and [`ModelDynamics::beyond_excursion_variance`] can be non-zero (it is zero for a
+    /// column whose aerodynamic share is zero, or with the scale at 0).
     pub fn beyond_excursions(
         &self,
         v_body_mps: &Vector3<f64>,
@@ -519,7 +521,7 @@ impl ModelDynamics {
         (dx, u - self.u_trim)
     }
 
-    /// Variance of the model's `[V_B_dot; omega_dot]` rows from the share of each
+    /// Variance \[m^2/s^4, rad^2/s^4\] of the model's `[V_B_dot; omega_dot]` rows from the share of each
     /// perturbation that lies beyond how far the identification maneuvers went
     /// ([`ModelDynamics::state_excursion`], [`ModelDynamics::input_excursion`]): there the
     /// linear terms are extrapolated, and their contribution is taken as uncertain by its
@@ -554,15 +556,20 @@ impl ModelDynamics {
         var
     }
 
-    /// The kinematic share of [`ModelDynamics::a6`]: `-omega x V_B` linearised about the
-    /// trim velocity (`u_dot` has `-w0 q`, `v_dot` `w0 p - u0 r`, `w_dot` `u0 q`), which
-    /// is exact wherever the aircraft flies; the rest of each entry is aerodynamic.
+    /// The kinematic share of [`ModelDynamics::a6`] within each axis: `-omega x V_B`
+    /// linearised about the trim velocity and rate (`u_dot` has `-w0 q - q0 w`, `v_dot`
+    /// `w0 p - u0 r`, `w_dot` `u0 q + q0 u`; the cross-axis terms fall where `A` is zero).
+    /// The rest of each entry is aerodynamic. (The product of the perturbations, which a
+    /// thesis-form model leaves out, is not in `A` and not covered here.)
     fn trim_kinematics(&self) -> SMatrix<f64, 6, 6> {
         let (u0, w0) = (self.v_trim_body_mps.x, self.v_trim_body_mps.z);
+        let q0 = self.omega_trim_radps.y;
         let mut k = SMatrix::<f64, 6, 6>::zeros();
+        k[(0, 2)] = -q0;
         k[(0, 4)] = -w0;
         k[(1, 3)] = w0;
         k[(1, 5)] = -u0;
+        k[(2, 0)] = q0;
         k[(2, 4)] = u0;
         k
     }
@@ -590,12 +597,12 @@ impl ModelDynamics {
     /// for initialisation and reporting) likewise.
     pub fn lerp(&self, other: &Self, t: f64) -> Self {
         let mix = |a: f64, b: f64| a + t * (b - a);
-        let mix_known = |a: f64, b: f64| {
-            if a.is_finite() && b.is_finite() {
-                mix(a, b)
-            } else {
-                f64::INFINITY
-            }
+        // At a model's own trim the blend is that model, excursion and all.
+        let mix_known = |a: f64, b: f64| match t {
+            t if t <= 0.0 => a,
+            t if t >= 1.0 => b,
+            _ if a.is_finite() && b.is_finite() => mix(a, b),
+            _ => f64::INFINITY,
         };
         Self {
             a_vv: self.a_vv + (other.a_vv - self.a_vv) * t,
@@ -855,9 +862,6 @@ mod tests {
         assert!((var[3] - (410.0 * da).powi(2)).abs() < 1e-9);
     }
 
-    /// Beyond the envelope the entries themselves are taken as off by `r = (V / V_e)^2 - 1`
-    /// (times the scale): a model without standard errors, pushed along `u` past the end of
-    /// its envelope, has the row variances `(r a_i,u du)^2`; inside the envelope none.
     /// Beyond how far the identification maneuvers took a rate or an input, the model's term
     /// in it is taken as uncertain by its own size beyond that point: a pitch rate 0.1 rad/s
     /// past its excursion gives the q column's aerodynamic share times 0.1 in each row (the
@@ -918,6 +922,9 @@ mod tests {
         assert!((doubled[4] - 4.0 * var[4]).abs() <= 1e-9 * var[4]);
     }
 
+    /// Beyond the envelope the entries themselves are taken as off by `r = (V / V_e)^2 - 1`
+    /// (times the scale): a model without standard errors, pushed along `u` past the end of
+    /// its envelope, has the row variances `(r a_i,u du)^2`; inside the envelope none.
     #[test]
     fn beyond_the_envelope_the_entries_are_off_with_the_dynamic_pressure() {
         let (m, _) = ModelDynamics::from_model(&us120_model(), "us120").unwrap();

@@ -104,7 +104,8 @@ pub struct EstimateRow {
     /// A state or input lies beyond how far the identification maneuvers took it, so the
     /// model is extrapolated (the cascade's Filter 2 takes its error as growing with the
     /// excess: see [`ModelDynamics::beyond_excursion_variance`]; the single filter flags it
-    /// only).
+    /// only). Judged at the estimate after the row's update; each mode's noise is taken at
+    /// its own state at the row's start, so the two can differ on a row.
     pub extrapolated: bool,
     /// The model(s) of the set in use.
     pub active: ActiveModels,
@@ -185,6 +186,11 @@ impl AirMassSummary {
         self.most_likely_rows[crate::air_mass::argmax(probability)] += 1;
         self.roughest_intensity_sum += roughest_intensity;
         self.roughest_intensity_max = self.roughest_intensity_max.max(roughest_intensity);
+    }
+
+    /// The roughest mode's intensity over `rows` rows, on average.
+    pub fn mean_roughest_intensity(&self, rows: u64) -> f64 {
+        self.roughest_intensity_sum / rows.max(1) as f64
     }
 
     /// Per mode, its mean probability over `rows` rows and the share of them it led.
@@ -800,11 +806,7 @@ fn step_cascade(
         *last_update_s = t;
         let air = f2.estimate();
         *filter = Some(f2);
-        return Ok(Some(Stepped {
-            air,
-            update: None,
-            extrapolated: false,
-        }));
+        return Ok(Some(Stepped::started(air)));
     };
     let dt = ctx.dt_s;
     let model = run.scheduler.model_at(run.airspeed_mps, dt);
@@ -876,11 +878,7 @@ fn step_single(
         run.summary.start_time_s = Some(ctx.time_s);
         let air = f.estimate();
         sf.filter = Some(f);
-        return Ok(Some(Stepped {
-            air,
-            update: None,
-            extrapolated: false,
-        }));
+        return Ok(Some(Stepped::started(air)));
     };
     let dt = ctx.dt_s;
     let model = run.scheduler.model_at(run.airspeed_mps, dt);
@@ -902,8 +900,6 @@ fn step_single(
     Ok(Some(Stepped::new(f.estimate(), update, &model, row)))
 }
 
-/// What is known of a row before the filter runs on it: where it is, and the health of its
-/// inputs.
 /// What Filter 2 made of a row.
 struct Stepped {
     air: AirDataEstimate,
@@ -915,6 +911,15 @@ struct Stepped {
 }
 
 impl Stepped {
+    /// The row Filter 2 starts on: no update, nothing extrapolated yet.
+    fn started(air: AirDataEstimate) -> Self {
+        Self {
+            air,
+            update: None,
+            extrapolated: false,
+        }
+    }
+
     fn new(
         air: AirDataEstimate,
         update: Option<Innovation>,
@@ -931,6 +936,8 @@ impl Stepped {
     }
 }
 
+/// What is known of a row before the filter runs on it: where it is, and the health of its
+/// inputs.
 struct RowContext {
     row: usize,
     time_s: f64,

@@ -102,9 +102,11 @@ pub struct AirDataTuning {
     /// the dynamic pressure, 0 leaves it out. Acts through the parameter-error noise, so only
     /// with `model_parameter_error_scale` > 0. The same scale applies to the error taken
     /// beyond the identification maneuvers' excursions (see
-    /// `ModelDynamics::beyond_excursion_variance`), which drives the aero-bias states
-    /// unscaled by the mode, over `model_parameter_error_tau_s`: 1 takes each term past its
-    /// excursion as uncertain by its own size.
+    /// `ModelDynamics::beyond_excursion_variance`): at 1 each term's contribution past its
+    /// excursion is the 1-sigma of a Gauss-Markov driving noise of correlation time
+    /// `model_parameter_error_tau_s` on the aero-bias states, whatever
+    /// `model_parameter_error_scale` is and in every mode alike (where the biases are
+    /// random walks, the calm preset, their variance grows with it while it lasts).
     pub model_extrapolation_error_scale: f64,
     /// Initial 1-sigma of the body velocity u, v, w \[m/s\] (4.29): 5, 2, 2.
     pub init_velocity_std_mps: [f64; 3],

@@ -453,7 +453,7 @@ fn in_moderate_turbulence_the_roughest_mode_takes_the_gusts_the_innovations_show
     let log = read(&jsbsim_flight("c172p_v50_mixed_moderate_turb"));
     let (summary, s) = estimate(&log, jsbsim_c172_model(), &EstimatorConfig::default());
     let a = summary.air_mass.expect("the air is estimated");
-    let mean_intensity = a.roughest_intensity_sum / summary.rows as f64;
+    let mean_intensity = a.mean_roughest_intensity(summary.rows);
     eprintln!(
         "c172p in moderate turbulence: {}, inside {:.1} / {:.1} / {:.1}%, intensity mean {mean_intensity:.2}, {} rejected",
         rms_figures(&s),

@@ -162,7 +162,7 @@ pub fn read_schedule(path: &Path) -> Result<(ModelSchedule, String), Failure> {
 fn csv_row(r: &EstimateRow, out: &mut String) {
     use std::fmt::Write as _;
     let a = &r.air;
-    let cells = [
+    let cells: [f64; COLUMNS.len()] = [
         r.time_s,
         a.airspeed_mps,
         a.alpha_rad,
@@ -241,7 +241,7 @@ fn air_mass_json(summary: &RunSummary) -> Value {
         "method": "switching multiple-model estimator over Filter 2 tuned for calm, light and moderate air",
         "modes": modes,
         "moderate_intensity": {
-            "mean": a.roughest_intensity_sum / summary.rows.max(1) as f64,
+            "mean": a.mean_roughest_intensity(summary.rows),
             "max": a.roughest_intensity_max,
         },
     })
@@ -691,7 +691,7 @@ fn finish(
             eprintln!(
                 "air: rougher than the moderate preset at times: its gusts taken up to {:.2} times the preset's (mean {:.2}), from the moderate mode's innovations",
                 a.roughest_intensity_max,
-                a.roughest_intensity_sum / summary.rows.max(1) as f64
+                a.mean_roughest_intensity(summary.rows)
             );
         }
     }
@@ -705,7 +705,7 @@ fn finish(
     }
     if summary.extrapolated_rows > 0 {
         eprintln!(
-            "model extrapolated on {:.1}% of rows (model_extrapolated 1): a rate, velocity component or input beyond how far the identification maneuvers took it (the model files' fit.<axis>.excursions and input_excursions); the bounds widen there",
+            "model extrapolated on {:.1}% of rows (model_extrapolated 1): a rate, velocity component or input beyond how far the identification maneuvers took it (the model files' fit.<axis>.excursions and input_excursions); the cascade's bounds widen there",
             100.0 * summary.extrapolated_rows as f64 / summary.rows.max(1) as f64
         );
     }
