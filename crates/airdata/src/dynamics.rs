@@ -118,6 +118,17 @@ pub fn gravity_body_mps2(phi_rad: f64, theta_rad: f64) -> Vector3<f64> {
     G0_MPS2 * Vector3::new(-st, ct * sp, ct * cp)
 }
 
+/// `sigma_i^2 = sum_j a_var_ij x_j^2 + sum_k b_var_ik u_k^2`: the variance of each row of
+/// `A x + B U` whose entries have the variances `a_var`, `b_var` and are independent.
+fn row_variance(
+    a_var: &SMatrix<f64, 6, 6>,
+    x: &SVector<f64, 6>,
+    b_var: &SMatrix<f64, 6, N_INPUTS>,
+    u: &Inputs,
+) -> SVector<f64, 6> {
+    a_var * x.component_mul(x) + b_var * u.component_mul(u)
+}
+
 /// The packed slot of an input name.
 fn input_slot(name: &str) -> Option<usize> {
     match name {
@@ -478,17 +489,12 @@ impl ModelDynamics {
                 _ => 0.0,
             };
         let a6 = self.a6();
-        let mut var = SVector::<f64, 6>::zeros();
-        for i in 0..6 {
-            for j in 0..6 {
-                var[i] += (self.a6_std[(i, j)].powi(2) + (r * a6[(i, j)]).powi(2)) * dx[j].powi(2);
-            }
-            for k in 0..N_INPUTS {
-                var[i] +=
-                    (self.b_std[(i, k)].powi(2) + (r * self.b[(i, k)]).powi(2)) * du[k].powi(2);
-            }
-        }
-        var
+        row_variance(
+            &(self.a6_std.component_mul(&self.a6_std) + a6.component_mul(&a6) * (r * r)),
+            &dx,
+            &(self.b_std.component_mul(&self.b_std) + self.b.component_mul(&self.b) * (r * r)),
+            &du,
+        )
     }
 
     /// Whether a state (other than `u`, whose range is the envelope's) or an input lies
@@ -544,16 +550,12 @@ impl ModelDynamics {
         e_x[0] = 0.0;
         let e_u = du.zip_map(&self.input_excursion, beyond);
         let a_aero = self.a6() - self.trim_kinematics();
-        let mut var = SVector::<f64, 6>::zeros();
-        for i in 0..6 {
-            for j in 0..6 {
-                var[i] += (a_aero[(i, j)] * e_x[j]).powi(2);
-            }
-            for k in 0..N_INPUTS {
-                var[i] += (self.b[(i, k)] * e_u[k]).powi(2);
-            }
-        }
-        var
+        row_variance(
+            &a_aero.component_mul(&a_aero),
+            &e_x,
+            &self.b.component_mul(&self.b),
+            &e_u,
+        )
     }
 
     /// The kinematic share of [`ModelDynamics::a6`] within each axis: `-omega x V_B`
