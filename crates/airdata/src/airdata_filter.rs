@@ -334,7 +334,7 @@ struct CovarianceStep {
     /// The model's parameter error variance (with `model_parameter_error_scale > 0`).
     parameter_error_var: Option<SVector<f64, 6>>,
     /// The model's error beyond the identification maneuvers' excursions
-    /// (`ModelDynamics::beyond_excursion_variance`) \[m^2/s^4, rad^2/s^4\].
+    /// (`ModelErrorVariance::beyond_excursions`) \[m^2/s^4, rad^2/s^4\].
     beyond_excursion_var: SVector<f64, 6>,
     /// The model's input matrix (V and omega rows).
     b: SMatrix<f64, 6, N_INPUTS>,
@@ -419,7 +419,7 @@ impl DrivingNoise {
             diagonal[ix::AERO_FORCE + k] = q;
         }
         // The model's parameter error at this perturbation from the trim, `dA dx + dB du`
-        // (see `ModelDynamics::parameter_error_variance`), is a model error that comes with
+        // (see `ModelErrorVariance::parameter`), is a model error that comes with
         // the manoeuvre: it drives b_Aero as a Gauss-Markov process of that variance and the
         // correlation time `model_parameter_error_tau_s`, so the bias states are free to
         // take it up while it lasts. (Reverting biases decay at their own tau, so the variance
@@ -804,24 +804,19 @@ impl AirDataFilter {
         let (k_air, f_vel_att) = self.air_mass_coupling(&c);
         let mut b = f_dd.fixed_view_mut::<3, 3>(ix::VEL, ix::ATT);
         b += f_vel_att;
+        let model_error = model.model_error_variance(
+            &self.v_body_mps,
+            &self.omega_radps,
+            u,
+            self.tuning.model_extrapolation_error_scale,
+        );
         let row = CovarianceStep {
             f_dd,
             k_air,
             c_ned_body: c,
-            parameter_error_var: (self.tuning.model_parameter_error_scale > 0.0).then(|| {
-                model.parameter_error_variance(
-                    &self.v_body_mps,
-                    &self.omega_radps,
-                    u,
-                    self.tuning.model_extrapolation_error_scale,
-                )
-            }),
-            beyond_excursion_var: model.beyond_excursion_variance(
-                &self.v_body_mps,
-                &self.omega_radps,
-                u,
-                self.tuning.model_extrapolation_error_scale,
-            ),
+            parameter_error_var: (self.tuning.model_parameter_error_scale > 0.0)
+                .then_some(model_error.parameter),
+            beyond_excursion_var: model_error.beyond_excursions,
             b: model.b,
             input_cov,
             input_noise_sum: {
@@ -1690,7 +1685,7 @@ mod tests {
     }
 
     /// The model's parameter error drives `b_Aero` by `2 s^2 / tau` times its variance at the
-    /// state (`ModelDynamics::parameter_error_variance`): over one step, the bias variances
+    /// state (`ModelErrorVariance::parameter`): over one step, the bias variances
     /// grow by that times `dt` more than without it (the bias block of `Phi` is the identity),
     /// and at the trim by nothing.
     #[test]
@@ -1713,12 +1708,14 @@ mod tests {
             } else {
                 m.u_trim + Inputs::new(0.0, 0.0, 0.03, 0.0)
             };
-            let var = m.parameter_error_variance(
-                &f.v_body_mps,
-                &f.omega_radps,
-                &u,
-                f.tuning.model_extrapolation_error_scale,
-            );
+            let var = m
+                .model_error_variance(
+                    &f.v_body_mps,
+                    &f.omega_radps,
+                    &u,
+                    f.tuning.model_extrapolation_error_scale,
+                )
+                .parameter;
             f.predict(&m, &u, dt_s);
             (f.p, var)
         };

@@ -118,6 +118,33 @@ pub fn gravity_body_mps2(phi_rad: f64, theta_rad: f64) -> Vector3<f64> {
     G0_MPS2 * Vector3::new(-st, ct * sp, ct * cp)
 }
 
+/// The model's error at a state and input, per row of `[V_B_dot; omega_dot]`
+/// \[m^2/s^4, rad^2/s^4\] ([`ModelDynamics::model_error_variance`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelErrorVariance {
+    /// What its parameters' standard errors give: the error of a linear model is
+    /// `dA dx + dB du`, with `dx`, `du` the perturbations from the trim, so with independent
+    /// entry errors
+    ///
+    /// $$ \sigma_i^2 = \sum_j (\sigma_{A,ij}^2 + (r a_{ij})^2)\,\delta x_j^2
+    ///     + \sum_k (\sigma_{B,ik}^2 + (r b_{ik})^2)\,\delta U_k^2 . $$
+    ///
+    /// Zero at the trim, and growing with the square of the manoeuvre. `r` is the share by
+    /// which the entries themselves may be off when the airspeed has left the identified
+    /// envelope: dimensional derivatives go with the dynamic pressure, so beyond the envelope
+    /// end `V_e` they have changed by `|(V / V_e)^2 - 1|`, taken times the extrapolation
+    /// scale (0 inside the envelope, or with the scale at 0).
+    pub parameter: SVector<f64, 6>,
+    /// The share of each perturbation that lies beyond how far the identification maneuvers
+    /// went ([`ModelDynamics::state_excursion`], [`ModelDynamics::input_excursion`]): there
+    /// the linear terms are extrapolated, and their contribution is taken as uncertain by its
+    /// own size, `sigma_i^2 = sum_j (a_ij e_j)^2 + sum_k (b_ik e_k)^2` with
+    /// `e = max(|dx| - excursion, 0)` times the extrapolation scale. The trim kinematics'
+    /// share of `a` is exact and left out, and `u` is left to the envelope's extrapolation
+    /// (`r` above). Zero within the excursions.
+    pub beyond_excursions: SVector<f64, 6>,
+}
+
 /// `sigma_i^2 = sum_j a_var_ij x_j^2 + sum_k b_var_ik u_k^2`: the variance of each row of
 /// `A x + B U` whose entries have the variances `a_var`, `b_var` and are independent.
 fn row_variance(
@@ -459,27 +486,19 @@ impl ModelDynamics {
         x_dot
     }
 
-    /// Variance of the model's `[V_B_dot; omega_dot]` rows that its parameters' standard
-    /// errors give at a state and input \[m^2/s^4, rad^2/s^4\]: the error of a linear
-    /// model is `dA dx + dB du`, with `dx`, `du` the perturbations from the trim, so with
-    /// independent entry errors
-    ///
-    /// $$ \sigma_i^2 = \sum_j (\sigma_{A,ij}^2 + (r a_{ij})^2)\,\delta x_j^2
-    ///     + \sum_k (\sigma_{B,ik}^2 + (r b_{ik})^2)\,\delta U_k^2 . $$
-    ///
-    /// Zero at the trim, and growing with the square of the manoeuvre. `r` is the share by
-    /// which the entries themselves may be off when the airspeed has left the identified
-    /// envelope: dimensional derivatives go with the dynamic pressure, so beyond the envelope
-    /// end `V_e` they have changed by `|(V / V_e)^2 - 1|`, taken times
-    /// `extrapolation_scale` (0 inside the envelope, or with the scale at 0).
-    pub fn parameter_error_variance(
+    /// The model's error variances at a state and input, per row of `[V_B_dot; omega_dot]`
+    /// \[m^2/s^4, rad^2/s^4\] (see [`ModelErrorVariance`]; `extrapolation_scale` scales both
+    /// of their extrapolations, 0 leaves them out).
+    pub fn model_error_variance(
         &self,
         v_body_mps: &Vector3<f64>,
         omega_radps: &Vector3<f64>,
         u: &Inputs,
         extrapolation_scale: f64,
-    ) -> SVector<f64, 6> {
+    ) -> ModelErrorVariance {
         let (dx, du) = self.perturbation(v_body_mps, omega_radps, u);
+        let a6 = self.a6();
+        let b_sq = self.b.component_mul(&self.b);
         let airspeed = v_body_mps.norm();
         // An unknown envelope gives no extrapolation error: nothing is known to lie beyond it.
         let r = extrapolation_scale
@@ -488,18 +507,29 @@ impl ModelDynamics {
                 Some([low, _]) if airspeed < low => 1.0 - (airspeed / low).powi(2),
                 _ => 0.0,
             };
-        let a6 = self.a6();
-        row_variance(
+        let parameter = row_variance(
             &(self.a6_std.component_mul(&self.a6_std) + a6.component_mul(&a6) * (r * r)),
             &dx,
-            &(self.b_std.component_mul(&self.b_std) + self.b.component_mul(&self.b) * (r * r)),
+            &(self.b_std.component_mul(&self.b_std) + b_sq * (r * r)),
             &du,
-        )
+        );
+        let beyond = |d: f64, excursion: f64| extrapolation_scale * (d.abs() - excursion).max(0.0);
+        let mut e_x = dx.zip_map(&self.state_excursion, beyond);
+        // Along the airspeed the model's change is known in form, with the dynamic pressure:
+        // that extrapolation is the envelope's (`r`).
+        e_x[0] = 0.0;
+        let e_u = du.zip_map(&self.input_excursion, beyond);
+        let a_aero = a6 - self.trim_kinematics();
+        let beyond_excursions = row_variance(&a_aero.component_mul(&a_aero), &e_x, &b_sq, &e_u);
+        ModelErrorVariance {
+            parameter,
+            beyond_excursions,
+        }
     }
 
     /// Whether a state (other than `u`, whose range is the envelope's) or an input lies
     /// beyond how far the identification maneuvers took it: the model is extrapolated there,
-    /// and [`ModelDynamics::beyond_excursion_variance`] can be non-zero (it is zero for a
+    /// and [`ModelErrorVariance::beyond_excursions`] can be non-zero (it is zero for a
     /// column whose aerodynamic share is zero, or with the scale at 0).
     pub fn beyond_excursions(
         &self,
@@ -525,37 +555,6 @@ impl ModelDynamics {
         dx.fixed_rows_mut::<3>(3)
             .copy_from(&(omega_radps - self.omega_trim_radps));
         (dx, u - self.u_trim)
-    }
-
-    /// Variance \[m^2/s^4, rad^2/s^4\] of the model's `[V_B_dot; omega_dot]` rows from the share of each
-    /// perturbation that lies beyond how far the identification maneuvers went
-    /// ([`ModelDynamics::state_excursion`], [`ModelDynamics::input_excursion`]): there the
-    /// linear terms are extrapolated, and their contribution is taken as uncertain by its
-    /// own size, `sigma_i^2 = sum_j (a_ij e_j)^2 + sum_k (b_ik e_k)^2` with
-    /// `e = max(|dx| - excursion, 0)` times `extrapolation_scale`. The trim kinematics'
-    /// share of `a` is exact and left out, and `u` is left to the envelope's extrapolation.
-    /// Zero within the excursions.
-    pub fn beyond_excursion_variance(
-        &self,
-        v_body_mps: &Vector3<f64>,
-        omega_radps: &Vector3<f64>,
-        u: &Inputs,
-        extrapolation_scale: f64,
-    ) -> SVector<f64, 6> {
-        let (dx, du) = self.perturbation(v_body_mps, omega_radps, u);
-        let beyond = |d: f64, excursion: f64| extrapolation_scale * (d.abs() - excursion).max(0.0);
-        let mut e_x = dx.zip_map(&self.state_excursion, beyond);
-        // Along the airspeed the model's change is known in form, with the dynamic pressure:
-        // that extrapolation is the envelope's (`parameter_error_variance`).
-        e_x[0] = 0.0;
-        let e_u = du.zip_map(&self.input_excursion, beyond);
-        let a_aero = self.a6() - self.trim_kinematics();
-        row_variance(
-            &a_aero.component_mul(&a_aero),
-            &e_x,
-            &self.b.component_mul(&self.b),
-            &e_u,
-        )
     }
 
     /// The kinematic share of [`ModelDynamics::a6`] within each axis: `-omega x V_B`
@@ -846,20 +845,23 @@ mod tests {
         assert!((m.a6_std[(1, 0)] - 0.0).abs() < 1e-12);
         let (v0, w0, u0) = (m.v_trim_body_mps, m.omega_trim_radps, m.u_trim);
         assert_eq!(
-            m.parameter_error_variance(&v0, &w0, &u0, 1.0),
+            m.model_error_variance(&v0, &w0, &u0, 1.0).parameter,
             SVector::<f64, 6>::zeros()
         );
         // A perturbation in q alone: sigma_A,iq^2 dq^2 in the longitudinal rows only.
         let dq = 0.1;
-        let var = m.parameter_error_variance(&v0, &(w0 + Vector3::new(0.0, dq, 0.0)), &u0, 1.0);
+        let var = m
+            .model_error_variance(&v0, &(w0 + Vector3::new(0.0, dq, 0.0)), &u0, 1.0)
+            .parameter;
         let expected = [102.0, 0.0, 112.0, 0.0, 122.0, 0.0].map(|s: f64| (s * dq).powi(2));
         for i in 0..6 {
             assert!((var[i] - expected[i]).abs() < 1e-9, "row {i}: {}", var[i]);
         }
         // Aileron and rpm together add their squares.
         let (da, drpm) = (0.02, 50.0);
-        let var =
-            m.parameter_error_variance(&v0, &w0, &(u0 + Inputs::new(0.0, da, 0.0, drpm)), 1.0);
+        let var = m
+            .model_error_variance(&v0, &w0, &(u0 + Inputs::new(0.0, da, 0.0, drpm)), 1.0)
+            .parameter;
         assert!((var[0] - (201.0 * drpm).powi(2)).abs() < 1e-6);
         assert!((var[3] - (410.0 * da).powi(2)).abs() < 1e-9);
     }
@@ -890,19 +892,23 @@ mod tests {
         let (v0, w0, u0) = (m.v_trim_body_mps, m.omega_trim_radps, m.u_trim);
         let within = w0 + Vector3::new(0.0, 0.29, 0.0);
         assert_eq!(
-            m.beyond_excursion_variance(&v0, &within, &u0, 1.0),
+            m.model_error_variance(&v0, &within, &u0, 1.0)
+                .beyond_excursions,
             SVector::<f64, 6>::zeros()
         );
         assert!(!m.beyond_excursions(&v0, &within, &u0));
         let far_along_u = v0 + Vector3::new(5.0, 0.0, 0.0);
         assert_eq!(
-            m.beyond_excursion_variance(&far_along_u, &w0, &u0, 1.0),
+            m.model_error_variance(&far_along_u, &w0, &u0, 1.0)
+                .beyond_excursions,
             SVector::<f64, 6>::zeros()
         );
         let omega = w0 + Vector3::new(0.0, 0.4, 5.0);
         let mut u = u0;
         u[3] += 900.0;
-        let var = m.beyond_excursion_variance(&v0, &omega, &u, 1.0);
+        let var = m
+            .model_error_variance(&v0, &omega, &u, 1.0)
+            .beyond_excursions;
         let a6 = m.a6();
         for i in 0..6 {
             let kinematic = match i {
@@ -920,7 +926,9 @@ mod tests {
         }
         assert!(var[0] > 0.0 && var[2] > 0.0 && var[4] > 0.0);
         assert!(m.beyond_excursions(&v0, &omega, &u));
-        let doubled = m.beyond_excursion_variance(&v0, &omega, &u, 2.0);
+        let doubled = m
+            .model_error_variance(&v0, &omega, &u, 2.0)
+            .beyond_excursions;
         assert!((doubled[4] - 4.0 * var[4]).abs() <= 1e-9 * var[4]);
     }
 
@@ -941,15 +949,15 @@ mod tests {
             .expect("the identified model has an envelope");
         let inside = m.v_trim_body_mps + Vector3::new(0.5 * (high - m.airspeed_trim_mps), 0.0, 0.0);
         assert_eq!(
-            m.parameter_error_variance(&inside, &w0, &u0, 1.0),
+            m.model_error_variance(&inside, &w0, &u0, 1.0).parameter,
             SVector::<f64, 6>::zeros()
         );
         let du = 1.25 * high - m.v_trim_body_mps.norm();
         let v = m.v_trim_body_mps + Vector3::new(du, 0.0, 0.0);
         let r = (v.norm() / high).powi(2) - 1.0;
         let a6 = m.a6();
-        let var = m.parameter_error_variance(&v, &w0, &u0, 1.0);
-        let doubled = m.parameter_error_variance(&v, &w0, &u0, 2.0);
+        let var = m.model_error_variance(&v, &w0, &u0, 1.0).parameter;
+        let doubled = m.model_error_variance(&v, &w0, &u0, 2.0).parameter;
         for i in 0..6 {
             let expected = (r * a6[(i, 0)] * du).powi(2);
             assert!(
@@ -963,7 +971,7 @@ mod tests {
         }
         assert!(var[0] > 0.0 && var[2] > 0.0, "X_u and Z_u rows see it");
         assert_eq!(
-            m.parameter_error_variance(&v, &w0, &u0, 0.0),
+            m.model_error_variance(&v, &w0, &u0, 0.0).parameter,
             SVector::<f64, 6>::zeros()
         );
     }

@@ -103,7 +103,7 @@ pub struct EstimateRow {
     pub out_of_envelope: bool,
     /// A state or input lies beyond how far the identification maneuvers took it, so the
     /// model is extrapolated (the cascade's Filter 2 takes its error as growing with the
-    /// excess: see [`ModelDynamics::beyond_excursion_variance`]; the single filter flags it
+    /// excess: see [`crate::ModelErrorVariance::beyond_excursions`]; the single filter flags it
     /// only). Judged at the estimate after the row's update; each mode's noise is taken at
     /// its own state at the row's start, so the two can differ on a row.
     pub extrapolated: bool,

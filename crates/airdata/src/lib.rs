@@ -52,7 +52,9 @@ pub use air_mass::{
 };
 pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
 pub use consistency::{ConsistencyConfig, ConsistencyMonitor};
-pub use dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS, gravity_body_mps2};
+pub use dynamics::{
+    InputColumns, Inputs, ModelDynamics, ModelErrorVariance, N_INPUTS, gravity_body_mps2,
+};
 pub use error::AirDataError;
 pub use estimator::{
     AirMassSummary, Architecture, EstimateRow, Estimator, EstimatorConfig, FROZEN_INPUT_S,

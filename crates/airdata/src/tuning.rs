@@ -98,11 +98,11 @@ pub struct AirDataTuning {
     pub model_parameter_error_tau_s: f64,
     /// Scale on the further model error taken beyond the model's identified airspeed
     /// envelope, where its derivatives have changed with the dynamic pressure (see
-    /// `ModelDynamics::parameter_error_variance`): 1 (the default) takes the whole change of
+    /// `ModelErrorVariance::parameter`): 1 (the default) takes the whole change of
     /// the dynamic pressure, 0 leaves it out. Acts through the parameter-error noise, so only
     /// with `model_parameter_error_scale` > 0. The same scale applies to the error taken
     /// beyond the identification maneuvers' excursions (see
-    /// `ModelDynamics::beyond_excursion_variance`): at 1 each term's contribution past its
+    /// `ModelErrorVariance::beyond_excursions`): at 1 each term's contribution past its
     /// excursion is the 1-sigma of a Gauss-Markov driving noise of correlation time
     /// `model_parameter_error_tau_s` on the aero-bias states, whatever
     /// `model_parameter_error_scale` is and in every mode alike (where the biases are
