@@ -13,7 +13,10 @@
 //! The roughest mode's intensity is not fixed: its gust and vertical-wind 1-sigma follow its
 //! own innovations, from its preset's up to [`ROUGHEST_INTENSITY_MAX`] times them
 //! ([`AirMassModes::update`]), so that air rougher than the preset is reached; in air no
-//! rougher it stays at the preset.
+//! rougher it stays at the preset. Nor is the air's turning of the aircraft: the roughest
+//! mode also estimates, axis by body axis from its attitude innovations, a white
+//! angular-acceleration noise on its rates (the rotational gusts, which no preset carries),
+//! from none.
 //!
 //! Why modes, not one adapted process noise: the three conditions differ in structure, not
 //! only in intensity (a gust state, reverting model biases), which no scale on one Q reaches.
@@ -76,6 +79,12 @@ pub const INTENSITY_TIME_CONSTANT_S: f64 = 10.0;
 /// hundreds is one piece of evidence, not a hundred.
 const INTENSITY_NIS_RATIO_CAP: f64 = 5.0;
 
+/// Ceiling on the roughest mode's rotational disturbance over its unit (`mu` in
+/// [`AirMassModes::update`]), the default: a bound for the arithmetic only (the innovations
+/// hold it far below: an angular-acceleration noise of 10^4 times a moment bias's is the
+/// rates known from the attitude updates alone).
+pub const RATE_DISTURBANCE_MAX_OVER_UNIT: f64 = 1.0e4;
+
 /// The multiple-model estimator's settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AirMassConfig {
@@ -88,6 +97,9 @@ pub struct AirMassConfig {
     /// The most the roughest mode's air-mass intensity may grow over its preset's
     /// ([`ROUGHEST_INTENSITY_MAX`]; 1 holds it at the preset).
     pub roughest_intensity_max: f64,
+    /// The most the roughest mode's rotational disturbance may grow, over its unit
+    /// ([`RATE_DISTURBANCE_MAX_OVER_UNIT`]; 1 holds it at none).
+    pub rate_disturbance_max_over_unit: f64,
 }
 
 impl Default for AirMassConfig {
@@ -98,6 +110,7 @@ impl Default for AirMassConfig {
             prior: [1.0 / N_MODES as f64; N_MODES],
             mean_sojourn_s: MEAN_SOJOURN_S,
             roughest_intensity_max: ROUGHEST_INTENSITY_MAX,
+            rate_disturbance_max_over_unit: RATE_DISTURBANCE_MAX_OVER_UNIT,
         }
     }
 }
@@ -121,6 +134,14 @@ impl AirMassConfig {
             return Err(format!(
                 "roughest_intensity_max = {}: expected 1 or more",
                 self.roughest_intensity_max
+            ));
+        }
+        if !(self.rate_disturbance_max_over_unit.is_finite()
+            && self.rate_disturbance_max_over_unit >= 1.0)
+        {
+            return Err(format!(
+                "rate_disturbance_max_over_unit = {}: expected 1 or more",
+                self.rate_disturbance_max_over_unit
             ));
         }
         if !(self.mean_sojourn_s.is_finite() && self.mean_sojourn_s > 0.0) {
@@ -200,6 +221,14 @@ pub struct AirMassModes {
     roughest_preset: (GaussMarkov, GaussMarkov),
     roughest_intensity: f64,
     roughest_intensity_max: f64,
+    /// The unit of the roughest mode's rotational disturbance: its preset's roll-moment
+    /// bias's driving noise \[rad^2/s^3\].
+    rate_disturbance_unit_psd: f64,
+    /// Per body axis `[p, q, r]`, `ln(mu)` of that disturbance, `psd = unit (mu - 1)`: 0
+    /// (none) until the attitude innovations about that axis run above their covariance.
+    rate_disturbance_log: [f64; 3],
+    /// The most `mu` may reach.
+    rate_disturbance_max_over_unit: f64,
 }
 
 impl AirMassModes {
@@ -212,11 +241,11 @@ impl AirMassModes {
         time_s: f64,
     ) -> Self {
         let start = |t: &AirDataTuning| AirDataFilter::new(t.clone(), model, nav, omega_body_radps);
-        let (filters, probability, mean_sojourn_s, roughest_intensity_max) = match air {
+        let (filters, probability, mean_sojourn_s, maxima) = match air {
             AirMass::Fixed(t) => {
                 let mut p = [0.0; N_MODES];
                 p[0] = 1.0;
-                (vec![start(t)], p, f64::INFINITY, 1.0)
+                (vec![start(t)], p, f64::INFINITY, (1.0, 1.0))
             }
             AirMass::Estimated(c) => {
                 let sum: f64 = c.prior.iter().sum();
@@ -224,13 +253,18 @@ impl AirMassModes {
                     c.tunings.iter().map(start).collect(),
                     c.prior.map(|p| p / sum),
                     c.mean_sojourn_s,
-                    c.roughest_intensity_max,
+                    (c.roughest_intensity_max, c.rate_disturbance_max_over_unit),
                 )
             }
         };
+        let (roughest_intensity_max, rate_disturbance_max_over_unit) = maxima;
         let roughest = filters[filters.len() - 1].tuning();
         let roughest_preset = (roughest.wind_gust_ne, roughest.wind_d);
+        let rate_disturbance_unit_psd = roughest.aero_moment_bias.psd();
         Self {
+            rate_disturbance_unit_psd,
+            rate_disturbance_log: [0.0; 3],
+            rate_disturbance_max_over_unit,
             filters,
             probability,
             mean_sojourn_s,
@@ -245,6 +279,20 @@ impl AirMassModes {
     /// (1: as the preset says; see [`AirMassModes::update`]).
     pub fn roughest_intensity(&self) -> Option<f64> {
         self.is_estimated().then_some(self.roughest_intensity)
+    }
+
+    /// Where the air is estimated, the roughest mode's rotational disturbance, white
+    /// angular-acceleration noise on its body-rate rows `[p, q, r]` \[rad^2/s^3\] (0: none;
+    /// see [`AirMassModes::update`]).
+    pub fn roughest_rate_disturbance_psd(&self) -> Option<Vector3<f64>> {
+        self.is_estimated()
+            .then(|| self.filters[N_MODES - 1].rate_disturbance_psd())
+    }
+
+    /// The unit of the roughest mode's rotational disturbance \[rad^2/s^3\]: its preset's
+    /// roll-moment bias's driving noise (a disturbance of that size doubles it).
+    pub fn rate_disturbance_unit_psd(&self) -> f64 {
+        self.rate_disturbance_unit_psd
     }
 
     /// Whether the air is estimated (several modes), not fixed.
@@ -299,6 +347,8 @@ impl AirMassModes {
         let roughest_nis_ratio = s_rough
             .cholesky()
             .map(|c| nu_rough.dot(&c.solve(nu_rough)) / nu_rough.len() as f64);
+        let attitude_ratios =
+            body_attitude_nis(nu_rough, s_rough, &self.filters[N_MODES - 1].c_body_ned());
         let filters = &mut self.filters;
         let records: [(Innovation, Option<Innovation>); N_MODES] =
             std::array::from_fn(|j| update_mode(&mut filters[j], model, nav, u));
@@ -312,6 +362,7 @@ impl AirMassModes {
         if let Some(ratio) = roughest_nis_ratio {
             self.follow_roughest_intensity(ratio, dt_s);
         }
+        self.follow_roughest_rate_disturbance(&attitude_ratios, dt_s);
         let (nav_record, force) = records[lead];
         ModesUpdate {
             nav: Innovation {
@@ -358,16 +409,33 @@ impl AirMassModes {
         }
         self.roughest_intensity = intensity;
         let (gust, vertical) = self.roughest_preset;
-        self.filters[N_MODES - 1].set_air_mass(
-            GaussMarkov {
-                std: gust.std * intensity,
-                ..gust
-            },
-            GaussMarkov {
-                std: vertical.std * intensity,
-                ..vertical
-            },
-        );
+        self.filters[N_MODES - 1].set_air_mass_std(gust.std * intensity, vertical.std * intensity);
+    }
+
+    /// The roughest mode's rotational disturbance from its attitude innovations, axis by
+    /// body axis, as its intensity follows its NIS: `d ln(mu_k) / dt = (min(r_k, cap) - 1)
+    /// / (2 tau)` from `r_k`, the squared attitude innovation about body axis `k` over its
+    /// variance, with `mu_k >= 1` and the white angular-acceleration noise on that rate row
+    /// `unit (mu_k - 1)`. Turbulence turns the aircraft as well as carrying it: the gusts'
+    /// gradients over the span and the tail (Dryden's `p_g`, `q_g`, `r_g`, MIL-F-8785C) are
+    /// moments of the air-relative rates, which the model, driven by the inertial rates, does
+    /// not see. Over a span they are fast (`4 b / (pi V)`, a fraction of a second), so they are
+    /// white at the updates' rate. In air without them each `r_k` averages 1 or less and the
+    /// disturbance stays 0, changing nothing.
+    fn follow_roughest_rate_disturbance(&mut self, ratios: &[f64; 3], dt_s: f64) {
+        let mut changed = false;
+        for (log_mu, ratio) in self.rate_disturbance_log.iter_mut().zip(ratios) {
+            let step = dt_s.max(0.0) / (2.0 * INTENSITY_TIME_CONSTANT_S)
+                * (ratio.min(INTENSITY_NIS_RATIO_CAP) - 1.0);
+            let next = (*log_mu + step).clamp(0.0, self.rate_disturbance_max_over_unit.ln());
+            changed |= next.to_bits() != log_mu.to_bits();
+            *log_mu = next;
+        }
+        if changed {
+            let unit = self.rate_disturbance_unit_psd;
+            let psd = Vector3::from(self.rate_disturbance_log.map(|l| unit * l.exp_m1()));
+            self.filters[N_MODES - 1].set_rate_disturbance(psd);
+        }
     }
 
     /// Restarts every mode calmer than the leading one from it (see the module docs).
@@ -520,6 +588,25 @@ pub(crate) fn argmax(x: &[f64; N_MODES]) -> usize {
     (1..N_MODES).fold(0, |best, j| if x[j] > x[best] { j } else { best })
 }
 
+/// Per body axis, the squared attitude innovation over its variance: the attitude block of
+/// a velocity-and-attitude prediction `(nu, S)` (NED small angles) turned into body axes,
+/// `nu_B = C nu_att`, `S_B = C S_att C'`. A non-positive variance gives 1 (no evidence).
+fn body_attitude_nis(
+    nu: &SVector<f64, 6>,
+    s: &SMatrix<f64, 6, 6>,
+    c_body_ned: &Matrix3<f64>,
+) -> [f64; 3] {
+    let nu_b = c_body_ned * nu.fixed_rows::<3>(3);
+    let s_b = c_body_ned * s.fixed_view::<3, 3>(3, 3) * c_body_ned.transpose();
+    std::array::from_fn(|k| {
+        if s_b[(k, k)] > 0.0 {
+            nu_b[k] * nu_b[k] / s_b[(k, k)]
+        } else {
+            1.0
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -612,6 +699,60 @@ mod tests {
             modes.follow_roughest_intensity(1e6, 0.4);
         }
         assert_eq!(modes.roughest_intensity(), Some(ROUGHEST_INTENSITY_MAX));
+    }
+
+    /// The roughest mode's rotational disturbance grows on the axis whose attitude
+    /// innovations run above their variance, at the rate the law gives, as `unit (mu - 1)`;
+    /// it stays 0 where they do not, falls back to 0, and leaves the other modes alone.
+    #[test]
+    fn the_roughest_modes_rate_disturbance_follows_its_attitude_innovations() {
+        let (model, nav) = level_flight();
+        let air = AirMass::Estimated(AirMassConfig::default());
+        let mut modes = AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
+        let unit = AirDataTuning::for_turbulence(Turbulence::Moderate)
+            .aero_moment_bias
+            .psd();
+        modes.follow_roughest_rate_disturbance(&[1.0, 0.5, 0.0], 0.4);
+        assert_eq!(
+            modes.roughest_rate_disturbance_psd(),
+            Some(Vector3::zeros())
+        );
+        modes.follow_roughest_rate_disturbance(&[3.0, 1.0, 0.2], 0.4);
+        let mu = (0.4f64 / (2.0 * INTENSITY_TIME_CONSTANT_S) * 2.0).exp();
+        let q = modes
+            .roughest_rate_disturbance_psd()
+            .expect("estimated air");
+        assert!((q.x - unit * (mu - 1.0)).abs() < 1e-15, "{q} against {mu}");
+        assert_eq!([q.y.to_bits(), q.z.to_bits()], [0, 0]);
+        for f in &modes.filters[..N_MODES - 1] {
+            assert_eq!(f.rate_disturbance_psd(), Vector3::zeros());
+        }
+        for _ in 0..10 {
+            modes.follow_roughest_rate_disturbance(&[0.0; 3], 0.4);
+        }
+        assert_eq!(
+            modes.roughest_rate_disturbance_psd(),
+            Some(Vector3::zeros())
+        );
+    }
+
+    /// The attitude innovation about each body axis over its variance: an innovation about
+    /// NED north, seen from a body yawed 90 deg to the east, is about the body's -y axis.
+    #[test]
+    fn attitude_innovations_are_normalised_about_body_axes() {
+        let mut nu = SVector::<f64, 6>::zeros();
+        nu[3] = 0.02;
+        let mut s = SMatrix::<f64, 6, 6>::identity();
+        s[(3, 3)] = 1e-4;
+        s[(4, 4)] = 4e-4;
+        s[(5, 5)] = 9e-4;
+        let c_body_ned =
+            nalgebra::Rotation3::from_euler_angles(0.0, 0.0, std::f64::consts::FRAC_PI_2)
+                .inverse()
+                .into_inner();
+        let r = body_attitude_nis(&nu, &s, &c_body_ned);
+        assert!(r[0].abs() < 1e-12 && r[2].abs() < 1e-12, "{r:?}");
+        assert!((r[1] - 0.02f64.powi(2) / 1e-4).abs() < 1e-9, "{r:?}");
     }
 
     /// Each mode's airspeed estimate.

@@ -81,7 +81,7 @@
 use crate::dynamics::{Inputs, ModelDynamics, N_INPUTS};
 use crate::input_noise::InputNoise;
 use crate::kalman::{consistent_scale, joseph_update};
-use crate::tuning::{AirDataTuning, GaussMarkov};
+use crate::tuning::AirDataTuning;
 use crate::{Innovation, idx as idx1};
 use aerofit_core::{Euler, euler_from_quat_ned_body};
 use nalgebra::{Matrix3, RowVector3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
@@ -219,6 +219,10 @@ pub struct AirDataFilter {
     covariance_step: Option<CovarianceStep>,
     /// Longest covariance step \[s\]: whole rows, as many as fit, one at least.
     covariance_step_s: f64,
+    /// White angular-acceleration noise on the body-rate rows `[p, q, r]` \[rad^2/s^3\]:
+    /// the moments of the air's rotation (the rotational gusts) that the model, which sees
+    /// the aircraft's inertial rates, does not. 0 unless set ([`AirDataFilter::set_rate_disturbance`]).
+    rate_disturbance_psd: Vector3<f64>,
     /// Covariance steps taken.
     covariance_steps: u64,
 }
@@ -405,8 +409,16 @@ struct DrivingNoise {
 }
 
 impl DrivingNoise {
-    fn new(t: &AirDataTuning, step: &CovarianceStep, f1_att_cov: &Matrix3<f64>) -> Self {
+    fn new(
+        t: &AirDataTuning,
+        step: &CovarianceStep,
+        f1_att_cov: &Matrix3<f64>,
+        rate_disturbance_psd: &Vector3<f64>,
+    ) -> Self {
         let mut diagonal = ErrorVector::zeros();
+        for k in 0..3 {
+            diagonal[ix::RATE + k] = rate_disturbance_psd[k];
+        }
         let (_, q_air) = air_mass_rates_and_psd(t);
         for (k, q) in AIR_MASS_STATES.into_iter().zip(q_air) {
             diagonal[k] = q;
@@ -749,6 +761,7 @@ impl AirDataFilter {
             covariance_step: None,
             covariance_step_s: 0.0,
             covariance_steps: 0,
+            rate_disturbance_psd: Vector3::zeros(),
         }
     }
 
@@ -795,6 +808,9 @@ impl AirDataFilter {
         // A row that would take the step in progress past the longest settles it first.
         if self.step_would_pass_longest(dt_s) {
             self.settle_covariance();
+        }
+        if self.covariance_step.is_none() {
+            self.follow_airspeed(model);
         }
         // This row's Jacobian, model parameter error and input noise, at its start: the
         // covariance step takes their mean over its rows (see `CovarianceStep`).
@@ -887,7 +903,7 @@ impl AirDataFilter {
         let dt_s = step.dt_s;
         let t = &self.tuning;
         let transition = Transition::new(step.f_dd, &step.k_air, dt_s, t);
-        let noise = DrivingNoise::new(t, &step, &self.f1_att_cov);
+        let noise = DrivingNoise::new(t, &step, &self.f1_att_cov, &self.rate_disturbance_psd);
         // Trapezoid rule for the driving noise, Q_d = (Phi Q Phi' + Q) dt / 2, folded into
         // one transition: P = Phi (P + Q dt / 2) Phi' + Q dt / 2.
         let add_half_q = |p: &mut ErrorCovariance| noise.add_to(p, 0.5 * dt_s);
@@ -1296,12 +1312,53 @@ impl AirDataFilter {
         }
     }
 
-    /// Sets the air mass's gust and vertical-wind settings (the rest of the tuning kept),
-    /// from the next covariance step on: the settled step was taken with the old ones.
-    pub fn set_air_mass(&mut self, gust_ne: GaussMarkov, vertical: GaussMarkov) {
+    /// Sets the 1-sigma of the air mass's gust and vertical wind \[m/s\] (their correlation
+    /// times and the rest of the tuning kept), from the next covariance step on: the settled
+    /// step was taken with the old ones.
+    pub fn set_air_mass_std(&mut self, gust_ne_std_mps: f64, vertical_std_mps: f64) {
         self.settle_covariance();
-        self.tuning.wind_gust_ne = gust_ne;
-        self.tuning.wind_d = vertical;
+        self.tuning.wind_gust_ne.std = gust_ne_std_mps;
+        self.tuning.wind_d.std = vertical_std_mps;
+    }
+
+    /// Where the tuning gives the gust's or the vertical wind's scale length, their
+    /// correlation times at the model's trim airspeed (see
+    /// [`AirDataTuning::wind_gust_ne_scale_length_m`]); taken at the start of each
+    /// covariance step, so that a step's transition and its rows' decay share them.
+    fn follow_airspeed(&mut self, model: &ModelDynamics) {
+        let airspeed_mps = model.v_trim_body_mps.norm();
+        if airspeed_mps.is_nan() || airspeed_mps <= 0.0 {
+            return;
+        }
+        let t = &mut self.tuning;
+        for (gm, length) in [
+            (&mut t.wind_gust_ne, t.wind_gust_ne_scale_length_m),
+            (&mut t.wind_d, t.wind_d_scale_length_m),
+        ] {
+            if let Some(length_m) = length {
+                gm.tau_s = length_m / airspeed_mps;
+            }
+        }
+    }
+
+    /// Sets the white angular-acceleration noise on the body-rate rows (`[p, q, r]`,
+    /// rad^2/s^3; see [`crate::AirMassModes`]), from the next covariance step on.
+    pub fn set_rate_disturbance(&mut self, psd_rad2ps3: Vector3<f64>) {
+        self.settle_covariance();
+        self.rate_disturbance_psd = psd_rad2ps3;
+    }
+
+    /// The white angular-acceleration noise on the body-rate rows \[rad^2/s^3\].
+    pub fn rate_disturbance_psd(&self) -> Vector3<f64> {
+        self.rate_disturbance_psd
+    }
+
+    /// Direction cosines from NED to body axes at the current attitude.
+    pub(crate) fn c_body_ned(&self) -> Matrix3<f64> {
+        self.quat_ned_body
+            .inverse()
+            .to_rotation_matrix()
+            .into_inner()
     }
 
     /// The tuning this filter runs with.
@@ -1838,6 +1895,30 @@ mod tests {
                 "gust {gust_std}, mean {mean_std}, reverts {reverts}: {err}"
             );
         }
+    }
+
+    /// With scale lengths (the turbulence presets), the gust's and the vertical wind's
+    /// correlation times are the lengths over the model's trim airspeed from the first
+    /// covariance step on; without them (the calm default) the times are the tuning's.
+    #[test]
+    fn the_air_masss_correlation_times_are_its_scale_lengths_over_the_airspeed() {
+        let m = model();
+        let nav = nav_with_attitude_sigma([0.01, 0.01, 0.02]);
+        let light = AirDataTuning::for_turbulence(crate::Turbulence::Light);
+        let (gust_m, vertical_m) = (
+            light
+                .wind_gust_ne_scale_length_m
+                .expect("the preset's length"),
+            light.wind_d_scale_length_m.expect("the preset's length"),
+        );
+        let mut f = AirDataFilter::new(light, &m, &nav, &Vector3::zeros());
+        f.predict(&m, &m.u_trim, 0.02);
+        let v_trim = m.v_trim_body_mps.norm();
+        assert!((f.tuning.wind_gust_ne.tau_s - gust_m / v_trim).abs() < 1e-12);
+        assert!((f.tuning.wind_d.tau_s - vertical_m / v_trim).abs() < 1e-12);
+        let mut calm = AirDataFilter::new(AirDataTuning::default(), &m, &nav, &Vector3::zeros());
+        calm.predict(&m, &m.u_trim, 0.02);
+        assert_eq!(calm.tuning, AirDataTuning::default());
     }
 
     /// The model is driven with the pitch moment's mean added to `M_b` (3.46), and the

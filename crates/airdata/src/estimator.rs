@@ -119,6 +119,10 @@ pub struct EstimateRow {
     /// Where the air is estimated, the roughest mode's air-mass intensity over its preset's
     /// (1 to [`crate::ROUGHEST_INTENSITY_MAX`]: the gusts the innovations show beyond it).
     pub roughest_intensity: Option<f64>,
+    /// Where the air is estimated, the roughest mode's rotational disturbance: white
+    /// angular-acceleration noise on its roll, pitch and yaw rate rows \[rad^2/s^3\] (0 where
+    /// its attitude innovations show none; see [`crate::AirMassModes::update`]).
+    pub roughest_rate_disturbance_psd: Option<[f64; 3]>,
 }
 
 /// What a run did, beyond the rows.
@@ -176,16 +180,41 @@ pub struct AirMassSummary {
     pub roughest_intensity_sum: f64,
     /// Its largest.
     pub roughest_intensity_max: f64,
+    /// The roughest mode's rotational disturbance per body axis (roll, pitch, yaw), summed
+    /// over the rows \[rad^2/s^3\] (over `rows`: the mean).
+    pub rate_disturbance_psd_sum: [f64; 3],
+    /// Its largest per axis.
+    pub rate_disturbance_psd_max: [f64; 3],
+    /// Its unit, the roughest preset's roll-moment bias's driving noise \[rad^2/s^3\]: a
+    /// disturbance as large is as much again as the preset carries.
+    pub rate_disturbance_unit_psd: f64,
 }
 
 impl AirMassSummary {
-    fn add(&mut self, probability: &[f64; N_MODES], roughest_intensity: f64) {
+    fn add(
+        &mut self,
+        probability: &[f64; N_MODES],
+        roughest_intensity: f64,
+        (rate_disturbance_psd, unit_psd): ([f64; 3], f64),
+    ) {
+        self.rate_disturbance_unit_psd = unit_psd;
+        for (k, q) in rate_disturbance_psd.iter().enumerate() {
+            self.rate_disturbance_psd_sum[k] += q;
+            self.rate_disturbance_psd_max[k] = self.rate_disturbance_psd_max[k].max(*q);
+        }
         for (sum, p) in self.probability_sum.iter_mut().zip(probability) {
             *sum += p;
         }
         self.most_likely_rows[crate::air_mass::argmax(probability)] += 1;
         self.roughest_intensity_sum += roughest_intensity;
         self.roughest_intensity_max = self.roughest_intensity_max.max(roughest_intensity);
+    }
+
+    /// The roughest mode's rotational disturbance per axis over `rows` rows, on average
+    /// \[rad^2/s^3\].
+    pub fn mean_rate_disturbance_psd(&self, rows: u64) -> [f64; 3] {
+        self.rate_disturbance_psd_sum
+            .map(|sum| sum / rows.max(1) as f64)
     }
 
     /// The roughest mode's intensity over `rows` rows, on average.
@@ -716,12 +745,18 @@ impl<'s, T> Estimator<'s, T> {
             return Ok(());
         };
         run.airspeed_mps = air.airspeed_mps;
-        let (air_mass_probability, roughest_intensity) = match &self.driver {
-            Driver::Cascaded(c) => c.filter.as_ref().map_or((None, None), |f| {
-                (f.probabilities(), f.roughest_intensity())
-            }),
-            Driver::Single(_) => (None, None),
-        };
+        let (air_mass_probability, roughest_intensity, roughest_rate_disturbance_psd) =
+            match &self.driver {
+                Driver::Cascaded(c) => c.filter.as_ref().map_or((None, None, None), |f| {
+                    (
+                        f.probabilities(),
+                        f.roughest_intensity(),
+                        f.roughest_rate_disturbance_psd()
+                            .map(|q| ([q.x, q.y, q.z], f.rate_disturbance_unit_psd())),
+                    )
+                }),
+                Driver::Single(_) => (None, None, None),
+            };
         let out_of_envelope = !run.schedule.inside_envelope(air.airspeed_mps);
         match &update {
             Some(innovation) => run.consistency.add(ctx.time_s, innovation),
@@ -735,9 +770,11 @@ impl<'s, T> Estimator<'s, T> {
         s.consistency_checked_rows += u64::from(consistent.is_some());
         s.inconsistent_rows += u64::from(consistent == Some(false));
         if let Some(p) = &air_mass_probability {
-            s.air_mass
-                .get_or_insert_with(AirMassSummary::default)
-                .add(p, roughest_intensity.unwrap_or(1.0));
+            s.air_mass.get_or_insert_with(AirMassSummary::default).add(
+                p,
+                roughest_intensity.unwrap_or(1.0),
+                roughest_rate_disturbance_psd.unwrap_or_default(),
+            );
         }
         sink(
             &EstimateRow {
@@ -757,6 +794,7 @@ impl<'s, T> Estimator<'s, T> {
                 consistent,
                 air_mass_probability,
                 roughest_intensity,
+                roughest_rate_disturbance_psd: roughest_rate_disturbance_psd.map(|(q, _)| q),
             },
             tag,
         )

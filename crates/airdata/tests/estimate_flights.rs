@@ -403,17 +403,15 @@ fn the_consistency_flag_marks_the_rows_whose_bounds_fail() {
     );
 }
 
-/// Issue 19's moderate turbulence in a simulator nobody here wrote: the JSBSim c172p at 50
-/// m/s and 1500 m in a 5 m/s wind and JSBSim's moderate Dryden turbulence (3.2 m/s gusts
-/// with 533 m scale lengths; `flights/jsbsim/moderate_turbulence.py`), with the set of its
-/// 45 and 60 m/s models. The estimate fails here, even with the moderate mode's gusts taken
-/// at twice its preset's: RMS V 6.4 m/s against the 0.60 m/s an optimal linear filter would
-/// reach (`tuning/turbulence_bound.py --high-altitude-sigma-mps 3` on the calm twin), 64%
-/// inside 3 sigma, 124 updates rejected (the 45 m/s model alone: the next test). What must
-/// hold meanwhile is that the estimator says so: the consistency test flags the rows whose
-/// bounds fail (measured: 5631 of 5702), here at least 95% of them.
-#[test]
-fn in_air_rougher_than_its_modes_the_consistency_flag_marks_the_failed_bounds() {
+/// The moderate-turbulence flight of `flights/jsbsim/moderate_turbulence.py`: the JSBSim
+/// c172p at 50 m/s and 1500 m in a 5 m/s wind and JSBSim's moderate Dryden turbulence (3.2
+/// m/s gusts with 533 m scale lengths, and the rotational gusts of their gradients).
+fn moderate_turbulence_flight() -> FlightLog {
+    read(&jsbsim_flight("c172p_v50_mixed_moderate_turb"))
+}
+
+/// The set of the JSBSim c172p's 45 and 60 m/s models.
+fn jsbsim_c172_set() -> ModelSchedule {
     let set = ModelSet::new(
         vec![
             ("c172p_v45".to_owned(), jsbsim_c172_model().clone()),
@@ -424,67 +422,113 @@ fn in_air_rougher_than_its_modes_the_consistency_flag_marks_the_failed_bounds() 
         true,
     )
     .expect("a consistent set");
-    let set = ModelSchedule::from_set(&set, "c172p set").expect("the set has both axes");
-    let log = read(&jsbsim_flight("c172p_v50_mixed_moderate_turb"));
-    let c = consistency_against_truth(&log, &set, &EstimatorConfig::default());
-    eprintln!("JSBSim c172p in moderate turbulence: {c:?}");
-    assert!(c.checked > 10_000, "{} rows judged", c.checked);
-    assert!(
-        c.outside_flagged as f64 >= 0.95 * c.outside as f64,
-        "{} of the {} rows outside 3 sigma flagged inconsistent",
-        c.outside_flagged,
-        c.outside
-    );
+    ModelSchedule::from_set(&set, "c172p set").expect("the set has both axes")
 }
 
-/// Issue 19 item 1, the intensity: the same moderate-turbulence flight with the 45 m/s model
-/// alone. The moderate mode takes its gusts up to twice its preset's as its innovations
-/// show them (mean 1.69 times here, where this air's 3.2 m/s gusts are 1.6 times the
-/// preset's 2 m/s), and the bounds hold as issue 19 asks in moderate turbulence, at least
-/// 95% inside, with alpha and beta within its limits (measured: V 2.73 m/s, 98.9%; alpha
-/// 0.87 deg, 96.6%; beta 1.88 deg, 99.6%; 15 updates rejected). Held at the preset
-/// (`roughest_intensity_max` 1) they do not: V 4.33 m/s, 86.2%; alpha 1.24 deg, 90.6%;
-/// beta 2.89 deg, 91.0%; 84 updates rejected. RMS V stays above the 1.5 m/s line: the
-/// along-track split of ground speed into airspeed and wind in straight flight, which the
-/// Cessna's small `X_u` ties to the drag balance, is the part still missing (an optimal
-/// linear filter: 0.60 m/s; see the crate README).
-#[test]
-fn in_moderate_turbulence_the_roughest_mode_takes_the_gusts_the_innovations_show() {
-    let log = read(&jsbsim_flight("c172p_v50_mixed_moderate_turb"));
-    let (summary, s) = estimate(&log, jsbsim_c172_model(), &EstimatorConfig::default());
-    let a = summary.air_mass.expect("the air is estimated");
-    let mean_intensity = a.mean_roughest_intensity(summary.rows);
-    eprintln!(
-        "c172p in moderate turbulence: {}, inside {:.1} / {:.1} / {:.1}%, intensity mean {mean_intensity:.2}, {} rejected",
-        rms_figures(&s),
+/// RMS figures and the shares inside 3 sigma, for the test output.
+fn moderate_figures(summary: &RunSummary, s: &ErrorStats) -> String {
+    format!(
+        "{}, inside {:.1} / {:.1} / {:.1}%, {} of {} updates rejected, {} of {} rows inconsistent",
+        rms_figures(s),
         100.0 * s.airspeed.fraction_inside_3sigma(),
         100.0 * s.alpha.fraction_inside_3sigma(),
         100.0 * s.beta.fraction_inside_3sigma(),
-        summary.rejected_updates
-    );
-    assert!(mean_intensity > 1.2, "intensity {mean_intensity}");
-    assert_inside_3sigma("c172p in moderate turbulence", &s, 0.95);
-    let (alpha_deg, beta_deg) = (s.alpha.rms().to_degrees(), s.beta.rms().to_degrees());
-    assert!(
-        alpha_deg <= 1.5 && beta_deg <= 2.0,
-        "alpha {alpha_deg}, beta {beta_deg}"
-    );
+        summary.rejected_updates,
+        summary.updates,
+        summary.inconsistent_rows,
+        summary.consistency_checked_rows
+    )
+}
+
+/// Issue 19 item 1 in moderate turbulence, on that flight with the 45 m/s model alone and
+/// with the 45/60 m/s set, told nothing of the air: at least 95% inside 3 sigma, alpha and
+/// beta within the moderate-turbulence limits (1.5 and 2.0 deg), and the innovations
+/// consistent with the filter's covariance on at least 90% of the rows. Measured: the 45
+/// m/s model V 2.19 m/s, alpha 0.80 deg, beta 1.79 deg, 98.6 / 97.1 / 99.4% inside, 6 of
+/// 749 updates rejected, 3% of the rows inconsistent; the set 1.86 / 0.78 / 1.30, 99.1 /
+/// 95.6 / 99.6%, 4 rejected, 6%. The roughest mode's rotational disturbance makes the
+/// innovations consistent: the gusts' gradients turn the aircraft (on this flight the
+/// model's roll-moment residual against the truth states is 0.49 rad/s^2 RMS, against 0.12
+/// in the calm twin), which the model, driven by the inertial rates, does not see. Held at
+/// none (`rate_disturbance_max_over_unit` 1), the set's innovations are inconsistent on 94%
+/// of the rows with 88 updates rejected, its gust intensity runs to its ceiling (1.89 on
+/// average) and V to 3.11 m/s (the 45 m/s model: 31% of the rows, 33 rejected, V 2.27
+/// m/s). RMS V stays above the 1.5 m/s line (see the crate README).
+#[test]
+fn in_moderate_turbulence_the_roughest_mode_takes_the_air_the_innovations_show() {
+    let log = moderate_turbulence_flight();
+    for (name, schedule) in [
+        ("the 45 m/s model", schedule(jsbsim_c172_model())),
+        ("the 45/60 m/s set", jsbsim_c172_set()),
+    ] {
+        let (summary, s) = estimate_with(&log, &schedule, &EstimatorConfig::default());
+        let a = summary.air_mass.expect("the air is estimated");
+        eprintln!(
+            "c172p in moderate turbulence, {name}: {}, intensity mean {:.2}, roll psd mean {:.3} rad^2/s^3",
+            moderate_figures(&summary, &s),
+            a.mean_roughest_intensity(summary.rows),
+            a.mean_rate_disturbance_psd(summary.rows)[0],
+        );
+        assert_inside_3sigma(name, &s, 0.95);
+        let (alpha_deg, beta_deg) = (s.alpha.rms().to_degrees(), s.beta.rms().to_degrees());
+        assert!(
+            alpha_deg <= 1.5 && beta_deg <= 2.0,
+            "{name}: alpha {alpha_deg}, beta {beta_deg}"
+        );
+        assert!(
+            a.mean_rate_disturbance_psd(summary.rows)[0] > 0.0,
+            "{name}: the roll disturbance is taken up"
+        );
+        assert!(
+            summary.inconsistent_rows as f64 <= 0.1 * summary.consistency_checked_rows as f64,
+            "{name}: {} of {} rows inconsistent",
+            summary.inconsistent_rows,
+            summary.consistency_checked_rows
+        );
+    }
     let held = EstimatorConfig {
         air_mass: AirMass::Estimated(AirMassConfig {
-            roughest_intensity_max: 1.0,
+            rate_disturbance_max_over_unit: 1.0,
             ..AirMassConfig::default()
         }),
         ..EstimatorConfig::default()
     };
-    let (summary_held, s_held) = estimate(&log, jsbsim_c172_model(), &held);
-    let inside = s_held.airspeed.fraction_inside_3sigma();
+    let (summary_held, s_held) = estimate_with(&log, &jsbsim_c172_set(), &held);
     eprintln!(
-        "held at the preset: {}, V inside {:.1}%, {} rejected",
-        rms_figures(&s_held),
-        100.0 * inside,
-        summary_held.rejected_updates
+        "the set, the rotational disturbance held at none: {}",
+        moderate_figures(&summary_held, &s_held)
     );
-    assert!(inside < 0.95, "V inside {inside} with the intensity held");
+    assert!(
+        summary_held.inconsistent_rows as f64 > 0.5 * summary_held.consistency_checked_rows as f64,
+        "{} of {} rows inconsistent without the rotational disturbance",
+        summary_held.inconsistent_rows,
+        summary_held.consistency_checked_rows
+    );
+}
+
+/// In calm air the roughest mode's rotational disturbance stays near none (the attitude
+/// innovations about every axis average their variance or less, and it grows only above
+/// that; measured: at most 3e-5 rad^2/s^3, where the moderate-turbulence flight averages
+/// 0.02-0.05), and the estimate is the one without it to 1 mm/s.
+#[test]
+fn in_calm_air_the_rotational_disturbance_stays_at_none() {
+    let log = bundled("us120_v19_holdout.parquet");
+    let held = EstimatorConfig {
+        air_mass: AirMass::Estimated(AirMassConfig {
+            rate_disturbance_max_over_unit: 1.0,
+            ..AirMassConfig::default()
+        }),
+        ..EstimatorConfig::default()
+    };
+    let (summary, s) = estimate(&log, us120_model(), &EstimatorConfig::default());
+    let (_, s_held) = estimate(&log, us120_model(), &held);
+    let a = summary.air_mass.expect("the air is estimated");
+    eprintln!(
+        "calm holdout: rate disturbance max {:?} rad^2/s^3",
+        a.rate_disturbance_psd_max
+    );
+    assert!(a.rate_disturbance_psd_max.iter().all(|q| *q < 1e-3));
+    assert!((s.airspeed.rms() - s_held.airspeed.rms()).abs() < 1e-3);
 }
 
 /// Issue 4's light-turbulence case, with the air found from the data (told nothing): V

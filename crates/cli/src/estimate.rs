@@ -137,6 +137,9 @@ pub const COLUMNS: &[&str] = &[
     "air_moderate_probability",
     "model_extrapolated",
     "air_moderate_intensity",
+    "air_moderate_roll_psd",
+    "air_moderate_pitch_psd",
+    "air_moderate_yaw_psd",
 ];
 
 /// Reads a model file (`aerofit-linear-model`) or a model set (`aerofit-model-set`) as the
@@ -208,6 +211,9 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
         r.air_mass_probability.map_or(f64::NAN, |p| p[2]),
         f64::from(u8::from(r.extrapolated)),
         r.roughest_intensity.unwrap_or(f64::NAN),
+        r.roughest_rate_disturbance_psd.map_or(f64::NAN, |q| q[0]),
+        r.roughest_rate_disturbance_psd.map_or(f64::NAN, |q| q[1]),
+        r.roughest_rate_disturbance_psd.map_or(f64::NAN, |q| q[2]),
     ];
     out.clear();
     for (i, v) in cells.iter().enumerate() {
@@ -243,6 +249,12 @@ fn air_mass_json(summary: &RunSummary) -> Value {
         "moderate_intensity": {
             "mean": a.mean_roughest_intensity(summary.rows),
             "max": a.roughest_intensity_max,
+        },
+        "moderate_rate_disturbance_psd": {
+            "axes": ["roll", "pitch", "yaw"],
+            "unit": "rad^2/s^3",
+            "mean": a.mean_rate_disturbance_psd(summary.rows),
+            "max": a.rate_disturbance_psd_max,
         },
     })
 }
@@ -692,6 +704,17 @@ fn finish(
                 "air: rougher than the moderate preset at times: its gusts taken up to {:.2} times the preset's (mean {:.2}), from the moderate mode's innovations",
                 a.roughest_intensity_max,
                 a.mean_roughest_intensity(summary.rows)
+            );
+        }
+        if a.rate_disturbance_psd_max
+            .iter()
+            .any(|q| *q >= a.rate_disturbance_unit_psd)
+        {
+            let mean = a.mean_rate_disturbance_psd(summary.rows);
+            let m = a.rate_disturbance_psd_max;
+            eprintln!(
+                "air: the air turns the aircraft (rotational gusts): the moderate mode's angular-acceleration noise roll / pitch / yaw up to {:.2e} / {:.2e} / {:.2e} rad^2/s^3 (mean {:.2e} / {:.2e} / {:.2e}), from its attitude innovations",
+                m[0], m[1], m[2], mean[0], mean[1], mean[2]
             );
         }
     }
