@@ -1,8 +1,9 @@
-"""A JSBSim c172p identification flight at any airspeed, in calm air, in the design of the
-handed-over c172p_v45_all and c172p_v60_all (README.md in this folder, "How they were
-made"): 10 s hands-off at trim, then open-loop windows (2 s lead-in, the input on top of the
-trim controls, an 8 s free response) of elevator, aileron and rudder doublets and 3-2-1-1s
-(3 deg; doublet pulses 0.5 / 1.0 / 1.0 s, 3-2-1-1 unit 0.3 / 0.5 / 0.5 s) and a 10 s
+"""A JSBSim identification flight of the c172p (or the J3Cub) at any airspeed, in calm air, in
+the design of the handed-over c172p_v45_all and c172p_v60_all (README.md in this folder, "How
+they were made"): 10 s hands-off at trim, then open-loop windows (2 s lead-in, the input on
+top of the trim controls, an 8 s free response) of elevator, aileron and rudder doublets and
+3-2-1-1s (c172p 3 deg; J3Cub 1 / 2.5 / 5 deg, about the same shares of its travel; doublet
+pulses 0.5 / 1.0 / 1.0 s, 3-2-1-1 unit 0.3 / 0.5 / 0.5 s) and a 10 s
 throttle step of 0.05, then the doublets and 3-2-1-1s again with reversed sign. Between
 windows the loops of moderate_turbulence.py bring the aircraft back to trim speed, height and
 wings level (at least 10 s). A window is cut short past 45 deg of bank or 20 deg of pitch
@@ -10,25 +11,33 @@ change (`aborted`). Flown at 1500 m, the other c172p flights' height. It gives t
 handed-over flights leave out (a 50 m/s model for the 50 m/s flights).
 
     pip install jsbsim==1.3.3 numpy
-    python3 flights/jsbsim/identification.py V_MPS [SEED [NAME]]  # NAME.csv, NAME.meta.json
+    python3 flights/jsbsim/identification.py V_MPS [SEED [NAME]] [--aircraft c172p|J3Cub]
     aerofit convert NAME.csv -o flights/jsbsim/NAME.parquet
 
-NAME defaults to c172p_v<V>_all, SEED to 100 + V."""
+NAME defaults to c172p_v<V>_all (j3cub_v<V>_all), SEED to 100 + V."""
+import argparse
 import math
-import sys
 
 import numpy as np
-from jsbsim_flight import D, LAT0, LON0, Sensors, pilot_view, trimmed_c172p, wrap, write
+from jsbsim_flight import AIRCRAFT, D, LAT0, LON0, Sensors, airframe, pilot_view, trimmed, wrap, write
 
-V0 = float(sys.argv[1])
-SEED = int(sys.argv[2]) if len(sys.argv) > 2 else 100 + int(round(V0))
-OUT = sys.argv[3] if len(sys.argv) > 3 else f'c172p_v{int(round(V0))}_all'
+ARGS = argparse.ArgumentParser()
+ARGS.add_argument('v_mps', type=float)
+ARGS.add_argument('seed', type=int, nargs='?')
+ARGS.add_argument('name', nargs='?')
+ARGS.add_argument('--aircraft', default='c172p', choices=sorted(AIRCRAFT))
+ARGS = ARGS.parse_args()
+V0, CRAFT = ARGS.v_mps, ARGS.aircraft
+SEED = ARGS.seed if ARGS.seed is not None else 100 + int(round(V0))
+OUT = ARGS.name or f'{CRAFT.lower()}_v{int(round(V0))}_all'
 H0, DURATION, QUIET_S, LEAD_S, FREE_S, RECOVERY_MIN_S = 1500.0, 300.0, 10.0, 2.0, 8.0, 10.0
-AMPLITUDE, THROTTLE_STEP, THROTTLE_S = D(3), 0.05, 10.0
+THROTTLE_STEP = {'c172p': 0.05, 'J3Cub': 0.1}[CRAFT]
+THROTTLE_S = 10.0
+AMPLITUDE_DEG = {'c172p': {'elevator': 3.0, 'aileron': 3.0, 'rudder': 3.0},
+                 'J3Cub': {'elevator': 2.0, 'aileron': 2.5, 'rudder': 5.0}}[CRAFT]
 DOUBLET_S = {'elevator': 0.5, 'aileron': 1.0, 'rudder': 1.0}
 PULSE_3211_S = {'elevator': 0.3, 'aileron': 0.5, 'rudder': 0.5}
-# Full travel of the c172p's surfaces in JSBSim's normalised commands [deg].
-TRAVEL_DEG = {'elevator': 28.0, 'aileron': 20.0, 'rudder': 16.0}
+TRAVEL_DEG = AIRCRAFT[CRAFT]['travel_deg']
 AXES = ('elevator', 'aileron', 'rudder')
 PLAN = ([('doublet', a, 1.0) for a in AXES] + [('3211', a, 1.0) for a in AXES]
         + [('step', 'throttle', 1.0)] + [('doublet', a, -1.0) for a in AXES]
@@ -55,7 +64,7 @@ def input_length(kind, axis):
 
 
 rng = np.random.default_rng(SEED)
-fdm, trim, trim_state = trimmed_c172p(V0, H0)
+fdm, trim, trim_state = trimmed(CRAFT, V0, H0)
 trim_state.update(calibrated_airspeed_mps=fdm['velocities/vc-fps'] * 0.3048,
                   qbar_pa=fdm['aero/qbar-psf'] * 47.880258)
 sensors = Sensors(rng, V0)
@@ -81,7 +90,7 @@ for step in range(int(DURATION * 200) + 1):
         if aborted or t_in >= length + FREE_S:
             maneuvers.append({'id': k_plan + 1, 'kind': kind, 'axis': axis, 'sign': sign,
                               't_start_s': mode_start, 't_input_s': mode_start + LEAD_S, 't_end_s': t,
-                              'amplitude': THROTTLE_STEP if kind == 'step' else AMPLITUDE,
+                              'amplitude': THROTTLE_STEP if kind == 'step' else D(AMPLITUDE_DEG[axis]),
                               'amplitude_unit': '' if kind == 'step' else 'rad',
                               'pulse_s': THROTTLE_S if kind == 'step' else
                               (DOUBLET_S if kind == 'doublet' else PULSE_3211_S)[axis],
@@ -94,7 +103,7 @@ for step in range(int(DURATION * 200) + 1):
             if v is not None and kind == 'step':
                 cmd['throttle'] += sign * THROTTLE_STEP * v
             elif v is not None:
-                cmd[axis] += sign * AMPLITUDE * v / D(TRAVEL_DEG[axis])
+                cmd[axis] += sign * D(AMPLITUDE_DEG[axis]) * v / D(TRAVEL_DEG[axis])
     if mode == 'recovery':
         segment = -1
         theta_cmd = trim['theta'] + max(-0.15, min(0.15, 0.01 * (H0 - h) - 0.03 * hdot))
@@ -113,15 +122,16 @@ Vs = [r['truth_airspeed_mps'] for r in rows]
 print(f"{len(rows)} rows; {len(maneuvers)} windows ({sum(m['aborted'] for m in maneuvers)} aborted); "
       f"V {min(Vs):.1f}-{max(Vs):.1f} m/s")
 write(OUT, rows, SEED, DURATION,
-      f'JSBSim 1.3.3 simulation of the c172p at {V0:.1f} m/s true airspeed at 1500 m in calm air: '
+      f'JSBSim 1.3.3 simulation of the {CRAFT} at {V0:.1f} m/s true airspeed at 1500 m in calm air: '
       'identification windows in the design of c172p_v45_all (flights/jsbsim/identification.py); '
       'truth_* columns are simulation truth; consumer-grade sensors as in the other flights.',
+      **(airframe(fdm, CRAFT) if CRAFT != 'c172p' else {}),
       trim=dict(trim_state, airspeed_mps=V0, height_m=H0),
       condition={'wind_ned_mps': [0.0, 0.0, 0.0], 'wind_speed_mps': 0.0, 'wind_from_deg': None,
                  'turbulence': 'none', 'turbulence_model': None, 'turbulence_w20_mps': None,
                  'turbulence_seed': None,
                  'start': {'lat_deg': LAT0, 'lon_deg': LON0, 'height_m': H0, 'heading_rad': 0.0}},
-      maneuver_settings={'maneuvers': 'all', 'amplitude_rad': AMPLITUDE,
+      maneuver_settings={'maneuvers': 'all', 'amplitude_rad': {a: D(x) for a, x in AMPLITUDE_DEG.items()},
                          'amplitude_throttle': THROTTLE_STEP, 'doublet_pulse_s': DOUBLET_S,
                          'pulse_3211_s': PULSE_3211_S, 'quiet_s': QUIET_S, 'free_response_s': FREE_S,
                          'recovery_min_s': RECOVERY_MIN_S},

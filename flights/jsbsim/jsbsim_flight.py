@@ -1,5 +1,6 @@
-"""What the project's own JSBSim flights share (zoom_climb.py, moderate_turbulence.py): the
-c172p trimmed in JSBSim 1.3.3, the sensor models of the handed-over flights in this folder
+"""What the project's own JSBSim flights share (zoom_climb.py, moderate_turbulence.py,
+identification.py): an aircraft distributed with JSBSim 1.3.3 (the c172p, or the J3Cub)
+trimmed, the sensor models of the handed-over flights in this folder
 (README.md, consumer grade), and the flight-log-v1 CSV and sidecar they are written as. A
 flight script flies the aircraft with its own loops and calls `Sensors.sample` every fourth
 200 Hz step (50 Hz logging); the random draws come in the order of the first such script,
@@ -31,11 +32,27 @@ def wrap(x):
     return (x + math.pi) % (2 * math.pi) - math.pi
 
 
+# The aircraft the scripts fly: the sidecar's description, and the surfaces' full travel at a
+# normalised command of -1 [deg] (elevator, aileron, rudder; measured in JSBSim 1.3.3), by
+# which the scripts turn surface degrees into commands.
+AIRCRAFT = {
+    'c172p': dict(description='Cessna 172P, the c172p model distributed with JSBSim',
+                  travel_deg={'elevator': 28.0, 'aileron': 20.0, 'rudder': 16.0}),
+    'J3Cub': dict(description='Piper J-3 Cub, the J3Cub model distributed with JSBSim',
+                  travel_deg={'elevator': 8.0, 'aileron': 17.8, 'rudder': 29.8}),
+}
+
+
 def trimmed_c172p(v0_mps, h0_m):
-    """The c172p at `v0_mps` true airspeed and `h0_m`, heading north, trimmed straight and
+    """`trimmed('c172p', ...)`."""
+    return trimmed('c172p', v0_mps, h0_m)
+
+
+def trimmed(aircraft, v0_mps, h0_m):
+    """`aircraft` at `v0_mps` true airspeed and `h0_m`, heading north, trimmed straight and
     level (JSBSim's simple trim), engine running: (fdm, the trim commands, the trim state
     for the sidecar)."""
-    fdm = jsbsim.FGFDMExec(None); fdm.set_debug_level(0); fdm.load_model('c172p'); fdm.set_dt(1 / 200)
+    fdm = jsbsim.FGFDMExec(None); fdm.set_debug_level(0); fdm.load_model(aircraft); fdm.set_dt(1 / 200)
     fdm['ic/h-sl-ft'] = h0_m / FT; fdm['ic/lat-geod-deg'] = LAT0; fdm['ic/long-gc-deg'] = LON0
     fdm['ic/psi-true-deg'] = 0; fdm['ic/vt-fps'] = v0_mps / FT; fdm['ic/gamma-deg'] = 0
     fdm.run_ic(); fdm['propulsion/set-running'] = -1
@@ -43,7 +60,8 @@ def trimmed_c172p(v0_mps, h0_m):
     trim = {k: fdm[p] for k, p in [('elev', 'fcs/elevator-cmd-norm'), ('ail', 'fcs/aileron-cmd-norm'),
                                    ('rud', 'fcs/rudder-cmd-norm'), ('thr', 'fcs/throttle-cmd-norm'),
                                    ('theta', 'attitude/theta-rad')]}
-    trim_state = dict(alpha_rad=fdm['aero/alpha-rad'], theta_rad=fdm['attitude/theta-rad'],
+    trim_state = dict(alpha_rad=fdm['aero/alpha-rad'], beta_rad=fdm['aero/beta-rad'],
+                      theta_rad=fdm['attitude/theta-rad'], phi_rad=fdm['attitude/phi-rad'],
                       elevator_rad=fdm['fcs/elevator-pos-rad'], aileron_rad=fdm['fcs/left-aileron-pos-rad'],
                       rudder_rad=fdm['fcs/rudder-pos-rad'], throttle=trim['thr'],
                       rpm=fdm['propulsion/engine/propeller-rpm'])
@@ -122,10 +140,25 @@ class Sensors:
         return row
 
 
+def airframe(fdm, aircraft):
+    """The sidecar's `aircraft`, `aircraft_model` and `airframe` blocks of the aircraft `fdm`
+    flies, from JSBSim's own mass properties and metrics."""
+    slug_ft2 = 14.5939029 * FT * FT
+    return dict(aircraft=aircraft, aircraft_model=AIRCRAFT[aircraft]['description'],
+                airframe={'mass_kg': fdm['inertia/mass-slugs'] * 14.5939029,
+                          'inertia_kgm2': {k.capitalize(): fdm[f'inertia/{k}-slugs_ft2'] * slug_ft2
+                                           for k in ('ixx', 'iyy', 'izz', 'ixz')}
+                          | {'note': 'JSBSim body axes; JSBSim reports Ixz with the sign of its own '
+                                     'inertia-tensor convention (see JSBSim docs)'},
+                          'geometry': {'S_m2': fdm['metrics/Sw-sqft'] * FT * FT, 'b_m': fdm['metrics/bw-ft'] * FT,
+                                       'cbar_m': fdm['metrics/cbarw-ft'] * FT}})
+
+
 def write(out, rows, seed, duration_s, notes, **sidecar):
     """`out`.csv and `out`.meta.json: the sidecar is the c172p_v50_mixed_wind5N one's with
     the consumer IMU's block, this flight's notes, length and sensor seed, and `sidecar`'s
-    top-level keys replaced (a `condition` or `trim` dict updates that block instead)."""
+    top-level keys replaced (a `condition` or `trim` dict updates that block instead; another
+    aircraft's comes from `airframe`)."""
     with open(out + '.csv', 'w', newline='') as fh:
         w = csv.writer(fh); w.writerow(COLUMNS)
         for row in rows:

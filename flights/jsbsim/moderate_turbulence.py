@@ -12,23 +12,33 @@ of simple attitude loops on JSBSim's truth (a pilot, not anything under test), a
     python3 flights/jsbsim/moderate_turbulence.py [SEED [NAME [calm]]]  # NAME.csv, NAME.meta.json
     aerofit convert NAME.csv -o flights/jsbsim/NAME.parquet
 
+`--aircraft J3Cub --airspeed-mps 28` flies the Piper J-3 Cub instead (the doublets scaled to
+its surfaces' travel: 2 / 3.5 / 9 deg), named j3cub_v28_mixed_moderate_turb by default.
+
 The sidecar is the c172p_v50_mixed_wind5N one's with this flight's notes, condition,
 manoeuvres and sensor seed."""
-import math, sys
+import argparse, math
 import numpy as np
-from jsbsim_flight import D, FT, LAT0, LON0, Sensors, pilot_view, trimmed_c172p, wrap, write
-V0, H0 = 50.0, 1500.0
-WIND_N, W20_MPS, SEVERITY, TURB_SEED = -5.0, 15.0, 4, 31
-SEED = int(sys.argv[1]) if len(sys.argv) > 1 else 131
-OUT = sys.argv[2] if len(sys.argv) > 2 else 'c172p_v50_mixed_moderate_turb'
+from jsbsim_flight import AIRCRAFT, D, FT, LAT0, LON0, Sensors, airframe, pilot_view, trimmed, wrap, write
+ARGS = argparse.ArgumentParser()
+ARGS.add_argument('seed', type=int, nargs='?', default=131)
+ARGS.add_argument('name', nargs='?')
 # `calm` flies the same inputs in still air (the calm twin turbulence_bound.py measures the
 # model's error on).
-CALM = len(sys.argv) > 3 and sys.argv[3] == 'calm'
+ARGS.add_argument('air', nargs='?', choices=['calm', 'turbulent'], default='turbulent')
+ARGS.add_argument('--aircraft', default='c172p', choices=sorted(AIRCRAFT))
+ARGS.add_argument('--airspeed-mps', type=float, default=50.0)
+ARGS = ARGS.parse_args()
+CRAFT, V0, H0 = ARGS.aircraft, ARGS.airspeed_mps, 1500.0
+WIND_N, W20_MPS, SEVERITY, TURB_SEED = -5.0, 15.0, 4, 31
+SEED = ARGS.seed
+OUT = ARGS.name or f'{CRAFT.lower()}_v{int(round(V0))}_mixed_moderate_turb'
+CALM = ARGS.air == 'calm'
 if CALM:
     WIND_N, W20_MPS, SEVERITY = 0.0, 0.0, 0
 DURATION = 300.0
 rng = np.random.default_rng(SEED)
-fdm, trim, trim_state = trimmed_c172p(V0, H0)
+fdm, trim, trim_state = trimmed(CRAFT, V0, H0)
 trim_state.update(calibrated_airspeed_mps=fdm['velocities/vc-fps'] * FT,
                   qbar_pa=fdm['aero/qbar-psf'] * 47.880258)
 # The wind and the turbulence come on after the trim (a wind from the north blows south).
@@ -42,7 +52,9 @@ rows = []
 # Doublets of the surface amplitudes and pulse lengths below, and 70 s turns of one full
 # circle and a little more.
 DOUBLET_S = {'elevator': 1.0, 'aileron': 1.5, 'rudder': 1.5}
-AMPLITUDE = {'elevator': D(3), 'aileron': D(4), 'rudder': D(5)}
+AMPLITUDE = {'c172p': {'elevator': D(3), 'aileron': D(4), 'rudder': D(5)},
+             'J3Cub': {'elevator': D(2), 'aileron': D(3.5), 'rudder': D(9)}}[CRAFT]
+TRAVEL = {axis: D(deg) for axis, deg in AIRCRAFT[CRAFT]['travel_deg'].items()}
 events = [(15.0, 'doublet', 'elevator'), (30.0, 'doublet', 'aileron'), (45.0, 'doublet', 'rudder'),
           (60.0, 'turn', D(30)), (140.0, 'doublet', 'elevator'), (155.0, 'doublet', 'aileron'),
           (170.0, 'doublet', 'rudder'), (185.0, 'turn', D(-30)), (265.0, 'doublet', 'elevator'),
@@ -68,10 +80,10 @@ for step in range(n_steps + 1):
     if phi_cmd != 0.0:
         psi_ref = psi
     # Elevator, aileron and rudder in degrees of surface through JSBSim's normalised commands
-    # (the c172p's full travel about 28, 20 and 16 deg).
-    fdm['fcs/elevator-cmd-norm'] = max(-1, min(1, trim['elev'] + 2.0 * (theta - theta_cmd) + 1.0 * q - extra['elevator'] / D(28)))
-    fdm['fcs/aileron-cmd-norm'] = max(-1, min(1, trim['ail'] - 1.0 * (phi - phi_cmd - heading_hold) - 0.5 * p + extra['aileron'] / D(20)))
-    fdm['fcs/rudder-cmd-norm'] = max(-1, min(1, trim['rud'] + 1.0 * r + extra['rudder'] / D(16)))
+    # (over the surfaces' full travel, `jsbsim_flight.AIRCRAFT`).
+    fdm['fcs/elevator-cmd-norm'] = max(-1, min(1, trim['elev'] + 2.0 * (theta - theta_cmd) + 1.0 * q - extra['elevator'] / TRAVEL['elevator']))
+    fdm['fcs/aileron-cmd-norm'] = max(-1, min(1, trim['ail'] - 1.0 * (phi - phi_cmd - heading_hold) - 0.5 * p + extra['aileron'] / TRAVEL['aileron']))
+    fdm['fcs/rudder-cmd-norm'] = max(-1, min(1, trim['rud'] + 1.0 * r + extra['rudder'] / TRAVEL['rudder']))
     fdm['fcs/throttle-cmd-norm'] = thr
     if step % 4 == 0:
         rows.append(sensors.sample(fdm, step, thr, segment, still_air=CALM))
@@ -81,11 +93,12 @@ wn = np.array([r['truth_wind_n_mps'] for r in rows]); wd = np.array([r['truth_wi
 print(f"{len(rows)} rows; V {min(V):.1f}-{max(V):.1f} m/s, alpha {min(al):.1f} to {max(al):.1f} deg, "
       f"gust 1-sigma north {wn.std():.2f} m/s, down {wd.std():.2f} m/s")
 write(OUT, rows, SEED, DURATION,
-      'JSBSim 1.3.3 simulation of the c172p at 50.0 m/s true airspeed at 1500 m in a 5 m/s wind '
+      f'JSBSim 1.3.3 simulation of the {CRAFT} at {V0:.1f} m/s true airspeed at 1500 m in a 5 m/s wind '
       'from the north and moderate MIL-F-8785C Dryden turbulence: elevator, aileron and rudder '
       'doublets and two 360 deg turns at 30 deg of bank (flights/jsbsim/moderate_turbulence.py); '
       'truth_* columns are simulation truth; consumer-grade sensors as in the other flights.',
-      trim=dict(trim_state, height_m=H0),
+      **(airframe(fdm, CRAFT) if CRAFT != 'c172p' else {}),
+      trim=dict(trim_state, height_m=H0, **({'airspeed_mps': V0} if CRAFT != 'c172p' else {})),
       condition={'wind_ned_mps': [WIND_N, 0.0, 0.0], 'wind_speed_mps': abs(WIND_N),
                  'wind_from_deg': 0.0, 'turbulence': 'moderate',
                  'turbulence_model': 'MIL-F-8785C Dryden (JSBSim milspec)',
