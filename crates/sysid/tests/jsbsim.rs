@@ -82,10 +82,11 @@ fn jsbsim_us120_model_from_18_mps_predicts_the_turbulent_18_mps_flight_on_the_ra
 /// acceptance line.
 #[test]
 fn jsbsim_identification_flights_converge_within_15_iterations_with_the_defaults() {
-    for name in ULTRA_STICK_ID_FLIGHTS
-        .into_iter()
-        .chain(["c172p_v45_all", "c172p_v60_all"])
-    {
+    for name in ULTRA_STICK_ID_FLIGHTS.into_iter().chain([
+        "c172p_v45_all",
+        "c172p_v50_all",
+        "c172p_v60_all",
+    ]) {
         for fit in &identify_defaults(&flight(name)) {
             let axis = fit.axis.key();
             assert!(
