@@ -10,10 +10,11 @@
 //! probability from vanishing). The air data and their 1-sigma are the modes' mixture: the
 //! probability-weighted mean, and a covariance that adds the modes' spread to their own.
 //!
-//! The roughest mode's intensity is not fixed: its gust and vertical-wind 1-sigma follow its
-//! own innovations, from its preset's up to [`ROUGHEST_INTENSITY_MAX`] times them
+//! The roughest mode's intensities are not fixed: its vertical-wind and gust 1-sigma follow
+//! its own vertical and horizontal velocity innovations, the gust's never below the vertical
+//! wind's, from its preset's up to [`ROUGHEST_INTENSITY_MAX`] times them
 //! ([`AirMassModes::update`]), so that air rougher than the preset is reached; in air no
-//! rougher it stays at the preset. Nor is the air's turning of the aircraft: the roughest
+//! rougher they stay at the preset. Nor is the air's turning of the aircraft: the roughest
 //! mode also estimates, axis by body axis from its attitude innovations, a white
 //! angular-acceleration noise on its rates (the rotational gusts, which no preset carries),
 //! from none.
@@ -195,6 +196,22 @@ impl AirMass {
     }
 }
 
+/// What the roughest mode has concluded about the air beyond its preset (see
+/// [`AirMassModes::update`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RoughestMode {
+    /// Its horizontal gust's intensity over its preset's (1 to `roughest_intensity_max`).
+    pub intensity: f64,
+    /// Its vertical wind's intensity over its preset's.
+    pub vertical_intensity: f64,
+    /// Its rotational disturbance, white angular-acceleration noise on its roll, pitch and
+    /// yaw rate rows \[rad^2/s^3\] (0 where its attitude innovations show none).
+    pub rate_disturbance_psd: [f64; 3],
+    /// The disturbance's unit, its preset's roll-moment bias's driving noise \[rad^2/s^3\]:
+    /// a disturbance as large is as much again as the preset carries.
+    pub rate_disturbance_unit_psd: f64,
+}
+
 /// What one update of the modes did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModesUpdate {
@@ -220,6 +237,7 @@ pub struct AirMassModes {
     /// the intensity the innovations have found over them (1 to [`ROUGHEST_INTENSITY_MAX`]).
     roughest_preset: (GaussMarkov, GaussMarkov),
     roughest_intensity: f64,
+    roughest_vertical_intensity: f64,
     roughest_intensity_max: f64,
     /// The unit of the roughest mode's rotational disturbance: its preset's roll-moment
     /// bias's driving noise \[rad^2/s^3\].
@@ -271,14 +289,35 @@ impl AirMassModes {
             last_update_s: time_s,
             roughest_preset,
             roughest_intensity: 1.0,
+            roughest_vertical_intensity: 1.0,
             roughest_intensity_max,
         }
     }
 
-    /// Where the air is estimated, the roughest mode's air-mass intensity over its preset's
-    /// (1: as the preset says; see [`AirMassModes::update`]).
+    /// Where the air is estimated, the roughest mode's horizontal-gust intensity over its
+    /// preset's (1: as the preset says; see [`AirMassModes::update`]).
     pub fn roughest_intensity(&self) -> Option<f64> {
         self.is_estimated().then_some(self.roughest_intensity)
+    }
+
+    /// Where the air is estimated, the roughest mode's vertical-wind intensity over its
+    /// preset's.
+    pub fn roughest_vertical_intensity(&self) -> Option<f64> {
+        self.is_estimated()
+            .then_some(self.roughest_vertical_intensity)
+    }
+
+    /// Where the air is estimated, what the roughest mode has concluded about the air.
+    pub fn roughest(&self) -> Option<RoughestMode> {
+        self.is_estimated().then(|| {
+            let q = self.filters[N_MODES - 1].rate_disturbance_psd();
+            RoughestMode {
+                intensity: self.roughest_intensity,
+                vertical_intensity: self.roughest_vertical_intensity,
+                rate_disturbance_psd: [q.x, q.y, q.z],
+                rate_disturbance_unit_psd: self.rate_disturbance_unit_psd,
+            }
+        })
     }
 
     /// Where the air is estimated, the roughest mode's rotational disturbance, white
@@ -287,12 +326,6 @@ impl AirMassModes {
     pub fn roughest_rate_disturbance_psd(&self) -> Option<Vector3<f64>> {
         self.is_estimated()
             .then(|| self.filters[N_MODES - 1].rate_disturbance_psd())
-    }
-
-    /// The unit of the roughest mode's rotational disturbance \[rad^2/s^3\]: its preset's
-    /// roll-moment bias's driving noise (a disturbance of that size doubles it).
-    pub fn rate_disturbance_unit_psd(&self) -> f64 {
-        self.rate_disturbance_unit_psd
     }
 
     /// Whether the air is estimated (several modes), not fixed.
@@ -344,9 +377,7 @@ impl AirMassModes {
         let log_likelihood = nav_only.map(|(nu, s)| gaussian_log_likelihood(&nu, &s));
         let mixture_nis = mixture_nis(&nav_only, &self.probability);
         let (nu_rough, s_rough) = &nav_only[N_MODES - 1];
-        let roughest_nis_ratio = s_rough
-            .cholesky()
-            .map(|c| nu_rough.dot(&c.solve(nu_rough)) / nu_rough.len() as f64);
+        let velocity_ratios = velocity_nis_ratios(nu_rough, s_rough);
         let attitude_ratios =
             body_attitude_nis(nu_rough, s_rough, &self.filters[N_MODES - 1].c_body_ned());
         let filters = &mut self.filters;
@@ -359,8 +390,8 @@ impl AirMassModes {
         self.last_update_s = time_s;
         self.predict_probabilities(dt_s);
         // (An innovation covariance that is not positive definite says nothing of the air.)
-        if let Some(ratio) = roughest_nis_ratio {
-            self.follow_roughest_intensity(ratio, dt_s);
+        if let (Some(horizontal), Some(vertical)) = velocity_ratios {
+            self.follow_roughest_intensities(horizontal, vertical, dt_s);
         }
         self.follow_roughest_rate_disturbance(&attitude_ratios, dt_s);
         let (nav_record, force) = records[lead];
@@ -389,27 +420,39 @@ impl AirMassModes {
         });
     }
 
-    /// The roughest mode's intensity from its own innovations (covariance matching on one
-    /// scalar, Mehra 1972): air rougher than its preset gives NIS above the innovations'
-    /// dimension, and the intensity `lambda` grows until they match,
-    /// `d ln(lambda) / dt = (min(NIS / m, cap) - 1) / (2 tau)`, from `nis_ratio = NIS / m` (the NIS goes as
-    /// `1 / lambda^2` where the gusts make the innovations), held between 1 and
-    /// `roughest_intensity_max` ([`ROUGHEST_INTENSITY_MAX`]). The mode's gust and vertical-wind 1-sigma are its preset's
-    /// times `lambda`. In air no rougher than the preset it stays at 1 and changes nothing.
-    /// Any excess of the NIS is taken for the air: a model error beyond what the modes carry
-    /// raises it too, and widens the roughest mode's bounds with it.
-    fn follow_roughest_intensity(&mut self, nis_ratio: f64, dt_s: f64) {
-        let ratio = nis_ratio.min(INTENSITY_NIS_RATIO_CAP);
-        let step = dt_s.max(0.0) / (2.0 * INTENSITY_TIME_CONSTANT_S) * (ratio - 1.0);
-        let intensity = (self.roughest_intensity.ln() + step)
-            .exp()
-            .clamp(1.0, self.roughest_intensity_max);
-        if intensity.to_bits() == self.roughest_intensity.to_bits() {
+    /// The roughest mode's intensities from its own innovations (covariance matching, Mehra
+    /// 1972, one scalar for each): where the innovations run above their covariance the
+    /// intensity `lambda` grows until they match, `d ln(lambda) / dt = (min(r, cap) - 1) /
+    /// (2 tau)` ([`matched_log_step`]), held between 1 and `roughest_intensity_max`
+    /// ([`ROUGHEST_INTENSITY_MAX`]); the mode's gust and vertical-wind 1-sigma are its
+    /// preset's times theirs. The vertical wind's follows `r` of the vertical velocity
+    /// innovation (`vertical`): a vertical gust shows in the climb rate within a second, through
+    /// the lift. The horizontal gust's follows that of the north and east ones (`horizontal`,
+    /// the NIS of that block over 2), and is never below the vertical wind's: the horizontal
+    /// gust moves the aircraft only through its drag and lift, so its innovations show it far
+    /// less than its size (in air rougher than the preset they stay near their covariance),
+    /// and MIL-F-8785C's turbulence is isotropic above 2000 ft and stronger horizontally below
+    /// (`sigma_u >= sigma_w`). In air no rougher than the preset both stay at 1 and change
+    /// nothing. Any excess of the innovations is taken for the air: a model error beyond what
+    /// the modes carry raises them too, and widens the roughest mode's bounds with them.
+    fn follow_roughest_intensities(&mut self, horizontal: f64, vertical: f64, dt_s: f64) {
+        let follow = |lambda: f64, ratio: f64| {
+            (lambda.ln() + matched_log_step(ratio, dt_s))
+                .exp()
+                .clamp(1.0, self.roughest_intensity_max)
+        };
+        let vertical_intensity = follow(self.roughest_vertical_intensity, vertical);
+        let intensity = follow(self.roughest_intensity, horizontal).max(vertical_intensity);
+        if intensity.to_bits() == self.roughest_intensity.to_bits()
+            && vertical_intensity.to_bits() == self.roughest_vertical_intensity.to_bits()
+        {
             return;
         }
         self.roughest_intensity = intensity;
-        let (gust, vertical) = self.roughest_preset;
-        self.filters[N_MODES - 1].set_air_mass_std(gust.std * intensity, vertical.std * intensity);
+        self.roughest_vertical_intensity = vertical_intensity;
+        let (gust, vertical_wind) = self.roughest_preset;
+        self.filters[N_MODES - 1]
+            .set_air_mass_std(gust.std * intensity, vertical_wind.std * vertical_intensity);
     }
 
     /// The roughest mode's rotational disturbance from its attitude innovations, axis by
@@ -425,9 +468,8 @@ impl AirMassModes {
     fn follow_roughest_rate_disturbance(&mut self, ratios: &[f64; 3], dt_s: f64) {
         let mut changed = false;
         for (log_mu, ratio) in self.rate_disturbance_log.iter_mut().zip(ratios) {
-            let step = dt_s.max(0.0) / (2.0 * INTENSITY_TIME_CONSTANT_S)
-                * (ratio.min(INTENSITY_NIS_RATIO_CAP) - 1.0);
-            let next = (*log_mu + step).clamp(0.0, self.rate_disturbance_max_over_unit.ln());
+            let next = (*log_mu + matched_log_step(*ratio, dt_s))
+                .clamp(0.0, self.rate_disturbance_max_over_unit.ln());
             changed |= next.to_bits() != log_mu.to_bits();
             *log_mu = next;
         }
@@ -588,6 +630,30 @@ pub(crate) fn argmax(x: &[f64; N_MODES]) -> usize {
     (1..N_MODES).fold(0, |best, j| if x[j] > x[best] { j } else { best })
 }
 
+/// One step of the covariance matching the roughest mode's intensities and rotational
+/// disturbance follow: the change of the logarithm of a noise scale over `dt_s` from an
+/// innovation's `ratio` of its squared size to its variance (its NIS over its dimension),
+/// `dt (min(ratio, cap) - 1) / (2 tau)`, [`INTENSITY_NIS_RATIO_CAP`] and
+/// [`INTENSITY_TIME_CONSTANT_S`]. A ratio of 1, innovations the size the filter expects,
+/// changes nothing.
+fn matched_log_step(ratio: f64, dt_s: f64) -> f64 {
+    dt_s.max(0.0) / (2.0 * INTENSITY_TIME_CONSTANT_S) * (ratio.min(INTENSITY_NIS_RATIO_CAP) - 1.0)
+}
+
+/// The NIS over its dimension of the horizontal (north, east) and of the vertical velocity
+/// innovation of a velocity-and-attitude innovation `(nu, S)`; `None` where that block of `S`
+/// is not positive definite.
+fn velocity_nis_ratios(nu: &SVector<f64, 6>, s: &SMatrix<f64, 6, 6>) -> (Option<f64>, Option<f64>) {
+    let nu_ne = nu.fixed_rows::<2>(0).into_owned();
+    let horizontal = s
+        .fixed_view::<2, 2>(0, 0)
+        .into_owned()
+        .cholesky()
+        .map(|c| nu_ne.dot(&c.solve(&nu_ne)) / 2.0);
+    let vertical = (s[(2, 2)] > 0.0).then(|| nu[2] * nu[2] / s[(2, 2)]);
+    (horizontal, vertical)
+}
+
 /// Per body axis, the squared attitude innovation over its variance: the attitude block of
 /// a velocity-and-attitude prediction `(nu, S)` (NED small angles) turned into body axes,
 /// `nu_B = C nu_att`, `S_B = C S_att C'`. A non-positive variance gives 1 (no evidence).
@@ -656,49 +722,62 @@ mod tests {
         assert!(!one.restart_broken_modes());
     }
 
-    /// The roughest mode's intensity follows `d ln(lambda)/dt = (NIS/6 - 1) / (2 tau)`: one
-    /// 0.4 s update at twice the expected NIS raises it by `exp(0.4 / 20)`, its gust and
-    /// vertical-wind 1-sigma with it (the calmer modes' untouched); innovations as large as
-    /// the preset expects leave it where it is, smaller ones bring it back, never below 1,
-    /// and a long stretch of large ones stops at the maximum.
+    /// The roughest mode's intensities follow its velocity innovations: a ratio of 1 (the
+    /// innovations the preset expects) leaves them where they are; a larger horizontal one
+    /// raises the gust's alone, at the law's rate; a larger vertical one raises the vertical
+    /// wind's, and the gust's with it (never below it); smaller ones bring them back, never
+    /// below 1; a long stretch of large ones stops at the maximum. The other modes keep
+    /// their presets.
     #[test]
-    fn the_roughest_modes_intensity_follows_its_innovations() {
+    fn the_roughest_modes_intensities_follow_its_innovations() {
         let (model, nav) = level_flight();
         let air = AirMass::Estimated(AirMassConfig::default());
-        let mut modes = AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
+        let fresh = || AirMassModes::new(&air, &model, &nav, &Vector3::zeros(), 0.0);
         let preset = AirDataTuning::for_turbulence(Turbulence::Moderate);
-        modes.follow_roughest_intensity(1.0, 0.4);
+        let mut modes = fresh();
+        modes.follow_roughest_intensities(1.0, 1.0, 0.4);
         assert_eq!(modes.roughest_intensity(), Some(1.0));
-        modes.follow_roughest_intensity(2.0, 0.4);
+        modes.follow_roughest_intensities(2.0, 1.0, 0.4);
         let expected = (0.4f64 / (2.0 * INTENSITY_TIME_CONSTANT_S)).exp();
         let lambda = modes.roughest_intensity().expect("estimated air");
         assert!(
             (lambda - expected).abs() < 1e-12,
             "{lambda} against {expected}"
         );
+        assert_eq!(modes.roughest_vertical_intensity(), Some(1.0));
         let rough = modes.filters[N_MODES - 1].tuning();
         assert!((rough.wind_gust_ne.std - preset.wind_gust_ne.std * expected).abs() < 1e-12);
-        assert!((rough.wind_d.std - preset.wind_d.std * expected).abs() < 1e-12);
+        assert_eq!(rough.wind_d.std.to_bits(), preset.wind_d.std.to_bits());
         assert_eq!(
             rough.wind_gust_ne.tau_s.to_bits(),
             preset.wind_gust_ne.tau_s.to_bits()
         );
         let light = AirDataTuning::for_turbulence(Turbulence::Light);
         assert_eq!(modes.filters[1].tuning().wind_gust_ne, light.wind_gust_ne);
-        modes.follow_roughest_intensity(1.0, 0.4);
+        modes.follow_roughest_intensities(1.0, 1.0, 0.4);
         assert_eq!(modes.roughest_intensity(), Some(lambda));
         for _ in 0..10 {
-            modes.follow_roughest_intensity(0.0, 0.4);
+            modes.follow_roughest_intensities(0.0, 0.0, 0.4);
         }
         assert_eq!(modes.roughest_intensity(), Some(1.0));
         assert_eq!(
             modes.filters[N_MODES - 1].tuning().wind_gust_ne,
             preset.wind_gust_ne
         );
+        let mut modes = fresh();
+        modes.follow_roughest_intensities(1.0, 2.0, 0.4);
+        assert_eq!(modes.roughest_vertical_intensity(), Some(expected));
+        assert_eq!(modes.roughest_intensity(), Some(expected));
+        let rough = modes.filters[N_MODES - 1].tuning();
+        assert!((rough.wind_d.std - preset.wind_d.std * expected).abs() < 1e-12);
         for _ in 0..100 {
-            modes.follow_roughest_intensity(1e6, 0.4);
+            modes.follow_roughest_intensities(1e6, 1e6, 0.4);
         }
         assert_eq!(modes.roughest_intensity(), Some(ROUGHEST_INTENSITY_MAX));
+        assert_eq!(
+            modes.roughest_vertical_intensity(),
+            Some(ROUGHEST_INTENSITY_MAX)
+        );
     }
 
     /// The roughest mode's rotational disturbance grows on the axis whose attitude

@@ -809,9 +809,6 @@ impl AirDataFilter {
         if self.step_would_pass_longest(dt_s) {
             self.settle_covariance();
         }
-        if self.covariance_step.is_none() {
-            self.follow_airspeed(model);
-        }
         // This row's Jacobian, model parameter error and input noise, at its start: the
         // covariance step takes their mean over its rows (see `CovarianceStep`).
         let c = self.quat_ned_body.to_rotation_matrix().into_inner();
@@ -1319,26 +1316,6 @@ impl AirDataFilter {
         self.settle_covariance();
         self.tuning.wind_gust_ne.std = gust_ne_std_mps;
         self.tuning.wind_d.std = vertical_std_mps;
-    }
-
-    /// Where the tuning gives the gust's or the vertical wind's scale length, their
-    /// correlation times at the model's trim airspeed (see
-    /// [`AirDataTuning::wind_gust_ne_scale_length_m`]); taken at the start of each
-    /// covariance step, so that a step's transition and its rows' decay share them.
-    fn follow_airspeed(&mut self, model: &ModelDynamics) {
-        let airspeed_mps = model.v_trim_body_mps.norm();
-        if airspeed_mps.is_nan() || airspeed_mps <= 0.0 {
-            return;
-        }
-        let t = &mut self.tuning;
-        for (gm, length) in [
-            (&mut t.wind_gust_ne, t.wind_gust_ne_scale_length_m),
-            (&mut t.wind_d, t.wind_d_scale_length_m),
-        ] {
-            if let Some(length_m) = length {
-                gm.tau_s = length_m / airspeed_mps;
-            }
-        }
     }
 
     /// Sets the white angular-acceleration noise on the body-rate rows (`[p, q, r]`,
@@ -1895,30 +1872,6 @@ mod tests {
                 "gust {gust_std}, mean {mean_std}, reverts {reverts}: {err}"
             );
         }
-    }
-
-    /// With scale lengths (the turbulence presets), the gust's and the vertical wind's
-    /// correlation times are the lengths over the model's trim airspeed from the first
-    /// covariance step on; without them (the calm default) the times are the tuning's.
-    #[test]
-    fn the_air_masss_correlation_times_are_its_scale_lengths_over_the_airspeed() {
-        let m = model();
-        let nav = nav_with_attitude_sigma([0.01, 0.01, 0.02]);
-        let light = AirDataTuning::for_turbulence(crate::Turbulence::Light);
-        let (gust_m, vertical_m) = (
-            light
-                .wind_gust_ne_scale_length_m
-                .expect("the preset's length"),
-            light.wind_d_scale_length_m.expect("the preset's length"),
-        );
-        let mut f = AirDataFilter::new(light, &m, &nav, &Vector3::zeros());
-        f.predict(&m, &m.u_trim, 0.02);
-        let v_trim = m.v_trim_body_mps.norm();
-        assert!((f.tuning.wind_gust_ne.tau_s - gust_m / v_trim).abs() < 1e-12);
-        assert!((f.tuning.wind_d.tau_s - vertical_m / v_trim).abs() < 1e-12);
-        let mut calm = AirDataFilter::new(AirDataTuning::default(), &m, &nav, &Vector3::zeros());
-        calm.predict(&m, &m.u_trim, 0.02);
-        assert_eq!(calm.tuning, AirDataTuning::default());
     }
 
     /// The model is driven with the pitch moment's mean added to `M_b` (3.46), and the

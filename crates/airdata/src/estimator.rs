@@ -5,7 +5,7 @@
 //! Reads only the IMU, GPS and the model's input columns (surfaces, rpm or thrust): never the
 //! air data or truth columns.
 
-use crate::air_mass::{AirMass, AirMassModes, N_MODES};
+use crate::air_mass::{AirMass, AirMassModes, N_MODES, RoughestMode};
 use crate::airdata_filter::{AirDataEstimate, NavMeasurement};
 use crate::dynamics::{InputColumns, Inputs, ModelDynamics, N_INPUTS};
 use crate::run::{
@@ -116,13 +116,10 @@ pub struct EstimateRow {
     /// Where the air is estimated, each of its modes' probability now
     /// ([`crate::AIR_MASS_MODES`] order: calm, light, moderate).
     pub air_mass_probability: Option<[f64; N_MODES]>,
-    /// Where the air is estimated, the roughest mode's air-mass intensity over its preset's
-    /// (1 to [`crate::ROUGHEST_INTENSITY_MAX`]: the gusts the innovations show beyond it).
-    pub roughest_intensity: Option<f64>,
-    /// Where the air is estimated, the roughest mode's rotational disturbance: white
-    /// angular-acceleration noise on its roll, pitch and yaw rate rows \[rad^2/s^3\] (0 where
-    /// its attitude innovations show none; see [`crate::AirMassModes::update`]).
-    pub roughest_rate_disturbance_psd: Option<[f64; 3]>,
+    /// Where the air is estimated, what its roughest mode has concluded beyond its preset:
+    /// its gust and vertical-wind intensities (1 to [`crate::ROUGHEST_INTENSITY_MAX`]) and
+    /// its rotational disturbance (see [`crate::AirMassModes::update`]).
+    pub roughest: Option<RoughestMode>,
 }
 
 /// What a run did, beyond the rows.
@@ -175,11 +172,15 @@ pub struct AirMassSummary {
     pub probability_sum: [f64; N_MODES],
     /// Per mode, the rows in which it was the most likely.
     pub most_likely_rows: [u64; N_MODES],
-    /// The roughest mode's intensity over its preset's, summed over the rows (over `rows`:
-    /// the mean).
+    /// The roughest mode's gust intensity over its preset's, summed over the rows (over
+    /// `rows`: the mean).
     pub roughest_intensity_sum: f64,
     /// Its largest.
     pub roughest_intensity_max: f64,
+    /// The roughest mode's vertical-wind intensity over its preset's, summed over the rows.
+    pub roughest_vertical_intensity_sum: f64,
+    /// Its largest.
+    pub roughest_vertical_intensity_max: f64,
     /// The roughest mode's rotational disturbance per body axis (roll, pitch, yaw), summed
     /// over the rows \[rad^2/s^3\] (over `rows`: the mean).
     pub rate_disturbance_psd_sum: [f64; 3],
@@ -191,14 +192,9 @@ pub struct AirMassSummary {
 }
 
 impl AirMassSummary {
-    fn add(
-        &mut self,
-        probability: &[f64; N_MODES],
-        roughest_intensity: f64,
-        (rate_disturbance_psd, unit_psd): ([f64; 3], f64),
-    ) {
-        self.rate_disturbance_unit_psd = unit_psd;
-        for (k, q) in rate_disturbance_psd.iter().enumerate() {
+    fn add(&mut self, probability: &[f64; N_MODES], roughest: &RoughestMode) {
+        self.rate_disturbance_unit_psd = roughest.rate_disturbance_unit_psd;
+        for (k, q) in roughest.rate_disturbance_psd.iter().enumerate() {
             self.rate_disturbance_psd_sum[k] += q;
             self.rate_disturbance_psd_max[k] = self.rate_disturbance_psd_max[k].max(*q);
         }
@@ -206,8 +202,12 @@ impl AirMassSummary {
             *sum += p;
         }
         self.most_likely_rows[crate::air_mass::argmax(probability)] += 1;
-        self.roughest_intensity_sum += roughest_intensity;
-        self.roughest_intensity_max = self.roughest_intensity_max.max(roughest_intensity);
+        self.roughest_intensity_sum += roughest.intensity;
+        self.roughest_intensity_max = self.roughest_intensity_max.max(roughest.intensity);
+        self.roughest_vertical_intensity_sum += roughest.vertical_intensity;
+        self.roughest_vertical_intensity_max = self
+            .roughest_vertical_intensity_max
+            .max(roughest.vertical_intensity);
     }
 
     /// The roughest mode's rotational disturbance per axis over `rows` rows, on average
@@ -217,9 +217,14 @@ impl AirMassSummary {
             .map(|sum| sum / rows.max(1) as f64)
     }
 
-    /// The roughest mode's intensity over `rows` rows, on average.
+    /// The roughest mode's gust intensity over `rows` rows, on average.
     pub fn mean_roughest_intensity(&self, rows: u64) -> f64 {
         self.roughest_intensity_sum / rows.max(1) as f64
+    }
+
+    /// The roughest mode's vertical-wind intensity over `rows` rows, on average.
+    pub fn mean_roughest_vertical_intensity(&self, rows: u64) -> f64 {
+        self.roughest_vertical_intensity_sum / rows.max(1) as f64
     }
 
     /// Per mode, its mean probability over `rows` rows and the share of them it led.
@@ -745,18 +750,13 @@ impl<'s, T> Estimator<'s, T> {
             return Ok(());
         };
         run.airspeed_mps = air.airspeed_mps;
-        let (air_mass_probability, roughest_intensity, roughest_rate_disturbance_psd) =
-            match &self.driver {
-                Driver::Cascaded(c) => c.filter.as_ref().map_or((None, None, None), |f| {
-                    (
-                        f.probabilities(),
-                        f.roughest_intensity(),
-                        f.roughest_rate_disturbance_psd()
-                            .map(|q| ([q.x, q.y, q.z], f.rate_disturbance_unit_psd())),
-                    )
-                }),
-                Driver::Single(_) => (None, None, None),
-            };
+        let (air_mass_probability, roughest) = match &self.driver {
+            Driver::Cascaded(c) => c
+                .filter
+                .as_ref()
+                .map_or((None, None), |f| (f.probabilities(), f.roughest())),
+            Driver::Single(_) => (None, None),
+        };
         let out_of_envelope = !run.schedule.inside_envelope(air.airspeed_mps);
         match &update {
             Some(innovation) => run.consistency.add(ctx.time_s, innovation),
@@ -769,12 +769,10 @@ impl<'s, T> Estimator<'s, T> {
         s.extrapolated_rows += u64::from(extrapolated);
         s.consistency_checked_rows += u64::from(consistent.is_some());
         s.inconsistent_rows += u64::from(consistent == Some(false));
-        if let Some(p) = &air_mass_probability {
-            s.air_mass.get_or_insert_with(AirMassSummary::default).add(
-                p,
-                roughest_intensity.unwrap_or(1.0),
-                roughest_rate_disturbance_psd.unwrap_or_default(),
-            );
+        if let (Some(p), Some(roughest)) = (&air_mass_probability, &roughest) {
+            s.air_mass
+                .get_or_insert_with(AirMassSummary::default)
+                .add(p, roughest);
         }
         sink(
             &EstimateRow {
@@ -793,8 +791,7 @@ impl<'s, T> Estimator<'s, T> {
                 active: run.scheduler.active(),
                 consistent,
                 air_mass_probability,
-                roughest_intensity,
-                roughest_rate_disturbance_psd: roughest_rate_disturbance_psd.map(|(q, _)| q),
+                roughest,
             },
             tag,
         )

@@ -48,7 +48,7 @@ mod tuning;
 
 pub use air_mass::{
     AIR_MASS_MODE_NAMES, AIR_MASS_MODES, AirMass, AirMassConfig, AirMassModes, MEAN_SOJOURN_S,
-    ModesUpdate, N_MODES, RATE_DISTURBANCE_MAX_OVER_UNIT, ROUGHEST_INTENSITY_MAX,
+    ModesUpdate, N_MODES, RATE_DISTURBANCE_MAX_OVER_UNIT, ROUGHEST_INTENSITY_MAX, RoughestMode,
 };
 pub use airdata_filter::{AirDataEstimate, AirDataFilter, NavMeasurement, idx2};
 pub use consistency::{ConsistencyConfig, ConsistencyMonitor};

@@ -48,16 +48,6 @@ pub struct AirDataTuning {
     /// Horizontal gust about the pseudo-wind, north and east \[m/s\] (not in the thesis; `std`
     /// 0, the calm-air default, leaves it out; see `airdata_filter`'s module docs).
     pub wind_gust_ne: GaussMarkov,
-    /// Scale length of the gust \[m\]: where set, `wind_gust_ne.tau_s` is taken as this
-    /// length over the model's trim airspeed, the time the aircraft takes to cross it
-    /// (Taylor's frozen turbulence, as the Dryden spectra of MIL-F-8785C have it: `L / V`),
-    /// so that one air gives an aircraft twice as fast gusts twice as quick. `null` (the
-    /// default) keeps `tau_s`. The turbulence presets set the length their `tau_s` was
-    /// measured with, at [`PRESET_AIRSPEED_MPS`].
-    pub wind_gust_ne_scale_length_m: Option<f64>,
-    /// Scale length of the vertical wind \[m\], as `wind_gust_ne_scale_length_m` for
-    /// `wind_d.tau_s`.
-    pub wind_d_scale_length_m: Option<f64>,
     /// Correlated attitude error of Filter 1 \[rad\] ((5.2): 0.01 deg, 100 s; default 0.005 deg).
     pub attitude_correlated: GaussMarkov,
     /// Aerodynamic force bias X_b, Y_b, Z_b \[m/s^2\] ((5.2): 0.05 m/s^2, 50 s; default 0.5,
@@ -179,8 +169,6 @@ impl Default for AirDataTuning {
                 std: 0.0,
                 tau_s: 5.0,
             },
-            wind_gust_ne_scale_length_m: None,
-            wind_d_scale_length_m: None,
             attitude_correlated: GaussMarkov {
                 std: 0.005f64.to_radians(),
                 tau_s: 20.0,
@@ -227,12 +215,6 @@ impl Default for AirDataTuning {
     }
 }
 
-/// The airspeed the turbulence presets' gust and vertical-wind correlation times were
-/// measured at \[m/s\]: the Ultra Stick tuning flights' (`crates/airdata/tuning/flights.sh`).
-/// With it the presets give scale lengths, from which each aircraft's correlation times
-/// follow at its own airspeed.
-pub const PRESET_AIRSPEED_MPS: f64 = 19.0;
-
 /// How rough the air was, as the pilot reports it (MIL-F-8785C levels). It sets how fast the
 /// pseudo-wind may change: in turbulence the wind is not a slowly wandering constant.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -271,10 +253,8 @@ impl AirDataTuning {
     /// elevator-sensor biases through the Ultra Stick's `M_de`); the thesis's yaw-moment bias
     /// (5.2), so that the yaw balance holds the sideslip in gusts; the parameter-error noise at
     /// scale 1.5; no specific-force update and no correlated share of Filter 1's attitude (the
-    /// gusts move the force faster than the states follow). The gust's and the vertical wind's
-    /// correlation times are given as scale lengths, the times at [`PRESET_AIRSPEED_MPS`],
-    /// and taken at each model's airspeed. Moderate: the light settings with twice the gust
-    /// and vertical-wind intensity. The measurements behind each setting are in
+    /// gusts move the force faster than the states follow). Moderate: the light settings with
+    /// twice the gust and vertical-wind intensity. The measurements behind each setting are in
     /// the crate README ("How the turbulence presets were set").
     pub fn for_turbulence(turbulence: Turbulence) -> Self {
         let light = Self {
@@ -290,8 +270,6 @@ impl AirDataTuning {
                 std: 1.1,
                 tau_s: 22.6,
             },
-            wind_gust_ne_scale_length_m: Some(5.0 * PRESET_AIRSPEED_MPS),
-            wind_d_scale_length_m: Some(22.6 * PRESET_AIRSPEED_MPS),
             aero_force_bias: GaussMarkov {
                 std: 0.2,
                 tau_s: 2.0,
@@ -479,17 +457,6 @@ impl AirDataTuning {
             self.model_parameter_error_tau_s,
         ));
         values.push(("wind_gust_ne.tau_s".into(), self.wind_gust_ne.tau_s));
-        for (name, length) in [
-            (
-                "wind_gust_ne_scale_length_m",
-                self.wind_gust_ne_scale_length_m,
-            ),
-            ("wind_d_scale_length_m", self.wind_d_scale_length_m),
-        ] {
-            if let Some(v) = length {
-                values.push((name.into(), v));
-            }
-        }
         for (name, g) in gm.into_iter().chain(pitch) {
             values.push((format!("{name}.std"), g.std));
             values.push((format!("{name}.tau_s"), g.tau_s));
@@ -556,7 +523,6 @@ mod tests {
                 r#"{"aero_pitch_moment_mean_std_radps2": -0.1}"#,
                 "aero_pitch_moment_mean_std_radps2",
             ),
-            (r#"{"wind_d_scale_length_m": 0}"#, "wind_d_scale_length_m"),
         ] {
             let e = AirDataTuning::from_json_str(text).unwrap_err();
             assert!(e.contains(key), "{e}");

@@ -140,6 +140,7 @@ pub const COLUMNS: &[&str] = &[
     "air_moderate_roll_psd",
     "air_moderate_pitch_psd",
     "air_moderate_yaw_psd",
+    "air_moderate_vertical_intensity",
 ];
 
 /// Reads a model file (`aerofit-linear-model`) or a model set (`aerofit-model-set`) as the
@@ -210,10 +211,11 @@ fn csv_row(r: &EstimateRow, out: &mut String) {
         r.air_mass_probability.map_or(f64::NAN, |p| p[1]),
         r.air_mass_probability.map_or(f64::NAN, |p| p[2]),
         f64::from(u8::from(r.extrapolated)),
-        r.roughest_intensity.unwrap_or(f64::NAN),
-        r.roughest_rate_disturbance_psd.map_or(f64::NAN, |q| q[0]),
-        r.roughest_rate_disturbance_psd.map_or(f64::NAN, |q| q[1]),
-        r.roughest_rate_disturbance_psd.map_or(f64::NAN, |q| q[2]),
+        r.roughest.map_or(f64::NAN, |m| m.intensity),
+        r.roughest.map_or(f64::NAN, |m| m.rate_disturbance_psd[0]),
+        r.roughest.map_or(f64::NAN, |m| m.rate_disturbance_psd[1]),
+        r.roughest.map_or(f64::NAN, |m| m.rate_disturbance_psd[2]),
+        r.roughest.map_or(f64::NAN, |m| m.vertical_intensity),
     ];
     out.clear();
     for (i, v) in cells.iter().enumerate() {
@@ -249,6 +251,10 @@ fn air_mass_json(summary: &RunSummary) -> Value {
         "moderate_intensity": {
             "mean": a.mean_roughest_intensity(summary.rows),
             "max": a.roughest_intensity_max,
+        },
+        "moderate_vertical_intensity": {
+            "mean": a.mean_roughest_vertical_intensity(summary.rows),
+            "max": a.roughest_vertical_intensity_max,
         },
         "moderate_rate_disturbance_psd": {
             "axes": ["roll", "pitch", "yaw"],
@@ -701,9 +707,11 @@ fn finish(
         eprintln!("air: most likely {}", said.join(", "));
         if a.roughest_intensity_max > 1.0 {
             eprintln!(
-                "air: rougher than the moderate preset at times: its gusts taken up to {:.2} times the preset's (mean {:.2}), from the moderate mode's innovations",
+                "air: rougher than the moderate preset at times: its gusts taken up to {:.2} times the preset's (mean {:.2}) and its vertical wind up to {:.2} (mean {:.2}), from the moderate mode's innovations",
                 a.roughest_intensity_max,
-                a.mean_roughest_intensity(summary.rows)
+                a.mean_roughest_intensity(summary.rows),
+                a.roughest_vertical_intensity_max,
+                a.mean_roughest_vertical_intensity(summary.rows)
             );
         }
         if a.rate_disturbance_psd_max
