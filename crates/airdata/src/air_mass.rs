@@ -320,14 +320,6 @@ impl AirMassModes {
         })
     }
 
-    /// Where the air is estimated, the roughest mode's rotational disturbance, white
-    /// angular-acceleration noise on its body-rate rows `[p, q, r]` \[rad^2/s^3\] (0: none;
-    /// see [`AirMassModes::update`]).
-    pub fn roughest_rate_disturbance_psd(&self) -> Option<Vector3<f64>> {
-        self.is_estimated()
-            .then(|| self.filters[N_MODES - 1].rate_disturbance_psd())
-    }
-
     /// Whether the air is estimated (several modes), not fixed.
     pub fn is_estimated(&self) -> bool {
         self.filters.len() > 1
@@ -793,16 +785,20 @@ mod tests {
             .psd();
         modes.follow_roughest_rate_disturbance(&[1.0, 0.5, 0.0], 0.4);
         assert_eq!(
-            modes.roughest_rate_disturbance_psd(),
-            Some(Vector3::zeros())
+            modes.roughest().map(|m| m.rate_disturbance_psd),
+            Some([0.0; 3])
         );
         modes.follow_roughest_rate_disturbance(&[3.0, 1.0, 0.2], 0.4);
         let mu = (0.4f64 / (2.0 * INTENSITY_TIME_CONSTANT_S) * 2.0).exp();
         let q = modes
-            .roughest_rate_disturbance_psd()
-            .expect("estimated air");
-        assert!((q.x - unit * (mu - 1.0)).abs() < 1e-15, "{q} against {mu}");
-        assert_eq!([q.y.to_bits(), q.z.to_bits()], [0, 0]);
+            .roughest()
+            .expect("estimated air")
+            .rate_disturbance_psd;
+        assert!(
+            (q[0] - unit * (mu - 1.0)).abs() < 1e-15,
+            "{q:?} against {mu}"
+        );
+        assert_eq!([q[1].to_bits(), q[2].to_bits()], [0, 0]);
         for f in &modes.filters[..N_MODES - 1] {
             assert_eq!(f.rate_disturbance_psd(), Vector3::zeros());
         }
@@ -810,8 +806,8 @@ mod tests {
             modes.follow_roughest_rate_disturbance(&[0.0; 3], 0.4);
         }
         assert_eq!(
-            modes.roughest_rate_disturbance_psd(),
-            Some(Vector3::zeros())
+            modes.roughest().map(|m| m.rate_disturbance_psd),
+            Some([0.0; 3])
         );
     }
 

@@ -20,7 +20,9 @@
 //!   `Phi = exp(F dt)` (C.1) with F from (C.2)-(C.7), and the noise of the measured inputs
 //!   through the input matrix (C.9), in steps of whole rows that the run sets from the
 //!   models' fastest mode (the state steps every row; the 1-sigma of the rows between are
-//!   carried forward to each row).
+//!   carried forward to each row). Not in the thesis: where it is set (the roughest air
+//!   mode's estimate, [`crate::AirMassModes`]), a white angular-acceleration noise on the
+//!   body-rate rows, the moments of the turbulence's rotational gusts.
 //! - Measurement update (4.16)-(4.27) on Filter 1's NED velocity and attitude with R its
 //!   covariance block (4.18); chi-square gate, Joseph form, error reset (4.27).
 //!
