@@ -19,7 +19,8 @@ import argparse
 import math
 
 import numpy as np
-from jsbsim_flight import AIRCRAFT, D, LAT0, LON0, Sensors, airframe, pilot_view, trimmed, wrap, write
+from jsbsim_flight import (AIRCRAFT, D, LAT0, LON0, Sensors, airframe, altitude_hold_pitch, pilot_view,
+                           speed_hold_throttle, stick, trimmed, wrap, write)
 
 ARGS = argparse.ArgumentParser()
 ARGS.add_argument('v_mps', type=float)
@@ -106,12 +107,10 @@ for step in range(int(DURATION * 200) + 1):
                 cmd[axis] += sign * D(AMPLITUDE_DEG[axis]) * v / D(TRAVEL_DEG[axis])
     if mode == 'recovery':
         segment = -1
-        theta_cmd = trim['theta'] + max(-0.15, min(0.15, 0.01 * (H0 - h) - 0.03 * hdot))
         heading_hold = max(-D(15), min(D(15), 1.0 * wrap(0.0 - psi)))
-        cmd['throttle'] = min(1.0, max(0.0, trim['thr'] + 0.05 * (V0 - V)))
-        cmd['elevator'] = trim['elev'] + 2.0 * (theta - theta_cmd) + 1.0 * q
-        cmd['aileron'] = trim['ail'] - 1.0 * (phi - heading_hold) - 0.5 * p
-        cmd['rudder'] = trim['rud'] + 1.0 * r
+        cmd['throttle'] = speed_hold_throttle(trim, V0, V)
+        cmd['elevator'], cmd['aileron'], cmd['rudder'] = stick(
+            trim, theta, q, phi, p, r, altitude_hold_pitch(trim, H0, h, hdot), heading_hold=heading_hold)
     for axis in AXES:
         fdm[f'fcs/{axis}-cmd-norm'] = max(-1, min(1, cmd[axis]))
     fdm['fcs/throttle-cmd-norm'] = min(1.0, max(0.0, cmd['throttle']))

@@ -76,6 +76,28 @@ def pilot_view(fdm):
             fdm['position/h-sl-meters'], -fdm['velocities/v-down-fps'] * FT)
 
 
+def altitude_hold_pitch(trim, h_ref_m, h_m, hdot_mps):
+    """The pitch attitude the flight scripts' altitude hold commands [rad]: the trim's, plus
+    0.01 rad per metre below `h_ref_m` less 0.03 rad per m/s of climb, within +-0.15 rad."""
+    return trim['theta'] + max(-0.15, min(0.15, 0.01 * (h_ref_m - h_m) - 0.03 * hdot_mps))
+
+
+def speed_hold_throttle(trim, v0_mps, v_mps):
+    """The throttle the flight scripts' speed hold commands: the trim's, plus 0.05 per m/s
+    below `v0_mps`, within [0, 1]."""
+    return min(1.0, max(0.0, trim['thr'] + 0.05 * (v0_mps - v_mps)))
+
+
+def stick(trim, theta, q, phi, p, r, theta_cmd, phi_cmd=0.0, heading_hold=0.0):
+    """The normalised elevator, aileron and rudder commands of the flight scripts' attitude
+    loops on JSBSim's truth (a pilot, not anything under test), before any input is added
+    and before the commands are limited to [-1, 1]: pitch to `theta_cmd`, bank to `phi_cmd`
+    plus `heading_hold`, yaw rate damped."""
+    return (trim['elev'] + 2.0 * (theta - theta_cmd) + 1.0 * q,
+            trim['ail'] - 1.0 * (phi - phi_cmd - heading_hold) - 0.5 * p,
+            trim['rud'] + 1.0 * r)
+
+
 class Sensors:
     """The consumer-grade sensors of README.md, seeded: their turn-on errors are drawn here."""
 

@@ -19,7 +19,8 @@ The sidecar is the c172p_v50_mixed_wind5N one's with this flight's notes, condit
 manoeuvres and sensor seed."""
 import argparse, math
 import numpy as np
-from jsbsim_flight import AIRCRAFT, D, FT, LAT0, LON0, Sensors, airframe, pilot_view, trimmed, wrap, write
+from jsbsim_flight import (AIRCRAFT, D, FT, LAT0, LON0, Sensors, airframe, altitude_hold_pitch, pilot_view,
+                           speed_hold_throttle, stick, trimmed, wrap, write)
 ARGS = argparse.ArgumentParser()
 ARGS.add_argument('seed', type=int, nargs='?', default=131)
 ARGS.add_argument('name', nargs='?')
@@ -74,16 +75,17 @@ for step in range(n_steps + 1):
         if kind == 'turn' and t0 <= t < t0 + 70.0:
             phi_cmd = arg * min(1.0, (t - t0) / 4.0, (t0 + 70.0 - t) / 4.0)
             segment = k_ev + 1
-    theta_cmd = trim['theta'] + max(-0.15, min(0.15, 0.01 * (h_ref - h) - 0.03 * hdot))
-    thr = min(1.0, max(0.0, trim['thr'] + 0.05 * (V0 - V)))
+    theta_cmd = altitude_hold_pitch(trim, h_ref, h, hdot)
+    thr = speed_hold_throttle(trim, V0, V)
     heading_hold = 0.0 if phi_cmd != 0.0 or segment > 0 else max(-D(15), min(D(15), 1.0 * wrap(psi_ref - psi)))
     if phi_cmd != 0.0:
         psi_ref = psi
     # Elevator, aileron and rudder in degrees of surface through JSBSim's normalised commands
     # (over the surfaces' full travel, `jsbsim_flight.AIRCRAFT`).
-    fdm['fcs/elevator-cmd-norm'] = max(-1, min(1, trim['elev'] + 2.0 * (theta - theta_cmd) + 1.0 * q - extra['elevator'] / TRAVEL['elevator']))
-    fdm['fcs/aileron-cmd-norm'] = max(-1, min(1, trim['ail'] - 1.0 * (phi - phi_cmd - heading_hold) - 0.5 * p + extra['aileron'] / TRAVEL['aileron']))
-    fdm['fcs/rudder-cmd-norm'] = max(-1, min(1, trim['rud'] + 1.0 * r + extra['rudder'] / TRAVEL['rudder']))
+    elev, ail, rud = stick(trim, theta, q, phi, p, r, theta_cmd, phi_cmd, heading_hold)
+    fdm['fcs/elevator-cmd-norm'] = max(-1, min(1, elev - extra['elevator'] / TRAVEL['elevator']))
+    fdm['fcs/aileron-cmd-norm'] = max(-1, min(1, ail + extra['aileron'] / TRAVEL['aileron']))
+    fdm['fcs/rudder-cmd-norm'] = max(-1, min(1, rud + extra['rudder'] / TRAVEL['rudder']))
     fdm['fcs/throttle-cmd-norm'] = thr
     if step % 4 == 0:
         rows.append(sensors.sample(fdm, step, thr, segment, still_air=CALM))

@@ -13,7 +13,7 @@ The sidecar is the c172p_v50_mixed_wind5N one's with this flight's notes, condit
 manoeuvres and sensor seed."""
 import math, sys
 import numpy as np
-from jsbsim_flight import D, FT, Sensors, pilot_view, trimmed_c172p, write
+from jsbsim_flight import D, FT, Sensors, altitude_hold_pitch, pilot_view, speed_hold_throttle, stick, trimmed_c172p, write
 V0, H0 = 50.0, 1500.0
 SEED = int(sys.argv[1]) if len(sys.argv) > 1 else 121
 OUT = sys.argv[2] if len(sys.argv) > 2 else 'c172p_v50_zoom'
@@ -41,11 +41,10 @@ for step in range(n_steps + 1):
     elif stage == 1:
         theta_cmd = D(-15)
     else:
-        theta_cmd = trim['theta'] + max(-0.15, min(0.15, 0.01 * (h_ref - h) - 0.03 * hdot))
-        thr = min(1.0, max(0.0, trim['thr'] + 0.05 * (V0 - V)))
-    fdm['fcs/elevator-cmd-norm'] = max(-1, min(1, trim['elev'] + 2.0 * (theta - theta_cmd) + 1.0 * q))
-    fdm['fcs/aileron-cmd-norm'] = max(-1, min(1, trim['ail'] - 1.0 * phi - 0.5 * p))
-    fdm['fcs/rudder-cmd-norm'] = max(-1, min(1, trim['rud'] + 1.0 * r))
+        theta_cmd = altitude_hold_pitch(trim, h_ref, h, hdot)
+        thr = speed_hold_throttle(trim, V0, V)
+    for axis, command in zip(('elevator', 'aileron', 'rudder'), stick(trim, theta, q, phi, p, r, theta_cmd)):
+        fdm[f'fcs/{axis}-cmd-norm'] = max(-1, min(1, command))
     fdm['fcs/throttle-cmd-norm'] = thr
     if step % 4 == 0:
         rows.append(sensors.sample(fdm, step, thr, 0 if stage < 0 else -2, still_air=True))
