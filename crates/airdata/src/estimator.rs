@@ -165,6 +165,27 @@ pub struct RunSummary {
     pub covariance_steps: u64,
 }
 
+/// A quantity over a run's rows: its sum and its largest.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RowTally {
+    /// The sum over the rows (over the rows' count: the mean).
+    pub sum: f64,
+    /// The largest.
+    pub max: f64,
+}
+
+impl RowTally {
+    fn add(&mut self, x: f64) {
+        self.sum += x;
+        self.max = self.max.max(x);
+    }
+
+    /// The mean over `rows` rows.
+    pub fn mean(&self, rows: u64) -> f64 {
+        self.sum / rows.max(1) as f64
+    }
+}
+
 /// What the estimator concluded about the air over a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AirMassSummary {
@@ -172,20 +193,13 @@ pub struct AirMassSummary {
     pub probability_sum: [f64; N_MODES],
     /// Per mode, the rows in which it was the most likely.
     pub most_likely_rows: [u64; N_MODES],
-    /// The roughest mode's gust intensity over its preset's, summed over the rows (over
-    /// `rows`: the mean).
-    pub roughest_intensity_sum: f64,
-    /// Its largest.
-    pub roughest_intensity_max: f64,
-    /// The roughest mode's vertical-wind intensity over its preset's, summed over the rows.
-    pub roughest_vertical_intensity_sum: f64,
-    /// Its largest.
-    pub roughest_vertical_intensity_max: f64,
-    /// The roughest mode's rotational disturbance per body axis (roll, pitch, yaw), summed
-    /// over the rows \[rad^2/s^3\] (over `rows`: the mean).
-    pub rate_disturbance_psd_sum: [f64; 3],
-    /// Its largest per axis.
-    pub rate_disturbance_psd_max: [f64; 3],
+    /// The roughest mode's gust intensity over its preset's.
+    pub roughest_intensity: RowTally,
+    /// The roughest mode's vertical-wind intensity over its preset's.
+    pub roughest_vertical_intensity: RowTally,
+    /// The roughest mode's rotational disturbance per body axis (roll, pitch, yaw)
+    /// \[rad^2/s^3\].
+    pub rate_disturbance_psd: [RowTally; 3],
     /// Its unit, the roughest preset's roll-moment bias's driving noise \[rad^2/s^3\]: a
     /// disturbance as large is as much again as the preset carries.
     pub rate_disturbance_unit_psd: f64,
@@ -194,37 +208,20 @@ pub struct AirMassSummary {
 impl AirMassSummary {
     fn add(&mut self, probability: &[f64; N_MODES], roughest: &RoughestMode) {
         self.rate_disturbance_unit_psd = roughest.rate_disturbance_unit_psd;
-        for (k, q) in roughest.rate_disturbance_psd.iter().enumerate() {
-            self.rate_disturbance_psd_sum[k] += q;
-            self.rate_disturbance_psd_max[k] = self.rate_disturbance_psd_max[k].max(*q);
+        for (tally, q) in self
+            .rate_disturbance_psd
+            .iter_mut()
+            .zip(roughest.rate_disturbance_psd)
+        {
+            tally.add(q);
         }
         for (sum, p) in self.probability_sum.iter_mut().zip(probability) {
             *sum += p;
         }
         self.most_likely_rows[crate::air_mass::argmax(probability)] += 1;
-        self.roughest_intensity_sum += roughest.intensity;
-        self.roughest_intensity_max = self.roughest_intensity_max.max(roughest.intensity);
-        self.roughest_vertical_intensity_sum += roughest.vertical_intensity;
-        self.roughest_vertical_intensity_max = self
-            .roughest_vertical_intensity_max
-            .max(roughest.vertical_intensity);
-    }
-
-    /// The roughest mode's rotational disturbance per axis over `rows` rows, on average
-    /// \[rad^2/s^3\].
-    pub fn mean_rate_disturbance_psd(&self, rows: u64) -> [f64; 3] {
-        self.rate_disturbance_psd_sum
-            .map(|sum| sum / rows.max(1) as f64)
-    }
-
-    /// The roughest mode's gust intensity over `rows` rows, on average.
-    pub fn mean_roughest_intensity(&self, rows: u64) -> f64 {
-        self.roughest_intensity_sum / rows.max(1) as f64
-    }
-
-    /// The roughest mode's vertical-wind intensity over `rows` rows, on average.
-    pub fn mean_roughest_vertical_intensity(&self, rows: u64) -> f64 {
-        self.roughest_vertical_intensity_sum / rows.max(1) as f64
+        self.roughest_intensity.add(roughest.intensity);
+        self.roughest_vertical_intensity
+            .add(roughest.vertical_intensity);
     }
 
     /// Per mode, its mean probability over `rows` rows and the share of them it led.

@@ -58,8 +58,8 @@ pub use dynamics::{
 pub use error::AirDataError;
 pub use estimator::{
     AirMassSummary, Architecture, EstimateRow, Estimator, EstimatorConfig, FROZEN_INPUT_S,
-    FROZEN_INPUT_STD_RAD, GPS_GAP_S, MAX_GPS_REJECTED_FRACTION, RunSummary, run_estimator,
-    run_estimator_on_chunks,
+    FROZEN_INPUT_STD_RAD, GPS_GAP_S, MAX_GPS_REJECTED_FRACTION, RowTally, RunSummary,
+    run_estimator, run_estimator_on_chunks,
 };
 pub use evaluation::{
     BandStats, DEFAULT_SETTLE_S, ErrorStats, QuantityStats, Reference, ReferenceKind, ReferenceRow,

@@ -467,9 +467,9 @@ fn in_moderate_turbulence_the_roughest_mode_takes_the_air_the_innovations_show()
         eprintln!(
             "c172p in moderate turbulence, {name}: {}, intensity mean {:.2} (vertical {:.2}), roll psd mean {:.3} rad^2/s^3",
             moderate_figures(&summary, &s),
-            a.mean_roughest_intensity(summary.rows),
-            a.mean_roughest_vertical_intensity(summary.rows),
-            a.mean_rate_disturbance_psd(summary.rows)[0],
+            a.roughest_intensity.mean(summary.rows),
+            a.roughest_vertical_intensity.mean(summary.rows),
+            a.rate_disturbance_psd[0].mean(summary.rows),
         );
         assert_inside_3sigma(name, &s, 0.95);
         if name == "the 45 m/s model" {
@@ -481,7 +481,7 @@ fn in_moderate_turbulence_the_roughest_mode_takes_the_air_the_innovations_show()
             "{name}: alpha {alpha_deg}, beta {beta_deg}"
         );
         assert!(
-            a.mean_rate_disturbance_psd(summary.rows)[0] > 0.0,
+            a.rate_disturbance_psd[0].mean(summary.rows) > 0.0,
             "{name}: the roll disturbance is taken up"
         );
     }
@@ -533,8 +533,8 @@ fn in_moderate_turbulence_on_a_j3_cub_the_bounds_hold() {
     let (summary, s) = estimate(&log, &model, &EstimatorConfig::default());
     let a = summary.air_mass.expect("the air is estimated");
     let (gust, vertical) = (
-        a.mean_roughest_intensity(summary.rows),
-        a.mean_roughest_vertical_intensity(summary.rows),
+        a.roughest_intensity.mean(summary.rows),
+        a.roughest_vertical_intensity.mean(summary.rows),
     );
     eprintln!(
         "J3Cub in moderate turbulence: {}, intensity {gust:.2} (vertical {vertical:.2})",
@@ -562,11 +562,9 @@ fn in_calm_air_the_rotational_disturbance_stays_at_none() {
     let (summary, s) = estimate(&log, us120_model(), &EstimatorConfig::default());
     let (_, s_held) = estimate(&log, us120_model(), &held);
     let a = summary.air_mass.expect("the air is estimated");
-    eprintln!(
-        "calm holdout: rate disturbance max {:?} rad^2/s^3",
-        a.rate_disturbance_psd_max
-    );
-    assert!(a.rate_disturbance_psd_max.iter().all(|q| *q < 1e-3));
+    let max = a.rate_disturbance_psd.map(|t| t.max);
+    eprintln!("calm holdout: rate disturbance max {max:?} rad^2/s^3");
+    assert!(max.iter().all(|q| *q < 1e-3));
     assert!((s.airspeed.rms() - s_held.airspeed.rms()).abs() < 1e-3);
 }
 

@@ -249,18 +249,18 @@ fn air_mass_json(summary: &RunSummary) -> Value {
         "method": "switching multiple-model estimator over Filter 2 tuned for calm, light and moderate air",
         "modes": modes,
         "moderate_intensity": {
-            "mean": a.mean_roughest_intensity(summary.rows),
-            "max": a.roughest_intensity_max,
+            "mean": a.roughest_intensity.mean(summary.rows),
+            "max": a.roughest_intensity.max,
         },
         "moderate_vertical_intensity": {
-            "mean": a.mean_roughest_vertical_intensity(summary.rows),
-            "max": a.roughest_vertical_intensity_max,
+            "mean": a.roughest_vertical_intensity.mean(summary.rows),
+            "max": a.roughest_vertical_intensity.max,
         },
         "moderate_rate_disturbance_psd": {
             "axes": ["roll", "pitch", "yaw"],
             "unit": "rad^2/s^3",
-            "mean": a.mean_rate_disturbance_psd(summary.rows),
-            "max": a.rate_disturbance_psd_max,
+            "mean": a.rate_disturbance_psd.map(|t| t.mean(summary.rows)),
+            "max": a.rate_disturbance_psd.map(|t| t.max),
         },
     })
 }
@@ -705,21 +705,18 @@ fn finish(
             })
             .collect();
         eprintln!("air: most likely {}", said.join(", "));
-        if a.roughest_intensity_max > 1.0 {
+        if a.roughest_intensity.max > 1.0 {
             eprintln!(
                 "air: rougher than the moderate preset at times: its gusts taken up to {:.2} times the preset's (mean {:.2}) and its vertical wind up to {:.2} (mean {:.2}), from the moderate mode's innovations",
-                a.roughest_intensity_max,
-                a.mean_roughest_intensity(summary.rows),
-                a.roughest_vertical_intensity_max,
-                a.mean_roughest_vertical_intensity(summary.rows)
+                a.roughest_intensity.max,
+                a.roughest_intensity.mean(summary.rows),
+                a.roughest_vertical_intensity.max,
+                a.roughest_vertical_intensity.mean(summary.rows)
             );
         }
-        if a.rate_disturbance_psd_max
-            .iter()
-            .any(|q| *q >= a.rate_disturbance_unit_psd)
-        {
-            let mean = a.mean_rate_disturbance_psd(summary.rows);
-            let m = a.rate_disturbance_psd_max;
+        let m = a.rate_disturbance_psd.map(|t| t.max);
+        if m.iter().any(|q| *q >= a.rate_disturbance_unit_psd) {
+            let mean = a.rate_disturbance_psd.map(|t| t.mean(summary.rows));
             eprintln!(
                 "air: the air turns the aircraft (rotational gusts): the moderate mode's angular-acceleration noise roll / pitch / yaw up to {:.2e} / {:.2e} / {:.2e} rad^2/s^3 (mean {:.2e} / {:.2e} / {:.2e}), from its attitude innovations",
                 m[0], m[1], m[2], mean[0], mean[1], mean[2]
